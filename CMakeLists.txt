@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.20)
+project(qahrs VERSION 0.1.0 DESCRIPTION "Fixed-point attitude estimation for 8-bit microcontrollers"
+        LANGUAGES C ASM)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(CMAKE_SYSTEM_PROCESSOR STREQUAL "avr")
+  set(QAHRS_AVR ON)
+else()
+  set(QAHRS_AVR OFF)
+endif()
+
+# Warnings are errors on both targets, for qahrs' own code (link `qahrs_warnings`).
+add_library(qahrs_warnings INTERFACE)
+target_compile_options(qahrs_warnings INTERFACE
+  -Wall -Wextra -Werror -Wshadow -Wundef -Wstrict-prototypes -Wmissing-prototypes
+  -Wdouble-promotion -Wvla -Wpointer-arith)
+
+if(NOT QAHRS_AVR)
+  if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+  endif()
+  option(QAHRS_SANITIZE "Build host code with AddressSanitizer + UndefinedBehaviorSanitizer" ON)
+  if(QAHRS_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+    add_link_options(-fsanitize=address,undefined)
+  endif()
+endif()
+
+include(cmake/libfixmath.cmake)
+include(cmake/qahrs_helpers.cmake)
+
+if(NOT QAHRS_AVR)
+  enable_testing()
+  # The AVR half of the project (port, firmware, bench firmware) is built by a nested
+  # cross build in <build>/avr so that one host build + ctest covers everything.
+  find_program(QAHRS_AVR_GCC avr-gcc)
+  if(QAHRS_AVR_GCC)
+    set(_avr_default ON)
+  else()
+    set(_avr_default OFF)
+  endif()
+  option(QAHRS_BUILD_AVR "Also cross-build the AVR parts (needs avr-gcc) and run simavr tests" ${_avr_default})
+  set(QAHRS_MCU atmega328p CACHE STRING "AVR part for the nested AVR build")
+  set(F_CPU 16000000 CACHE STRING "AVR CPU clock in Hz for the nested AVR build")
+  set(QAHRS_AVR_OPT -O2 CACHE STRING "AVR optimisation level (the shipping level)")
+  set(QAHRS_AVR_BINARY_DIR "${CMAKE_BINARY_DIR}/avr")
+  if(QAHRS_BUILD_AVR)
+    include(ExternalProject)
+    ExternalProject_Add(qahrs_avr
+      SOURCE_DIR "${PROJECT_SOURCE_DIR}"
+      BINARY_DIR "${QAHRS_AVR_BINARY_DIR}"
+      CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/toolchain-avr.cmake
+                 -DLIBFIXMATH_SOURCE_DIR=${LIBFIXMATH_SOURCE_DIR}
+                 -DQAHRS_MCU=${QAHRS_MCU} -DF_CPU=${F_CPU} -DQAHRS_AVR_OPT=${QAHRS_AVR_OPT}
+      INSTALL_COMMAND ""
+      BUILD_ALWAYS ON
+      USES_TERMINAL_BUILD ON)
+  endif()
+endif()
+
+# Each area owns its CMakeLists.txt and branches on QAHRS_AVR itself.
+foreach(dir lib port/avr float sim tools bench tests)
+  if(EXISTS "${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt")
+    add_subdirectory(${dir})
+  endif()
+endforeach()
