@@ -48,18 +48,6 @@ if(NOT QAHRS_AVR)
   set(F_CPU 16000000 CACHE STRING "AVR CPU clock in Hz for the nested AVR build")
   set(QAHRS_AVR_OPT -O2 CACHE STRING "AVR optimisation level (the shipping level)")
   set(QAHRS_AVR_BINARY_DIR "${CMAKE_BINARY_DIR}/avr")
-  if(QAHRS_BUILD_AVR)
-    include(ExternalProject)
-    ExternalProject_Add(qahrs_avr
-      SOURCE_DIR "${PROJECT_SOURCE_DIR}"
-      BINARY_DIR "${QAHRS_AVR_BINARY_DIR}"
-      CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/toolchain-avr.cmake
-                 -DLIBFIXMATH_SOURCE_DIR=${LIBFIXMATH_SOURCE_DIR}
-                 -DQAHRS_MCU=${QAHRS_MCU} -DF_CPU=${F_CPU} -DQAHRS_AVR_OPT=${QAHRS_AVR_OPT}
-      INSTALL_COMMAND ""
-      BUILD_ALWAYS ON
-      USES_TERMINAL_BUILD ON)
-  endif()
 endif()
 
 # Each area owns its CMakeLists.txt and branches on QAHRS_AVR itself.
@@ -68,3 +56,24 @@ foreach(dir lib port/avr float sim tools bench tests)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# The nested AVR build runs after the host subdirectories are known: host targets that generate
+# files for the AVR build (input tables, say) register themselves with
+#   set_property(GLOBAL APPEND PROPERTY QAHRS_AVR_PREREQS <target>)
+# and the AVR build finds their output under QAHRS_HOST_BINARY_DIR.
+if(NOT QAHRS_AVR AND QAHRS_BUILD_AVR)
+  get_property(_avr_prereqs GLOBAL PROPERTY QAHRS_AVR_PREREQS)
+  include(ExternalProject)
+  ExternalProject_Add(qahrs_avr
+    SOURCE_DIR "${PROJECT_SOURCE_DIR}"
+    BINARY_DIR "${QAHRS_AVR_BINARY_DIR}"
+    CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/toolchain-avr.cmake
+               -DLIBFIXMATH_SOURCE_DIR=${LIBFIXMATH_SOURCE_DIR}
+               -DQAHRS_MCU=${QAHRS_MCU} -DF_CPU=${F_CPU} -DQAHRS_AVR_OPT=${QAHRS_AVR_OPT}
+               -DQAHRS_HOST_BINARY_DIR=${CMAKE_BINARY_DIR}
+               -DCMAKE_EXPORT_COMPILE_COMMANDS=ON
+    DEPENDS ${_avr_prereqs}
+    INSTALL_COMMAND ""
+    BUILD_ALWAYS ON
+    USES_TERMINAL_BUILD ON)
+endif()
