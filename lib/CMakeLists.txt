@@ -5,6 +5,9 @@ add_library(qahrs::qahrs ALIAS qahrs)
 target_include_directories(qahrs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(qahrs PUBLIC fixmath PRIVATE qahrs_warnings)
 if(QAHRS_AVR)
+  # System shim: tables in flash (see qahrs_port.h).
+  target_include_directories(qahrs PUBLIC "${PROJECT_SOURCE_DIR}/port/avr/include")
+  target_compile_definitions(qahrs PUBLIC QAHRS_PORT_HEADER="qahrs_port_avr.h")
   # Optional AVR assembly kernels (port/avr/kernels/*.S) replace the portable C primitives of
   # qahrs_fixed.h; they are bit-exact with them (checked in simavr by the tests).
   file(GLOB QAHRS_AVR_KERNELS CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/port/avr/kernels/*.S")
