@@ -1,0 +1,99 @@
+/**
+ * @file qahrs_units.h
+ * @brief LSM9DS1 raw counts to physical units (rad/s, g, gauss) for every full-scale setting.
+ *
+ * Sensitivities are the typical values of the LSM9DS1 datasheet (table 3):
+ *  - gyroscope  245 / 500 / 2000 dps:   8.75 / 17.5 / 70 mdps/LSB  -> output rad/s
+ *  - accelerometer 2 / 4 / 8 / 16 g:    0.061 / 0.122 / 0.244 / 0.732 mg/LSB -> output g
+ *  - magnetometer 4 / 8 / 12 / 16 gauss: 0.14 / 0.29 / 0.43 / 0.58 mgauss/LSB -> output gauss
+ *
+ * The enums are dense indices (0, 1, 2, ...), NOT register bit patterns; the LSM9DS1 driver maps
+ * them to its CTRL register fields.
+ *
+ * Rounding: each output component is round-half-up(raw * k * 2^16) computed as
+ * floor((raw * K + 2^23) / 2^24) with K = round(k * 2^40) (k = units per LSB). The constant K is
+ * within 0.5 of k * 2^40, so for |raw| <= 32768 the result differs from the correctly rounded
+ * Q16.16 value only when the exact value lies within 2^-9 LSB of a rounding boundary; the error
+ * against the exact product is at most 0.5 + 2^-9 Q16.16 LSB. The hot-path functions use only
+ * 16 x 16 -> 32-bit products (no division, no 64-bit arithmetic).
+ */
+#ifndef QAHRS_UNITS_H
+#define QAHRS_UNITS_H
+
+#include <stdint.h>
+
+#include "qahrs/qahrs_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** @brief Gyroscope full scale (dense index, not the FS_G register bits). */
+typedef enum {
+    QAHRS_GYRO_FS_245 = 0,  /**< +-245 dps, 8.75 mdps/LSB */
+    QAHRS_GYRO_FS_500 = 1,  /**< +-500 dps, 17.5 mdps/LSB */
+    QAHRS_GYRO_FS_2000 = 2, /**< +-2000 dps, 70 mdps/LSB */
+} qahrs_gyro_fs_t;
+
+/** @brief Accelerometer full scale (dense index, not the FS_XL register bits). */
+typedef enum {
+    QAHRS_ACCEL_FS_2G = 0,  /**< +-2 g, 0.061 mg/LSB */
+    QAHRS_ACCEL_FS_4G = 1,  /**< +-4 g, 0.122 mg/LSB */
+    QAHRS_ACCEL_FS_8G = 2,  /**< +-8 g, 0.244 mg/LSB */
+    QAHRS_ACCEL_FS_16G = 3, /**< +-16 g, 0.732 mg/LSB */
+} qahrs_accel_fs_t;
+
+/** @brief Magnetometer full scale (dense index, not the FS register bits). */
+typedef enum {
+    QAHRS_MAG_FS_4GS = 0,  /**< +-4 gauss, 0.14 mgauss/LSB */
+    QAHRS_MAG_FS_8GS = 1,  /**< +-8 gauss, 0.29 mgauss/LSB */
+    QAHRS_MAG_FS_12GS = 2, /**< +-12 gauss, 0.43 mgauss/LSB */
+    QAHRS_MAG_FS_16GS = 3, /**< +-16 gauss, 0.58 mgauss/LSB */
+} qahrs_mag_fs_t;
+
+/**
+ * @brief Raw gyroscope counts to rad/s (Q16.16).
+ * @param fs full scale the sensor is configured for
+ * @param raw x, y, z counts as read from OUT_X_G..OUT_Z_G
+ * @param out angular rate in rad/s, Q16.16
+ * @return QAHRS_OK, or QAHRS_ERR_INVAL for a NULL pointer or an unknown @p fs (out untouched)
+ */
+int qahrs_units_gyro(qahrs_gyro_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out);
+
+/**
+ * @brief Raw accelerometer counts to g (Q16.16).
+ * @return QAHRS_OK, or QAHRS_ERR_INVAL for a NULL pointer or an unknown @p fs (out untouched)
+ */
+int qahrs_units_accel(qahrs_accel_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out);
+
+/**
+ * @brief Raw magnetometer counts to gauss (Q16.16).
+ * @return QAHRS_OK, or QAHRS_ERR_INVAL for a NULL pointer or an unknown @p fs (out untouched)
+ */
+int qahrs_units_mag(qahrs_mag_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out);
+
+/**
+ * @brief As qahrs_units_gyro for counts already in Q16.16 (for example a bias mean from
+ * qahrs_bias.h). Not meant for the per-sample path (uses 64-bit products). Every int32 input
+ * is in range. Rounding: round-half-up(counts * K / 2^40), K as above (error <= 0.5 + 2^-9 LSB).
+ */
+int qahrs_units_gyro_q16(qahrs_gyro_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out);
+
+/** @brief As qahrs_units_gyro_q16, for accelerometer counts in Q16.16 -> g. */
+int qahrs_units_accel_q16(qahrs_accel_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out);
+
+/** @brief As qahrs_units_gyro_q16, for magnetometer counts in Q16.16 -> gauss. */
+int qahrs_units_mag_q16(qahrs_mag_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out);
+
+/**
+ * @brief Counts that correspond to 1 g at this accelerometer full scale, Q16.16
+ * (1000 / (mg/LSB), for example 16393.44 at +-2 g), rounded to nearest; 0 for an unknown @p fs.
+ * Feed it to qahrs_bias_accel_finish().
+ */
+fix16_t qahrs_units_accel_one_g_counts(qahrs_accel_fs_t fs);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* QAHRS_UNITS_H */

@@ -1,0 +1,137 @@
+/**
+ * @file qahrs_units.c
+ * @brief LSM9DS1 raw counts to physical units (see qahrs_units.h for the rounding rule).
+ */
+#include "qahrs/qahrs_units.h"
+
+#include "qahrs/qahrs_error.h"
+#include "qahrs/qahrs_port.h"
+
+/*
+ * K = round(k * 2^40), k = units per LSB (datasheet typical sensitivity). Gyro k includes
+ * pi/180 (dps -> rad/s). All K < 2^31, so K >> 16 < 2^15 fits an int16 multiplier.
+ */
+static const uint32_t QAHRS_PROGMEM gyro_k[3] = {
+    167913358UL,  /* 8.75 mdps/LSB  */
+    335826716UL,  /* 17.5 mdps/LSB  */
+    1343306865UL, /* 70 mdps/LSB    */
+};
+static const uint32_t QAHRS_PROGMEM accel_k[4] = {
+    67070209UL,  /* 0.061 mg/LSB */
+    134140419UL, /* 0.122 mg/LSB */
+    268280837UL, /* 0.244 mg/LSB */
+    804842512UL, /* 0.732 mg/LSB */
+};
+static const uint32_t QAHRS_PROGMEM mag_k[4] = {
+    153931628UL, /* 0.14 mgauss/LSB */
+    318858372UL, /* 0.29 mgauss/LSB */
+    472790000UL, /* 0.43 mgauss/LSB */
+    637716744UL, /* 0.58 mgauss/LSB */
+};
+/* round(1000 / (mg/LSB) * 2^16): counts per g, Q16.16. */
+static const uint32_t QAHRS_PROGMEM accel_one_g[4] = {
+    1074360656UL,
+    537180328UL,
+    268590164UL,
+    89530055UL,
+};
+
+/*
+ * floor((raw * K + 2^23) / 2^24) with K = hi * 2^16 + lo, from two 16 x 16 -> 32 products:
+ * raw*K = P*2^16 + L, and floor((P*2^16 + L + 2^23) / 2^24) = floor((P + floor(L/2^16) + 2^7) / 2^8)
+ * because P and 2^7 are integers. |P| <= 32768 * 20497 < 2^30, so the sum cannot overflow.
+ */
+static inline fix16_t scale_s16(int16_t raw, int16_t hi, uint16_t lo)
+{
+    int32_t p = (int32_t)raw * (int32_t)hi;
+    int32_t l = (int32_t)raw * (int32_t)lo;
+    return (fix16_t)((p + (l >> 16) + (int32_t)128) >> 8);
+}
+
+static void scale3(const int16_t raw[3], uint32_t k, qahrs_vec3_t *out)
+{
+    int16_t hi = (int16_t)(k >> 16);
+    uint16_t lo = (uint16_t)(k & 0xFFFFu);
+    out->x = scale_s16(raw[0], hi, lo);
+    out->y = scale_s16(raw[1], hi, lo);
+    out->z = scale_s16(raw[2], hi, lo);
+}
+
+/* floor((c * K + 2^39) / 2^40): calibration-time path, 64-bit products are acceptable here. */
+static fix16_t scale_q16(fix16_t c, uint32_t k)
+{
+    int64_t p = (int64_t)c * (int64_t)k + ((int64_t)1 << 39);
+    return (fix16_t)(p >> 40);
+}
+
+static void scale3_q16(const qahrs_vec3_t *c, uint32_t k, qahrs_vec3_t *out)
+{
+    fix16_t x = scale_q16(c->x, k);
+    fix16_t y = scale_q16(c->y, k);
+    fix16_t z = scale_q16(c->z, k);
+    out->x = x;
+    out->y = y;
+    out->z = z;
+}
+
+int qahrs_units_gyro(qahrs_gyro_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out)
+{
+    if (raw == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_GYRO_FS_2000) {
+        return QAHRS_ERR_INVAL;
+    }
+    scale3(raw, QAHRS_PGM_READ_U32(&gyro_k[fs]), out);
+    return QAHRS_OK;
+}
+
+int qahrs_units_accel(qahrs_accel_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out)
+{
+    if (raw == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_ACCEL_FS_16G) {
+        return QAHRS_ERR_INVAL;
+    }
+    scale3(raw, QAHRS_PGM_READ_U32(&accel_k[fs]), out);
+    return QAHRS_OK;
+}
+
+int qahrs_units_mag(qahrs_mag_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out)
+{
+    if (raw == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_MAG_FS_16GS) {
+        return QAHRS_ERR_INVAL;
+    }
+    scale3(raw, QAHRS_PGM_READ_U32(&mag_k[fs]), out);
+    return QAHRS_OK;
+}
+
+int qahrs_units_gyro_q16(qahrs_gyro_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out)
+{
+    if (counts == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_GYRO_FS_2000) {
+        return QAHRS_ERR_INVAL;
+    }
+    scale3_q16(counts, QAHRS_PGM_READ_U32(&gyro_k[fs]), out);
+    return QAHRS_OK;
+}
+
+int qahrs_units_accel_q16(qahrs_accel_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out)
+{
+    if (counts == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_ACCEL_FS_16G) {
+        return QAHRS_ERR_INVAL;
+    }
+    scale3_q16(counts, QAHRS_PGM_READ_U32(&accel_k[fs]), out);
+    return QAHRS_OK;
+}
+
+int qahrs_units_mag_q16(qahrs_mag_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out)
+{
+    if (counts == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_MAG_FS_16GS) {
+        return QAHRS_ERR_INVAL;
+    }
+    scale3_q16(counts, QAHRS_PGM_READ_U32(&mag_k[fs]), out);
+    return QAHRS_OK;
+}
+
+fix16_t qahrs_units_accel_one_g_counts(qahrs_accel_fs_t fs)
+{
+    if ((unsigned)fs > (unsigned)QAHRS_ACCEL_FS_16G) {
+        return 0;
+    }
+    return (fix16_t)QAHRS_PGM_READ_U32(&accel_one_g[fs]);
+}
