@@ -92,6 +92,21 @@ qahrs_sim_quat_t qahrs_sim_qmul(qahrs_sim_quat_t a, qahrs_sim_quat_t b);
 /** @brief Angle in degrees between two attitudes (0..180), sign of q ignored. */
 double qahrs_sim_angle_deg(qahrs_sim_quat_t a, qahrs_sim_quat_t b);
 
+/* ---- additions (after the original contract) ---- */
+
+/**
+ * @brief Read a CSV written by qahrs_sim_write_csv (header and '#' lines skipped).
+ * Fills t, gyro, accel, mag and q of up to n samples (the *_true fields are zeroed).
+ * @return number of samples read, or QAHRS_ERR_INVAL (-1) for a malformed line.
+ */
+long qahrs_sim_read_csv(FILE *f, qahrs_sim_sample_t *out, size_t n);
+
+/** @brief Lower-case name of a scenario ("static", "const_rate", ...), NULL if out of range. */
+const char *qahrs_sim_scenario_name(qahrs_sim_scenario_t s);
+
+/** @brief Scenario from its name (case-insensitive, '-' or '_'), or QAHRS_ERR_INVAL (-1). */
+int qahrs_sim_scenario_from_name(const char *name);
+
 #ifdef __cplusplus
 }
 #endif
