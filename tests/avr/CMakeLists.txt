@@ -1,0 +1,18 @@
+# On-target (simavr) tests: AVR firmware is built by the nested AVR build, the host runners by the
+# host build; each runner gets its ELF from ${QAHRS_AVR_BINARY_DIR}/tests/avr/.
+if(QAHRS_AVR)
+  add_executable(harness_fw harness_fw.c)
+  target_include_directories(harness_fw PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
+  target_link_libraries(harness_fw PRIVATE qahrs_warnings)
+  set_target_properties(harness_fw PROPERTIES SUFFIX ".elf")
+else()
+  if(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR)
+    set(_fw "${QAHRS_AVR_BINARY_DIR}/tests/avr")
+    qahrs_add_host_test(test_avrsim_harness SOURCES test_avrsim_harness.c
+                        LIBS qahrs_avrsim PkgConfig::CMOCKA ARGS "${_fw}/harness_fw.elf"
+                        LABELS avr TIMEOUT 60)
+    # libsimavr 1.6 leaks its IRQ tables (avr_init_irq, avr_irq_register_notify; nothing to free
+    # them in its API): LeakSanitizer would fail every simavr runner, so it is off for these only.
+    set_property(TEST test_avrsim_harness APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+endif()
