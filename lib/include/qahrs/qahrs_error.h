@@ -27,6 +27,9 @@ enum qahrs_error {
     QAHRS_ERR_TIMEOUT = -17,       /**< data never became ready */
     QAHRS_ERR_WHOAMI_AG = -18,     /**< accel/gyro WHO_AM_I is not 0x68 (absent or wrong part) */
     QAHRS_ERR_WHOAMI_M = -19,      /**< magnetometer WHO_AM_I is not 0x3D (absent or wrong part) */
+    QAHRS_ERR_ABSENT_AG = -20,     /**< accel/gyro die does not answer (WHO_AM_I reads 0x00/0xFF) */
+    QAHRS_ERR_ABSENT_M = -21,      /**< magnetometer die does not answer (WHO_AM_I reads 0x00/0xFF) */
+    QAHRS_ERR_VERIFY = -22,        /**< a written sensor register did not read back */
 
     /* -32 .. -47: magnetometer calibration */
     QAHRS_ERR_MAGCAL_COVERAGE = -32, /**< rotate more: the samples do not determine the ellipsoid */
