@@ -1,0 +1,23 @@
+# Tilt-heading filter (qahrs_thf): floating-point reference, BROAD evaluation, tests.
+if(NOT QAHRS_AVR)
+  # The reference design in double and float, one source (tests/thf/ref/thf_ref.c).
+  add_library(qahrs_thf_ref_dbl STATIC ref/thf_ref.c)
+  add_library(qahrs_thf_ref_flt STATIC ref/thf_ref.c)
+  target_compile_definitions(qahrs_thf_ref_flt PRIVATE THF_REF_FLOAT=1)
+  foreach(t qahrs_thf_ref_dbl qahrs_thf_ref_flt)
+    target_include_directories(${t} PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/ref")
+    target_link_libraries(${t} PRIVATE qahrs_warnings PUBLIC m)
+  endforeach()
+
+  # BROAD loader + variant runner, shared by the evaluation tool and the tests.
+  add_library(qahrs_thf_eval STATIC thf_broad.c thf_run.c)
+  target_include_directories(qahrs_thf_eval PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(qahrs_thf_eval PUBLIC qahrs_thf_ref_dbl qahrs_thf_ref_flt qahrs m
+                        PRIVATE qahrs_warnings)
+  if(EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
+    target_compile_definitions(qahrs_thf_eval PRIVATE THF_HAVE_FIXED=1)
+  endif()
+
+  add_executable(thf_broad_eval thf_broad_eval.c)
+  target_link_libraries(thf_broad_eval PRIVATE qahrs_thf_eval qahrs_warnings)
+endif()
