@@ -1,0 +1,80 @@
+/**
+ * @file app_config.h
+ * @brief Every setting of the thesis example firmware in one place.
+ *
+ * Plain numeric macros only (no AVR header): the simulation tests include this file too, so the
+ * virtual sensor and the firmware agree on the rate, the full scales and the magnetometer
+ * calibration without copies.
+ */
+#ifndef APP_CONFIG_H
+#define APP_CONFIG_H
+
+#include "qahrs/qahrs_lsm9ds1.h"
+
+/* ---- sensor ---- */
+/** Gyro/accel output data rate: THE one place to change the loop rate. The Timer1 loop period,
+ * the filter's sample rate and the sensor's ODR all follow it (and the "odr" serial command
+ * changes all three together at run time). 59.5 Hz is the thesis rate. */
+#define APP_ODR QAHRS_LSM9DS1_ODR_59_5
+#define APP_GYRO_FS QAHRS_GYRO_FS_245
+#define APP_ACCEL_FS QAHRS_ACCEL_FS_2G
+#define APP_MAG_FS QAHRS_MAG_FS_4GS
+#define APP_MAG_ODR QAHRS_LSM9DS1_MODR_80
+/** Data-ready wait limit in ms (a missing sample is reported, never waited for forever). */
+#define APP_SENSOR_TIMEOUT_MS 50
+
+/* ---- bus and serial ---- */
+/** SPI clock = F_CPU / APP_SPI_DIV: 128 -> 125 kHz (the thesis setting). */
+#define APP_SPI_DIV 128
+#define APP_BAUD 115200UL
+
+/* ---- still calibration of gyro and accelerometer ---- */
+/** Samples averaged (the thesis used 1000). */
+#define APP_CAL_SAMPLES 1000
+/** Samples discarded first (gyro turn-on transient). */
+#define APP_CAL_DISCARD 10
+/** Motion check: the calibration is rejected when, on any gyro axis, max - min over the window
+ * exceeds this many counts (at +-245 dps: 8.75 mdps/LSB, so 400 counts = 3.5 dps), or any accel
+ * axis spreads by more than APP_CAL_ACCEL_SPREAD counts (at +-2 g: 0.061 mg/LSB, 800 = 49 mg). */
+#define APP_CAL_GYRO_SPREAD 400
+#define APP_CAL_ACCEL_SPREAD 800
+/** Accelerometer bias: 1 = the thesis method (device level, +Z up during calibration: bias =
+ * mean - (0, 0, 1 g)); 0 = gyro bias only (safe when the device may rest tilted). */
+#define APP_CAL_ACCEL_LEVEL 0
+
+/* ---- magnetometer calibration (offline ellipsoid fit, accel/gyro frame, gauss) ----
+ * Model: measured = S_dist * true + h. The firmware writes h to the sensor's hard-iron offset
+ * registers (the sensor subtracts it) and multiplies by APP_MAG_SOFT = S_dist^-1 in software:
+ * m = APP_MAG_SOFT * (measured - h). */
+#define APP_MAG_HARD_X 0.080
+#define APP_MAG_HARD_Y (-0.120)
+#define APP_MAG_HARD_Z 0.045
+#define APP_MAG_SOFT_XX 0.950
+#define APP_MAG_SOFT_XY 0.020
+#define APP_MAG_SOFT_XZ (-0.010)
+#define APP_MAG_SOFT_YX 0.020
+#define APP_MAG_SOFT_YY 1.040
+#define APP_MAG_SOFT_YZ 0.015
+#define APP_MAG_SOFT_ZX (-0.010)
+#define APP_MAG_SOFT_ZY 0.015
+#define APP_MAG_SOFT_ZZ 0.990
+
+/* ---- filter ---- */
+/** Madgwick gain in rad/s after the warm-up, and during the warm-up (fast convergence from the
+ * identity start). */
+#define APP_BETA 0.10
+#define APP_BETA_WARMUP 2.5
+#define APP_WARMUP_MS 3000
+
+/* ---- output ---- */
+/** Attitude line period in ms. */
+#define APP_PRINT_MS 100
+/** Status line period in ms (overruns, stack, temperature). */
+#define APP_STATUS_MS 5000
+/** Default output selection: bit 0 roll/pitch/yaw, 1 quaternion, 2 raw counts, 3 temperature
+ * (the "out" command changes it at run time). */
+#define APP_OUT_DEFAULT 0x01u
+/** After reset, commands are read for this long before the sensor is started. */
+#define APP_BOOT_CMD_MS 100
+
+#endif /* APP_CONFIG_H */

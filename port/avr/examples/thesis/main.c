@@ -1,0 +1,558 @@
+/*
+ * The thesis application, done right: ATmega328P + LSM9DS1 over SPI, still calibration of gyro
+ * (and optionally accelerometer) with a motion check, magnetometer hard/soft-iron correction from
+ * app_config.h, fixed-point Madgwick MARG at the configured ODR on a Timer1 fixed-rate loop,
+ * roll/pitch/yaw (optionally quaternion, raw counts, temperature) on the UART.
+ *
+ * Nothing hangs: a missing or wrong sensor is reported and retried every second, a missing
+ * sample is reported, a late loop is counted and reported as an overrun and the loop goes on.
+ *
+ * UART lines (115200 8N1): lines starting with '#' are messages; data lines are
+ *   A <n> <roll> <pitch> <yaw>        degrees, ZYX, earth frame NWU
+ *   Q <n> <w> <x> <y> <z>             quaternion sensor -> NWU
+ *   R <n> <gx> <gy> <gz> <ax> <ay> <az> <mx> <my> <mz>   raw counts (mag in accel/gyro axes)
+ *   T <n> <degC>
+ *   S t=<ms> n=<n> ovr=<overruns> late=<missing samples> stack=<peak>/<region> temp=<degC>
+ * where n counts gyro samples read since reset.
+ */
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/pgmspace.h>
+#include <stdint.h>
+
+#include <fix16.h>
+
+#include "app_cmd.h"
+#include "app_config.h"
+#include "qahrs/qahrs_error.h"
+#include "qahrs/qahrs_euler.h"
+#include "qahrs/qahrs_fixed.h"
+#include "qahrs/qahrs_lsm9ds1.h"
+#include "qahrs/qahrs_units.h"
+#if APP_HAVE_MADGWICK
+#include "qahrs/qahrs_madgwick.h"
+#endif
+#include "qahrs_avr.h"
+
+#define OUT_EULER 0x01u
+#define OUT_QUAT 0x02u
+#define OUT_RAW 0x04u
+#define OUT_TEMP 0x08u
+
+/* Magnetometer sensitivity in gauss/LSB for the configured full scale (for the offset
+ * registers, which take counts). */
+#define MAG_LSB_GAUSS                                                                          \
+    (APP_MAG_FS == QAHRS_MAG_FS_4GS    ? 0.00014                                                \
+     : APP_MAG_FS == QAHRS_MAG_FS_8GS  ? 0.00029                                                \
+     : APP_MAG_FS == QAHRS_MAG_FS_12GS ? 0.00043                                                \
+                                       : 0.00058)
+#define COUNTS(g) ((int16_t)((g) >= 0 ? (g) / MAG_LSB_GAUSS + 0.5 : (g) / MAG_LSB_GAUSS - 0.5))
+
+static const int16_t mag_hard_counts[3] = {COUNTS(APP_MAG_HARD_X), COUNTS(APP_MAG_HARD_Y),
+                                           COUNTS(APP_MAG_HARD_Z)};
+static const fix16_t mag_soft[9] = {
+    F16(APP_MAG_SOFT_XX), F16(APP_MAG_SOFT_XY), F16(APP_MAG_SOFT_XZ),
+    F16(APP_MAG_SOFT_YX), F16(APP_MAG_SOFT_YY), F16(APP_MAG_SOFT_YZ),
+    F16(APP_MAG_SOFT_ZX), F16(APP_MAG_SOFT_ZY), F16(APP_MAG_SOFT_ZZ),
+};
+
+typedef struct {
+    int16_t g[3], a[3], m[3];
+} raw_t;
+
+static qahrs_lsm9ds1_t dev;
+static qahrs_lsm9ds1_odr_t odr = APP_ODR;
+static uint8_t out_sel = APP_OUT_DEFAULT;
+static uint8_t want_cal;
+static uint32_t nsamples; /* gyro samples read since reset (printed as n) */
+static uint16_t late;     /* samples that did not arrive within the timeout */
+static qahrs_vec3_t gyro_bias; /* rad/s */
+static qahrs_vec3_t accel_bias; /* g */
+static raw_t last_raw;
+#if APP_HAVE_MADGWICK
+static qahrs_madgwick_t filt;
+#endif
+
+static void puts_P(const char *s)
+{
+    qahrs_avr_uart_puts_P(s);
+}
+
+static void sp(void)
+{
+    qahrs_avr_uart_putc(' ');
+}
+
+static void nl(void)
+{
+    puts_P(PSTR("\r\n"));
+}
+
+static uint32_t now_ms(void)
+{
+    return qahrs_avr_tick_ms(0);
+}
+
+static void print_err(int err)
+{
+    puts_P(PSTR(" (error "));
+    qahrs_avr_uart_put_i32(err);
+    puts_P(PSTR(")"));
+}
+
+/* ---- sensor ---- */
+
+static int read_raw(raw_t *r)
+{
+    int err = qahrs_lsm9ds1_wait_ag(&dev, QAHRS_LSM9DS1_STATUS_GDA | QAHRS_LSM9DS1_STATUS_XLDA);
+    if (err == QAHRS_ERR_TIMEOUT) {
+        late++; /* read whatever is there: the loop never stops for a late sample */
+    } else if (err != QAHRS_OK) {
+        return err;
+    }
+    err = qahrs_lsm9ds1_read_gyro_raw(&dev, r->g);
+    if (err == QAHRS_OK) {
+        nsamples++;
+        err = qahrs_lsm9ds1_read_accel_raw(&dev, r->a);
+    }
+    if (err == QAHRS_OK) {
+        err = qahrs_lsm9ds1_read_mag_raw(&dev, r->m);
+    }
+    return err;
+}
+
+static void sensor_config(qahrs_lsm9ds1_config_t *c)
+{
+    *c = qahrs_lsm9ds1_default_config;
+    c->odr = odr;
+    c->gyro_fs = APP_GYRO_FS;
+    c->accel_fs = APP_ACCEL_FS;
+    c->mag_fs = APP_MAG_FS;
+    c->mag_odr = APP_MAG_ODR;
+    c->timeout_ms = APP_SENSOR_TIMEOUT_MS;
+}
+
+static void report_init_error(int err)
+{
+    puts_P(PSTR("# ERROR: "));
+    switch (err) {
+    case QAHRS_ERR_ABSENT_AG:
+        puts_P(PSTR("LSM9DS1 not found: accel/gyro WHO_AM_I reads 0x"));
+        qahrs_avr_uart_put_hex8(dev.whoami_ag);
+        puts_P(PSTR(" (expected 0x68). Check power, SPI wiring and CS_A/G on D10"));
+        break;
+    case QAHRS_ERR_ABSENT_M:
+        puts_P(PSTR("LSM9DS1 magnetometer not answering: WHO_AM_I_M reads 0x"));
+        qahrs_avr_uart_put_hex8(dev.whoami_m);
+        puts_P(PSTR(" (expected 0x3D). Check CS_M on D9 and SDO_M"));
+        break;
+    case QAHRS_ERR_WHOAMI_AG:
+        puts_P(PSTR("wrong sensor: accel/gyro WHO_AM_I is 0x"));
+        qahrs_avr_uart_put_hex8(dev.whoami_ag);
+        puts_P(PSTR(", an LSM9DS1 reads 0x68"));
+        break;
+    case QAHRS_ERR_WHOAMI_M:
+        puts_P(PSTR("wrong sensor: magnetometer WHO_AM_I is 0x"));
+        qahrs_avr_uart_put_hex8(dev.whoami_m);
+        puts_P(PSTR(", an LSM9DS1 reads 0x3D"));
+        break;
+    default:
+        puts_P(PSTR("LSM9DS1 initialisation failed"));
+        break;
+    }
+    print_err(err);
+    puts_P(PSTR(". Retrying in 1 s.\r\n"));
+}
+
+static void wait_ms_polling(uint16_t ms)
+{
+    uint32_t t0 = now_ms();
+    while ((uint32_t)(now_ms() - t0) < ms) {
+        app_cmd_poll();
+    }
+}
+
+static void sensor_start(void)
+{
+    qahrs_lsm9ds1_config_t c;
+    int err;
+    for (;;) {
+        sensor_config(&c);
+        err = qahrs_lsm9ds1_init(&dev, &qahrs_avr_hal, &c);
+        if (err == QAHRS_OK) {
+            err = qahrs_lsm9ds1_set_mag_offset(&dev, mag_hard_counts);
+        }
+        if (err == QAHRS_OK) {
+            break;
+        }
+        report_init_error(err);
+        wait_ms_polling(1000);
+    }
+    puts_P(PSTR("# LSM9DS1 found (WHO_AM_I 0x68 / 0x3D), configured\r\n"));
+}
+
+/* Start the fixed-rate loop right after a fresh sample, so that each tick finds data ready. */
+static void loop_sync(void)
+{
+    uint16_t tenths = qahrs_lsm9ds1_odr_tenths_hz(odr);
+    (void)qahrs_lsm9ds1_wait_ag(&dev, QAHRS_LSM9DS1_STATUS_GDA);
+    (void)qahrs_avr_loop_start(tenths);
+}
+
+/* ---- still calibration ---- */
+
+/* mean = sum / n as Q16.16 counts without 64-bit arithmetic (|sum| < 2^31 / 2^16 * n). */
+static fix16_t mean_q16(int32_t sum, int16_t n)
+{
+    int32_t q = sum / n, r = sum % n;
+    return (fix16_t)(q * 65536L + (r * 65536L) / n);
+}
+
+static int calibrate(void)
+{
+    int32_t sum[6] = {0, 0, 0, 0, 0, 0};
+    int16_t lo[6], hi[6];
+    raw_t r;
+    qahrs_vec3_t m;
+    int16_t i;
+    uint8_t k;
+    int err;
+    puts_P(PSTR("# calibrating gyro"));
+    if (APP_CAL_ACCEL_LEVEL) {
+        puts_P(PSTR(" and accel (level, +Z up)"));
+    }
+    puts_P(PSTR(": keep the device still ("));
+    qahrs_avr_uart_put_i32(APP_CAL_SAMPLES);
+    puts_P(PSTR(" samples)\r\n"));
+    loop_sync();
+    for (i = -APP_CAL_DISCARD; i < APP_CAL_SAMPLES; i++) {
+        (void)qahrs_avr_loop_wait();
+        err = read_raw(&r);
+        if (err != QAHRS_OK) {
+            return err;
+        }
+        app_cmd_poll();
+        if (i < 0) {
+            continue;
+        }
+        for (k = 0; k < 6; k++) {
+            int16_t v = k < 3 ? r.g[k] : r.a[k - 3];
+            sum[k] += v;
+            if (i == 0 || v < lo[k]) {
+                lo[k] = v;
+            }
+            if (i == 0 || v > hi[k]) {
+                hi[k] = v;
+            }
+        }
+    }
+    for (k = 0; k < 6; k++) {
+        int32_t spread = (int32_t)hi[k] - lo[k];
+        int32_t limit = k < 3 ? APP_CAL_GYRO_SPREAD : APP_CAL_ACCEL_SPREAD;
+        if (spread > limit) {
+            puts_P(PSTR("# calibration FAILED: motion detected ("));
+            puts_P(k < 3 ? PSTR("gyro ") : PSTR("accel "));
+            qahrs_avr_uart_putc((char)('x' + k % 3));
+            puts_P(PSTR(" spread "));
+            qahrs_avr_uart_put_i32(spread);
+            puts_P(PSTR(" counts > limit "));
+            qahrs_avr_uart_put_i32(limit);
+            puts_P(PSTR("). Keep the device still; retrying.\r\n"));
+            return QAHRS_ERR_MOTION;
+        }
+    }
+    m.x = mean_q16(sum[0], APP_CAL_SAMPLES);
+    m.y = mean_q16(sum[1], APP_CAL_SAMPLES);
+    m.z = mean_q16(sum[2], APP_CAL_SAMPLES);
+    (void)qahrs_units_gyro_q16(APP_GYRO_FS, &m, &gyro_bias);
+    accel_bias.x = accel_bias.y = accel_bias.z = 0;
+    if (APP_CAL_ACCEL_LEVEL) {
+        m.x = mean_q16(sum[3], APP_CAL_SAMPLES);
+        m.y = mean_q16(sum[4], APP_CAL_SAMPLES);
+        m.z = mean_q16(sum[5], APP_CAL_SAMPLES);
+        (void)qahrs_units_accel_q16(APP_ACCEL_FS, &m, &accel_bias);
+        accel_bias.z -= fix16_one;
+    }
+    puts_P(PSTR("# calibration done: gyro bias (mrad/s)"));
+    sp();
+    qahrs_avr_uart_put_q16(qahrs_mul_q16(gyro_bias.x, F16(1000)), 2);
+    sp();
+    qahrs_avr_uart_put_q16(qahrs_mul_q16(gyro_bias.y, F16(1000)), 2);
+    sp();
+    qahrs_avr_uart_put_q16(qahrs_mul_q16(gyro_bias.z, F16(1000)), 2);
+    nl();
+    return QAHRS_OK;
+}
+
+/* ---- filter ---- */
+
+static void filter_settings(fix16_t beta)
+{
+#if APP_HAVE_MADGWICK
+    qahrs_madgwick_settings_t s;
+    s.beta = beta;
+    s.sample_rate_hz = qahrs_lsm9ds1_odr_hz(odr);
+    (void)qahrs_madgwick_set_settings(&filt, &s);
+#else
+    (void)beta;
+#endif
+}
+
+static void to_units(const raw_t *r, qahrs_vec3_t *g, qahrs_vec3_t *a, qahrs_vec3_t *m)
+{
+    qahrs_vec3_t mg;
+    (void)qahrs_units_gyro(APP_GYRO_FS, r->g, g);
+    g->x -= gyro_bias.x;
+    g->y -= gyro_bias.y;
+    g->z -= gyro_bias.z;
+    (void)qahrs_units_accel(APP_ACCEL_FS, r->a, a);
+    a->x -= accel_bias.x;
+    a->y -= accel_bias.y;
+    a->z -= accel_bias.z;
+    (void)qahrs_units_mag(APP_MAG_FS, r->m, &mg); /* hard iron already removed by the sensor */
+    m->x = qahrs_mul_q16(mag_soft[0], mg.x) + qahrs_mul_q16(mag_soft[1], mg.y) +
+           qahrs_mul_q16(mag_soft[2], mg.z);
+    m->y = qahrs_mul_q16(mag_soft[3], mg.x) + qahrs_mul_q16(mag_soft[4], mg.y) +
+           qahrs_mul_q16(mag_soft[5], mg.z);
+    m->z = qahrs_mul_q16(mag_soft[6], mg.x) + qahrs_mul_q16(mag_soft[7], mg.y) +
+           qahrs_mul_q16(mag_soft[8], mg.z);
+}
+
+/* ---- output ---- */
+
+static void print_n(char tag)
+{
+    qahrs_avr_uart_putc(tag);
+    sp();
+    qahrs_avr_uart_put_i32((int32_t)nsamples);
+}
+
+static void print_temp_value(void)
+{
+    int16_t t;
+    if (qahrs_lsm9ds1_read_temp_raw(&dev, &t) == QAHRS_OK) {
+        qahrs_avr_uart_put_q16(qahrs_lsm9ds1_temp_to_degc(t), 2);
+    } else {
+        puts_P(PSTR("?"));
+    }
+}
+
+static void print_outputs(void)
+{
+    uint8_t k;
+#if APP_HAVE_MADGWICK
+    const qahrs_quat_t *q = qahrs_madgwick_quat(&filt);
+    if (out_sel & OUT_EULER) {
+        qahrs_euler_t e;
+        qahrs_quat_to_euler_deg(q, &e);
+        print_n('A');
+        sp();
+        qahrs_avr_uart_put_q16(e.roll, 2);
+        sp();
+        qahrs_avr_uart_put_q16(e.pitch, 2);
+        sp();
+        qahrs_avr_uart_put_q16(e.yaw, 2);
+        nl();
+    }
+    if (out_sel & OUT_QUAT) {
+        print_n('Q');
+        /* Q2.30 -> Q16.16 for printing (drops 14 fraction bits, keeps 4 decimals honest) */
+        sp();
+        qahrs_avr_uart_put_q16(q->w >> 14, 4);
+        sp();
+        qahrs_avr_uart_put_q16(q->x >> 14, 4);
+        sp();
+        qahrs_avr_uart_put_q16(q->y >> 14, 4);
+        sp();
+        qahrs_avr_uart_put_q16(q->z >> 14, 4);
+        nl();
+    }
+#endif
+    if (out_sel & OUT_RAW) {
+        print_n('R');
+        for (k = 0; k < 9; k++) {
+            sp();
+            qahrs_avr_uart_put_i32(k < 3 ? last_raw.g[k] : k < 6 ? last_raw.a[k - 3] : last_raw.m[k - 6]);
+        }
+        nl();
+    }
+    if (out_sel & OUT_TEMP) {
+        print_n('T');
+        sp();
+        print_temp_value();
+        nl();
+    }
+}
+
+static void print_status(void)
+{
+    puts_P(PSTR("S t="));
+    qahrs_avr_uart_put_i32((int32_t)now_ms());
+    puts_P(PSTR(" n="));
+    qahrs_avr_uart_put_i32((int32_t)nsamples);
+    puts_P(PSTR(" ovr="));
+    qahrs_avr_uart_put_i32(qahrs_avr_loop_overruns());
+    puts_P(PSTR(" late="));
+    qahrs_avr_uart_put_i32(late);
+    puts_P(PSTR(" stack="));
+    qahrs_avr_uart_put_i32(qahrs_avr_stack_peak());
+    qahrs_avr_uart_putc('/');
+    qahrs_avr_uart_put_i32(qahrs_avr_stack_region());
+    puts_P(PSTR(" temp="));
+    print_temp_value();
+    nl();
+}
+
+/* ---- commands ---- */
+
+static void cmd_help(const char *args);
+
+static void cmd_odr(const char *args)
+{
+    static const uint16_t tenths[6] = {149, 595, 1190, 2380, 4760, 9520};
+    int32_t v = app_cmd_parse_tenths(args);
+    uint8_t i;
+    for (i = 0; i < 6; i++) {
+        if (v == tenths[i]) {
+            break;
+        }
+    }
+    if (i == 6) {
+        puts_P(PSTR("# odr: use 14.9, 59.5, 119, 238, 476 or 952\r\n"));
+        return;
+    }
+    odr = (qahrs_lsm9ds1_odr_t)(QAHRS_LSM9DS1_ODR_14_9 + i);
+    if (qahrs_lsm9ds1_set_odr(&dev, odr) != QAHRS_OK) {
+        puts_P(PSTR("# odr: sensor write failed\r\n"));
+    }
+    filter_settings(F16(APP_BETA));
+    loop_sync();
+    puts_P(PSTR("# odr "));
+    qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
+    puts_P(PSTR(" Hz, loop period "));
+    qahrs_avr_uart_put_i32((int32_t)qahrs_avr_loop_period_cycles());
+    puts_P(PSTR(" cycles\r\n"));
+}
+
+static void cmd_out(const char *args)
+{
+    uint8_t sel = 0;
+    for (; *args != '\0'; args++) {
+        sel |= *args == 'a' ? OUT_EULER : *args == 'q' ? OUT_QUAT : *args == 'r' ? OUT_RAW
+             : *args == 't' ? OUT_TEMP : 0u;
+    }
+    out_sel = sel;
+}
+
+static void cmd_cal(const char *args)
+{
+    (void)args;
+    want_cal = 1;
+}
+
+static void cmd_stat(const char *args)
+{
+    (void)args;
+    print_status();
+}
+
+static const char name_help[] PROGMEM = "help";
+static const char name_odr[] PROGMEM = "odr";
+static const char name_out[] PROGMEM = "out";
+static const char name_cal[] PROGMEM = "cal";
+static const char name_stat[] PROGMEM = "stat";
+
+const app_cmd_t app_cmds[] = {
+    {name_help, cmd_help}, {name_odr, cmd_odr}, {name_out, cmd_out},
+    {name_cal, cmd_cal},   {name_stat, cmd_stat},
+};
+const uint8_t app_ncmds = sizeof(app_cmds) / sizeof(app_cmds[0]);
+
+static void cmd_help(const char *args)
+{
+    (void)args;
+    puts_P(PSTR("# commands: odr <14.9|59.5|119|238|476|952>, out <a|q|r|t...>, cal, stat\r\n"));
+}
+
+/* ---- main ---- */
+
+int main(void)
+{
+    uint32_t t_print, t_status, t_ovr_msg, t_start;
+    uint16_t ovr_reported = 0;
+    uint8_t warm = 1;
+    qahrs_avr_tick_init();
+    qahrs_avr_uart_init(APP_BAUD);
+    (void)qahrs_avr_spi_init(APP_SPI_DIV);
+    puts_P(PSTR("\r\n# qahrs thesis example: LSM9DS1 + fixed-point Madgwick MARG\r\n"));
+#if !APP_HAVE_MADGWICK
+    puts_P(PSTR("# NOTE: built without the Madgwick filter (qahrs_madgwick.c missing)\r\n"));
+#endif
+    wait_ms_polling(APP_BOOT_CMD_MS);
+    sensor_start();
+    while (calibrate() != QAHRS_OK) {
+        wait_ms_polling(500);
+    }
+#if APP_HAVE_MADGWICK
+    {
+        qahrs_madgwick_settings_t s;
+        s.beta = F16(APP_BETA_WARMUP);
+        s.sample_rate_hz = qahrs_lsm9ds1_odr_hz(odr);
+        (void)qahrs_madgwick_init(&filt, &s);
+    }
+#endif
+    puts_P(PSTR("# running at "));
+    qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
+    puts_P(PSTR(" Hz\r\n"));
+    t_start = t_print = t_status = t_ovr_msg = now_ms();
+    loop_sync();
+    for (;;) {
+        qahrs_vec3_t g, a, m;
+        uint32_t t;
+        int err;
+        (void)qahrs_avr_loop_wait();
+        err = read_raw(&last_raw);
+        if (err != QAHRS_OK) {
+            puts_P(PSTR("# sensor read failed"));
+            print_err(err);
+            nl();
+            continue;
+        }
+        to_units(&last_raw, &g, &a, &m);
+#if APP_HAVE_MADGWICK
+        qahrs_madgwick_update_marg(&filt, &g, &a, &m);
+#endif
+        t = now_ms();
+        if (warm && (uint32_t)(t - t_start) >= APP_WARMUP_MS) {
+            warm = 0;
+            filter_settings(F16(APP_BETA));
+        }
+        if ((uint32_t)(t - t_print) >= APP_PRINT_MS) {
+            t_print = t;
+            print_outputs();
+        }
+        if (qahrs_avr_loop_overruns() != ovr_reported && (uint32_t)(t - t_ovr_msg) >= 1000u) {
+            t_ovr_msg = t;
+            puts_P(PSTR("# overrun: the loop missed "));
+            qahrs_avr_uart_put_i32((int32_t)(qahrs_avr_loop_overruns() - ovr_reported));
+            puts_P(PSTR(" tick(s), total "));
+            ovr_reported = qahrs_avr_loop_overruns();
+            qahrs_avr_uart_put_i32(ovr_reported);
+            puts_P(PSTR(" (period "));
+            qahrs_avr_uart_put_i32((int32_t)qahrs_avr_loop_period_cycles());
+            puts_P(PSTR(" cycles)\r\n"));
+        }
+        if ((uint32_t)(t - t_status) >= APP_STATUS_MS) {
+            t_status = t;
+            print_status();
+        }
+        app_cmd_poll();
+        if (want_cal) {
+            want_cal = 0;
+            while (calibrate() != QAHRS_OK) {
+                wait_ms_polling(500);
+            }
+            loop_sync();
+        }
+    }
+}

@@ -1,0 +1,136 @@
+/* Timer0: 1 kHz millisecond tick. Timer1: the fixed-rate loop with overrun counting. */
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/sleep.h>
+#include <util/atomic.h>
+
+#include "qahrs_avr.h"
+
+static volatile uint32_t ms_now;
+static volatile uint16_t loop_ticks;
+static uint16_t loop_seen;
+static uint16_t loop_overruns;
+static uint32_t loop_period;
+
+ISR(TIMER0_COMPA_vect)
+{
+    ms_now++;
+}
+
+void qahrs_avr_tick_init(void)
+{
+    /* CTC, prescaler 64, 250 counts: 16 MHz / 64 / 250 = 1 kHz. */
+    TCCR0A = _BV(WGM01);
+    OCR0A = (uint8_t)(F_CPU / 64u / 1000u - 1u);
+    TCNT0 = 0;
+    TIMSK0 = _BV(OCIE0A);
+    TCCR0B = _BV(CS01) | _BV(CS00);
+    sei();
+}
+
+uint32_t qahrs_avr_tick_ms(void *ctx)
+{
+    uint32_t t;
+    (void)ctx;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        t = ms_now;
+    }
+    return t;
+}
+
+void qahrs_avr_delay_ms(void *ctx, uint16_t ms)
+{
+    uint32_t t0 = qahrs_avr_tick_ms(ctx);
+    /* +1: the first tick may come at once, so wait for ms full ticks after it */
+    while ((uint32_t)(qahrs_avr_tick_ms(ctx) - t0) <= ms) {
+    }
+}
+
+ISR(TIMER1_COMPA_vect)
+{
+    loop_ticks++;
+}
+
+int qahrs_avr_loop_start(uint16_t rate_tenths_hz)
+{
+    static const uint16_t presc[5] = {1u, 8u, 64u, 256u, 1024u};
+    static const uint8_t cs[5] = {1u, 2u, 3u, 4u, 5u}; /* CS12:CS10 */
+    uint32_t cycles, counts;
+    uint8_t i;
+    if (rate_tenths_hz == 0u) {
+        return -1;
+    }
+    /* period in cycles = F_CPU * 10 / rate_tenths, rounded */
+    cycles = (uint32_t)((F_CPU * 10u + rate_tenths_hz / 2u) / rate_tenths_hz);
+    for (i = 0; i < 5u; i++) {
+        counts = (cycles + presc[i] / 2u) / presc[i];
+        if (counts >= 2u && counts <= 65536u) {
+            break;
+        }
+    }
+    if (i == 5u) {
+        return -1;
+    }
+    TCCR1B = 0; /* stop */
+    TCCR1A = 0;
+    TCNT1 = 0;
+    OCR1A = (uint16_t)(counts - 1u);
+    TIFR1 = _BV(OCF1A);
+    TIMSK1 = _BV(OCIE1A);
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        loop_ticks = 0;
+    }
+    loop_seen = 0;
+    loop_overruns = 0;
+    loop_period = counts * presc[i];
+    TCCR1B = (uint8_t)(_BV(WGM12) | cs[i]); /* CTC on OCR1A, start */
+    return 0;
+}
+
+uint32_t qahrs_avr_loop_period_cycles(void)
+{
+    return loop_period;
+}
+
+uint16_t qahrs_avr_loop_wait(void)
+{
+    uint16_t now, missed;
+    set_sleep_mode(SLEEP_MODE_IDLE);
+    for (;;) {
+        cli();
+        now = loop_ticks;
+        if (now != loop_seen) {
+            sei();
+            break;
+        }
+        sleep_enable();
+        sei(); /* the instruction after SEI runs first: no wake-up is lost */
+        sleep_cpu();
+        sleep_disable();
+    }
+    missed = (uint16_t)(now - loop_seen - 1u);
+    loop_seen = now;
+    if ((uint16_t)(loop_overruns + missed) < loop_overruns) {
+        loop_overruns = 0xFFFFu;
+    } else {
+        loop_overruns = (uint16_t)(loop_overruns + missed);
+    }
+    return missed;
+}
+
+uint16_t qahrs_avr_loop_overruns(void)
+{
+    return loop_overruns;
+}
+
+uint16_t qahrs_avr_loop_elapsed_counts(void)
+{
+    uint16_t t;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        t = TCNT1;
+    }
+    return t;
+}
