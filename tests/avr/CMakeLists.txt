@@ -5,6 +5,10 @@ if(QAHRS_AVR)
   target_include_directories(harness_fw PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
   target_link_libraries(harness_fw PRIVATE qahrs_warnings)
   set_target_properties(harness_fw PROPERTIES SUFFIX ".elf")
+  add_executable(kernels_fw kernels_fw.c)
+  target_include_directories(kernels_fw PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
+  target_link_libraries(kernels_fw PRIVATE qahrs fixmath qahrs_warnings)
+  set_target_properties(kernels_fw PROPERTIES SUFFIX ".elf")
 else()
   if(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR)
     set(_fw "${QAHRS_AVR_BINARY_DIR}/tests/avr")
@@ -14,5 +18,9 @@ else()
     # libsimavr 1.6 leaks its IRQ tables (avr_init_irq, avr_irq_register_notify; nothing to free
     # them in its API): LeakSanitizer would fail every simavr runner, so it is off for these only.
     set_property(TEST test_avrsim_harness APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+    qahrs_add_host_test(test_kernels_avr SOURCES test_kernels_avr.c
+                        LIBS qahrs_avrsim qahrs fixmath PkgConfig::CMOCKA ARGS "${_fw}/kernels_fw.elf"
+                        LABELS avr TIMEOUT 300)
+    set_property(TEST test_kernels_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   endif()
 endif()
