@@ -1,0 +1,116 @@
+/**
+ * @file qahrs_vec.h
+ * @brief Vector and quaternion operations, reciprocal square root and normalisation (fixed point).
+ *
+ * Formats are listed in qahrs_formats.h. Vectors of the public API are Q16.16 (`qahrs_vec3_t`);
+ * unit vectors come out as Q1.15 (fast, for the gradient step) or Q2.30 (precise); quaternions
+ * are Q2.30 (`qahrs_quat_t`).
+ *
+ * Normalisation never overflows: a vector is first scaled by a power of two chosen from the
+ * leading-zero count of its largest component (block floating point), then squared. Every
+ * Q16.16 input is accepted, including components of +-32767 and INT32_MIN. A zero vector is
+ * reported as QAHRS_ERR_DEGENERATE (with a zero result), never divided by.
+ *
+ * Reciprocal square root: a 193-entry uint16 table of 1/sqrt(x) over x in [1/4, 1] (386 bytes,
+ * QAHRS_PROGMEM) with linear interpolation gives |relative error| < 3e-5 ("fast", ~15 bits);
+ * one Newton step in 32-bit arithmetic brings it below 1e-8 ("precise"). The test
+ * tests/core/test_vec.c measures and prints both bounds over the whole input range.
+ */
+#ifndef QAHRS_VEC_H
+#define QAHRS_VEC_H
+
+#include "qahrs/qahrs_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/**
+ * @brief Fast 1/sqrt of a normalised mantissa.
+ * @param m  x = m / 2^32 with m in [2^30, 2^32), i.e. x in [1/4, 1).
+ * @return 1/sqrt(x) in unsigned Q1.15, (32768, 65535]; |relative error| < 3e-5.
+ */
+uint16_t qahrs_rsqrt_mant_fast(uint32_t m);
+
+/**
+ * @brief Precise 1/sqrt of a normalised mantissa (table + one Newton step).
+ * @param m  x = m / 2^32 with m in [2^30, 2^32).
+ * @return 1/sqrt(x) in Q2.30, (2^30, 2^31 - 1]; |relative error| < 1e-8.
+ */
+int32_t qahrs_rsqrt_mant(uint32_t m);
+
+/**
+ * @brief 1/sqrt(x) for x in Q2.30 (x > 0), result in Q16.16, saturated at INT32_MAX
+ * (x < 2^-32). Precise variant. @return 0 for x <= 0.
+ */
+fix16_t qahrs_rsqrt_q30(qahrs_q30_t x);
+
+/** @brief sqrt(x) for x in Q2.30 (x >= 0, i.e. [0, 2)), result Q2.30 (relative error < 1e-8). */
+qahrs_q30_t qahrs_sqrt_q30(qahrs_q30_t x);
+
+/**
+ * @brief Unit vector in Q1.15 (fast; direction error < 2^-14 per component).
+ * A component of exactly +1 saturates to 32767.
+ * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
+ */
+int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3]);
+
+/**
+ * @brief Unit vector in Q2.30 (precise; error < 2^-28 per component for any input).
+ * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
+ */
+int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
+
+/**
+ * @brief Normalise a Q16.16 vector to a Q16.16 unit vector (out may alias v).
+ * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (out set to 0).
+ */
+int qahrs_vec3_normalize(const qahrs_vec3_t *v, qahrs_vec3_t *out);
+
+/**
+ * @brief Normalise a quaternion in place (any Q2.30 components, not all zero).
+ * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero quaternion (left unchanged).
+ */
+int qahrs_quat_normalize(qahrs_quat_t *q);
+
+/**
+ * @brief Normalise a quaternion whose norm is in [1/2, 2) (the filter's case), in place.
+ * 8 16x16 products for the norm, one precise rsqrt, 4 Q2.30 products.
+ */
+void qahrs_quat_renormalize(qahrs_quat_t *q);
+
+/** @brief Hamilton product out = a * b (Q2.30; out may alias a or b). */
+void qahrs_quat_mul(const qahrs_quat_t *a, const qahrs_quat_t *b, qahrs_quat_t *out);
+
+/** @brief Conjugate (inverse of a unit quaternion); out may alias q. */
+void qahrs_quat_conj(const qahrs_quat_t *q, qahrs_quat_t *out);
+
+/** @brief Rotate a Q16.16 vector by a unit quaternion: out = q v q* (sensor -> earth). */
+void qahrs_quat_rotate(const qahrs_quat_t *q, const qahrs_vec3_t *v, qahrs_vec3_t *out);
+
+/** @brief Rotate by the inverse: out = q* v q (earth -> sensor). */
+void qahrs_quat_rotate_inv(const qahrs_quat_t *q, const qahrs_vec3_t *v, qahrs_vec3_t *out);
+
+/** @brief The identity quaternion [1, 0, 0, 0]. */
+void qahrs_quat_identity(qahrs_quat_t *q);
+
+/**
+ * @brief Quaternion from Q16.16 components (not necessarily unit), normalised.
+ * @return QAHRS_OK, QAHRS_ERR_DEGENERATE for a zero quaternion (q set to identity).
+ */
+int qahrs_quat_from_fix16(fix16_t w, fix16_t x, fix16_t y, fix16_t z, qahrs_quat_t *q);
+
+/** @brief Components of q as Q16.16 (rounded), w, x, y, z into out[0..3]. */
+void qahrs_quat_to_fix16(const qahrs_quat_t *q, fix16_t out[4]);
+
+/** @brief Q16.16 -> Q2.30, saturated to [-2, 2). */
+qahrs_q30_t qahrs_q30_from_fix16(fix16_t x);
+
+/** @brief Q2.30 -> Q16.16, rounded half up. */
+fix16_t qahrs_fix16_from_q30(qahrs_q30_t x);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* QAHRS_VEC_H */
