@@ -2,6 +2,33 @@
  * @file qahrs_sim.h
  * @brief Host-side motion and sensor simulator (double precision) for tests, benches and the
  * virtual LSM9DS1. Frames as in qahrs_types.h: earth NWU, q maps sensor to earth.
+ *
+ * Library `qahrs_sim` (host only) and the command-line tool `qahrs-sim` (sim/cli, `--help`),
+ * which writes the CSV of qahrs_sim_write_csv to stdout.
+ *
+ * Truth: the body rate is constant over each sample interval (t_{k-1}, t_k] and the attitude is
+ * advanced by the exact exponential of that rate, so integrating gyro_true with an exact
+ * constant-rate step reproduces q to round-off (tests/sim: < 1e-11 deg over 14k-570k samples).
+ *
+ * Scenarios (all randomness from `seed`; q(0) = q0 and the motion is applied on the sensor side):
+ *  - STATIC: q0 (default roll 20, pitch -30, yaw 50 deg), rates exactly 0.
+ *  - CONST_RATE: rate_dps (default 10) about axis (default z); q(t) = q0 exp(w t) in closed form.
+ *  - SLOW_ROTATION: per axis an offset of up to +-1 dps plus three sines of 0.5-1.5 dps with periods
+ *    10-100 s (peak |w| a few dps).
+ *  - STEPS_90: rest 2 s, 90-degree minimum-jerk turn in 1 s (peak 168.75 dps), repeated; the
+ *    turn axis is a sensor axis (random sign) and changes every turn. Rests are exactly still.
+ *  - VIGOROUS: three sines per axis (0.2-2.5 Hz), scaled so that the largest |w| over the run
+ *    equals rate_dps (default 500).
+ *  - MULTI_AXIS: yaw swings +-180 deg (35-65 s period), tilt up to tilt_deg (default 60) about a
+ *    slowly turning horizontal axis (10-20 s period): tens of dps.
+ *  - HAND_ROTATION: a full heading turn every 8-12 s, tilt +-tilt_deg (default 45) swung every
+ *    4-6 s about a horizontal axis turning every 15-30 s (magnetometer calibration by hand).
+ *  Tilt bounds are relative to q0's z axis (from the earth's up when q0 is level, as by default).
+ *
+ * Sensor model: accel_true = R^T ([0 0 1] + a_lin), mag_true = R^T F [cos dip, 0, -sin dip];
+ * gyro = gyro_true + bias + n_g, accel = accel_true + bias + n_a, mag = S_dist mag_true + h + n_m
+ * with white Gaussian noise when `noise` is set (xorshift64* + Box-Muller; motion and noise use
+ * separate random streams, so the trajectory does not depend on `noise`).
  */
 #ifndef QAHRS_SIM_H
 #define QAHRS_SIM_H
@@ -38,22 +65,23 @@ typedef struct {
     double duration_s; /**< length */
     uint32_t seed;     /**< all randomness is deterministic in the seed */
     double axis[3];    /**< rotation axis (CONST_RATE), sensor frame, need not be unit */
-    double rate_dps;   /**< CONST_RATE rate, or peak rate for VIGOROUS */
-    double tilt_deg;   /**< HAND_ROTATION tilt range */
+    double rate_dps;   /**< CONST_RATE rate (default 10), or peak rate for VIGOROUS (default 500) */
+    double tilt_deg;   /**< HAND_ROTATION tilt range (default 45); MULTI_AXIS tilt bound (60) */
     qahrs_sim_quat_t q0; /**< initial attitude */
     /* earth */
     double field_gauss; /**< magnetic field strength (default 0.5) */
     double dip_deg;     /**< inclination, positive down (default 65) */
     /* sensor errors (applied to the measured values only) */
-    int noise;                 /**< 0: no noise */
-    double gyro_noise_dps;     /**< white noise std per sample (default LSM9DS1-like) */
-    double accel_noise_g;      /**< white noise std per sample */
-    double mag_noise_gauss;    /**< white noise std per sample */
-    double gyro_bias_dps[3];   /**< constant gyro bias */
+    int noise;                 /**< 0: no noise (default); the figures below apply when set */
+    double gyro_noise_dps;     /**< std per sample; default 0.03 dps/sqrt(Hz) * sqrt(rate/2) */
+    double accel_noise_g;      /**< std per sample; default 0.0015 g */
+    double mag_noise_gauss;    /**< std per sample; default 0.002 gauss */
+    double gyro_bias_dps[3];   /**< constant gyro bias, deg/s (gyro output is in rad/s) */
     double accel_bias_g[3];    /**< constant accelerometer bias */
     double hard_iron_gauss[3]; /**< h: measured = S_dist * true + h */
     double soft_iron[3][3];    /**< S_dist (identity by default) */
-    double lin_accel_g;        /**< peak linear acceleration added to the specific force (0 default) */
+    double lin_accel_g;        /**< peak linear acceleration added to the specific force (0 default);
+                                    earth frame, one 0.3-1.5 Hz sine per axis, |a_lin| <= this */
 } qahrs_sim_config_t;
 
 /** @brief One sample: truth and measurement, sensor frame. */
@@ -83,7 +111,11 @@ size_t qahrs_sim_count(const qahrs_sim_config_t *c);
  */
 long qahrs_sim_generate(const qahrs_sim_config_t *c, qahrs_sim_sample_t *out, size_t n);
 
-/** @brief Write samples as CSV: t,gx,gy,gz,ax,ay,az,mx,my,mz,qw,qx,qy,qz (rad/s, g, gauss). */
+/**
+ * @brief Write samples as CSV: a header line, then t,gx,gy,gz,ax,ay,az,mx,my,mz,qw,qx,qy,qz per
+ * sample (s, rad/s, g, gauss; the MEASURED readings and the TRUE attitude), printed with %.17g so
+ * that qahrs_sim_read_csv gets back the same doubles. @return 0 or QAHRS_ERR_INVAL.
+ */
 int qahrs_sim_write_csv(FILE *f, const qahrs_sim_sample_t *s, size_t n);
 
 /** @brief Hamilton product a*b. */
