@@ -158,39 +158,36 @@ int main(int argc, char **argv)
         }
     }
 
-    size_t n = qahrs_sim_count(&c);
-    if (n == 0) {
-        fprintf(stderr, "qahrs-sim: invalid configuration (rate, duration, axis or q0)\n");
+    qahrs_sim_stream_t *st = qahrs_sim_stream_open(&c);
+    if (st == NULL) {
+        fprintf(stderr, "qahrs-sim: invalid configuration (rate, duration, axis, q0 or noise)\n");
         return 2;
     }
-    qahrs_sim_sample_t *buf = malloc(n * sizeof(*buf));
-    if (buf == NULL) {
-        fprintf(stderr, "qahrs-sim: out of memory for %zu samples\n", n);
-        return 1;
-    }
-    long got = qahrs_sim_generate(&c, buf, n);
-    if (got < 0) {
-        fprintf(stderr, "qahrs-sim: generation failed (%ld)\n", got);
-        free(buf);
-        return 1;
-    }
+    /* stream row by row: long runs need no memory */
     int rc = 0;
-    if (!truth) {
-        rc = qahrs_sim_write_csv(stdout, buf, (size_t)got);
-    } else {
+    qahrs_sim_sample_t p;
+    if (truth) {
         printf("t,gx,gy,gz,ax,ay,az,mx,my,mz,qw,qx,qy,qz,gtx,gty,gtz,atx,aty,atz,mtx,mty,mtz\n");
-        for (long k = 0; k < got; k++) {
-            const qahrs_sim_sample_t *p = &buf[k];
-            printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
-                   "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                   p->t, p->gyro[0], p->gyro[1], p->gyro[2], p->accel[0], p->accel[1],
-                   p->accel[2], p->mag[0], p->mag[1], p->mag[2], p->q.w, p->q.x, p->q.y, p->q.z,
-                   p->gyro_true[0], p->gyro_true[1], p->gyro_true[2], p->accel_true[0],
-                   p->accel_true[1], p->accel_true[2], p->mag_true[0], p->mag_true[1],
-                   p->mag_true[2]);
+    } else {
+        rc = qahrs_sim_write_csv(stdout, NULL, 0); /* header */
+    }
+    while (rc == 0 && qahrs_sim_stream_next(st, &p) == 1) {
+        if (!truth) {
+            /* one row, same format as qahrs_sim_write_csv */
+            rc = printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
+                        "%.17g,%.17g\n",
+                        p.t, p.gyro[0], p.gyro[1], p.gyro[2], p.accel[0], p.accel[1], p.accel[2],
+                        p.mag[0], p.mag[1], p.mag[2], p.q.w, p.q.x, p.q.y, p.q.z) < 0;
+        } else {
+            rc = printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
+                        "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                        p.t, p.gyro[0], p.gyro[1], p.gyro[2], p.accel[0], p.accel[1], p.accel[2],
+                        p.mag[0], p.mag[1], p.mag[2], p.q.w, p.q.x, p.q.y, p.q.z, p.gyro_true[0],
+                        p.gyro_true[1], p.gyro_true[2], p.accel_true[0], p.accel_true[1],
+                        p.accel_true[2], p.mag_true[0], p.mag_true[1], p.mag_true[2]) < 0;
         }
     }
-    free(buf);
+    qahrs_sim_stream_close(st);
     if (rc != 0 || fflush(stdout) != 0) {
         fprintf(stderr, "qahrs-sim: write error\n");
         return 1;

@@ -139,6 +139,26 @@ const char *qahrs_sim_scenario_name(qahrs_sim_scenario_t s);
 /** @brief Scenario from its name (case-insensitive, '-' or '_'), or QAHRS_ERR_INVAL (-1). */
 int qahrs_sim_scenario_from_name(const char *name);
 
+/**
+ * @brief Streaming generation, for runs too long to hold in memory (600 s at 952 Hz is 105 MB as
+ * an array). The samples are identical to qahrs_sim_generate's.
+ *
+ *     qahrs_sim_stream_t *st = qahrs_sim_stream_open(&cfg);
+ *     qahrs_sim_sample_t s;
+ *     while (qahrs_sim_stream_next(st, &s) == 1) { ... }
+ *     qahrs_sim_stream_close(st);
+ */
+typedef struct qahrs_sim_stream qahrs_sim_stream_t;
+
+/** @brief Start a run (copies the configuration). @return NULL if invalid or out of memory. */
+qahrs_sim_stream_t *qahrs_sim_stream_open(const qahrs_sim_config_t *c);
+
+/** @brief Next sample. @return 1 when one was written, 0 at the end, QAHRS_ERR_INVAL for NULL. */
+int qahrs_sim_stream_next(qahrs_sim_stream_t *st, qahrs_sim_sample_t *out);
+
+/** @brief End a run (NULL is fine). */
+void qahrs_sim_stream_close(qahrs_sim_stream_t *st);
+
 #ifdef __cplusplus
 }
 #endif

@@ -34,6 +34,7 @@
 #include "qahrs_sim.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "qahrs/qahrs_error.h"
@@ -542,6 +543,86 @@ static void fill_sensors(const sim_motion_t *m, sim_rng_t *noise, qahrs_sim_samp
     }
 }
 
+struct qahrs_sim_stream {
+    qahrs_sim_config_t c; /* own copy: the motion refers to it */
+    sim_motion_t m;
+    sim_rng_t noise;
+    qahrs_sim_quat_t q0, q;
+    size_t k, count;
+    int target;
+};
+
+qahrs_sim_stream_t *qahrs_sim_stream_open(const qahrs_sim_config_t *c)
+{
+    if (!config_valid(c)) {
+        return NULL;
+    }
+    qahrs_sim_stream_t *st = malloc(sizeof(*st));
+    if (st == NULL) {
+        return NULL;
+    }
+    st->c = *c;
+    st->count = qahrs_sim_count(&st->c);
+    motion_setup(&st->m, &st->c, st->count);
+    rng_seed(&st->noise, st->c.seed, 3);
+    st->target = (c->scenario == QAHRS_SIM_MULTI_AXIS || c->scenario == QAHRS_SIM_HAND_ROTATION);
+    st->q0 = q_normalize(c->q0);
+    st->q = st->q0;
+    st->k = 0;
+    return st;
+}
+
+int qahrs_sim_stream_next(qahrs_sim_stream_t *st, qahrs_sim_sample_t *s)
+{
+    if (st == NULL || s == NULL) {
+        return QAHRS_ERR_INVAL;
+    }
+    if (st->k >= st->count) {
+        return 0;
+    }
+    const qahrs_sim_config_t *c = &st->c;
+    const double dt = st->m.dt;
+    const size_t k = st->k;
+    memset(s, 0, sizeof(*s));
+    double tb = (double)k / c->rate_hz;
+    double ta = ((double)k - 1.0) / c->rate_hz;
+    s->t = tb;
+    double w[3];
+    if (st->target) {
+        /* constant rate that carries the state at ta onto the target at tb */
+        qahrs_sim_quat_t qa = (k == 0) ? qahrs_sim_qmul(st->q0, target_shape(&st->m, ta)) : st->q;
+        qahrs_sim_quat_t qb = qahrs_sim_qmul(st->q0, target_shape(&st->m, tb));
+        q_log(qahrs_sim_qmul(q_conj(qa), qb), w);
+        for (int i = 0; i < 3; i++) {
+            w[i] /= dt;
+        }
+    } else {
+        interval_rate(&st->m, ta, tb, w);
+    }
+    if (k > 0) {
+        if (c->scenario == QAHRS_SIM_CONST_RATE) {
+            /* closed form from q0: no accumulated round-off */
+            double v[3] = {w[0] * tb, w[1] * tb, w[2] * tb};
+            st->q = qahrs_sim_qmul(st->q0, q_exp(v));
+        } else if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0) {
+            double v[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
+            st->q = q_normalize(qahrs_sim_qmul(st->q, q_exp(v)));
+        }
+    }
+    s->q = st->q;
+    for (int i = 0; i < 3; i++) {
+        s->gyro_true[i] = w[i];
+    }
+    fill_sensors(&st->m, &st->noise, s);
+    st->k++;
+    return 1;
+}
+
+void qahrs_sim_stream_close(qahrs_sim_stream_t *st)
+{
+    free(st);
+}
+
 long qahrs_sim_generate(const qahrs_sim_config_t *c, qahrs_sim_sample_t *out, size_t n)
 {
     if (!config_valid(c) || (out == NULL && n > 0)) {
@@ -554,50 +635,17 @@ long qahrs_sim_generate(const qahrs_sim_config_t *c, qahrs_sim_sample_t *out, si
     if (n > (size_t)0x7FFFFFFF) {
         return QAHRS_ERR_RANGE;
     }
-    sim_motion_t m;
-    motion_setup(&m, c, count);
-    sim_rng_t noise;
-    rng_seed(&noise, c->seed, 3);
-
-    const int target = (c->scenario == QAHRS_SIM_MULTI_AXIS || c->scenario == QAHRS_SIM_HAND_ROTATION);
-    const qahrs_sim_quat_t q0 = q_normalize(c->q0);
-    qahrs_sim_quat_t q = q0;
-    const double dt = m.dt;
-
-    for (size_t k = 0; k < n; k++) {
-        qahrs_sim_sample_t *s = &out[k];
-        memset(s, 0, sizeof(*s));
-        double tb = (double)k / c->rate_hz;
-        double ta = ((double)k - 1.0) / c->rate_hz;
-        s->t = tb;
-        double w[3];
-        if (target) {
-            /* constant rate that carries the state at ta onto the target at tb */
-            qahrs_sim_quat_t qa = (k == 0) ? qahrs_sim_qmul(q0, target_shape(&m, ta)) : q;
-            qahrs_sim_quat_t qb = qahrs_sim_qmul(q0, target_shape(&m, tb));
-            q_log(qahrs_sim_qmul(q_conj(qa), qb), w);
-            for (int i = 0; i < 3; i++) {
-                w[i] /= dt;
-            }
-        } else {
-            interval_rate(&m, ta, tb, w);
-        }
-        if (k > 0) {
-            if (c->scenario == QAHRS_SIM_CONST_RATE) {
-                /* closed form from q0: no accumulated round-off */
-                double v[3] = {w[0] * tb, w[1] * tb, w[2] * tb};
-                q = qahrs_sim_qmul(q0, q_exp(v));
-            } else if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0) {
-                double v[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
-                q = q_normalize(qahrs_sim_qmul(q, q_exp(v)));
-            }
-        }
-        s->q = q;
-        for (int i = 0; i < 3; i++) {
-            s->gyro_true[i] = w[i];
-        }
-        fill_sensors(&m, &noise, s);
+    qahrs_sim_stream_t *st = qahrs_sim_stream_open(c);
+    if (st == NULL) {
+        return QAHRS_ERR_INVAL;
     }
+    for (size_t k = 0; k < n; k++) {
+        if (qahrs_sim_stream_next(st, &out[k]) != 1) {
+            qahrs_sim_stream_close(st);
+            return QAHRS_ERR_STATE;
+        }
+    }
+    qahrs_sim_stream_close(st);
     return (long)n;
 }
 

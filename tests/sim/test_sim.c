@@ -243,10 +243,20 @@ static void test_output_is_determined_by_the_seed(void **state)
             assert_true(b[k].gyro[0] == b[k].gyro_true[0]);
         }
         free(b);
+        /* the stream API gives the same samples */
+        c.noise = 1;
+        qahrs_sim_stream_t *st = qahrs_sim_stream_open(&c);
+        assert_non_null(st);
+        qahrs_sim_sample_t one;
+        for (size_t k = 0; k < n; k++) {
+            assert_int_equal(qahrs_sim_stream_next(st, &one), 1);
+            assert_memory_equal(&one, &a[k], sizeof(one));
+        }
+        assert_int_equal(qahrs_sim_stream_next(st, &one), 0);
+        qahrs_sim_stream_close(st);
         /* a shorter buffer gets a prefix of the same run */
         qahrs_sim_sample_t *p = malloc(10 * sizeof(*p));
         assert_non_null(p);
-        c.noise = 1;
         assert_int_equal(qahrs_sim_generate(&c, p, 10), 10);
         assert_memory_equal(p, a, 10 * sizeof(*p));
         free(p);
