@@ -521,43 +521,54 @@ static void test_float_tracks_double_on_simulated_motion(void **state)
     const qahrs_sim_scenario_t sc[3] = {QAHRS_SIM_SLOW_ROTATION, QAHRS_SIM_STEPS_90,
                                         QAHRS_SIM_VIGOROUS};
     const char *names[3] = {"slow_rotation", "steps_90", "vigorous"};
-    for (int i = 0; i < 3; i++) {
-        qahrs_sim_config_t c;
-        qahrs_sim_default_config(&c, sc[i], 119.0, 60.0);
-        c.noise = 1;
-        c.gyro_bias_dps[0] = 0.5;
-        size_t n = qahrs_sim_count(&c);
-        qahrs_sim_sample_t *s = malloc(n * sizeof(*s));
-        assert_non_null(s);
-        qahrs_sim_generate(&c, s, n);
-        qahrs_dbl_madgwick_t d;
-        qahrs_flt_madgwick_t f;
-        qahrs_dbl_madgwick_init(&d, 0.1, 119.0);
-        qahrs_flt_madgwick_init(&f, 0.1f, 119.0f);
-        double worst = 0, sum2 = 0, worst_truth = 0;
-        for (size_t k = 0; k < n; k++) {
-            float g[3], a[3], m[3];
-            for (int j = 0; j < 3; j++) {
-                g[j] = (float)s[k].gyro[j];
-                a[j] = (float)s[k].accel[j];
-                m[j] = (float)s[k].mag[j];
+    const double rates[2] = {59.5, 952.0};
+    double worst_all = 0;
+    for (int r = 0; r < 2; r++) {
+        for (int i = 0; i < 3; i++) {
+            qahrs_sim_config_t c;
+            qahrs_sim_default_config(&c, sc[i], rates[r], 30.0);
+            c.noise = 1;
+            c.gyro_bias_dps[0] = 0.5;
+            c.accel_bias_g[1] = 0.005;
+            size_t n = qahrs_sim_count(&c);
+            qahrs_sim_sample_t *s = malloc(n * sizeof(*s));
+            assert_non_null(s);
+            qahrs_sim_generate(&c, s, n);
+            for (int marg = 0; marg <= 1; marg++) {
+                qahrs_dbl_madgwick_t d;
+                qahrs_flt_madgwick_t f;
+                qahrs_dbl_madgwick_init(&d, 0.1, rates[r]);
+                qahrs_flt_madgwick_init(&f, 0.1f, (float)rates[r]);
+                double worst = 0, sum2 = 0;
+                for (size_t k = 0; k < n; k++) {
+                    float g[3], a[3], m[3];
+                    for (int j = 0; j < 3; j++) {
+                        g[j] = (float)s[k].gyro[j];
+                        a[j] = (float)s[k].accel[j];
+                        m[j] = (float)s[k].mag[j];
+                    }
+                    if (marg) {
+                        qahrs_dbl_madgwick_update_marg(&d, s[k].gyro, s[k].accel, s[k].mag);
+                        qahrs_flt_madgwick_update_marg(&f, g, a, m);
+                    } else {
+                        qahrs_dbl_madgwick_update_imu(&d, s[k].gyro, s[k].accel);
+                        qahrs_flt_madgwick_update_imu(&f, g, a);
+                    }
+                    double fq[4] = {f.q[0], f.q[1], f.q[2], f.q[3]};
+                    double e = qahrs_sim_angle_deg(to_sim(fq), to_sim(d.q));
+                    worst = fmax(worst, e);
+                    sum2 += e * e;
+                }
+                printf("float vs double %s, %-13s %5.1f Hz 30 s: max %.4f deg, rms %.4f deg\n",
+                       marg ? "MARG" : "IMU ", names[i], rates[r], worst,
+                       sqrt(sum2 / (double)n));
+                worst_all = fmax(worst_all, worst);
             }
-            qahrs_dbl_madgwick_update_marg(&d, s[k].gyro, s[k].accel, s[k].mag);
-            qahrs_flt_madgwick_update_marg(&f, g, a, m);
-            double fq[4] = {f.q[0], f.q[1], f.q[2], f.q[3]};
-            double e = qahrs_sim_angle_deg(to_sim(fq), to_sim(d.q));
-            worst = fmax(worst, e);
-            sum2 += e * e;
-            if (s[k].t > 20.0) {
-                worst_truth = fmax(worst_truth, qahrs_sim_angle_deg(to_sim(d.q), s[k].q));
-            }
+            free(s);
         }
-        printf("float vs double MARG, %-13s 119 Hz 60 s: max %.4f deg, rms %.4f deg "
-               "(double vs truth after 20 s: max %.2f deg)\n",
-               names[i], worst, sqrt(sum2 / (double)n), worst_truth);
-        assert_true(worst < 0.05);
-        free(s);
     }
+    /* float keeps up with double on noisy data (the noise dominates its round-off) */
+    assert_true(worst_all < 0.01);
 }
 
 /* ---- units, magnetometer model, bias ------------------------------------------------------ */
