@@ -111,9 +111,9 @@ int qahrs_madgwick_set_quat(qahrs_madgwick_t *f, const qahrs_quat_t *q)
     return QAHRS_OK;
 }
 
-/* Block scale n int32 values by a common power of two so that the largest |value| < 2^12.
- * Returns 0 when all are zero. */
-static uint8_t block_to_q12(const int32_t *in, int16_t *out, uint8_t n)
+/* Block scale n int32 values by a common power of two so that the largest |value| lies in
+ * [2^26, 2^27) (exact for a left shift, floor for a right shift). Returns 0 when all are zero. */
+static uint8_t block27(const int32_t *in, int32_t *out, uint8_t n)
 {
     uint32_t m = 0;
     for (uint8_t i = 0; i < n; i++) {
@@ -122,136 +122,112 @@ static uint8_t block_to_q12(const int32_t *in, int16_t *out, uint8_t n)
     if (m == 0u) {
         return 0u;
     }
-    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 12); /* |in >> s| < 2^12 */
+    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 27);
     for (uint8_t i = 0; i < n; i++) {
-        out[i] = (int16_t)(s > 0 ? in[i] >> s : qahrs_shl32(in[i], (uint8_t)-s));
+        out[i] = s > 0 ? in[i] >> s : qahrs_shl32(in[i], (uint8_t)-s);
     }
     return 1u;
 }
 
-/* Normalise a 4-vector of int32 to Q1.15. Returns 0 for a zero vector. */
-static uint8_t unit4_q15(const int32_t *g, int16_t *out)
+/* step = beta dt g / |g| in Q2.30 (g: any int32 4-vector, not all zero). */
+static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
 {
     uint32_t m = qahrs_abs32(g[0]) | qahrs_abs32(g[1]) | qahrs_abs32(g[2]) | qahrs_abs32(g[3]);
-    if (m == 0u) {
+    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 30); /* largest into [2^29, 2^30) */
+    int32_t c[4];
+    for (uint8_t i = 0; i < 4u; i++) {
+        c[i] = s > 0 ? g[i] >> s : qahrs_shl32(g[i], (uint8_t)-s);
+    }
+    /* |c|^2 in [1/4, 4): 1/|c| in Q2.30, folded with beta dt into one factor */
+    int32_t k = qahrs_mul_q30(qahrs_inv_norm_q30(qahrs_sumsq_q28(c, 4)), bdt);
+    for (uint8_t i = 0; i < 4u; i++) {
+        step[i] = qahrs_mul_q30(c[i], k);
+    }
+}
+
+/* g = J_z^T u (halved): the gradient of u . r3(q) over q, with Q1.15 q (|u| < 2^28). */
+static void jz_t(const int16_t *q, const int32_t *u, int32_t *g)
+{
+    const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
+    const int32_t u2x2 = u[2] * 2;
+    g[0] = qahrs_mul_q15x32(u[1], x) - qahrs_mul_q15x32(u[0], y);
+    g[1] = qahrs_mul_q15x32(u[0], z) + qahrs_mul_q15x32(u[1], w) - qahrs_mul_q15x32(u2x2, x);
+    g[2] = qahrs_mul_q15x32(u[1], z) - qahrs_mul_q15x32(u[0], w) - qahrs_mul_q15x32(u2x2, y);
+    g[3] = qahrs_mul_q15x32(u[0], x) + qahrs_mul_q15x32(u[1], y);
+}
+
+/* IMU gradient step (beta dt grad f_g / |grad f_g|, Q2.30). Returns 0 if the gradient vanishes.
+ * f_g is formed from the Q2.30 attitude and the Q2.30 unit accelerometer vector: near
+ * convergence |f_g| is tiny and its direction must stay exact to the last bits; the Jacobian
+ * (a direction only) uses the Q1.15 copy of q. */
+static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int32_t *a,
+                        int32_t *step)
+{
+    const qahrs_quat_t *q = &f->q;
+    int32_t fg[3], u[3], g[4];
+    /* f_g = r3 - a in Q3.29: a Q2.30 product equals twice the value in Q3.29 */
+    fg[0] = qahrs_mul_q30(q->x, q->z) - qahrs_mul_q30(q->w, q->y) - (a[0] >> 1);
+    fg[1] = qahrs_mul_q30(q->y, q->z) + qahrs_mul_q30(q->w, q->x) - (a[1] >> 1);
+    fg[2] = (int32_t)0x20000000L - qahrs_mul_q30(q->x, q->x) - qahrs_mul_q30(q->y, q->y) -
+            (a[2] >> 1);
+    if (!block27(fg, u, 3)) {
         return 0u;
     }
-    /* largest |component| into [2^13, 2^14]: sum of squares < 2^30 */
-    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 14);
-    int16_t a[4];
-    uint32_t s2 = 0;
-    for (uint8_t i = 0; i < 4u; i++) {
-        a[i] = (int16_t)(s > 0 ? g[i] >> s : qahrs_shl32(g[i], (uint8_t)-s));
-        s2 += (uint32_t)qahrs_mul16(a[i], a[i]);
+    jz_t(qs, u, g);
+    if ((g[0] | g[1] | g[2] | g[3]) == 0) {
+        return 0u;
     }
-    uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu); /* 2, 4 or 6 */
-    uint16_t y = qahrs_rsqrt_mant_fast(s2 << k);
-    uint8_t sh = (uint8_t)(16u - (k >> 1));
-    for (uint8_t i = 0; i < 4u; i++) {
-        out[i] = qahrs_sat16(qahrs_rshift_round32(qahrs_mul16su(a[i], y), sh));
-    }
+    gradient_step(g, f->beta_q, step);
     return 1u;
 }
 
-/* sqrt of x in Q2.30 (x in [0, 2)), result Q1.15 saturated, ~15 bits (fast table only). */
-static int16_t sqrt_q30_to_q15(int32_t x)
+/* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */
+static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs, const int32_t *a,
+                         const int32_t *m, int32_t *step)
 {
-    if (x <= 0) {
-        return 0;
-    }
-    uint8_t k = (uint8_t)(qahrs_clz32((uint32_t)x) & 0xFEu);
-    uint32_t mm = (uint32_t)x << k;
-    uint16_t y = qahrs_rsqrt_mant_fast(mm);
-    /* sqrt(mm/2^32) = (mm/2^32) y/2^15, Q1.15 in [2^14, 2^15) */
-    int32_t s15 = (int32_t)((qahrs_mul16u((uint16_t)(mm >> 16), y) + 0x8000u) >> 16);
-    if (k == 0u) {
-        return qahrs_sat16(s15 << 1);
-    }
-    if (k == 2u) {
-        return qahrs_sat16(s15);
-    }
-    return (int16_t)qahrs_rshift_round32(s15, (uint8_t)((k >> 1) - 1u));
-}
-
-/* J_z^T u (halved): the gradient of u . r3(q) over q, Q1.15 q and u (|u| < 2^13). */
-static void jz_t(const int16_t *q, const int16_t *u, int32_t *g)
-{
-    const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const int16_t u2x2 = (int16_t)(u[2] * 2);
-    g[0] = qahrs_mul16(x, u[1]) - qahrs_mul16(y, u[0]);
-    g[1] = qahrs_mul16(z, u[0]) + qahrs_mul16(w, u[1]) - qahrs_mul16(x, u2x2);
-    g[2] = qahrs_mul16(z, u[1]) - qahrs_mul16(w, u[0]) - qahrs_mul16(y, u2x2);
-    g[3] = qahrs_mul16(x, u[0]) + qahrs_mul16(y, u[1]);
-}
-
-/* IMU gradient direction: grad f_g, normalised to Q1.15. Returns 0 if it vanishes. */
-static uint8_t grad_imu(const int16_t *q, const int16_t *a, int16_t *ghat)
-{
-    const int16_t w = q[0], x = q[1], y = q[2];
-    int32_t fg[3];
-    int16_t u[3];
-    int32_t g[4];
-    /* f_g = r3 - a, Q3.29 (a Q1.15 << 14); products of Q1.15 are Q2.30 = 2 * value in Q3.29 */
-    fg[0] = qahrs_mul16(x, q[3]) - qahrs_mul16(w, y) - qahrs_shl32(a[0], 14);
-    fg[1] = qahrs_mul16(y, q[3]) + qahrs_mul16(w, x) - qahrs_shl32(a[1], 14);
-    fg[2] = (int32_t)0x20000000L - qahrs_mul16(x, x) - qahrs_mul16(y, y) - qahrs_shl32(a[2], 14);
-    if (!block_to_q12(fg, u, 3)) {
-        return 0u;
-    }
-    jz_t(q, u, g);
-    return unit4_q15(g, ghat);
-}
-
-/* MARG gradient direction, normalised to Q1.15. Returns 0 if it vanishes. */
-static uint8_t grad_marg(const int16_t *q, const int16_t *a, const int16_t *m, int16_t *ghat)
-{
-    const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const int32_t xx = qahrs_mul16(x, x), yy = qahrs_mul16(y, y), zz = qahrs_mul16(z, z);
-    const int32_t xy = qahrs_mul16(x, y), xz = qahrs_mul16(x, z), yz = qahrs_mul16(y, z);
-    const int32_t wx = qahrs_mul16(w, x), wy = qahrs_mul16(w, y), wz = qahrs_mul16(w, z);
-    const int32_t half = (int32_t)0x20000000L; /* 1/2 in Q2.30 = 1 in Q3.29 */
-    /* Rows of R in Q3.29 (each entry is a sum of Q2.30 products = twice the value) */
-    const int32_t r1[3] = {half - yy - zz, xy - wz, xz + wy};
-    const int32_t r2[3] = {xy + wz, half - xx - zz, yz - wx};
-    const int32_t r3[3] = {xz - wy, yz + wx, half - xx - yy};
-    int16_t s1[3], s2[3], s3[3];
-    for (uint8_t i = 0; i < 3u; i++) { /* Q3.29 -> Q1.15, rounded, saturated */
-        s1[i] = qahrs_sat16(qahrs_rshift_round32(r1[i], 14));
-        s2[i] = qahrs_sat16(qahrs_rshift_round32(r2[i], 14));
-        s3[i] = qahrs_sat16(qahrs_rshift_round32(r3[i], 14));
-    }
-    /* h = R m (earth frame field), Q2.30 */
-    const int32_t hx = qahrs_mul16(s1[0], m[0]) + qahrs_mul16(s1[1], m[1]) + qahrs_mul16(s1[2], m[2]);
-    const int32_t hy = qahrs_mul16(s2[0], m[0]) + qahrs_mul16(s2[1], m[1]) + qahrs_mul16(s2[2], m[2]);
-    const int32_t hz = qahrs_mul16(s3[0], m[0]) + qahrs_mul16(s3[1], m[1]) + qahrs_mul16(s3[2], m[2]);
-    const int16_t hx15 = qahrs_q30_to_q15(hx), hy15 = qahrs_q30_to_q15(hy);
-    const int16_t bz = qahrs_q30_to_q15(hz);
-    const int16_t bx = sqrt_q30_to_q15(qahrs_mul16(hx15, hx15) + qahrs_mul16(hy15, hy15));
+    const qahrs_quat_t *qq = &f->q;
+    const int16_t w = qs[0], x = qs[1], y = qs[2], z = qs[3];
+    const int32_t xx = qahrs_mul_q30(qq->x, qq->x), yy = qahrs_mul_q30(qq->y, qq->y);
+    const int32_t zz = qahrs_mul_q30(qq->z, qq->z), xy = qahrs_mul_q30(qq->x, qq->y);
+    const int32_t xz = qahrs_mul_q30(qq->x, qq->z), yz = qahrs_mul_q30(qq->y, qq->z);
+    const int32_t wx = qahrs_mul_q30(qq->w, qq->x), wy = qahrs_mul_q30(qq->w, qq->y);
+    const int32_t wz = qahrs_mul_q30(qq->w, qq->z);
+    /* Rows of R in Q2.30 */
+    const int32_t r1[3] = {QAHRS_Q30_ONE - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)};
+    const int32_t r2[3] = {2 * (xy + wz), QAHRS_Q30_ONE - 2 * (xx + zz), 2 * (yz - wx)};
+    const int32_t r3[3] = {2 * (xz - wy), 2 * (yz + wx), QAHRS_Q30_ONE - 2 * (xx + yy)};
+    /* h = R m (earth-frame field direction), Q2.30; b = [sqrt(hx^2 + hy^2), 0, hz] */
+    const int32_t hx = qahrs_dot3_q30(r1, m), hy = qahrs_dot3_q30(r2, m);
+    const int32_t bz = qahrs_dot3_q30(r3, m);
+    const int32_t bx = qahrs_sqrt_q30(qahrs_mul_q30(hx, hx) + qahrs_mul_q30(hy, hy));
     /* f_g = r3 - a, f_b = bx r1 + bz r3 - m, both Q3.29 */
-    int32_t f[6];
+    int32_t fv[6], fs[6];
     for (uint8_t i = 0; i < 3u; i++) {
-        f[i] = r3[i] - qahrs_shl32(a[i], 14);
-        f[3u + i] = ((qahrs_mul16(bx, s1[i]) + qahrs_mul16(bz, s3[i])) >> 1) - qahrs_shl32(m[i], 14);
+        fv[i] = (r3[i] >> 1) - (a[i] >> 1);
+        fv[3u + i] = ((qahrs_mul_q30(bx, r1[i]) + qahrs_mul_q30(bz, r3[i])) >> 1) - (m[i] >> 1);
     }
-    int16_t fs[6];
-    if (!block_to_q12(f, fs, 6)) {
+    if (!block27(fv, fs, 6)) {
         return 0u;
     }
-    /* u = f_g + bz f_b (|u| < 2^13), v = bx f_b (|v| < 2^12), same block scale */
-    int16_t u[3], v[3];
+    /* u = f_g + bz f_b (|u| < 2^28), v = bx f_b (|v| < 2^27), same block scale */
+    const int16_t bx15 = qahrs_q30_to_q15(bx), bz15 = qahrs_q30_to_q15(bz);
+    int32_t u[3], v[3], g[4];
     for (uint8_t i = 0; i < 3u; i++) {
-        u[i] = (int16_t)(fs[i] + qahrs_rshift_round32(qahrs_mul16(bz, fs[3u + i]), 15));
-        v[i] = (int16_t)qahrs_rshift_round32(qahrs_mul16(bx, fs[3u + i]), 15);
+        u[i] = fs[i] + qahrs_mul_q15x32(fs[3u + i], bz15);
+        v[i] = qahrs_mul_q15x32(fs[3u + i], bx15);
     }
-    int32_t g[4];
-    jz_t(q, u, g);
+    jz_t(qs, u, g);
     /* + J_x^T v (halved): r1 = [1 - 2(y^2 + z^2), 2(xy - wz), 2(xz + wy)] */
-    const int16_t v0x2 = (int16_t)(v[0] * 2);
-    g[0] += qahrs_mul16(y, v[2]) - qahrs_mul16(z, v[1]);
-    g[1] += qahrs_mul16(y, v[1]) + qahrs_mul16(z, v[2]);
-    g[2] += qahrs_mul16(x, v[1]) + qahrs_mul16(w, v[2]) - qahrs_mul16(y, v0x2);
-    g[3] += qahrs_mul16(x, v[2]) - qahrs_mul16(w, v[1]) - qahrs_mul16(z, v0x2);
-    return unit4_q15(g, ghat);
+    const int32_t v0x2 = v[0] * 2;
+    g[0] += qahrs_mul_q15x32(v[2], y) - qahrs_mul_q15x32(v[1], z);
+    g[1] += qahrs_mul_q15x32(v[1], y) + qahrs_mul_q15x32(v[2], z);
+    g[2] += qahrs_mul_q15x32(v[1], x) + qahrs_mul_q15x32(v[2], w) - qahrs_mul_q15x32(v0x2, y);
+    g[3] += qahrs_mul_q15x32(v[2], x) - qahrs_mul_q15x32(v[1], w) - qahrs_mul_q15x32(v0x2, z);
+    if ((g[0] | g[1] | g[2] | g[3]) == 0) {
+        return 0u;
+    }
+    gradient_step(g, f->beta_q, step);
+    return 1u;
 }
 
 static int32_t clamp_gyro(int32_t w, int32_t lim)
@@ -259,9 +235,9 @@ static int32_t clamp_gyro(int32_t w, int32_t lim)
     return w > lim ? lim : (w < -lim ? -lim : w);
 }
 
-/* q <- normalise(q + q (x) [0, w dt/2] - beta dt ghat) */
+/* q <- normalise(q + q (x) [0, w dt/2] - step) */
 static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, const int16_t *qs,
-                      const int16_t *ghat)
+                      const int32_t *step)
 {
     const int32_t lim = f->aux[0], hdt = f->half_dt_q;
     const int32_t tx = qahrs_mul_q16(clamp_gyro(gyro->x, lim), hdt); /* Q2.30 rad */
@@ -272,12 +248,11 @@ static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, const int16
     int32_t dx = qahrs_mul_q15x32(tx, w) + qahrs_mul_q15x32(tz, y) - qahrs_mul_q15x32(ty, z);
     int32_t dy = qahrs_mul_q15x32(ty, w) - qahrs_mul_q15x32(tz, x) + qahrs_mul_q15x32(tx, z);
     int32_t dz = qahrs_mul_q15x32(tz, w) + qahrs_mul_q15x32(ty, x) - qahrs_mul_q15x32(tx, y);
-    if (ghat != NULL) {
-        const int32_t bdt = f->beta_q;
-        dw -= qahrs_mul_q15x32(bdt, ghat[0]);
-        dx -= qahrs_mul_q15x32(bdt, ghat[1]);
-        dy -= qahrs_mul_q15x32(bdt, ghat[2]);
-        dz -= qahrs_mul_q15x32(bdt, ghat[3]);
+    if (step != NULL) {
+        dw -= step[0];
+        dx -= step[1];
+        dy -= step[2];
+        dz -= step[3];
     }
     f->q.w += dw;
     f->q.x += dx;
@@ -297,27 +272,29 @@ static void quat_q15(const qahrs_quat_t *q, int16_t *qs)
 void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                const qahrs_vec3_t *accel)
 {
-    int16_t qs[4], a[3], ghat[4];
+    int16_t qs[4];
+    int32_t a[3], step[4];
     uint8_t have = 0;
     quat_q15(&f->q, qs);
-    if (f->beta_q != 0 && qahrs_vec3_unit_q15(accel, a) == QAHRS_OK) {
-        have = grad_imu(qs, a, ghat);
+    if (f->beta_q != 0 && qahrs_vec3_unit_q30(accel, a) == QAHRS_OK) {
+        have = grad_imu(f, qs, a, step);
     }
-    integrate(f, gyro, qs, have ? ghat : NULL);
+    integrate(f, gyro, qs, have ? step : NULL);
 }
 
 void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                 const qahrs_vec3_t *accel, const qahrs_vec3_t *mag)
 {
-    int16_t qs[4], a[3], m[3], ghat[4];
+    int16_t qs[4];
+    int32_t a[3], m[3], step[4];
     uint8_t have = 0;
     quat_q15(&f->q, qs);
-    if (f->beta_q != 0 && qahrs_vec3_unit_q15(accel, a) == QAHRS_OK) {
-        if (qahrs_vec3_unit_q15(mag, m) == QAHRS_OK) {
-            have = grad_marg(qs, a, m, ghat);
+    if (f->beta_q != 0 && qahrs_vec3_unit_q30(accel, a) == QAHRS_OK) {
+        if (qahrs_vec3_unit_q30(mag, m) == QAHRS_OK) {
+            have = grad_marg(f, qs, a, m, step);
         } else {
-            have = grad_imu(qs, a, ghat);
+            have = grad_imu(f, qs, a, step);
         }
     }
-    integrate(f, gyro, qs, have ? ghat : NULL);
+    integrate(f, gyro, qs, have ? step : NULL);
 }

@@ -135,7 +135,7 @@ int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3])
 
 /* sum c_i^2 / 2^32 for |c_i| < 2^31 (error below n LSB), from 16 x 16 products only:
  * c = h 2^16 + l  =>  c^2 / 2^32 = h^2 + 2 h l / 2^16 + l^2 / 2^32 (last term dropped, < 1). */
-static uint32_t sumsq_hi(const int32_t *c, uint8_t n)
+uint32_t qahrs_sumsq_q28(const int32_t *c, uint8_t n)
 {
     uint32_t acc = 0;
     for (uint8_t i = 0; i < n; i++) {
@@ -147,7 +147,7 @@ static uint32_t sumsq_hi(const int32_t *c, uint8_t n)
 }
 
 /* 1/sqrt(n) in Q2.30 for n = n28 / 2^28 in [1/4, 4). */
-static int32_t inv_norm_q30(uint32_t n28)
+int32_t qahrs_inv_norm_q30(uint32_t n28)
 {
     uint8_t k = (uint8_t)(qahrs_clz32(n28) & 0xFEu); /* 2 or 4 */
     int32_t y = qahrs_rsqrt_mant(n28 << k);
@@ -159,11 +159,11 @@ void qahrs_quat_renormalize(qahrs_quat_t *q)
 {
     int32_t *c = &q->w;
     const int32_t c4[4] = {q->w, q->x, q->y, q->z};
-    uint32_t n28 = sumsq_hi(c4, 4);
+    uint32_t n28 = qahrs_sumsq_q28(c4, 4);
     if (n28 < (1uL << 26)) {
         n28 = 1uL << 26; /* outside the documented range: avoid overflow, keep direction */
     }
-    int32_t kk = inv_norm_q30(n28);
+    int32_t kk = qahrs_inv_norm_q30(n28);
     for (uint8_t i = 0; i < 4u; i++) {
         c[i] = qahrs_mul_q30(c4[i], kk);
     }
@@ -198,7 +198,7 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
     for (uint8_t i = 0; i < 3u; i++) {
         c[i] = scale_pow2(c[i], s);
     }
-    int32_t kk = inv_norm_q30(sumsq_hi(c, 3)); /* norm^2 in [1/4, 3) */
+    int32_t kk = qahrs_inv_norm_q30(qahrs_sumsq_q28(c, 3)); /* norm^2 in [1/4, 3) */
     for (uint8_t i = 0; i < 3u; i++) {
         u[i] = qahrs_mul_q30(c[i], kk);
     }

@@ -49,6 +49,15 @@ fix16_t qahrs_rsqrt_q30(qahrs_q30_t x);
 qahrs_q30_t qahrs_sqrt_q30(qahrs_q30_t x);
 
 /**
+ * @brief Sum of squares of n int32 values divided by 2^32 (for Q2.30 inputs: the squared norm in
+ * Q4.28), from 16 x 16 products only; error below n LSB. Requires the result < 2^32.
+ */
+uint32_t qahrs_sumsq_q28(const int32_t *c, uint8_t n);
+
+/** @brief 1/sqrt(n) in Q2.30 for n = n28 / 2^28 in [1/4, 4) (precise rsqrt). */
+int32_t qahrs_inv_norm_q30(uint32_t n28);
+
+/**
  * @brief Unit vector in Q1.15 (fast; direction error < 2^-14 per component).
  * A component of exactly +1 saturates to 32767.
  * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
