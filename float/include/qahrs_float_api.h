@@ -53,8 +53,9 @@ void QAHRS_FLT_FN(madgwick_update_marg)(QAHRS_FLT_T(madgwick) * f, const QAHRS_F
 /**
  * @brief Euler angles ZYX (R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit quaternion, radians:
  * rpy = {roll, pitch, yaw}, roll and yaw in (-pi, pi], pitch in [-pi/2, pi/2].
- * In gimbal lock (|sin pitch| within a few ulp of 1) pitch is exactly +-pi/2, roll is 0 and yaw
- * carries the remaining rotation about the vertical.
+ * Gimbal lock: when 1 - |sin pitch| < 4 eps (|pitch| within sqrt(8 eps) rad of 90 deg: 2.4e-6 deg
+ * for double, 0.056 deg for float) pitch is exactly +-pi/2, roll is 0 and yaw carries the rotation
+ * about the vertical (yaw - roll at +90, yaw + roll at -90). Elsewhere pitch = atan2(sin, cos).
  */
 void QAHRS_FLT_FN(quat_to_euler)(const QAHRS_FLT_R q[4], QAHRS_FLT_R rpy[3]);
 

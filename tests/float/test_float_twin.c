@@ -511,6 +511,51 @@ static void test_euler_gimbal_lock_clamps_pitch_and_keeps_rotation(void **state)
            "%.3g deg\n",
            worst);
     assert_true(worst < 1e-6);
+
+    /* approaching the lock: pitch 90 - 10^-k deg; roll and yaw individually ill-conditioned,
+     * but the attitude rebuilt from them must still be the input (double and float) */
+    double worst_near = 0, worst_near_f = 0;
+    for (int k = 1; k <= 9; k++) {
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+            double pitch = sgn * (90.0 - pow(10.0, -k)) * DEG;
+            qahrs_sim_quat_t q = q_euler(35.0 * DEG, pitch, -120.0 * DEG);
+            double qa[4] = {q.w, q.x, q.y, q.z}, rpy[3];
+            qahrs_dbl_quat_to_euler(qa, rpy);
+            worst_near = fmax(worst_near, qahrs_sim_angle_deg(q_euler(rpy[0], rpy[1], rpy[2]), q));
+            float qf[4] = {(float)q.w, (float)q.x, (float)q.y, (float)q.z}, rf[3];
+            qahrs_flt_quat_to_euler(qf, rf);
+            worst_near_f = fmax(worst_near_f,
+                                qahrs_sim_angle_deg(q_euler(rf[0], rf[1], rf[2]), q));
+        }
+    }
+    printf("near gimbal lock (|pitch| = 90 - 1e-1 .. 1e-9 deg): rebuilt attitude within %.3g deg "
+           "(double), %.3g deg (float)\n",
+           worst_near, worst_near_f);
+    /* the lock band is 1 - |sin pitch| < 4 eps, i.e. |pitch| within sqrt(8 eps) rad of 90:
+     * 2.4e-6 deg (double), 0.056 deg (float); inside it pitch is set to exactly +-90 */
+    assert_true(worst_near < 2.5e-6);
+    assert_true(worst_near_f < 0.057);
+}
+
+/* The float build over the same grid (its precision figure, against double-built matrices). */
+static void test_float_euler_over_grid(void **state)
+{
+    (void)state;
+    double worst = 0;
+    for (double roll = -179.0; roll <= 180.0; roll += 13.0) {
+        for (double pitch = -89.0; pitch <= 89.0; pitch += 4.5) {
+            for (double yaw = -178.0; yaw <= 180.0; yaw += 17.0) {
+                qahrs_sim_quat_t q = q_euler(roll * DEG, pitch * DEG, yaw * DEG);
+                float qf[4] = {(float)q.w, (float)q.x, (float)q.y, (float)q.z}, r[3];
+                qahrs_flt_quat_to_euler_deg(qf, r);
+                double e = fmax(fabs(wrap_deg((double)r[0] - roll)),
+                                fmax(fabs((double)r[1] - pitch), fabs(wrap_deg((double)r[2] - yaw))));
+                worst = fmax(worst, e);
+            }
+        }
+    }
+    printf("float Euler over the grid (|pitch| <= 89): worst %.3g deg\n", worst);
+    assert_true(worst < 0.01);
 }
 
 /* ---- float vs double ---------------------------------------------------------------------- */
@@ -715,6 +760,7 @@ int main(void)
         cmocka_unit_test(test_zero_accel_is_gyro_only_and_zero_mag_is_imu),
         cmocka_unit_test(test_euler_matches_direct_matrix_over_grid),
         cmocka_unit_test(test_euler_gimbal_lock_clamps_pitch_and_keeps_rotation),
+        cmocka_unit_test(test_float_euler_over_grid),
         cmocka_unit_test(test_float_tracks_double_on_simulated_motion),
         cmocka_unit_test(test_units_use_datasheet_sensitivities),
         cmocka_unit_test(test_magcal_matlab_form_agrees_with_row_vector_product),
