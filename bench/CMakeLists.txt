@@ -1,16 +1,90 @@
-# simavr cycle benchmark: host harness + runner (host build), bench firmware (AVR build).
-# See bench/README.md.
+# simavr cycle benchmark (see bench/README.md):
+#  host build: harness library qahrs_avrsim, trajectory generator bench_gen (-> bench_traj.h for
+#              the AVR build), runner bench_runner, target bench_report, ctest gates;
+#  AVR build:  bench firmware bench_fixed.elf (ops_fixed_*.c) and bench_float.elf (ops_float_*.c).
+set(QAHRS_BENCH_BUDGETS "${CMAKE_CURRENT_SOURCE_DIR}/budgets.txt")
+
 if(NOT QAHRS_AVR)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(SIMAVR IMPORTED_TARGET simavr)
   pkg_check_modules(LIBELF IMPORTED_TARGET libelf)
-  if(SIMAVR_FOUND AND LIBELF_FOUND)
-    # Reusable libsimavr harness (qahrs_avrsim.h): other tests link `qahrs_avrsim`.
-    add_library(qahrs_avrsim STATIC harness/qahrs_avrsim.c)
-    target_include_directories(qahrs_avrsim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/harness")
-    target_link_libraries(qahrs_avrsim PUBLIC PkgConfig::SIMAVR PkgConfig::LIBELF
-                          PRIVATE qahrs_warnings)
-  else()
+  if(NOT (SIMAVR_FOUND AND LIBELF_FOUND))
     message(WARNING "qahrs: libsimavr-dev/libelf-dev not found: no simavr harness, bench or AVR tests")
+    return()
+  endif()
+  # Reusable libsimavr harness (qahrs_avrsim.h): other tests link `qahrs_avrsim`.
+  add_library(qahrs_avrsim STATIC harness/qahrs_avrsim.c)
+  target_include_directories(qahrs_avrsim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/harness")
+  target_link_libraries(qahrs_avrsim PUBLIC PkgConfig::SIMAVR PkgConfig::LIBELF
+                        PRIVATE qahrs_warnings)
+
+  # Input trajectory for the AVR bench, generated with the simulator at build time.
+  add_executable(bench_gen gen/bench_gen.c)
+  target_link_libraries(bench_gen PRIVATE qahrs_sim qahrs_warnings)
+  set(_traj "${CMAKE_CURRENT_BINARY_DIR}/bench_traj.h")
+  add_custom_command(OUTPUT "${_traj}" COMMAND bench_gen "${_traj}" 256 DEPENDS bench_gen
+                     COMMENT "bench: generating the PROGMEM trajectory (qahrs_sim)" VERBATIM)
+  add_custom_target(bench_traj DEPENDS "${_traj}")
+  set_property(GLOBAL APPEND PROPERTY QAHRS_AVR_PREREQS bench_traj)
+
+  add_executable(bench_runner runner/bench_runner.c)
+  target_link_libraries(bench_runner PRIVATE qahrs_avrsim qahrs_warnings)
+
+  if(QAHRS_BUILD_AVR)
+    set(_fwdir "${QAHRS_AVR_BINARY_DIR}/bench")
+    set(_args --elf "${_fwdir}/bench_fixed.elf" --map "${_fwdir}/bench_fixed.map"
+              --elf "${_fwdir}/bench_float.elf" --map "${_fwdir}/bench_float.map"
+              --budgets "${QAHRS_BENCH_BUDGETS}"
+              --json "${CMAKE_CURRENT_BINARY_DIR}/bench_report.json"
+              --csv "${CMAKE_CURRENT_BINARY_DIR}/bench_report.csv")
+    # `cmake --build <dir> --target bench_report` (run.sh bench): build everything, print the report.
+    add_custom_target(bench_report
+      COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=0 $<TARGET_FILE:bench_runner> ${_args}
+      DEPENDS bench_runner qahrs_avr USES_TERMINAL VERBATIM)
+    # ctest gates: fail when an op exceeds a budget marked `gate` in budgets.txt.
+    add_test(NAME bench_gate COMMAND bench_runner ${_args} --gate)
+    # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer off here.
+    set_tests_properties(bench_gate PROPERTIES TIMEOUT 300 LABELS "avr;bench"
+                         ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+else()
+  set(_traj_dir "${QAHRS_HOST_BINARY_DIR}/bench")
+  if(NOT QAHRS_HOST_BINARY_DIR OR NOT EXISTS "${_traj_dir}/bench_traj.h")
+    message(STATUS "qahrs bench: no bench_traj.h from a host build; bench firmware not built")
+    return()
+  endif()
+  # Which library modules exist yet (ops of missing modules report "missing").
+  set(_have "")
+  foreach(m madgwick euler units bias magmodel vec)
+    string(TOUPPER ${m} _M)
+    if(EXISTS "${PROJECT_SOURCE_DIR}/lib/src/qahrs_${m}.c")
+      list(APPEND _have BENCH_HAVE_${_M}=1)
+    else()
+      list(APPEND _have BENCH_HAVE_${_M}=0)
+    endif()
+  endforeach()
+  foreach(fw fixed float)
+    file(GLOB _ops CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fw/ops_${fw}_*.c")
+    list(SORT _ops)
+    set(_groups "")
+    foreach(o ${_ops})
+      get_filename_component(_n "${o}" NAME_WE)
+      string(REGEX REPLACE "^ops_" "" _n "${_n}")
+      string(APPEND _groups " BENCH_GROUP(${_n})")
+    endforeach()
+    set(_gdir "${CMAKE_CURRENT_BINARY_DIR}/gen_${fw}")
+    file(WRITE "${_gdir}/bench_groups.h.tmp" "/* generated from bench/fw/ops_${fw}_*.c */\n#define BENCH_GROUPS${_groups}\n")
+    file(COPY_FILE "${_gdir}/bench_groups.h.tmp" "${_gdir}/bench_groups.h" ONLY_IF_DIFFERENT)
+    add_executable(bench_${fw} fw/bench_main.c ${_ops})
+    target_include_directories(bench_${fw} PRIVATE "${_gdir}" "${_traj_dir}"
+                               "${CMAKE_CURRENT_SOURCE_DIR}/fw" "${CMAKE_CURRENT_SOURCE_DIR}/harness")
+    target_compile_definitions(bench_${fw} PRIVATE ${_have})
+    target_link_libraries(bench_${fw} PRIVATE qahrs_warnings)
+    target_link_options(bench_${fw} PRIVATE "-Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/bench_${fw}.map")
+    set_target_properties(bench_${fw} PROPERTIES SUFFIX ".elf")
+  endforeach()
+  target_link_libraries(bench_fixed PRIVATE qahrs fixmath)
+  if(TARGET qahrs_float)
+    target_link_libraries(bench_float PRIVATE qahrs_float m)
   endif()
 endif()

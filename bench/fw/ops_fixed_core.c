@@ -1,0 +1,120 @@
+/* Bench operations of the fixed-point library (qahrs): per sample costs of the compute pipeline.
+ * Ops whose module is not built yet report "missing" (BENCH_HAVE_<module> comes from the build). */
+#include <string.h>
+
+#include "bench.h"
+#include "bench_inputs.h"
+#include "qahrs/qahrs_types.h"
+#if BENCH_HAVE_MADGWICK
+#include "qahrs/qahrs_madgwick.h"
+#endif
+#if BENCH_HAVE_EULER
+#include "qahrs/qahrs_euler.h"
+#endif
+#if BENCH_HAVE_UNITS
+#include "qahrs/qahrs_units.h"
+#endif
+#if BENCH_HAVE_BIAS
+#include "qahrs/qahrs_bias.h"
+#endif
+#if BENCH_HAVE_MAGMODEL
+#include "qahrs/qahrs_magmodel.h"
+#endif
+
+static qahrs_vec3_t in_g, in_a, in_m;
+static qahrs_quat_t in_q;
+static qahrs_euler_t out_e;
+
+static void load_filter_inputs(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    bench_q16_from_raw(s->g, BENCH_K24_GYRO, &in_g.x);
+    bench_q16_from_raw(s->a, BENCH_K24_ACCEL, &in_a.x);
+    bench_q16_from_raw(s->m, BENCH_K24_MAG, &in_m.x);
+}
+
+#if BENCH_HAVE_UNITS
+static void units_run(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    QAHRS_AVRSIM_START();
+    qahrs_units_gyro(QAHRS_GYRO_FS_500, s->g, &in_g);
+    qahrs_units_accel(QAHRS_ACCEL_FS_4G, s->a, &in_a);
+    qahrs_units_mag(QAHRS_MAG_FS_4GS, s->m, &in_m);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&in_m, sizeof in_m);
+}
+#endif
+
+#if BENCH_HAVE_MADGWICK
+static qahrs_madgwick_t filt;
+
+static void filter_setup(void)
+{
+    qahrs_madgwick_settings_t st = {fix16_from_int(1) / 10, fix16_from_int(BENCH_RATE_HZ)};
+    qahrs_madgwick_init(&filt, &st);
+}
+
+static void imu_run(uint16_t i)
+{
+    load_filter_inputs(i);
+    QAHRS_AVRSIM_START();
+    qahrs_madgwick_update_imu(&filt, &in_g, &in_a);
+    QAHRS_AVRSIM_STOP();
+}
+
+static void marg_run(uint16_t i)
+{
+    load_filter_inputs(i);
+    QAHRS_AVRSIM_START();
+    qahrs_madgwick_update_marg(&filt, &in_g, &in_a, &in_m);
+    QAHRS_AVRSIM_STOP();
+}
+#endif
+
+#if BENCH_HAVE_EULER
+static void euler_run(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    memcpy(&in_q, s->q, sizeof in_q);
+    QAHRS_AVRSIM_START();
+    qahrs_quat_to_euler(&in_q, &out_e);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&out_e, sizeof out_e);
+}
+#endif
+
+void bench_group_fixed_core(void);
+void bench_group_fixed_core(void)
+{
+#if BENCH_HAVE_BIAS
+#error "bench: wire qahrs_bias (bias_accumulate) here"
+#else
+    bench_missing(PSTR("bias_accumulate|fixed|qahrs_bias"));
+#endif
+#if BENCH_HAVE_UNITS
+    bench_run_op(PSTR("units_scale|fixed|qahrs_units,@libgcc"), NULL, units_run);
+#else
+    bench_missing(PSTR("units_scale|fixed|qahrs_units,@libgcc"));
+#endif
+#if BENCH_HAVE_MAGMODEL
+#error "bench: wire qahrs_magmodel (mag_calibrate) here"
+#else
+    bench_missing(PSTR("mag_calibrate|fixed|qahrs_magmodel"));
+#endif
+#if BENCH_HAVE_MADGWICK
+    bench_run_op(PSTR("madgwick_imu|fixed|qahrs_madgwick,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), filter_setup,
+                 imu_run);
+    bench_run_op(PSTR("madgwick_marg|fixed|qahrs_madgwick,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), filter_setup,
+                 marg_run);
+#else
+    bench_missing(PSTR("madgwick_imu|fixed|qahrs_madgwick"));
+    bench_missing(PSTR("madgwick_marg|fixed|qahrs_madgwick"));
+#endif
+#if BENCH_HAVE_EULER
+    bench_run_op(PSTR("quat_to_euler|fixed|qahrs_euler,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), NULL, euler_run);
+#else
+    bench_missing(PSTR("quat_to_euler|fixed|qahrs_euler"));
+#endif
+    bench_missing(PSTR("pipeline|fixed|qahrs_units,qahrs_magmodel,qahrs_madgwick,qahrs_euler,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"));
+}
