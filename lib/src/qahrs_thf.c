@@ -434,9 +434,9 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
             int16_t d;
             f->glp[i] += qahrs_mul_q30(f->k_rest, g24 - f->glp[i]);
             f->alp[i] += qahrs_mul_q30(f->k_rest, a[i] - f->alp[i]);
-            d = sat16((g24 - f->glp[i]) >> 11); /* Q.13 rad/s */
+            d = (int16_t)sat32((g24 - f->glp[i]) >> 11, 16383); /* Q.13 rad/s, sum of 3 fits */
             dg += qahrs_mul16(d, d);
-            d = sat16((a[i] - f->alp[i]) >> 13); /* Q.13 g */
+            d = (int16_t)sat32((a[i] - f->alp[i]) >> 13, 16383); /* Q.13 g */
             da += qahrs_mul16(d, d);
             if (gr[i] > REST_MAX_RATE || gr[i] < -REST_MAX_RATE) {
                 still = 0;
@@ -547,10 +547,10 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
                 /* initial heading: rotate by -psi about z, q_h = normalise([1 + cos, 0, 0, -sin]) */
                 qahrs_quat_t qh;
                 int32_t cs = sat32(shift_signed(qahrs_mul_q30(me[0], y), sh), ONE);
-                qh.w = ONE + cs;
+                qh.w = (ONE >> 1) + (cs >> 1); /* halved: 1 + cos may reach 2 */
                 qh.x = qh.y = 0;
-                qh.z = -sn;
-                if (qh.w < 64 && sn > -64 && sn < 64) {
+                qh.z = -(sn >> 1);
+                if (qh.w < 64 && sn > -128 && sn < 128) {
                     qh.w = 0;
                     qh.z = ONE;
                 }

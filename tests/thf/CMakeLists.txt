@@ -21,3 +21,8 @@ if(NOT QAHRS_AVR)
   add_executable(thf_broad_eval thf_broad_eval.c)
   target_link_libraries(thf_broad_eval PRIVATE qahrs_thf_eval qahrs_warnings)
 endif()
+
+if(NOT QAHRS_AVR AND EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
+  qahrs_add_host_test(test_thf SOURCES test_thf.c LIBS qahrs_thf_eval qahrs PkgConfig::CMOCKA m
+                      TIMEOUT 300)
+endif()
