@@ -29,6 +29,12 @@
 
 #include "qahrs/qahrs_port.h"
 
+#if defined(__GNUC__)
+#define QAHRS_NOINLINE __attribute__((noinline))
+#else
+#define QAHRS_NOINLINE
+#endif
+
 /* Angle unit: 2^23 per turn. */
 #define ANG_EIGHTH  ((int32_t)1 << 20)
 #define ANG_QUARTER ((int32_t)1 << 21)
@@ -37,136 +43,180 @@
 
 struct atan_seg {
     uint32_t c0; /* atan at the segment start, angle units */
-    uint16_t c1; /* slope, angle units per t-LSB, x 2^11 */
-    int16_t c2;  /* curvature, angle units per t-LSB^2, x 2^27 */
+    uint16_t c1; /* slope, angle units per d-LSB, x 2^16 (d = offset in the segment x 32) */
+    int16_t c2;  /* curvature, angle units per d-LSB^2, x 2^32 */
 };
 
 struct hyp_seg {
     uint16_t h0; /* sqrt(1 + t^2) - 1 at the segment start, Q0.17 */
-    uint16_t h1; /* slope per t-LSB, x 2^15 (of the Q0.17 value) */
-    int16_t h2;  /* curvature per t-LSB^2, x 2^30 */
+    uint16_t h1; /* slope per d-LSB, x 2^16 (of the Q0.17 value) */
+    int16_t h2;  /* curvature per d-LSB^2, x 2^32 */
 };
 
-static const uint16_t QAHRS_PROGMEM recip_tab[128] = {
-    65282u, 64778u, 64281u, 63793u, 63311u, 62837u, 62370u, 61909u,
-    61456u, 61009u, 60568u, 60134u, 59706u, 59284u, 58868u, 58458u,
-    58053u, 57654u, 57261u, 56873u, 56490u, 56112u, 55739u, 55371u,
-    55008u, 54650u, 54296u, 53947u, 53602u, 53262u, 52926u, 52594u,
-    52266u, 51942u, 51623u, 51307u, 50995u, 50687u, 50383u, 50082u,
-    49785u, 49491u, 49201u, 48914u, 48630u, 48350u, 48073u, 47799u,
-    47528u, 47260u, 46996u, 46734u, 46475u, 46219u, 45965u, 45715u,
-    45467u, 45222u, 44980u, 44740u, 44502u, 44268u, 44035u, 43805u,
-    43578u, 43352u, 43130u, 42909u, 42691u, 42474u, 42260u, 42049u,
-    41839u, 41631u, 41426u, 41222u, 41020u, 40821u, 40623u, 40427u,
-    40234u, 40041u, 39851u, 39663u, 39476u, 39291u, 39108u, 38927u,
-    38747u, 38569u, 38392u, 38217u, 38044u, 37872u, 37702u, 37533u,
-    37366u, 37200u, 37036u, 36873u, 36712u, 36552u, 36393u, 36236u,
-    36080u, 35926u, 35773u, 35621u, 35470u, 35321u, 35173u, 35026u,
-    34880u, 34736u, 34592u, 34450u, 34310u, 34170u, 34031u, 33894u,
-    33757u, 33622u, 33488u, 33355u, 33222u, 33091u, 32961u, 32832u,
+static const uint16_t QAHRS_PROGMEM recip_tab[256] = {
+    65409u, 65155u, 64903u, 64653u, 64405u, 64159u, 63914u, 63672u,
+    63431u, 63192u, 62955u, 62719u, 62486u, 62254u, 62024u, 61795u,
+    61569u, 61344u, 61120u, 60898u, 60678u, 60459u, 60242u, 60027u,
+    59813u, 59600u, 59389u, 59180u, 58972u, 58765u, 58560u, 58356u,
+    58154u, 57953u, 57754u, 57556u, 57359u, 57163u, 56969u, 56776u,
+    56585u, 56395u, 56206u, 56018u, 55832u, 55647u, 55463u, 55280u,
+    55098u, 54918u, 54739u, 54561u, 54384u, 54208u, 54034u, 53860u,
+    53688u, 53517u, 53346u, 53177u, 53009u, 52842u, 52676u, 52511u,
+    52348u, 52185u, 52023u, 51862u, 51702u, 51544u, 51386u, 51229u,
+    51073u, 50918u, 50764u, 50611u, 50458u, 50307u, 50157u, 50007u,
+    49859u, 49711u, 49564u, 49418u, 49273u, 49129u, 48985u, 48843u,
+    48701u, 48560u, 48420u, 48280u, 48142u, 48004u, 47867u, 47731u,
+    47595u, 47461u, 47327u, 47194u, 47061u, 46930u, 46799u, 46669u,
+    46539u, 46411u, 46282u, 46155u, 46029u, 45903u, 45777u, 45653u,
+    45529u, 45406u, 45283u, 45161u, 45040u, 44919u, 44799u, 44680u,
+    44561u, 44443u, 44326u, 44209u, 44093u, 43977u, 43862u, 43748u,
+    43634u, 43521u, 43409u, 43296u, 43185u, 43074u, 42964u, 42854u,
+    42745u, 42636u, 42528u, 42421u, 42314u, 42207u, 42101u, 41996u,
+    41891u, 41787u, 41683u, 41580u, 41477u, 41375u, 41273u, 41171u,
+    41071u, 40970u, 40871u, 40771u, 40672u, 40574u, 40476u, 40379u,
+    40282u, 40185u, 40089u, 39994u, 39899u, 39804u, 39710u, 39616u,
+    39523u, 39430u, 39337u, 39245u, 39154u, 39063u, 38972u, 38882u,
+    38792u, 38702u, 38613u, 38524u, 38436u, 38348u, 38261u, 38174u,
+    38087u, 38001u, 37915u, 37829u, 37744u, 37660u, 37575u, 37491u,
+    37408u, 37324u, 37242u, 37159u, 37077u, 36995u, 36914u, 36833u,
+    36752u, 36672u, 36592u, 36512u, 36433u, 36354u, 36275u, 36197u,
+    36119u, 36042u, 35964u, 35887u, 35811u, 35735u, 35659u, 35583u,
+    35508u, 35433u, 35358u, 35284u, 35210u, 35136u, 35062u, 34989u,
+    34916u, 34844u, 34772u, 34700u, 34628u, 34557u, 34486u, 34415u,
+    34345u, 34274u, 34205u, 34135u, 34066u, 33997u, 33928u, 33859u,
+    33791u, 33723u, 33656u, 33588u, 33521u, 33454u, 33388u, 33321u,
+    33255u, 33190u, 33124u, 33059u, 32994u, 32929u, 32865u, 32800u,
 };
 static const struct atan_seg QAHRS_PROGMEM atan_tab[32] = {
-    {0UL, 41729u, -651},
-    {41708UL, 41688u, -1947},
-    {83334UL, 41567u, -3219},
-    {124799UL, 41365u, -4455},
-    {166025UL, 41086u, -5641},
-    {206934UL, 40734u, -6764},
-    {247456UL, 40311u, -7815},
-    {287521UL, 39822u, -8785},
-    {327068UL, 39272u, -9668},
-    {366038UL, 38668u, -10459},
-    {404378UL, 38014u, -11156},
-    {442042UL, 37316u, -11758},
-    {478990UL, 36581u, -12267},
-    {515187UL, 35814u, -12683},
-    {550604UL, 35020u, -13012},
-    {585218UL, 34207u, -13257},
-    {619011UL, 33378u, -13424},
-    {651969UL, 32539u, -13519},
-    {684085UL, 31694u, -13549},
-    {715355UL, 30847u, -13519},
-    {745780UL, 30001u, -13436},
-    {775361UL, 29161u, -13306},
-    {804107UL, 28330u, -13136},
-    {832026UL, 27509u, -12930},
-    {859131UL, 26700u, -12696},
-    {885435UL, 25907u, -12437},
-    {910953UL, 25129u, -12157},
-    {935703UL, 24370u, -11862},
-    {959702UL, 23628u, -11555},
-    {982969UL, 22906u, -11240},
-    {1005524UL, 22203u, -10918},
-    {1027386UL, 21521u, -10593},
+    {0UL, 41729u, -20},
+    {41708UL, 41688u, -61},
+    {83334UL, 41567u, -101},
+    {124799UL, 41365u, -139},
+    {166025UL, 41086u, -176},
+    {206934UL, 40734u, -211},
+    {247456UL, 40311u, -244},
+    {287521UL, 39822u, -275},
+    {327068UL, 39272u, -302},
+    {366038UL, 38668u, -327},
+    {404378UL, 38014u, -349},
+    {442042UL, 37316u, -367},
+    {478990UL, 36581u, -383},
+    {515187UL, 35814u, -396},
+    {550604UL, 35020u, -407},
+    {585218UL, 34207u, -414},
+    {619011UL, 33378u, -419},
+    {651969UL, 32539u, -422},
+    {684085UL, 31694u, -423},
+    {715355UL, 30847u, -422},
+    {745780UL, 30001u, -420},
+    {775361UL, 29161u, -416},
+    {804107UL, 28330u, -410},
+    {832026UL, 27509u, -404},
+    {859131UL, 26700u, -397},
+    {885435UL, 25907u, -389},
+    {910953UL, 25129u, -380},
+    {935703UL, 24370u, -371},
+    {959702UL, 23628u, -361},
+    {982969UL, 22906u, -351},
+    {1005524UL, 22203u, -341},
+    {1027386UL, 21521u, -331},
 };
 static const struct hyp_seg QAHRS_PROGMEM hyp_tab[32] = {
-    {0u, 0u, 16377},
-    {64u, 2048u, 16329},
-    {256u, 4089u, 16234},
-    {575u, 6119u, 16094},
-    {1020u, 8131u, 15909},
-    {1590u, 10120u, 15683},
-    {2284u, 12081u, 15419},
-    {3099u, 14008u, 15121},
-    {4034u, 15899u, 14791},
-    {5085u, 17748u, 14434},
-    {6251u, 19552u, 14054},
-    {7528u, 21309u, 13655},
-    {8913u, 23016u, 13240},
-    {10403u, 24671u, 12815},
-    {11995u, 26273u, 12381},
-    {13686u, 27821u, 11943},
-    {15471u, 29314u, 11504},
-    {17348u, 30752u, 11066},
-    {19313u, 32135u, 10631},
-    {21363u, 33464u, 10203},
-    {23494u, 34739u, 9782},
-    {25704u, 35962u, 9370},
-    {27988u, 37133u, 8969},
-    {30344u, 38254u, 8579},
-    {32768u, 39326u, 8202},
-    {35258u, 40351u, 7837},
-    {37810u, 41331u, 7486},
-    {40423u, 42266u, 7148},
-    {43092u, 43160u, 6823},
-    {45816u, 44012u, 6512},
-    {48593u, 44826u, 6215},
-    {51418u, 45603u, 5930},
+    {0u, 0u, 64},
+    {64u, 128u, 64},
+    {256u, 256u, 63},
+    {575u, 382u, 63},
+    {1020u, 508u, 62},
+    {1590u, 633u, 61},
+    {2284u, 755u, 60},
+    {3099u, 876u, 59},
+    {4034u, 994u, 58},
+    {5085u, 1109u, 56},
+    {6251u, 1222u, 55},
+    {7528u, 1332u, 53},
+    {8913u, 1439u, 52},
+    {10403u, 1542u, 50},
+    {11995u, 1642u, 48},
+    {13686u, 1739u, 47},
+    {15471u, 1832u, 45},
+    {17348u, 1922u, 43},
+    {19313u, 2008u, 42},
+    {21363u, 2091u, 40},
+    {23494u, 2171u, 38},
+    {25704u, 2248u, 37},
+    {27988u, 2321u, 35},
+    {30344u, 2391u, 34},
+    {32768u, 2458u, 32},
+    {35258u, 2522u, 31},
+    {37810u, 2583u, 29},
+    {40423u, 2642u, 28},
+    {43092u, 2697u, 27},
+    {45816u, 2751u, 25},
+    {48593u, 2802u, 24},
+    {51418u, 2850u, 23},
 };
+
+/*
+ * AVR note: 32-bit shifts by anything but 8, 16, 24 (register moves) or 1, 2 are bit loops on
+ * avr-gcc, so every scale below is chosen to need only those.
+ */
+static inline uint16_t hi16(uint32_t v)
+{
+    return (uint16_t)(v >> 16);
+}
 
 /* t = mn / mx in Q0.16 (saturated at 0xFFFF), for 0 <= mn <= mx and mx >= 0x8000. */
 static uint16_t ratio_q16(uint16_t mn, uint16_t mx)
 {
-    uint16_t r0 = QAHRS_PGM_READ_U16(&recip_tab[(uint8_t)((mx >> 8) & 0x7Fu)]); /* ~2^31/mx */
-    uint32_t t0 = (uint32_t)mn * (uint32_t)r0;                  /* t (1 + e) 2^31 */
-    int32_t e = (int32_t)((uint32_t)mx * (uint32_t)r0 - 0x80000000UL); /* e 2^31, |e| < 2^-8 */
-    /* Newton: t = t0 (1 - e), correction t0 e = (t0 / 2^16) (e 2^22) / 2^6 */
-    int32_t corr = (int32_t)(uint16_t)(t0 >> 16) * (int32_t)(int16_t)(e >> 9);
-    uint32_t t31 = t0 - (uint32_t)(corr >> 6);
-    t31 = (t31 + 0x4000u) >> 15;
-    return t31 > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)t31;
+    uint16_t r0 = QAHRS_PGM_READ_U16(&recip_tab[(uint8_t)(mx >> 7)]); /* ~2^31 / mx, |e| <= 2^-9 */
+    uint32_t t0 = (uint32_t)mn * r0;                                 /* t (1 + e) 2^31 */
+    int16_t eh = (int16_t)((int32_t)((uint32_t)mx * r0 - 0x80000000UL) >> 8); /* e 2^23 */
+    /* Newton: t = t0 (1 - e) to e^2 <= 2^-18; t0 e 2^31 = (t0 / 2^16)(e 2^23) / 2^7 */
+    int32_t corr = (int32_t)hi16(t0) * eh;
+    uint32_t y = t0 - (uint32_t)((int32_t)((uint32_t)corr << 1) >> 8) + 0x4000u;
+    if (y & 0x80000000UL) {
+        return 0xFFFFu;
+    }
+    return hi16(y << 1); /* round(t 2^16) */
 }
 
 /* atan(t / 2^16) in angle units, [0, 2^20]. */
 static int32_t atan_q16(uint16_t t)
 {
     const struct atan_seg *s = &atan_tab[t >> 11];
-    uint16_t d = t & 0x07FFu;
+    uint16_t d = (uint16_t)(t << 5);
     int16_t c2 = (int16_t)QAHRS_PGM_READ_U16(&s->c2);
     uint16_t c1 = QAHRS_PGM_READ_U16(&s->c1);
-    uint16_t slope = (uint16_t)(c1 + (int16_t)(((int32_t)c2 * (int32_t)d) >> 16));
-    return (int32_t)QAHRS_PGM_READ_U32(&s->c0) + (int32_t)(((uint32_t)d * slope) >> 11);
+    uint16_t slope = (uint16_t)(c1 + (int16_t)hi16((uint32_t)((int32_t)c2 * (int32_t)d)));
+    return (int32_t)QAHRS_PGM_READ_U32(&s->c0) + (int32_t)hi16((uint32_t)d * slope);
 }
 
 /* sqrt(1 + (t / 2^16)^2) - 1 in Q0.17. */
 static uint16_t hypm1_q17(uint16_t t)
 {
     const struct hyp_seg *s = &hyp_tab[t >> 11];
-    uint16_t d = t & 0x07FFu;
+    uint16_t d = (uint16_t)(t << 5);
     int16_t h2 = (int16_t)QAHRS_PGM_READ_U16(&s->h2);
     uint16_t h1 = QAHRS_PGM_READ_U16(&s->h1);
-    uint16_t slope = (uint16_t)(h1 + (int16_t)(((int32_t)h2 * (int32_t)d) >> 15));
-    return (uint16_t)(QAHRS_PGM_READ_U16(&s->h0) + (uint16_t)(((uint32_t)d * slope) >> 15));
+    uint16_t slope = (uint16_t)(h1 + (int16_t)hi16((uint32_t)((int32_t)h2 * (int32_t)d)));
+    return (uint16_t)(QAHRS_PGM_READ_U16(&s->h0) + hi16((uint32_t)d * slope));
+}
+
+/* v >> n for any n (byte steps first: cheap on 8-bit parts). */
+static uint32_t shr32(uint32_t v, uint8_t n)
+{
+    if (n > 31) {
+        return 0;
+    }
+    while (n >= 8) {
+        v >>= 8;
+        n = (uint8_t)(n - 8);
+    }
+    while (n) {
+        v >>= 1;
+        n--;
+    }
+    return v;
 }
 
 /* Upper 16 bits of a normalised (bit 31 set) value, rounded, saturated. */
@@ -186,19 +236,53 @@ struct pair {
     uint8_t k;    /* normalisation shift */
 };
 
+/* 16-bit half of pair_eval: m16 >= 0x8000 (or 0), n16 <= m16, octant bits 1 swap, 2 x<0, 4 y<0. */
+static QAHRS_NOINLINE void pair_finish(uint16_t m16, uint16_t n16, uint8_t oct, struct pair *p)
+{
+    uint16_t t;
+    int32_t a;
+    if (n16 == m16) {
+        t = 0xFFFFu;
+        a = ANG_EIGHTH;
+    } else {
+        t = ratio_q16(n16, m16);
+        a = atan_q16(t);
+    }
+    if (oct & 1u) {
+        a = ANG_QUARTER - a;
+    }
+    if (oct & 2u) {
+        a = ANG_HALF - a;
+    }
+    if (oct & 4u) {
+        a = -a;
+    }
+    p->ang = a;
+    /* m16 (1 + g / 2^17) 2^15 = m16 2^15 + m16 g / 4 (written to avoid a 15-step shift) */
+    p->len = (((uint32_t)m16 << 16) >> 1) + (((uint32_t)m16 * hypm1_q17(t)) >> 2);
+}
+
 static void pair_eval(int32_t y, int32_t x, struct pair *p)
 {
-    uint32_t ax = x < 0 ? 0u - (uint32_t)x : (uint32_t)x;
-    uint32_t ay = y < 0 ? 0u - (uint32_t)y : (uint32_t)y;
     uint32_t mx, mn;
-    uint8_t swap = ay > ax;
-    uint8_t k = 0;
-    if (swap) {
-        mx = ay;
-        mn = ax;
+    uint8_t oct = 0, k = 0;
+    if (x < 0) {
+        mx = 0u - (uint32_t)x;
+        oct = 2u;
     } else {
-        mx = ax;
-        mn = ay;
+        mx = (uint32_t)x;
+    }
+    if (y < 0) {
+        mn = 0u - (uint32_t)y;
+        oct |= 4u;
+    } else {
+        mn = (uint32_t)y;
+    }
+    if (mn > mx) {
+        uint32_t tmp = mx;
+        mx = mn;
+        mn = tmp;
+        oct |= 1u;
     }
     if (mx == 0) {
         p->ang = 0;
@@ -209,31 +293,15 @@ static void pair_eval(int32_t y, int32_t x, struct pair *p)
     while (mx < 0x01000000UL) {
         mx <<= 8;
         mn <<= 8;
-        k += 8;
+        k = (uint8_t)(k + 8);
     }
     while (!(mx & 0x80000000UL)) {
         mx <<= 1;
         mn <<= 1;
         k++;
     }
-    {
-        uint16_t m16 = round_hi16(mx);
-        uint16_t n16 = round_hi16(mn);
-        uint16_t t = (n16 == m16) ? (uint16_t)0xFFFFu : ratio_q16(n16, m16);
-        int32_t a = (n16 == m16) ? ANG_EIGHTH : atan_q16(t);
-        if (swap) {
-            a = ANG_QUARTER - a;
-        }
-        if (x < 0) {
-            a = ANG_HALF - a;
-        }
-        if (y < 0) {
-            a = -a;
-        }
-        p->ang = a;
-        p->len = ((uint32_t)m16 << 15) + (((uint32_t)m16 * hypm1_q17(t)) >> 2);
-        p->k = k;
-    }
+    p->k = k;
+    pair_finish(round_hi16(mx), round_hi16(mn), oct, p);
 }
 
 /* Wrap an angle in (-2 turns, 2 turns) to [-half, half). */
@@ -260,11 +328,9 @@ static void euler_units(const qahrs_quat_t *q, int32_t ang[3])
 
     uint32_t u = d.len, v = s.len;
     if (d.k < s.k) {
-        uint8_t sh = (uint8_t)(s.k - d.k);
-        v = sh > 31 ? 0 : v >> sh;
+        v = shr32(v, (uint8_t)(s.k - d.k));
     } else if (s.k < d.k) {
-        uint8_t sh = (uint8_t)(d.k - s.k);
-        u = sh > 31 ? 0 : u >> sh;
+        u = shr32(u, (uint8_t)(d.k - s.k));
     }
     if (v == 0 && u == 0) { /* zero quaternion: no orientation */
         ang[0] = ang[1] = ang[2] = 0;
@@ -303,21 +369,28 @@ static void euler_units(const qahrs_quat_t *q, int32_t ang[3])
     }
 }
 
-/* angle units -> Q16.16 radians: a * 2 pi / 2^7 = a * K / 2^24, K = 2 pi 2^17 = 12 * 2^16 + 37118 */
+/*
+ * angle units -> Q16.16 radians: round(a 2 pi / 2^7) = round(a K / 2^24) with
+ * K = round(2 pi 2^17) = 12 2^16 + 37118, from 16 x 16 products (a = ah 2^16 + al).
+ */
 static fix16_t units_to_rad(int32_t a)
 {
     int16_t ah = (int16_t)(a >> 16);
     uint16_t al = (uint16_t)a;
-    int32_t acc = (int32_t)ah * (int32_t)(12L * 65536L) + (int32_t)ah * (int32_t)37118L +
-                  (int32_t)((uint32_t)al * 12u) +
-                  (int32_t)(((uint32_t)al * (uint32_t)37118u) >> 16);
+    int32_t acc = (int32_t)((uint32_t)(int32_t)(int16_t)(ah * 12) << 16) +
+                  (int32_t)ah * (int32_t)37118L + (int32_t)((uint32_t)al * 12u) +
+                  (int32_t)hi16((uint32_t)al * 37118u);
     return (fix16_t)((acc + 128) >> 8);
 }
 
-/* angle units -> Q16.16 degrees: a * 360 / 2^7 = a * 45 / 16 (exact but for the final rounding) */
+/* angle units -> Q16.16 degrees: round(a 360 / 2^7) = round(a 720 / 2^8), exact:
+ * a 720 / 2^8 = ah 720 2^8 + al 720 / 2^8. */
 static fix16_t units_to_deg(int32_t a)
 {
-    return (fix16_t)((a * 45 + 8) >> 4);
+    int16_t ah = (int16_t)(a >> 16);
+    uint16_t al = (uint16_t)a;
+    return (fix16_t)((int32_t)((uint32_t)((int32_t)ah * 720) << 8) +
+                     (int32_t)(((uint32_t)al * 720u + 128u) >> 8));
 }
 
 void qahrs_quat_to_euler(const qahrs_quat_t *q, qahrs_euler_t *out)

@@ -8,3 +8,19 @@ if(NOT QAHRS_AVR)
     endif()
   endforeach()
 endif()
+
+# On target: the same code in simavr at the shipping optimisation level, bit-exact with the host
+# build, with exact cycle counts (firmware built by the nested AVR build).
+if(QAHRS_AVR)
+  add_executable(fw_conv fw_conv.c)
+  target_include_directories(fw_conv PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
+  target_link_libraries(fw_conv PRIVATE qahrs qahrs_warnings)
+  set_target_properties(fw_conv PROPERTIES SUFFIX ".elf")
+elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR)
+  qahrs_add_host_test(test_conv_avr SOURCES test_conv_avr.c
+                      LIBS qahrs qahrs_avrsim PkgConfig::CMOCKA m
+                      ARGS "${QAHRS_AVR_BINARY_DIR}/tests/conv/fw_conv.elf" LABELS "conv;avr" TIMEOUT 300)
+  # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer is off for
+  # this simavr runner only.
+  set_property(TEST test_conv_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endif()

@@ -2,17 +2,18 @@
 """Generate the PROGMEM tables of lib/src/qahrs_euler.c (paste the output there).
 
 Formats (see qahrs_euler.c):
-  reciprocal: r0[i] ~ 2^31 / m for m in [32768 + 256 i, 32768 + 256 i + 255]  (128 x uint16)
+  reciprocal: r0[i] ~ 2^31 / m for m in [32768 + 128 i, 32768 + 128 i + 127]  (256 x uint16)
   atan:       t in Q0.16, 32 segments of 2048; a(t) = atan(t) * 2^20 / (pi/4)
-              a = c0 + ((d * (c1 + ((c2 * d) >> 16))) >> 11),  d = t & 2047
+              a = c0 + ((d * (c1 + ((c2 * d) >> 16))) >> 16),  d = (t & 2047) << 5
   hypot:      g(t) = (sqrt(1 + t^2) - 1) * 2^17 (Q0.17), same segments
-              g = h0 + ((d * (h1 + ((h2 * d) >> 15))) >> 15)
+              g = h0 + ((d * (h1 + ((h2 * d) >> 16))) >> 16)
+Only shifts by 16 appear: on AVR they are register moves (other 32-bit shifts are loops).
 Each quadratic interpolates its function at the three Chebyshev nodes of the segment.
 """
 import math
 
 def cheb_quad(f, lo, w):
-    # quadratic in d (0..w) through Chebyshev nodes
+    # quadratic in d (0..w) through Chebyshev nodes of f(lo + d)
     import numpy as np
     nodes = [w / 2 * (1 - math.cos((2 * k + 1) * math.pi / 6)) for k in range(3)]
     A = np.array([[1, d, d * d] for d in nodes])
@@ -22,14 +23,14 @@ def cheb_quad(f, lo, w):
 def main():
     out = []
     rec = []
-    for i in range(128):
-        lo = 32768 + 256 * i
-        hi = lo + 255
+    for i in range(256):
+        lo = 32768 + 128 * i
+        hi = lo + 127
         r = round(2 ** 32 / (lo + hi))
         assert r < 65536
         rec.append(r)
-    out.append("static const uint16_t QAHRS_PROGMEM recip_tab[128] = {")
-    for i in range(0, 128, 8):
+    out.append("static const uint16_t QAHRS_PROGMEM recip_tab[256] = {")
+    for i in range(0, 256, 8):
         out.append("    " + ", ".join("%du" % v for v in rec[i:i + 8]) + ",")
     out.append("};")
 
@@ -38,12 +39,12 @@ def main():
     at, hy = [], []
     for j in range(32):
         lo = 2048 * j
-        c = cheb_quad(A, lo, 2048)
-        c0 = round(c[0]); c1 = round(c[1] * 2 ** 11); c2 = round(c[2] * 2 ** 27)
+        c = cheb_quad(lambda d: A(lo + d / 32.0), 0, 65536)
+        c0 = round(c[0]); c1 = round(c[1] * 2 ** 16); c2 = round(c[2] * 2 ** 32)
         assert 0 <= c0 <= 2 ** 20 and 0 < c1 < 65536 and -32768 <= c2 <= 0, (c0, c1, c2)
         at.append((c0, c1, c2))
-        h = cheb_quad(H, lo, 2048)
-        h0 = round(h[0]); h1 = round(h[1] * 2 ** 15); h2 = round(h[2] * 2 ** 30)
+        h = cheb_quad(lambda d: H(lo + d / 32.0), 0, 65536)
+        h0 = round(h[0]); h1 = round(h[1] * 2 ** 16); h2 = round(h[2] * 2 ** 32)
         assert 0 <= h0 < 65536 and 0 <= h1 < 65536 and 0 <= h2 < 32768, (h0, h1, h2)
         hy.append((h0, h1, h2))
     out.append("static const struct atan_seg QAHRS_PROGMEM atan_tab[32] = {")

@@ -1,0 +1,92 @@
+/*
+ * On-target firmware for test_conv_avr: runs the conversion modules on inputs the host writes,
+ * timing each call between simavr markers. Protocol: COMMAND(1) = ready for the next request
+ * (host writes g_op and the inputs); g_op 0 ends the run.
+ */
+#include <avr/io.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "qahrs_avrsim_fw.h"
+
+#include "qahrs/qahrs_euler.h"
+#include "qahrs/qahrs_units.h"
+
+volatile uint8_t g_op;
+volatile uint8_t g_fs;
+volatile int32_t g_in[12];
+volatile int32_t g_out[12];
+
+int main(void)
+{
+    QAHRS_AVRSIM_CALIBRATE();
+    for (;;) {
+        int32_t in[12], out[12];
+        QAHRS_AVRSIM_COMMAND(1);
+        uint8_t op = g_op, fs = g_fs;
+        if (op == 0) {
+            break;
+        }
+        for (uint8_t i = 0; i < 12; i++) {
+            in[i] = g_in[i];
+            out[i] = 0;
+        }
+        switch (op) {
+        case 1: {
+            qahrs_quat_t q;
+            qahrs_euler_t e;
+            memcpy(&q, in, sizeof q);
+            QAHRS_AVRSIM_START();
+            qahrs_quat_to_euler(&q, &e);
+            QAHRS_AVRSIM_STOP();
+            memcpy(out, &e, sizeof e);
+            break;
+        }
+        case 2: {
+            qahrs_quat_t q;
+            qahrs_euler_t e;
+            memcpy(&q, in, sizeof q);
+            QAHRS_AVRSIM_START();
+            qahrs_quat_to_euler_deg(&q, &e);
+            QAHRS_AVRSIM_STOP();
+            memcpy(out, &e, sizeof e);
+            break;
+        }
+        case 3: {
+            qahrs_quat_t q;
+            memcpy(&q, in, sizeof q);
+            QAHRS_AVRSIM_START();
+            qahrs_quat_to_matrix(&q, (qahrs_q30_t *)out);
+            QAHRS_AVRSIM_STOP();
+            break;
+        }
+        case 4:
+        case 5:
+        case 6: {
+            int16_t raw[3] = {(int16_t)in[0], (int16_t)in[1], (int16_t)in[2]};
+            qahrs_vec3_t v;
+            int rc;
+            QAHRS_AVRSIM_START();
+            if (op == 4) {
+                rc = qahrs_units_gyro((qahrs_gyro_fs_t)fs, raw, &v);
+            } else if (op == 5) {
+                rc = qahrs_units_accel((qahrs_accel_fs_t)fs, raw, &v);
+            } else {
+                rc = qahrs_units_mag((qahrs_mag_fs_t)fs, raw, &v);
+            }
+            QAHRS_AVRSIM_STOP();
+            memcpy(out, &v, sizeof v);
+            out[3] = rc;
+            break;
+        }
+        default:
+            break;
+        }
+        for (uint8_t i = 0; i < 12; i++) {
+            g_out[i] = out[i];
+        }
+    }
+    QAHRS_AVRSIM_DONE();
+    for (;;) {
+    }
+}

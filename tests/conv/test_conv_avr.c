@@ -1,0 +1,185 @@
+/*
+ * The conversion modules on the target (simavr, shipping optimisation level): every result must
+ * be bit-identical to the host build of the same code (host tests cannot see AVR miscompiles),
+ * and the exact cycle counts (min/mean/max over realistic and worst-case inputs) are printed.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+#include <cmocka.h>
+
+#include "qahrs_avrsim.h"
+#include "qahrs/qahrs_euler.h"
+#include "qahrs/qahrs_units.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+static const char *elf_path;
+static qahrs_avrsim_t *sim;
+
+static uint64_t rng_s = 0x2545F4914F6CDD1Dull;
+static double urand(void)
+{
+    rng_s ^= rng_s << 13;
+    rng_s ^= rng_s >> 7;
+    rng_s ^= rng_s << 17;
+    return (double)(rng_s >> 11) / 9007199254740992.0;
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    sim = qahrs_avrsim_open(elf_path, NULL, 0);
+    if (!sim) {
+        return -1;
+    }
+    qahrs_avrsim_paint_stack(sim, 1);
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    qahrs_avrsim_close(sim);
+    return 0;
+}
+
+/* The firmware is parked at COMMAND(1) between calls; call() writes and resumes once. */
+static int ready;
+static void request(uint8_t op, uint8_t fs, const int32_t *in, size_t nin, int32_t *out, size_t nout)
+{
+    int32_t buf[12] = {0};
+    memcpy(buf, in, nin * sizeof *in);
+    if (!ready) {
+        assert_int_equal(qahrs_avrsim_expect(sim, 10000000, 1), 0);
+        ready = 1;
+    }
+    assert_int_equal(qahrs_avrsim_write_sym(sim, "g_op", 0, &op, 1), 0);
+    assert_int_equal(qahrs_avrsim_write_sym(sim, "g_fs", 0, &fs, 1), 0);
+    assert_int_equal(qahrs_avrsim_write_sym(sim, "g_in", 0, buf, sizeof buf), 0);
+    assert_int_equal(qahrs_avrsim_expect(sim, 10000000, 1), 0);
+    assert_int_equal(qahrs_avrsim_read_sym(sim, "g_out", 0, buf, sizeof buf), 0);
+    memcpy(out, buf, nout * sizeof *out);
+}
+
+static void print_stats(const char *what)
+{
+    qahrs_avrsim_stats_t st;
+    qahrs_avrsim_stats(sim, &st);
+    printf("%-28s n=%-6llu cycles min %6llu  mean %8.1f  max %6llu  stack %u B\n", what,
+           (unsigned long long)st.count, (unsigned long long)st.min,
+           st.count ? (double)st.sum / (double)st.count : 0.0, (unsigned long long)st.max,
+           st.stack_max);
+}
+
+static int32_t q30(double v)
+{
+    return (int32_t)llround(v * 1073741824.0);
+}
+
+static qahrs_quat_t quat_from_euler(double r, double p, double y)
+{
+    double cr = cos(r / 2), sr = sin(r / 2), cp = cos(p / 2), sp = sin(p / 2);
+    double cy = cos(y / 2), sy = sin(y / 2);
+    qahrs_quat_t q = {q30(cy * cp * cr + sy * sp * sr), q30(cy * cp * sr - sy * sp * cr),
+                      q30(cy * sp * cr + sy * cp * sr), q30(sy * cp * cr - cy * sp * sr)};
+    return q;
+}
+
+/* Inputs: random orientations, the approach to gimbal lock, exact lock, axes. */
+static qahrs_quat_t euler_input(int i)
+{
+    if (i < 2000) {
+        return quat_from_euler((urand() * 2 - 1) * M_PI, (urand() * 2 - 1) * M_PI / 2,
+                               (urand() * 2 - 1) * M_PI);
+    }
+    if (i < 2200) { /* within 1e-6 .. 1 deg of the lock */
+        double off = pow(10.0, -6.0 + 6.0 * urand()) * M_PI / 180.0;
+        double p = (i & 1 ? 1 : -1) * (M_PI / 2 - off);
+        return quat_from_euler(urand() * 6 - 3, p, urand() * 6 - 3);
+    }
+    if (i < 2300) {
+        return quat_from_euler(urand() * 6 - 3, (i & 1 ? 1 : -1) * M_PI / 2, urand() * 6 - 3);
+    }
+    return quat_from_euler((i % 8) * M_PI / 4 - M_PI, ((i / 8) % 5 - 2) * M_PI / 4,
+                           ((i / 40) % 8) * M_PI / 4 - M_PI);
+}
+#define EULER_N 2620
+
+static void test_euler_on_target_bit_exact_and_cycles(void **state)
+{
+    (void)state;
+    static const char *names[3] = {"quat_to_euler (rad)", "quat_to_euler_deg", "quat_to_matrix"};
+    for (uint8_t op = 1; op <= 3; op++) {
+        rng_s = 0x2545F4914F6CDD1Dull;
+        qahrs_avrsim_stats_reset(sim);
+        for (int i = 0; i < EULER_N; i++) {
+            qahrs_quat_t q = euler_input(i);
+            int32_t in[4] = {q.w, q.x, q.y, q.z}, out[9], want[9];
+            request(op, 0, in, 4, out, op == 3 ? 9 : 3);
+            if (op == 3) {
+                qahrs_quat_to_matrix(&q, want);
+                for (int j = 0; j < 9; j++) assert_int_equal(out[j], want[j]);
+            } else {
+                qahrs_euler_t e;
+                if (op == 1) qahrs_quat_to_euler(&q, &e);
+                else qahrs_quat_to_euler_deg(&q, &e);
+                assert_int_equal(out[0], e.roll);
+                assert_int_equal(out[1], e.pitch);
+                assert_int_equal(out[2], e.yaw);
+            }
+        }
+        print_stats(names[op - 1]);
+    }
+}
+
+static void test_units_on_target_bit_exact_and_cycles(void **state)
+{
+    (void)state;
+    static const char *names[3] = {"units_gyro", "units_accel", "units_mag"};
+    static const uint8_t nfs[3] = {3, 4, 4};
+    for (uint8_t op = 4; op <= 6; op++) {
+        qahrs_avrsim_stats_reset(sim);
+        for (uint8_t fs = 0; fs < nfs[op - 4]; fs++) {
+            for (int i = 0; i < 100; i++) {
+                int16_t r[3];
+                for (int j = 0; j < 3; j++) {
+                    r[j] = (int16_t)(i < 4 ? (j + i) % 3 == 0 ? -32768 : 32767 : urand() * 65536 - 32768);
+                }
+                int32_t in[3] = {r[0], r[1], r[2]}, out[4];
+                qahrs_vec3_t v;
+                int rc;
+                request(op, fs, in, 3, out, 4);
+                if (op == 4) rc = qahrs_units_gyro((qahrs_gyro_fs_t)fs, r, &v);
+                else if (op == 5) rc = qahrs_units_accel((qahrs_accel_fs_t)fs, r, &v);
+                else rc = qahrs_units_mag((qahrs_mag_fs_t)fs, r, &v);
+                assert_int_equal(out[3], rc);
+                assert_int_equal(out[0], v.x);
+                assert_int_equal(out[1], v.y);
+                assert_int_equal(out[2], v.z);
+            }
+        }
+        print_stats(names[op - 4]);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: %s fw_conv.elf\n", argv[0]);
+        return 2;
+    }
+    elf_path = argv[1];
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_euler_on_target_bit_exact_and_cycles),
+        cmocka_unit_test(test_units_on_target_bit_exact_and_cycles),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
