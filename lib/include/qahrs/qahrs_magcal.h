@@ -1,0 +1,164 @@
+/**
+ * @file qahrs_magcal.h
+ * @brief On-device magnetometer calibration (hard iron + symmetric soft iron) in ~260 bytes.
+ *
+ * Model: a raw reading r (counts) of a field B is r = W B + h + noise, W the soft-iron matrix,
+ * h the hard-iron offset. The calibration returns h and a symmetric S with det(S) = 1 such that
+ *
+ *     m = lsb * S (r - h)      (gauss; lsb = sensor sensitivity in gauss/LSB)
+ *
+ * lies on a sphere of radius field_gauss. (S recovers W^-1 up to a scale and a rotation; a
+ * symmetric S is the usual choice and what MATLAB's magcal returns.) MATLAB equivalent, row
+ * vectors: corrected = (u - b) * A with A = S (symmetric) and b = lsb * h (gauss); see
+ * qahrs_magcal_to_matlab().
+ *
+ * How it works (everything integer, no float/double, bit-exact on every target):
+ *  1. Sampling, qahrs_magcal_add(): a reading is accepted when it moved at least `min_step`
+ *     counts on some axis since the last accepted one (dwelling in one orientation would weight
+ *     it). It is centred on the first accepted reading and reduced to u = (r - r0 + 8) >> 4
+ *     (|u| <= 1023). The 35 exact sums of x^a y^b z^c (a+b+c <= 4) are accumulated: degree 1..2
+ *     in int32, degree 3..4 in int64. The sums are exact and independent of sample order.
+ *  2. Solve, qahrs_magcal_solve() (once, outside the sample loop): the sums are re-centred
+ *     exactly on their mean and scaled; the noise bias of every moment is removed (adjusted
+ *     least squares: Hermite-polynomial correction with the configured sensor noise, without it
+ *     partial coverage biases the hard iron in proportion to noise^2); the 10-parameter quadric
+ *     is fitted by least squares with the constant term fixed (the mean lies inside the
+ *     ellipsoid), through a Cholesky factorisation of the equilibrated 10x10 moment matrix in
+ *     Q2.30. Centre h, shape M = A/k, and the symmetric square root S of M (3x3 cyclic Jacobi
+ *     eigen-decomposition, normalised to det 1) follow in Q8.24 / Q2.30.
+ *  3. Quality gate, from the solve itself: an ellipsoid (all eigenvalues > 0), axis ratio <= 2,
+ *     predicted (1-sigma) hard-iron and soft-iron uncertainty <= 1 % (from the least-squares
+ *     covariance: Cholesky factor and measured residual), RMS radial residual <= 2x the expected
+ *     noise (sensor noise + the 16-count reduction step), field 0.15 .. 0.80 gauss.
+ *
+ * Cost (ATmega328P, avr-gcc -O2, measured by the bench, see bench/README.md): see the figures
+ * printed by bench target `magcal`. The solve needs a caller-provided work area
+ * (qahrs_magcal_work_t, transient; it may overlay any other buffer).
+ */
+#ifndef QAHRS_MAGCAL_H
+#define QAHRS_MAGCAL_H
+
+#include <stdint.h>
+
+#include <fix16.h>
+
+#include "qahrs/qahrs_error.h"
+#include "qahrs/qahrs_fixed.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define QAHRS_MAGCAL_MAX_SAMPLES 2047u /**< accepted samples at most (int32 degree-2 sums) */
+#define QAHRS_MAGCAL_MIN_SAMPLES 30u   /**< fewer accepted samples: QAHRS_ERR_DEGENERATE */
+#define QAHRS_MAGCAL_U_MAX       1023  /**< |r - r0| must stay below 16 * 1023.5 counts */
+#define QAHRS_MAGCAL_BINS        26u   /**< coverage directions (cube faces, edges, corners) */
+
+/** @brief Streaming state (persistent; 262 bytes on AVR). Fill with qahrs_magcal_start(). */
+typedef struct {
+    int64_t s4[15];   /**< sums of degree 4 (graded order, see qahrs_magcal.c) */
+    int64_t s3[10];   /**< sums of degree 3 */
+    int32_t s2[6];    /**< sums of degree 2: xx, xy, xz, yy, yz, zz */
+    int32_t s1[3];    /**< sums of degree 1: x, y, z */
+    int16_t r0[3];    /**< first accepted raw reading (centre of u) */
+    int16_t last[3];  /**< last accepted raw reading */
+    uint32_t bins;    /**< coverage: bit i set when a sample fell in direction bin i */
+    uint16_t n;       /**< accepted samples */
+    uint16_t min_step; /**< acceptance step, counts */
+    uint8_t rejected; /**< samples refused as out of range (saturating) */
+} qahrs_magcal_t;
+
+/** @brief Sensor description used by the solve. */
+typedef struct {
+    uint16_t lsb_ugauss;     /**< sensitivity, micro-gauss per LSB (LSM9DS1 +-4 gauss: 140) */
+    uint16_t noise_ugauss[3]; /**< RMS sensor noise per axis, micro-gauss (the 16-count reduction
+                                   step is added by the solve) */
+} qahrs_magcal_config_t;
+
+/**
+ * @brief Default config: LSM9DS1 at +-4 gauss (0.14 mgauss/LSB) and the RMS noise of its
+ * magnetometer die in ultra-high-performance mode (3.2 / 3.2 / 4.1 mgauss; LIS3MDL datasheet).
+ */
+#define QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS {140u, {3200u, 3200u, 4100u}}
+
+/** @brief Progress during sampling. */
+typedef struct {
+    uint16_t accepted;    /**< accepted samples */
+    uint8_t coverage_pct; /**< share of the 26 direction bins visited, 0..100 */
+    uint8_t full;         /**< 1 when QAHRS_MAGCAL_MAX_SAMPLES are stored */
+    uint32_t bins;        /**< visited bins (bit mask) */
+} qahrs_magcal_progress_t;
+
+/** @brief Transient work area of qahrs_magcal_solve() (caller-allocated, ~620 bytes on AVR). */
+typedef struct {
+    int64_t mu[35];    /**< centred, scaled, noise-corrected moments, Q8.56 */
+    int32_t l[55];     /**< Cholesky factor, packed lower triangle, Q2.30 */
+    int32_t d[10];     /**< equilibration: sqrt of the diagonal moments, Q36.28 */
+    int32_t theta[10]; /**< quadric in equilibrated coordinates, Q8.24 */
+} qahrs_magcal_work_t;
+
+/** @brief Result of a solve; every field is finite and filled whenever the fit got that far. */
+typedef struct {
+    qahrs_q30_t s[3][3]; /**< soft-iron correction S (symmetric, det 1), Q2.30 */
+    fix16_t h[3];        /**< hard-iron offset, raw counts, Q16.16 */
+    fix16_t field_gauss; /**< radius of the corrected sphere, gauss */
+    fix16_t rms_mgauss;  /**< RMS radial residual, mgauss */
+    fix16_t noise_mgauss; /**< the expected radial noise it is compared with, mgauss */
+    fix16_t hard_unc_pct; /**< predicted 1-sigma hard-iron uncertainty across the mean field
+                               direction of the session, % of the field (gated) */
+    fix16_t soft_unc_pct; /**< predicted 1-sigma soft-iron uncertainty, worst entry touching the
+                               across directions, % (gated) */
+    fix16_t hard_unc_axial_pct; /**< the same along the mean field direction (reported) */
+    fix16_t soft_unc_axial_pct; /**< soft iron, along-along entry (reported) */
+    fix16_t axis_ratio;  /**< longest / shortest ellipsoid axis (>= 1) */
+    uint16_t n;          /**< samples used */
+    uint8_t valid;       /**< 1 when the solve returned QAHRS_OK (the gate passed) */
+} qahrs_magcal_result_t;
+
+/**
+ * @brief Start (or restart) a session.
+ * @param min_step acceptance step in counts (0 selects 143 = 20 mgauss at 0.14 mgauss/LSB).
+ */
+int qahrs_magcal_start(qahrs_magcal_t *mc, uint16_t min_step);
+
+/**
+ * @brief Offer one raw reading (counts, any units consistent with the config).
+ * @return 1 accepted, 0 skipped (too close to the last accepted one, or the session is full),
+ *         QAHRS_ERR_RANGE when the reading is too far from the first one (|r - r0| > ~16368),
+ *         QAHRS_ERR_INVAL on NULL.
+ */
+int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3]);
+
+/** @brief Accepted count and coverage. */
+int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p);
+
+/**
+ * @brief Fit the ellipsoid and gate it. Runs once (not in the sample loop).
+ * @return QAHRS_OK (res->valid = 1);
+ *         QAHRS_ERR_DEGENERATE: too few samples, identical or planar data (res not usable);
+ *         QAHRS_ERR_MAGCAL_COVERAGE: "rotate more": not an ellipsoid, axis ratio > 2, or
+ *         predicted uncertainty > 1 %;
+ *         QAHRS_ERR_MAGCAL_QUALITY: "disturbed": residual > 2x noise or field outside
+ *         0.15 .. 0.80 gauss. In both gated cases res holds the figures (valid = 0).
+ */
+int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                       qahrs_magcal_work_t *work, qahrs_magcal_result_t *res);
+
+/**
+ * @brief Apply a result: m = lsb * S (raw - h), in gauss (Q16.16).
+ */
+int qahrs_magcal_apply(const qahrs_magcal_result_t *res, const qahrs_magcal_config_t *cfg,
+                       const int16_t raw[3], fix16_t m_gauss[3]);
+
+/**
+ * @brief MATLAB magcal form: corrected = (u - b) * A, u in gauss (row vector).
+ * @param a A = S (Q16.16) ; @param b b = lsb * h, gauss (Q16.16).
+ */
+int qahrs_magcal_to_matlab(const qahrs_magcal_result_t *res, const qahrs_magcal_config_t *cfg,
+                           fix16_t a[3][3], fix16_t b[3]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* QAHRS_MAGCAL_H */

@@ -1,0 +1,386 @@
+/*
+ * Magnetometer calibration (qahrs_magcal): exactness of the streamed sums, degenerate input,
+ * heading accuracy over simulated sessions (100 each), and the quality gate.
+ * Reference: the true field and distortion of the generator (double precision), not the code.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "magcal_session.h"
+#include "qahrs/qahrs_magcal.h"
+
+#define SESSIONS 100
+#define MAXOFF 4800
+
+static int16_t g_raw[MAXOFF][3];
+static const qahrs_magcal_config_t g_cfg = QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS;
+
+typedef struct {
+    int rc;
+    double heading_rms;
+    qahrs_magcal_result_t res;
+    uint16_t n;
+} outcome_t;
+
+static int cmp_d(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double pct(double *v, int n, double p)
+{
+    qsort(v, (size_t)n, sizeof(double), cmp_d);
+    return v[(int)floor(p * (n - 1) + 0.5)];
+}
+
+static void result_to_double(const qahrs_magcal_result_t *r, double S[3][3], double h[3])
+{
+    int i, j;
+    for (i = 0; i < 3; i++) {
+        for (j = 0; j < 3; j++) {
+            S[i][j] = r->s[i][j] / 1073741824.0;
+        }
+        h[i] = r->h[i] / 65536.0;
+    }
+}
+
+static outcome_t run_session(uint64_t seed, const ms_session_t *ses, double eval_tilt)
+{
+    ms_rng_t rng;
+    ms_sensor_t sen;
+    qahrs_magcal_t mc;
+    qahrs_magcal_work_t work;
+    outcome_t o;
+    size_t k;
+    memset(&o, 0, sizeof(o));
+    ms_seed(&rng, seed);
+    ms_random_sensor(&rng, &sen);
+    ms_generate(&rng, &sen, ses, g_raw);
+    qahrs_magcal_start(&mc, 0);
+    for (k = 0; k < ses->offered; k++) {
+        int rc = qahrs_magcal_add(&mc, g_raw[k]);
+        assert_true(rc >= 0);
+    }
+    o.n = mc.n;
+    o.rc = qahrs_magcal_solve(&mc, &g_cfg, &work, &o.res);
+    if (o.rc == QAHRS_OK || o.rc == QAHRS_ERR_MAGCAL_COVERAGE || o.rc == QAHRS_ERR_MAGCAL_QUALITY) {
+        double S[3][3], h[3];
+        result_to_double(&o.res, S, h);
+        o.heading_rms = ms_heading_rms(&sen, S, h, eval_tilt);
+    } else {
+        o.heading_rms = 180.0;
+    }
+    return o;
+}
+
+typedef struct {
+    const char *name;
+    ms_session_t ses;
+    double eval_tilt;
+    double med_max, p90_max; /* <0: not an accuracy case */
+    int expect_reject;       /* 1: every session must be rejected by the gate */
+} scenario_t;
+
+static double g_worst_accepted = 0.0;
+
+static void run_scenario(const scenario_t *sc, uint64_t seed0)
+{
+    double hr[SESSIONS], hr_acc[SESSIONS];
+    int n_acc = 0, n_cov = 0, n_qual = 0, n_other = 0, i;
+    double nsum = 0;
+    double unc_h = 0, unc_s = 0, rms = 0, unc_ha = 0, unc_sa = 0;
+    for (i = 0; i < SESSIONS; i++) {
+        outcome_t o = run_session(seed0 + (uint64_t)i, &sc->ses, sc->eval_tilt);
+        hr[i] = o.heading_rms;
+        nsum += o.n;
+        if (o.rc == QAHRS_OK) {
+            hr_acc[n_acc++] = o.heading_rms;
+            if (o.heading_rms > g_worst_accepted) {
+                g_worst_accepted = o.heading_rms;
+            }
+            assert_true(o.res.valid);
+        } else if (o.rc == QAHRS_ERR_MAGCAL_COVERAGE) {
+            n_cov++;
+        } else if (o.rc == QAHRS_ERR_MAGCAL_QUALITY) {
+            n_qual++;
+        } else {
+            n_other++;
+        }
+        unc_h += o.res.hard_unc_pct / 65536.0;
+        unc_s += o.res.soft_unc_pct / 65536.0;
+        unc_ha += o.res.hard_unc_axial_pct / 65536.0;
+        unc_sa += o.res.soft_unc_axial_pct / 65536.0;
+        if (getenv("MAGCAL_VERBOSE")) {
+            printf("  %3d rc %3d n %4u head %.3f unc h %.2f s %.2f ax h %.2f s %.2f rms %.2f F %.3f "
+                   "ratio %.2f\n",
+                   i, o.rc, o.n, o.heading_rms, o.res.hard_unc_pct / 65536.0,
+                   o.res.soft_unc_pct / 65536.0, o.res.hard_unc_axial_pct / 65536.0,
+                   o.res.soft_unc_axial_pct / 65536.0, o.res.rms_mgauss / 65536.0,
+                   o.res.field_gauss / 65536.0, o.res.axis_ratio / 65536.0);
+        }
+        rms += o.res.rms_mgauss / 65536.0;
+    }
+    {
+        double med = pct(hr, SESSIONS, 0.5), p90 = pct(hr, SESSIONS, 0.9),
+               mx = hr[SESSIONS - 1];
+        double worst_acc = 0;
+        for (i = 0; i < n_acc; i++) {
+            if (hr_acc[i] > worst_acc) {
+                worst_acc = hr_acc[i];
+            }
+        }
+        printf("[magcal] %-26s n=%6.0f heading RMS median %.3f p90 %.3f max %.3f deg | gate: "
+               "ok %3d coverage %3d quality %3d other %d, worst accepted %.3f deg | mean unc "
+               "hard %.2f%% soft %.2f%% (along the mean field: %.2f%% %.2f%%) rms %.2f mG\n",
+               sc->name, nsum / SESSIONS, med, p90, mx, n_acc, n_cov, n_qual, n_other, worst_acc,
+               unc_h / SESSIONS, unc_s / SESSIONS, unc_ha / SESSIONS, unc_sa / SESSIONS,
+               rms / SESSIONS);
+        fflush(stdout);
+        if (sc->med_max > 0) {
+            assert_true(med <= sc->med_max);
+            assert_true(p90 <= sc->p90_max);
+        }
+        assert_true(worst_acc <= 2.0);
+        if (sc->expect_reject) {
+            assert_int_equal(n_acc, 0);
+        }
+    }
+}
+
+static void test_full_coverage_heading(void **state)
+{
+    scenario_t sc = {"full coverage (2047)", {MS_FULL, 0, 80, 2047, 0}, 30, 0.10, 0.15, 0};
+    (void)state;
+    run_scenario(&sc, 1000);
+}
+
+static void test_full_coverage_200_samples(void **state)
+{
+    scenario_t sc = {"full coverage (200)", {MS_FULL, 0, 80, 200, 0}, 30, 0.20, 1e9, 0};
+    (void)state;
+    run_scenario(&sc, 2000);
+}
+
+static void test_hand_style_heading(void **state)
+{
+    scenario_t sc = {"hand +-30 deg, 60 s", {MS_HAND, 30, 80, 4800, 0}, 30, 0.6, 1.0, 0};
+    (void)state;
+    run_scenario(&sc, 3000);
+}
+
+static void test_gate_rejects_flat(void **state)
+{
+    scenario_t sc = {"flat (heading only)", {MS_FLAT, 0, 80, 3200, 0}, 0, -1, -1, 1};
+    (void)state;
+    run_scenario(&sc, 4000);
+}
+
+static void test_gate_rejects_band10(void **state)
+{
+    scenario_t sc = {"band +-10 deg", {MS_HAND, 10, 80, 3200, 0}, 10, -1, -1, 1};
+    (void)state;
+    run_scenario(&sc, 5000);
+}
+
+static void test_gate_rejects_disturbed(void **state)
+{
+    scenario_t sc = {"magnet 80 mG mid-session", {MS_FULL, 0, 80, 2047, 0.08}, 30, -1, -1, 1};
+    (void)state;
+    run_scenario(&sc, 6000);
+}
+
+static void test_gate_worst_accepted(void **state)
+{
+    (void)state;
+    printf("[magcal] worst heading RMS of any accepted session so far: %.3f deg (limit 2)\n",
+           g_worst_accepted);
+    assert_true(g_worst_accepted <= 2.0);
+}
+
+/* The sums equal the exact integer moments (computed here independently) and do not depend on
+ * the order of the samples after the first. */
+static void test_sums_exact_and_order_independent(void **state)
+{
+    ms_rng_t rng;
+    ms_sensor_t sen;
+    ms_session_t ses = {MS_FULL, 0, 80, 500, 0};
+    qahrs_magcal_t a, b;
+    int64_t ref[35];
+    int k, i;
+    (void)state;
+    ms_seed(&rng, 77);
+    ms_random_sensor(&rng, &sen);
+    ms_generate(&rng, &sen, &ses, g_raw);
+    qahrs_magcal_start(&a, 1);
+    qahrs_magcal_start(&b, 1);
+    for (k = 0; k < 500; k++) {
+        assert_int_equal(qahrs_magcal_add(&a, g_raw[k]), 1);
+    }
+    assert_int_equal(qahrs_magcal_add(&b, g_raw[0]), 1);
+    for (k = 499; k >= 1; k--) {
+        assert_int_equal(qahrs_magcal_add(&b, g_raw[k]), 1);
+    }
+    assert_memory_equal(a.s4, b.s4, sizeof(a.s4));
+    assert_memory_equal(a.s3, b.s3, sizeof(a.s3));
+    assert_memory_equal(a.s2, b.s2, sizeof(a.s2));
+    assert_memory_equal(a.s1, b.s1, sizeof(a.s1));
+    memset(ref, 0, sizeof(ref));
+    for (k = 0; k < 500; k++) {
+        int64_t u[3];
+        int idx = 0, d, ea, eb;
+        for (i = 0; i < 3; i++) {
+            u[i] = (int64_t)llround(((double)g_raw[k][i] - g_raw[0][i]) / 16.0 + 1e-9);
+        }
+        for (d = 0; d <= 4; d++) {
+            for (ea = d; ea >= 0; ea--) {
+                for (eb = d - ea; eb >= 0; eb--) {
+                    int ec = d - ea - eb;
+                    int64_t p = 1;
+                    for (i = 0; i < ea; i++) p *= u[0];
+                    for (i = 0; i < eb; i++) p *= u[1];
+                    for (i = 0; i < ec; i++) p *= u[2];
+                    ref[idx++] += p;
+                }
+            }
+        }
+    }
+    assert_int_equal(a.n, 500);
+    for (i = 0; i < 3; i++) assert_true(ref[1 + i] == a.s1[i]);
+    for (i = 0; i < 6; i++) assert_true(ref[4 + i] == a.s2[i]);
+    for (i = 0; i < 10; i++) assert_true(ref[10 + i] == a.s3[i]);
+    for (i = 0; i < 15; i++) assert_true(ref[20 + i] == a.s4[i]);
+    printf("[magcal] state size %zu bytes on this host\n", sizeof(qahrs_magcal_t));
+}
+
+static void test_acceptance_rule(void **state)
+{
+    qahrs_magcal_t mc;
+    int16_t r[3] = {1000, -2000, 3000};
+    (void)state;
+    qahrs_magcal_start(&mc, 0);
+    assert_int_equal(mc.min_step, 143);
+    assert_int_equal(qahrs_magcal_add(&mc, r), 1);
+    r[0] += 142;
+    assert_int_equal(qahrs_magcal_add(&mc, r), 0); /* below 20 mG on every axis */
+    r[1] -= 143;
+    assert_int_equal(qahrs_magcal_add(&mc, r), 1);
+    r[2] = 3000 + 16400; /* beyond 16 * 1023.5 counts from the first reading */
+    assert_int_equal(qahrs_magcal_add(&mc, r), QAHRS_ERR_RANGE);
+    assert_int_equal(mc.n, 2);
+    assert_int_equal(qahrs_magcal_add(NULL, r), QAHRS_ERR_INVAL);
+}
+
+static void test_degenerate_input(void **state)
+{
+    qahrs_magcal_t mc;
+    qahrs_magcal_work_t w;
+    qahrs_magcal_result_t res;
+    int16_t r[3];
+    int k;
+    (void)state;
+    /* too few */
+    qahrs_magcal_start(&mc, 0);
+    for (k = 0; k < 20; k++) {
+        r[0] = (int16_t)(3000 * cos(k * 0.3));
+        r[1] = (int16_t)(3000 * sin(k * 0.3));
+        r[2] = (int16_t)(200 * k);
+        qahrs_magcal_add(&mc, r);
+    }
+    assert_int_equal(qahrs_magcal_solve(&mc, &g_cfg, &w, &res), QAHRS_ERR_DEGENERATE);
+    /* identical samples */
+    qahrs_magcal_start(&mc, 0);
+    r[0] = 100, r[1] = 200, r[2] = 300;
+    for (k = 0; k < 500; k++) {
+        qahrs_magcal_add(&mc, r);
+    }
+    assert_int_equal(mc.n, 1);
+    assert_int_equal(qahrs_magcal_solve(&mc, &g_cfg, &w, &res), QAHRS_ERR_DEGENERATE);
+    /* identical samples with min_step 1 (all accepted? no: nothing moved) */
+    /* planar: a circle in the z = const plane */
+    qahrs_magcal_start(&mc, 0);
+    for (k = 0; k < 400; k++) {
+        r[0] = (int16_t)floor(3500 * cos(k * 0.05) + 0.5);
+        r[1] = (int16_t)floor(3500 * sin(k * 0.05) + 0.5);
+        r[2] = -2000;
+        qahrs_magcal_add(&mc, r);
+    }
+    assert_true(mc.n > 100);
+    assert_int_equal(qahrs_magcal_solve(&mc, &g_cfg, &w, &res), QAHRS_ERR_DEGENERATE);
+    /* planar but tilted (x + y + z = const): not an ellipsoid either */
+    qahrs_magcal_start(&mc, 0);
+    for (k = 0; k < 400; k++) {
+        double c = 3500 * cos(k * 0.05), s = 3500 * sin(k * 0.05);
+        r[0] = (int16_t)floor(c / sqrt(2) + s / sqrt(6) + 0.5);
+        r[1] = (int16_t)floor(-c / sqrt(2) + s / sqrt(6) + 0.5);
+        r[2] = (int16_t)floor(-2 * s / sqrt(6) + 0.5);
+        qahrs_magcal_add(&mc, r);
+    }
+    k = qahrs_magcal_solve(&mc, &g_cfg, &w, &res);
+    printf("[magcal] tilted plane -> %d (%s)\n", k, qahrs_strerror(k));
+    assert_true(k == QAHRS_ERR_DEGENERATE || k == QAHRS_ERR_MAGCAL_COVERAGE);
+    assert_int_equal(qahrs_magcal_solve(NULL, &g_cfg, &w, &res), QAHRS_ERR_INVAL);
+}
+
+/* apply() and the MATLAB form agree with the result read in double precision. */
+static void test_apply_and_matlab_form(void **state)
+{
+    ms_session_t ses = {MS_FULL, 0, 80, 2047, 0};
+    outcome_t o = run_session(42, &ses, 30);
+    double S[3][3], h[3];
+    fix16_t m[3], A[3][3], b[3];
+    int16_t raw[3] = {1234, -4321, 2222};
+    int i, j;
+    (void)state;
+    assert_int_equal(o.rc, QAHRS_OK);
+    result_to_double(&o.res, S, h);
+    assert_int_equal(qahrs_magcal_apply(&o.res, &g_cfg, raw, m), QAHRS_OK);
+    assert_int_equal(qahrs_magcal_to_matlab(&o.res, &g_cfg, A, b), QAHRS_OK);
+    for (i = 0; i < 3; i++) {
+        double ref = 0, mat = 0;
+        for (j = 0; j < 3; j++) {
+            ref += S[i][j] * (raw[j] - h[j]) * 0.14e-3;
+            /* MATLAB: corrected(row) = (u - b) * A, column i */
+            mat += (raw[j] * 0.14e-3 - b[j] / 65536.0) * (A[j][i] / 65536.0);
+        }
+        assert_true(fabs(m[i] / 65536.0 - ref) < 3e-5);
+        assert_true(fabs(mat - ref) < 2e-4);
+    }
+    {
+        double det = S[0][0] * (S[1][1] * S[2][2] - S[1][2] * S[2][1]) -
+                     S[0][1] * (S[1][0] * S[2][2] - S[1][2] * S[2][0]) +
+                     S[0][2] * (S[1][0] * S[2][1] - S[1][1] * S[2][0]);
+        assert_true(fabs(det - 1.0) < 1e-4);
+        assert_true(fabs(S[0][1] - S[1][0]) < 1e-6);
+    }
+    printf("[magcal] field %.4f G (true 0.5 x det(W)^(1/3)), rms %.2f mG (noise %.2f), unc hard "
+           "%.3f%% soft %.3f%%, axis ratio %.3f\n",
+           o.res.field_gauss / 65536.0, o.res.rms_mgauss / 65536.0, o.res.noise_mgauss / 65536.0,
+           o.res.hard_unc_pct / 65536.0, o.res.soft_unc_pct / 65536.0, o.res.axis_ratio / 65536.0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sums_exact_and_order_independent),
+        cmocka_unit_test(test_acceptance_rule),
+        cmocka_unit_test(test_degenerate_input),
+        cmocka_unit_test(test_apply_and_matlab_form),
+        cmocka_unit_test(test_full_coverage_heading),
+        cmocka_unit_test(test_full_coverage_200_samples),
+        cmocka_unit_test(test_hand_style_heading),
+        cmocka_unit_test(test_gate_rejects_flat),
+        cmocka_unit_test(test_gate_rejects_band10),
+        cmocka_unit_test(test_gate_rejects_disturbed),
+        cmocka_unit_test(test_gate_worst_accepted),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
