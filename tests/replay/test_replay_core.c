@@ -367,15 +367,16 @@ static void test_engines_agree_with_reference(void **state)
      * close to the reference. */
     int failures = 0;
     for (int impl = 0; impl < QAHRS_IMPL_COUNT; impl++) {
-        for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
-            if (!qahrs_impl_available((qahrs_impl_t)impl))
+        for (int fl = QAHRS_FILTER_IMU; fl <= QAHRS_FILTER_MARG; fl++) {
+            if (!qahrs_filter_available((qahrs_impl_t)impl, (qahrs_filter_t)fl))
                 continue;
             qahrs_engine_t e, r;
-            assert_int_equal(qahrs_engine_init(&e, (qahrs_impl_t)impl, (qahrs_filter_t)fl, 0.1,
-                                               1.0 / 200),
+            qahrs_engine_cfg_t cfg;
+            qahrs_engine_default_config(&cfg);
+            cfg.dt = 1.0 / 200;
+            assert_int_equal(qahrs_engine_init(&e, (qahrs_impl_t)impl, (qahrs_filter_t)fl, &cfg),
                              0);
-            assert_int_equal(
-                qahrs_engine_init(&r, QAHRS_IMPL_REF, (qahrs_filter_t)fl, 0.1, 1.0 / 200), 0);
+            assert_int_equal(qahrs_engine_init(&r, QAHRS_IMPL_REF, (qahrs_filter_t)fl, &cfg), 0);
             double qt[4] = {1, 0, 0, 0}, worst = 0;
             const double dip = 65 * PI / 180, up[3] = {0, 0, 9.81},
                          fe[3] = {40 * cos(dip), 0, -40 * sin(dip)};
@@ -421,41 +422,63 @@ static void test_engines_agree_with_reference(void **state)
     assert_int_equal(failures, 0);
 }
 
+static int init_with(qahrs_engine_t *e, int impl, int filter, double beta, double dt, double one_g)
+{
+    qahrs_engine_cfg_t cfg;
+    qahrs_engine_default_config(&cfg);
+    cfg.beta = beta;
+    cfg.dt = dt;
+    cfg.accel_one_g = one_g;
+    return qahrs_engine_init(e, (qahrs_impl_t)impl, (qahrs_filter_t)filter, &cfg);
+}
+
 static void test_engine_rejects_bad_settings_and_out_of_range(void **state)
 {
     (void)state;
     qahrs_engine_t e;
     for (int impl = 0; impl < QAHRS_IMPL_COUNT; impl++) {
-        if (!qahrs_impl_available((qahrs_impl_t)impl)) {
-            assert_int_equal(qahrs_engine_init(&e, (qahrs_impl_t)impl, QAHRS_FILTER_MARG, 0.1, 0.01),
-                             -1);
-            assert_non_null(strstr(e.err, "not built"));
-            continue;
-        }
-        assert_int_equal(qahrs_engine_init(&e, (qahrs_impl_t)impl, QAHRS_FILTER_MARG, -0.1, 0.01),
-                         -1);
-        assert_int_equal(qahrs_engine_init(&e, (qahrs_impl_t)impl, QAHRS_FILTER_MARG, 0.1, 0.0),
-                         -1);
-        assert_int_equal(qahrs_engine_init(&e, (qahrs_impl_t)impl, QAHRS_FILTER_MARG, 0.1, NAN),
-                         -1);
-        assert_int_equal(qahrs_engine_init(&e, (qahrs_impl_t)impl, QAHRS_FILTER_MARG, 0.1, 0.01),
-                         0);
-        assert_int_equal(qahrs_engine_set_dt(&e, -1.0), -1);
-        const double zq[4] = {0, 0, 0, 0};
-        assert_int_equal(qahrs_engine_set_quat(&e, zq), -1);
-        const double g[3] = {0, 0, 0}, a[3] = {0, 0, 40000.0}, m[3] = {1, 0, 0};
-        int rc = qahrs_engine_update(&e, g, a, m);
-        if (impl == QAHRS_IMPL_FIXED) {
-            print_message("  fixed, accel 40000: %s\n", e.err);
-            assert_int_equal(rc, -1);
-            assert_non_null(strstr(e.err, "Q16.16"));
-        } else {
-            assert_int_equal(rc, 0);
+        for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
+            if (!qahrs_filter_available((qahrs_impl_t)impl, (qahrs_filter_t)fl)) {
+                assert_int_equal(init_with(&e, impl, fl, 0.1, 0.01, 1.0), -1);
+                assert_non_null(strstr(e.err, "not built"));
+                continue;
+            }
+            assert_int_equal(init_with(&e, impl, fl, -0.1, 0.01, 1.0), -1);
+            assert_int_equal(init_with(&e, impl, fl, 0.1, 0.0, 1.0), -1);
+            assert_int_equal(init_with(&e, impl, fl, 0.1, NAN, 1.0), -1);
+            assert_int_equal(init_with(&e, impl, fl, 0.1, 0.01, 0.0), -1);
+            assert_int_equal(init_with(&e, impl, fl, 0.1, 0.01, 1.0), 0);
+            assert_int_equal(qahrs_engine_set_dt(&e, -1.0), -1);
+            const double zq[4] = {0, 0, 0, 0}, q1[4] = {1, 0, 0, 0};
+            assert_int_equal(qahrs_engine_set_quat(&e, zq), -1);
+            if (qahrs_filter_self_starting((qahrs_filter_t)fl)) {
+                assert_int_equal(qahrs_engine_set_quat(&e, q1), -1);
+                /* constant rate only: 0.5 % jitter accepted, 5 % refused */
+                assert_int_equal(qahrs_engine_set_dt(&e, 0.01005), 0);
+                assert_int_equal(qahrs_engine_set_dt(&e, 0.0105), -1);
+                print_message("  %s %s, dt change: %s\n", qahrs_impl_name((qahrs_impl_t)impl),
+                              qahrs_filter_name((qahrs_filter_t)fl), e.err);
+            } else {
+                assert_int_equal(qahrs_engine_set_quat(&e, q1), 0);
+                assert_int_equal(qahrs_engine_set_dt(&e, 0.02), 0);
+            }
+            const double g[3] = {0, 0, 0}, a[3] = {0, 0, 40000.0}, m[3] = {1, 0, 0};
+            int rc = qahrs_engine_update(&e, g, a, m);
+            if (impl == QAHRS_IMPL_FIXED) {
+                print_message("  fixed %s, accel 40000: %s\n",
+                              qahrs_filter_name((qahrs_filter_t)fl), e.err);
+                assert_int_equal(rc, -1);
+                assert_non_null(strstr(e.err, "Q16.16"));
+            } else {
+                assert_int_equal(rc, 0);
+            }
         }
     }
     assert_int_equal(qahrs_impl_parse("fixed"), QAHRS_IMPL_FIXED);
     assert_int_equal(qahrs_impl_parse("nope"), -1);
     assert_int_equal(qahrs_filter_parse("imu"), QAHRS_FILTER_IMU);
+    assert_int_equal(qahrs_filter_parse("thf-learn"), QAHRS_FILTER_THF_LEARN);
+    assert_false(qahrs_filter_available(QAHRS_IMPL_REF, QAHRS_FILTER_THF));
 }
 
 int main(void)

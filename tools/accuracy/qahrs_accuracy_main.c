@@ -37,8 +37,8 @@ typedef struct {
     char name[128];
     long n, scored;
     double rate_hz;
-    int ok[QAHRS_IMPL_COUNT][QAHRS_FILTER_COUNT];
-    double rmse[QAHRS_IMPL_COUNT][QAHRS_FILTER_COUNT][3]; /* total, heading, inclination */
+    int ok[QAHRS_FILTER_COUNT][QAHRS_IMPL_COUNT];
+    double rmse[QAHRS_FILTER_COUNT][QAHRS_IMPL_COUNT][3]; /* total, heading, inclination */
 } trial_t;
 
 typedef struct {
@@ -46,30 +46,42 @@ typedef struct {
     double beta, ref_tol, fixed_tol;
     int check_ref, check_fixed;
     int use_impl[QAHRS_IMPL_COUNT];
+    int use_filter[QAHRS_FILTER_COUNT];
 } options_t;
+
+/* BROAD's accelerometer is in m/s^2; the tilt-heading filter wants its 1 g reading. */
+#define BROAD_ONE_G 9.80665
+
+static int run_wanted(const options_t *o, int f, int k)
+{
+    return o->use_filter[f] && o->use_impl[k] && qahrs_filter_available((qahrs_impl_t)k,
+                                                                         (qahrs_filter_t)f);
+}
 
 static void print_help(void)
 {
     fputs("usage: qahrs-accuracy [options]\n"
           "\n"
-          "Runs the Madgwick MARG filter of every built implementation (fixed, float, double,\n"
-          "ref) over the BROAD trials (*.csv.gz, decompressed with `gzip -dc`), each started\n"
-          "from the attitude settled on the trial's first sample, and scores it with the BROAD\n"
+          "Runs the filters of every built implementation (fixed, float, double, ref) over the\n"
+          "BROAD trials (*.csv.gz, decompressed with `gzip -dc`) and scores them with the BROAD\n"
           "metric (RMSE of total, heading and inclination error over movement == 1 samples,\n"
-          "rows without truth skipped). Writes accuracy.csv, accuracy.md and a decimated trace\n"
-          "accuracy_trace.csv of one trial (for plot_accuracy.py) into the output directory and\n"
-          "prints the table.\n"
+          "rows without truth skipped). Madgwick starts from the attitude settled on the trial's\n"
+          "first sample; the tilt-heading filter starts from its first sample by itself. Writes\n"
+          "accuracy.csv, accuracy.md and a decimated trace accuracy_trace.csv of one trial (for\n"
+          "plot_accuracy.py) into the output directory and prints the table.\n"
           "\n"
           "Options:\n"
           "  --broad-dir DIR    trials (default $QAHRS_BROAD_DIR, else ../shared/data/broad)\n"
           "  --out-dir DIR      where to write the report (default .)\n"
-          "  --beta B           filter gain (default 0.12)\n"
+          "  --beta B           Madgwick gain (default 0.12)\n"
           "  --impl LIST        comma-separated subset of fixed,float,double,ref (default all)\n"
+          "  --filter LIST      subset of imu,marg,thf,thf-learn (default marg,thf,thf-learn)\n"
           "  --trace PREFIX     trial whose trace is written (default 02_)\n"
-          "  --check-ref TOL    fail unless the ref total RMSE is within TOL deg of the\n"
-          "                     published-style sanity figures on every trial\n"
+          "  --check-ref TOL    fail unless the ref Madgwick MARG total RMSE is within TOL deg\n"
+          "                     of the issue's sanity figures on every trial\n"
           "  --check-fixed TOL  fail unless |fixed - double| total RMSE <= TOL deg on every\n"
-          "                     trial (double = float twin double build, and ref if present)\n"
+          "                     trial, for every filter (double = float twin's double build, or\n"
+          "                     the THF reference; for Madgwick also the independent ref)\n"
           "\n"
           "Exit status: 0 ok, 1 error or failed check, 77 data absent (skipped).\n",
           stdout);
@@ -97,6 +109,8 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->beta = 0.12;
     for (int i = 0; i < QAHRS_IMPL_COUNT; i++)
         o->use_impl[i] = qahrs_impl_available((qahrs_impl_t)i);
+    o->use_filter[QAHRS_FILTER_MARG] = o->use_filter[QAHRS_FILTER_THF] =
+        o->use_filter[QAHRS_FILTER_THF_LEARN] = 1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
@@ -125,6 +139,18 @@ static int parse_args(int argc, char **argv, options_t *o)
             o->check_fixed = 1;
             if (parse_tol(v, &o->fixed_tol))
                 return 2;
+        } else if (strcmp(a, "--filter") == 0) {
+            char buf[128];
+            snprintf(buf, sizeof buf, "%s", v);
+            memset(o->use_filter, 0, sizeof o->use_filter);
+            for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+                int k = qahrs_filter_parse(tok);
+                if (k < 0) {
+                    fprintf(stderr, "qahrs-accuracy: unknown filter '%s'\n", tok);
+                    return 2;
+                }
+                o->use_filter[k] = 1;
+            }
         } else if (strcmp(a, "--impl") == 0) {
             char buf[128];
             snprintf(buf, sizeof buf, "%s", v);
@@ -238,25 +264,24 @@ static int load_trial(const char *path, data_t *d)
     return 0;
 }
 
-/* Trace of one run for the plot: every 4th row. */
-typedef struct {
-    FILE *f;
-    int active;
-} trace_t;
-
 static int run_one(const data_t *d, trial_t *tr, qahrs_impl_t impl, qahrs_filter_t filter,
                    double beta, double *est_q /* n*4 or NULL */)
 {
     qahrs_engine_t e;
-    double dt = 1.0 / tr->rate_hz;
-    if (qahrs_engine_init(&e, impl, filter, beta, dt)) {
+    qahrs_engine_cfg_t cfg;
+    qahrs_engine_default_config(&cfg);
+    cfg.beta = beta;
+    cfg.dt = 1.0 / tr->rate_hz;
+    cfg.accel_one_g = BROAD_ONE_G;
+    if (qahrs_engine_init(&e, impl, filter, &cfg)) {
         fprintf(stderr, "qahrs-accuracy: %s: %s\n", tr->name, e.err);
         return -1;
     }
     const double *r0 = d->v;
     double q0[4];
-    if (qahrs_replay_settle(r0 + C_AX, filter == QAHRS_FILTER_MARG ? r0 + C_MX : NULL, q0) ||
-        qahrs_engine_set_quat(&e, q0)) {
+    if (!qahrs_filter_self_starting(filter) &&
+        (qahrs_replay_settle(r0 + C_AX, filter == QAHRS_FILTER_IMU ? NULL : r0 + C_MX, q0) ||
+         qahrs_engine_set_quat(&e, q0))) {
         fprintf(stderr, "qahrs-accuracy: %s: cannot settle on the first sample\n", tr->name);
         return -1;
     }
@@ -279,28 +304,34 @@ static int run_one(const data_t *d, trial_t *tr, qahrs_impl_t impl, qahrs_filter
         qahrs_acc_rmse_add(&acc, et, eh, ei);
     }
     tr->scored = acc.n;
-    qahrs_acc_rmse_get(&acc, &tr->rmse[impl][filter][0], &tr->rmse[impl][filter][1],
-                       &tr->rmse[impl][filter][2]);
-    tr->ok[impl][filter] = 1;
+    qahrs_acc_rmse_get(&acc, &tr->rmse[filter][impl][0], &tr->rmse[filter][impl][1],
+                       &tr->rmse[filter][impl][2]);
+    tr->ok[filter][impl] = 1;
     return 0;
 }
 
+/* Runs in the plot trace: Madgwick and THF, fixed and their double reference. */
+#define TRACE_MAX 4
+typedef struct {
+    qahrs_filter_t filter;
+    qahrs_impl_t impl;
+    double *q;
+} trace_run_t;
+
 static void write_trace(const char *path, const data_t *d, const trial_t *tr,
-                        double *const est[QAHRS_IMPL_COUNT])
+                        const trace_run_t *runs, int nruns)
 {
     FILE *f = fopen(path, "w");
     if (!f) {
         fprintf(stderr, "qahrs-accuracy: cannot write %s\n", path);
         return;
     }
-    fprintf(f, "# trial %s, Madgwick MARG; Euler ZYX degrees in NWU; err_* = total error deg\n",
-            tr->name);
+    fprintf(f, "# trial %s; Euler ZYX degrees in NWU; err_* = total error deg\n", tr->name);
     fprintf(f, "t,movement,truth_roll,truth_pitch,truth_yaw");
-    for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
-        if (est[k])
-            fprintf(f, ",%s_roll,%s_pitch,%s_yaw,err_%s", qahrs_impl_name((qahrs_impl_t)k),
-                    qahrs_impl_name((qahrs_impl_t)k), qahrs_impl_name((qahrs_impl_t)k),
-                    qahrs_impl_name((qahrs_impl_t)k));
+    for (int k = 0; k < nruns; k++) {
+        const char *fn = qahrs_filter_name(runs[k].filter), *in = qahrs_impl_name(runs[k].impl);
+        fprintf(f, ",%s_%s_roll,%s_%s_pitch,%s_%s_yaw,err_%s_%s", fn, in, fn, in, fn, in, fn, in);
+    }
     fputc('\n', f);
     for (long i = 0; i < d->n; i += 4) {
         const double *row = d->v + i * C_COUNT;
@@ -311,13 +342,11 @@ static void write_trace(const char *path, const data_t *d, const trial_t *tr,
             qahrs_replay_euler_deg(tq, rpy);
         }
         fprintf(f, "%.4f,%.0f,%.4f,%.4f,%.4f", row[C_T], row[C_MOV], rpy[0], rpy[1], rpy[2]);
-        for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
-            if (!est[k])
-                continue;
+        for (int k = 0; k < nruns; k++) {
             double erpy[3], et = NAN, eh, ei;
-            qahrs_replay_euler_deg(est[k] + 4 * i, erpy);
+            qahrs_replay_euler_deg(runs[k].q + 4 * i, erpy);
             if (have_truth)
-                qahrs_acc_errors(est[k] + 4 * i, row + C_QW, &et, &eh, &ei);
+                qahrs_acc_errors(runs[k].q + 4 * i, row + C_QW, &et, &eh, &ei);
             fprintf(f, ",%.4f,%.4f,%.4f,%.4f", erpy[0], erpy[1], erpy[2], et);
         }
         fputc('\n', f);
@@ -335,56 +364,85 @@ static FILE *open_out(const options_t *o, const char *file, char *path, size_t l
 }
 
 /* The double-precision reference the fixed code is compared with: the float twin's double build
- * when built, else the independent reference. */
-static qahrs_impl_t double_impl(const options_t *o)
+ * (or the THF reference) when built, else the independent reference. -1 if none. */
+static int double_impl(const options_t *o, int f)
 {
-    return o->use_impl[QAHRS_IMPL_DOUBLE] ? QAHRS_IMPL_DOUBLE : QAHRS_IMPL_REF;
+    if (run_wanted(o, f, QAHRS_IMPL_DOUBLE))
+        return QAHRS_IMPL_DOUBLE;
+    if (run_wanted(o, f, QAHRS_IMPL_REF))
+        return QAHRS_IMPL_REF;
+    return -1;
+}
+
+static const char *filter_title(int f)
+{
+    switch (f) {
+    case QAHRS_FILTER_IMU:
+        return "Madgwick IMU, settled start";
+    case QAHRS_FILTER_MARG:
+        return "Madgwick MARG, settled start";
+    case QAHRS_FILTER_THF:
+        return "tilt-heading filter (thf), first-sample field reference";
+    default:
+        return "tilt-heading filter (thf-learn), learned field reference";
+    }
 }
 
 static void write_tables(FILE *f, const options_t *o, const trial_t *t, int nt, int markdown)
 {
-    const qahrs_filter_t flt = QAHRS_FILTER_MARG;
     static const char *const what[3] = {"total", "heading", "inclination"};
-    const qahrs_impl_t dimpl = double_impl(o);
-    for (int m = 0; m < 3; m++) {
-        fprintf(f, "\n%s RMSE (deg), Madgwick MARG, beta %.3g, settled start\n\n", what[m],
-                o->beta);
-        fprintf(f, "| trial | scored |");
+    for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
+        int any = 0;
         for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
-            if (o->use_impl[k])
-                fprintf(f, " %s |", qahrs_impl_name((qahrs_impl_t)k));
-        if (o->use_impl[QAHRS_IMPL_FIXED])
-            fprintf(f, " fixed-%s |", qahrs_impl_name(dimpl));
-        fprintf(f, "\n|---|---:|");
-        for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
-            if (o->use_impl[k])
+            any |= run_wanted(o, fl, k);
+        if (!any)
+            continue;
+        const int dimpl = double_impl(o, fl);
+        const int diff = dimpl >= 0 && run_wanted(o, fl, QAHRS_IMPL_FIXED);
+        fprintf(f, "\n%s %s\n", markdown ? "##" : "==", filter_title(fl));
+        for (int m = 0; m < 3; m++) {
+            fprintf(f, "\n%s RMSE (deg), %s", what[m], qahrs_filter_name((qahrs_filter_t)fl));
+            if (fl <= QAHRS_FILTER_MARG)
+                fprintf(f, ", beta %g", o->beta);
+            fprintf(f, "\n\n");
+            fprintf(f, "| trial | scored |");
+            for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
+                if (run_wanted(o, fl, k))
+                    fprintf(f, " %s |", qahrs_impl_name((qahrs_impl_t)k));
+            if (diff)
+                fprintf(f, " fixed-%s |", qahrs_impl_name((qahrs_impl_t)dimpl));
+            fprintf(f, "\n|---|---:|");
+            for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
+                if (run_wanted(o, fl, k))
+                    fprintf(f, "---:|");
+            if (diff)
                 fprintf(f, "---:|");
-        if (o->use_impl[QAHRS_IMPL_FIXED])
-            fprintf(f, "---:|");
-        fputc('\n', f);
-        double sum[QAHRS_IMPL_COUNT + 1] = {0};
-        for (int i = 0; i < nt; i++) {
-            fprintf(f, "| %.60s | %ld |", t[i].name, t[i].scored);
-            for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
-                if (!o->use_impl[k])
-                    continue;
-                fprintf(f, " %.3f |", t[i].rmse[k][flt][m]);
-                sum[k] += t[i].rmse[k][flt][m];
+            fputc('\n', f);
+            double sum[QAHRS_IMPL_COUNT + 1] = {0};
+            for (int i = 0; i < nt; i++) {
+                fprintf(f, "| %.60s | %ld |", t[i].name, t[i].scored);
+                for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
+                    if (!run_wanted(o, fl, k))
+                        continue;
+                    fprintf(f, " %.3f |", t[i].rmse[fl][k][m]);
+                    sum[k] += t[i].rmse[fl][k][m];
+                }
+                if (diff) {
+                    double dd = t[i].rmse[fl][QAHRS_IMPL_FIXED][m] - t[i].rmse[fl][dimpl][m];
+                    fprintf(f, " %+.4f |", dd);
+                    sum[QAHRS_IMPL_COUNT] += dd;
+                }
+                fputc('\n', f);
             }
-            if (o->use_impl[QAHRS_IMPL_FIXED]) {
-                double dd = t[i].rmse[QAHRS_IMPL_FIXED][flt][m] - t[i].rmse[dimpl][flt][m];
-                fprintf(f, " %+.4f |", dd);
-                sum[QAHRS_IMPL_COUNT] += dd;
-            }
+            fprintf(f, "| %s | |", markdown ? "**mean**" : "mean");
+            for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
+                if (run_wanted(o, fl, k))
+                    fprintf(f, " %s%.3f%s |", markdown ? "**" : "", sum[k] / nt,
+                            markdown ? "**" : "");
+            if (diff)
+                fprintf(f, " %+.4f |", sum[QAHRS_IMPL_COUNT] / nt);
             fputc('\n', f);
         }
-        fprintf(f, "| **mean** | |");
-        for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
-            if (o->use_impl[k])
-                fprintf(f, " %s%.3f%s |", markdown ? "**" : "", sum[k] / nt, markdown ? "**" : "");
-        if (o->use_impl[QAHRS_IMPL_FIXED])
-            fprintf(f, " %+.4f |", sum[QAHRS_IMPL_COUNT] / nt);
-        fputc('\n', f);
     }
 }
 
@@ -425,23 +483,32 @@ int main(int argc, char **argv)
         tr->n = d.n;
         tr->rate_hz = (double)(d.n - 1) / (last[C_T] - d.v[C_T]);
         int tracing = strncmp(tr->name, o.trace, strlen(o.trace)) == 0;
-        double *est[QAHRS_IMPL_COUNT] = {0};
-        for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
-            if (!o.use_impl[k])
-                continue;
-            if (tracing)
-                est[k] = malloc((size_t)d.n * 4 * sizeof(double));
-            if (run_one(&d, tr, (qahrs_impl_t)k, QAHRS_FILTER_MARG, o.beta, est[k])) {
-                free(d.v);
-                return 1;
+        trace_run_t runs[TRACE_MAX];
+        int nruns = 0;
+        for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
+            for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
+                if (!run_wanted(&o, fl, k))
+                    continue;
+                double *q = NULL;
+                if (tracing && nruns < TRACE_MAX &&
+                    (fl == QAHRS_FILTER_MARG || fl == QAHRS_FILTER_THF) &&
+                    (k == QAHRS_IMPL_FIXED || k == double_impl(&o, fl))) {
+                    q = malloc((size_t)d.n * 4 * sizeof(double));
+                    if (q)
+                        runs[nruns++] = (trace_run_t){(qahrs_filter_t)fl, (qahrs_impl_t)k, q};
+                }
+                if (run_one(&d, tr, (qahrs_impl_t)k, (qahrs_filter_t)fl, o.beta, q)) {
+                    free(d.v);
+                    return 1;
+                }
             }
         }
         if (tracing) {
             char tp[1100];
             snprintf(tp, sizeof tp, "%s/accuracy_trace.csv", o.out_dir);
-            write_trace(tp, &d, tr, est);
-            for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
-                free(est[k]);
+            write_trace(tp, &d, tr, runs, nruns);
+            for (int k = 0; k < nruns; k++)
+                free(runs[k].q);
         }
         free(d.v);
         fprintf(stderr, "qahrs-accuracy: %s: %ld rows at %.3f Hz, %ld scored\n", tr->name, tr->n,
@@ -455,43 +522,48 @@ int main(int argc, char **argv)
     fprintf(csv, "trial,filter,impl,beta,rows,scored,total_rmse_deg,heading_rmse_deg,"
                  "inclination_rmse_deg\n");
     for (int i = 0; i < nt; i++)
-        for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
-            for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++)
-                if (trials[i].ok[k][fl])
+        for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++)
+            for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
+                if (trials[i].ok[fl][k])
                     fprintf(csv, "%s,%s,%s,%g,%ld,%ld,%.6f,%.6f,%.6f\n", trials[i].name,
                             qahrs_filter_name((qahrs_filter_t)fl), qahrs_impl_name((qahrs_impl_t)k),
-                            o.beta, trials[i].n, trials[i].scored, trials[i].rmse[k][fl][0],
-                            trials[i].rmse[k][fl][1], trials[i].rmse[k][fl][2]);
+                            fl <= QAHRS_FILTER_MARG ? o.beta : (double)NAN, trials[i].n, trials[i].scored,
+                            trials[i].rmse[fl][k][0], trials[i].rmse[fl][k][1],
+                            trials[i].rmse[fl][k][2]);
     fclose(csv);
     FILE *md = open_out(&o, "accuracy.md", path, sizeof path);
     if (!md)
         return 1;
     fprintf(md, "# qahrs accuracy on BROAD\n\nData: %s (%d trials). Metric: BROAD "
                 "(e = q_est conj(q_ref) in ENU; RMSE over movement samples with truth).\n"
-                "Implementations: fixed = lib/ (Q16.16 API), float/double = float twin, "
-                "ref = independent double reference (tools/replay/replay_ref.c).\n",
+                "Implementations: fixed = lib/ (Q16.16 API); float/double = float twin (Madgwick) "
+                "or the THF reference (tests/thf/ref); ref = independent double Madgwick "
+                "(tools/replay/replay_ref.c). Madgwick starts settled on the first sample; THF "
+                "starts from its first sample by itself.\n",
             o.dir, nt);
     write_tables(md, &o, trials, nt, 1);
-    fprintf(md, "\nPlot: accuracy_trace.png (trial %s*).\n", o.trace);
+    fprintf(md, "\nPlot: accuracy_trace.png (trial %s*): Euler angles of fixed and double "
+                "against the optical truth, total error over time.\n",
+            o.trace);
     fclose(md);
     write_tables(stdout, &o, trials, nt, 0);
     printf("\nreport: %s/accuracy.md, %s/accuracy.csv, %s/accuracy_trace.csv\n", o.out_dir,
            o.out_dir, o.out_dir);
 
     if (o.check_ref) {
-        if (!o.use_impl[QAHRS_IMPL_REF]) {
-            fprintf(stderr, "FAIL: --check-ref needs the ref implementation\n");
+        if (!run_wanted(&o, QAHRS_FILTER_MARG, QAHRS_IMPL_REF)) {
+            fprintf(stderr, "FAIL: --check-ref needs the ref implementation and the marg filter\n");
             failed = 1;
         }
         size_t matched = 0;
-        for (size_t j = 0; j < REF_EXPECT_N && o.use_impl[QAHRS_IMPL_REF]; j++) {
+        for (size_t j = 0; j < REF_EXPECT_N && !failed; j++) {
             for (int i = 0; i < nt; i++) {
                 if (strncmp(trials[i].name, ref_expect[j].prefix, strlen(ref_expect[j].prefix)))
                     continue;
                 matched++;
-                double got = trials[i].rmse[QAHRS_IMPL_REF][QAHRS_FILTER_MARG][0];
+                double got = trials[i].rmse[QAHRS_FILTER_MARG][QAHRS_IMPL_REF][0];
                 int ok = fabs(got - ref_expect[j].total) <= o.ref_tol;
-                printf("%s ref sanity %-40s total %.3f expected %.2f (tol %.2f)\n",
+                printf("%s ref sanity %-44s total %.3f expected %.2f (tol %.2f)\n",
                        ok ? "ok  " : "FAIL", trials[i].name, got, ref_expect[j].total, o.ref_tol);
                 failed |= !ok;
             }
@@ -502,23 +574,32 @@ int main(int argc, char **argv)
             failed = 1;
         }
     }
-    if (o.check_fixed && !o.use_impl[QAHRS_IMPL_FIXED]) {
-        printf("SKIP: fixed == double check not run: the fixed-point implementation is not built "
+    if (o.check_fixed && !run_wanted(&o, QAHRS_FILTER_MARG, QAHRS_IMPL_FIXED)) {
+        printf("SKIP: fixed == double check not run: the fixed-point Madgwick is not built "
                "into this binary (lib/ Madgwick or Euler source missing)\n");
         return failed ? 1 : EXIT_SKIP;
     }
     if (o.check_fixed) {
-        for (int k = QAHRS_IMPL_DOUBLE; k <= QAHRS_IMPL_REF; k++) {
-            if (!o.use_impl[k])
+        for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
+            if (!run_wanted(&o, fl, QAHRS_IMPL_FIXED))
                 continue;
-            for (int i = 0; i < nt; i++) {
-                double dd = trials[i].rmse[QAHRS_IMPL_FIXED][QAHRS_FILTER_MARG][0] -
-                            trials[i].rmse[k][QAHRS_FILTER_MARG][0];
-                int ok = fabs(dd) <= o.fixed_tol;
-                printf("%s fixed-%s total RMSE %-40s %+.4f deg (tol %.3f)\n", ok ? "ok  " : "FAIL",
-                       qahrs_impl_name((qahrs_impl_t)k), trials[i].name, dd, o.fixed_tol);
-                failed |= !ok;
+            int checked = 0;
+            for (int k = QAHRS_IMPL_DOUBLE; k <= QAHRS_IMPL_REF; k++) {
+                if (!run_wanted(&o, fl, k))
+                    continue;
+                checked = 1;
+                for (int i = 0; i < nt; i++) {
+                    double dd = trials[i].rmse[fl][QAHRS_IMPL_FIXED][0] - trials[i].rmse[fl][k][0];
+                    int ok = fabs(dd) <= o.fixed_tol;
+                    printf("%s %-9s fixed-%-6s total RMSE %-44s %+.4f deg (tol %.3f)\n",
+                           ok ? "ok  " : "FAIL", qahrs_filter_name((qahrs_filter_t)fl),
+                           qahrs_impl_name((qahrs_impl_t)k), trials[i].name, dd, o.fixed_tol);
+                    failed |= !ok;
+                }
             }
+            if (!checked)
+                printf("note: %s: no double reference built, fixed not compared\n",
+                       qahrs_filter_name((qahrs_filter_t)fl));
         }
     }
     return failed ? 1 : 0;

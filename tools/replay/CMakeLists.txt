@@ -23,6 +23,24 @@ if(NOT QAHRS_AVR)
     target_compile_definitions(qahrs_replay_core PUBLIC QAHRS_REPLAY_HAVE_FLOAT=0)
   endif()
 
+  # Second filter (issue 6): the tilt-heading filter in lib/ (fixed) and its floating-point
+  # reference in tests/thf/ref (double/float; targets defined later in the tree, linked by name).
+  file(GLOB _thf CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/lib/src/*thf*.c")
+  if(_thf AND EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
+    target_link_libraries(qahrs_replay_core PUBLIC qahrs)
+    target_compile_definitions(qahrs_replay_core PUBLIC QAHRS_REPLAY_HAVE_THF_FIXED=1)
+  else()
+    message(STATUS "qahrs-replay: lib/ tilt-heading filter missing: --filter thf --impl fixed disabled")
+    target_compile_definitions(qahrs_replay_core PUBLIC QAHRS_REPLAY_HAVE_THF_FIXED=0)
+  endif()
+  if(EXISTS "${PROJECT_SOURCE_DIR}/tests/thf/ref/thf_ref.c" AND
+     EXISTS "${PROJECT_SOURCE_DIR}/tests/thf/CMakeLists.txt")
+    target_link_libraries(qahrs_replay_core PUBLIC qahrs_thf_ref_dbl qahrs_thf_ref_flt)
+    target_compile_definitions(qahrs_replay_core PUBLIC QAHRS_REPLAY_HAVE_THF_REF=1)
+  else()
+    target_compile_definitions(qahrs_replay_core PUBLIC QAHRS_REPLAY_HAVE_THF_REF=0)
+  endif()
+
   add_executable(qahrs-replay qahrs_replay_main.c)
   target_link_libraries(qahrs-replay PRIVATE qahrs_replay_core qahrs_warnings)
 endif()

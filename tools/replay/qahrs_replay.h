@@ -20,6 +20,13 @@
 #if QAHRS_REPLAY_HAVE_FLOAT
 #include "qahrs_float.h"
 #endif
+#if QAHRS_REPLAY_HAVE_THF_FIXED
+#include "qahrs/qahrs_thf.h"
+#endif
+#if QAHRS_REPLAY_HAVE_THF_REF
+#include "thf_ref_dbl.h"
+#include "thf_ref_flt.h"
+#endif
 
 #ifdef __cplusplus
 extern "C" {
@@ -131,29 +138,43 @@ typedef enum {
 typedef enum {
     QAHRS_FILTER_IMU = 0, /**< Madgwick, gyro + accelerometer */
     QAHRS_FILTER_MARG,    /**< Madgwick, gyro + accelerometer + magnetometer */
+    QAHRS_FILTER_THF,     /**< tilt-heading filter (qahrs_thf.h), 9-axis, first-sample field */
+    QAHRS_FILTER_THF_LEARN, /**< tilt-heading filter, magnetic reference learned */
     QAHRS_FILTER_COUNT
 } qahrs_filter_t;
 
 /** @brief Name of an implementation ("fixed", "float", "double", "ref"). */
 const char *qahrs_impl_name(qahrs_impl_t impl);
-/** @brief Name of a filter ("imu", "marg"). */
+/** @brief Name of a filter ("imu", "marg", "thf", "thf-learn"). */
 const char *qahrs_filter_name(qahrs_filter_t filter);
 /** @brief Parse a name; @return the value or -1. */
 int qahrs_impl_parse(const char *s);
 /** @brief Parse a name; @return the value or -1. */
 int qahrs_filter_parse(const char *s);
-/** @brief True if the implementation was built into this binary. */
+/** @brief True if the implementation was built into this binary (for some filter). */
 int qahrs_impl_available(qahrs_impl_t impl);
+/** @brief True if this filter exists in this implementation in this binary. The tilt-heading
+ * filter's double/float twins are the reference of tests/thf/ref; "ref" has no THF. */
+int qahrs_filter_available(qahrs_impl_t impl, qahrs_filter_t filter);
 
 /** @brief Largest magnitude accepted for a Q16.16 input (exclusive): 32767. */
 #define QAHRS_REPLAY_FIX16_MAX 32767.0
 
-/** @brief An engine: one filter of one implementation (state of all kinds, used by impl). */
+/** @brief Engine settings (qahrs_engine_default_config fills them). */
+typedef struct {
+    double beta;        /**< Madgwick gain, rad/s */
+    double dt;          /**< sample period, s */
+    double accel_one_g; /**< accelerometer reading at 1 g (THF only; Madgwick uses directions) */
+} qahrs_engine_cfg_t;
+
+/** @brief beta 0.1, dt 0.01 s, accelerometer in g. */
+void qahrs_engine_default_config(qahrs_engine_cfg_t *c);
+
+/** @brief An engine: one filter of one implementation. */
 typedef struct {
     qahrs_impl_t impl;
     qahrs_filter_t filter;
-    double beta;
-    double dt;
+    qahrs_engine_cfg_t cfg;
     union {
         qahrs_ref_madgwick_t ref;
 #if QAHRS_REPLAY_HAVE_FIXED
@@ -163,19 +184,34 @@ typedef struct {
         qahrs_flt_madgwick_t flt;
         qahrs_dbl_madgwick_t dbl;
 #endif
+#if QAHRS_REPLAY_HAVE_THF_FIXED
+        qahrs_thf_t thf_fixed;
+#endif
+#if QAHRS_REPLAY_HAVE_THF_REF
+        thf_flt_t thf_flt;
+        thf_dbl_t thf_dbl;
+#endif
     } s; /**< the implementation's filter state */
     char err[QAHRS_CSV_ERR_LEN];
 } qahrs_engine_t;
+
+/** @brief True if the filter sets its own initial attitude from the first sample (THF). */
+int qahrs_filter_self_starting(qahrs_filter_t filter);
 
 /**
  * @brief Set up an engine at the identity attitude.
  * @return 0, or -1 with e->err set (implementation not built in, bad beta or dt).
  */
-int qahrs_engine_init(qahrs_engine_t *e, qahrs_impl_t impl, qahrs_filter_t filter, double beta,
-                      double dt);
-/** @brief Change the sample period (keeps the attitude). @return 0 or -1 with e->err set. */
+int qahrs_engine_init(qahrs_engine_t *e, qahrs_impl_t impl, qahrs_filter_t filter,
+                      const qahrs_engine_cfg_t *cfg);
+/**
+ * @brief Change the sample period (keeps the attitude). The tilt-heading filter fixes its gains
+ * at init: it accepts periods within 1 % of the initial one (and keeps using that one).
+ * @return 0 or -1 with e->err set.
+ */
 int qahrs_engine_set_dt(qahrs_engine_t *e, double dt);
-/** @brief Set the attitude (unit quaternion, double). @return 0 or -1 with e->err set. */
+/** @brief Set the attitude (unit quaternion, double); not for self-starting filters.
+ * @return 0 or -1 with e->err set. */
 int qahrs_engine_set_quat(qahrs_engine_t *e, const double q[4]);
 /**
  * @brief One update. g in rad/s, a and m in any units (m ignored by IMU filters). For the fixed

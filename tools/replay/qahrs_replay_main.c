@@ -36,14 +36,22 @@ static void print_help(FILE *f)
         "Options:\n"
         "  --impl NAME      fixed (lib/, Q16.16; default), float, double (float twin), or ref\n"
         "                   (the tools' independent double-precision reference)\n"
-        "  --filter NAME    marg (default: gyro + accel + mag) or imu (gyro + accel)\n"
+        "  --filter NAME    marg (default): Madgwick, gyro + accel + mag; imu: Madgwick,\n"
+        "                   gyro + accel; thf: tilt-heading filter (rest gyro bias, magnetic\n"
+        "                   disturbance rejection), reference field from the first sample;\n"
+        "                   thf-learn: the same, reference field learned. A zero magnetometer\n"
+        "                   row makes thf a 6-axis update. thf needs a constant rate (within 1 %)\n"
+        "                   and is not in --impl ref.\n"
         "  --beta B         Madgwick gain in rad/s (default 0.1)\n"
+        "  --accel-one-g G  accelerometer reading at 1 g in the input's unit (default 1 = g;\n"
+        "                   9.80665 for m/s^2). Used by thf only (Madgwick uses directions).\n"
         "  --rate HZ        constant sample rate; or\n"
         "  --dt S           constant sample period. Without either, the period of row k is\n"
         "                   t[k] - t[k-1] (row 0 uses t[1] - t[0]).\n"
         "  --init MODE      settle (default): start from the attitude given by the first row\n"
         "                   (z up along the accelerometer, x along the horizontal magnetic field;\n"
-        "                   with --filter imu the sensor x axis is taken as north), or identity\n"
+        "                   with --filter imu the sensor x axis is taken as north), or identity.\n"
+        "                   thf always starts from its first sample by itself.\n"
         "  --accel-scale K  multiply accelerometer values by K > 0 before filtering (default 1)\n"
         "  --mag-scale K    multiply magnetometer values by K > 0 before filtering (default 1)\n"
         "                   The fixed implementation takes Q16.16 inputs, |x| < 32767: larger\n"
@@ -71,7 +79,7 @@ static int parse_num(const char *opt, const char *s, double *out)
 typedef struct {
     qahrs_impl_t impl;
     qahrs_filter_t filter;
-    double beta, dt, ascale, mscale;
+    double beta, dt, ascale, mscale, one_g;
     int settle;
     const char *in, *out;
 } options_t;
@@ -84,7 +92,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->filter = QAHRS_FILTER_MARG;
     o->beta = 0.1;
     o->dt = 0.0;
-    o->ascale = o->mscale = 1.0;
+    o->ascale = o->mscale = o->one_g = 1.0;
     o->settle = 1;
     o->in = o->out = "-";
     for (int i = 1; i < argc; i++) {
@@ -111,7 +119,8 @@ static int parse_args(int argc, char **argv, options_t *o)
             } else if (strcmp(a, "--filter") == 0) {
                 int k = qahrs_filter_parse(v);
                 if (k < 0) {
-                    fprintf(stderr, "qahrs-replay: --filter: unknown '%s' (imu|marg)\n", v);
+                    fprintf(stderr, "qahrs-replay: --filter: unknown '%s' (imu|marg|thf|thf-learn)\n",
+                            v);
                     return 2;
                 }
                 o->filter = (qahrs_filter_t)k;
@@ -140,6 +149,14 @@ static int parse_args(int argc, char **argv, options_t *o)
                     return 2;
                 }
                 o->dt = strcmp(a, "--rate") == 0 ? 1.0 / x : x;
+            } else if (strcmp(a, "--accel-one-g") == 0) {
+                if (parse_num(a, v, &x))
+                    return 2;
+                if (!(x > 0.0)) {
+                    fprintf(stderr, "qahrs-replay: %s must be > 0\n", a);
+                    return 2;
+                }
+                o->one_g = x;
             } else if (strcmp(a, "--accel-scale") == 0 || strcmp(a, "--mag-scale") == 0) {
                 if (parse_num(a, v, &x))
                     return 2;
@@ -171,9 +188,9 @@ static int parse_args(int argc, char **argv, options_t *o)
         }
         npos++;
     }
-    if (!qahrs_impl_available(o->impl)) {
-        fprintf(stderr, "qahrs-replay: --impl %s is not built into this binary\n",
-                qahrs_impl_name(o->impl));
+    if (!qahrs_filter_available(o->impl, o->filter)) {
+        fprintf(stderr, "qahrs-replay: --filter %s of --impl %s is not built into this binary\n",
+                qahrs_filter_name(o->filter), qahrs_impl_name(o->impl));
         return 2;
     }
     return 0;
@@ -238,13 +255,18 @@ static int run(const options_t *o, FILE *in, const char *in_name, FILE *out)
                 r.name, r.line, nxt[C_T], cur[C_T]);
         return 1;
     }
-    if (qahrs_engine_init(&e, o->impl, o->filter, o->beta, dt)) {
+    qahrs_engine_cfg_t cfg;
+    qahrs_engine_default_config(&cfg);
+    cfg.beta = o->beta;
+    cfg.dt = dt;
+    cfg.accel_one_g = o->one_g * o->ascale;
+    if (qahrs_engine_init(&e, o->impl, o->filter, &cfg)) {
         fprintf(stderr, "qahrs-replay: %s:%ld: %s\n", r.name, cur_line, e.err);
         return 1;
     }
     double g[3], a[3], m[3];
     sample_vectors(o, cur, g, a, m);
-    if (o->settle) {
+    if (o->settle && !qahrs_filter_self_starting(o->filter)) {
         double q0[4];
         if (qahrs_replay_settle(a, o->filter == QAHRS_FILTER_MARG ? m : NULL, q0)) {
             fprintf(stderr,
