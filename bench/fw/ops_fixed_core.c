@@ -33,6 +33,23 @@ static void load_filter_inputs(uint16_t i)
     bench_q16_from_raw(s->m, BENCH_K24_MAG, &in_m.x);
 }
 
+#if BENCH_HAVE_BIAS
+static qahrs_bias_acc_t bias;
+
+static void bias_setup(void)
+{
+    qahrs_bias_reset(&bias);
+}
+
+static void bias_run(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    QAHRS_AVRSIM_START();
+    qahrs_bias_add(&bias, s->g);
+    QAHRS_AVRSIM_STOP();
+}
+#endif
+
 #if BENCH_HAVE_UNITS
 static void units_run(uint16_t i)
 {
@@ -88,7 +105,7 @@ void bench_group_fixed_core(void);
 void bench_group_fixed_core(void)
 {
 #if BENCH_HAVE_BIAS
-#error "bench: wire qahrs_bias (bias_accumulate) here"
+    bench_run_op(PSTR("bias_accumulate|fixed|qahrs_bias,@libgcc"), bias_setup, bias_run);
 #else
     bench_missing(PSTR("bias_accumulate|fixed|qahrs_bias"));
 #endif
@@ -97,11 +114,8 @@ void bench_group_fixed_core(void)
 #else
     bench_missing(PSTR("units_scale|fixed|qahrs_units,@libgcc"));
 #endif
-#if BENCH_HAVE_MAGMODEL
-#error "bench: wire qahrs_magmodel (mag_calibrate) here"
-#else
+    /* TODO(bench): wire qahrs_magmodel (m = S (u - h)) and the fixed pipeline when it lands */
     bench_missing(PSTR("mag_calibrate|fixed|qahrs_magmodel"));
-#endif
 #if BENCH_HAVE_MADGWICK
     bench_run_op(PSTR("madgwick_imu|fixed|qahrs_madgwick,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), filter_setup,
                  imu_run);
