@@ -33,11 +33,14 @@
 #define APP_CAL_SAMPLES 1000
 /** Samples discarded first (gyro turn-on transient). */
 #define APP_CAL_DISCARD 10
-/** Motion check: the calibration is rejected when, on any gyro axis, max - min over the window
- * exceeds this many counts (at +-245 dps: 8.75 mdps/LSB, so 400 counts = 3.5 dps), or any accel
- * axis spreads by more than APP_CAL_ACCEL_SPREAD counts (at +-2 g: 0.061 mg/LSB, 800 = 49 mg). */
+/** Motion check, on every sample: the calibration is rejected as soon as max - min on any axis
+ * exceeds its limit in counts: gyro 400 (at +-245 dps, 8.75 mdps/LSB: 3.5 dps), accel 800 (at
+ * +-2 g, 0.061 mg/LSB: 49 mg), magnetometer 300 (at +-4 gauss, 0.14 mgauss/LSB: 42 mgauss, about
+ * 11 deg of heading at 0.21 gauss horizontal field). The magnetometer catches a slow turn about the
+ * vertical at a constant rate, which neither gyro nor accelerometer spread shows. */
 #define APP_CAL_GYRO_SPREAD 400
 #define APP_CAL_ACCEL_SPREAD 800
+#define APP_CAL_MAG_SPREAD 300
 /** Accelerometer bias: 1 = the thesis method (device level, +Z up during calibration: bias =
  * mean - (0, 0, 1 g)); 0 = gyro bias only (safe when the device may rest tilted). */
 #define APP_CAL_ACCEL_LEVEL 0

@@ -208,10 +208,24 @@ static fix16_t mean_q16(int32_t sum, int16_t n)
     return (fix16_t)(q * 65536L + (r * 65536L) / n);
 }
 
+static void report_motion(uint8_t k, int32_t spread, int16_t limit, int16_t at)
+{
+    puts_P(PSTR("# calibration FAILED: motion detected ("));
+    puts_P(k < 3 ? PSTR("gyro ") : k < 6 ? PSTR("accel ") : PSTR("mag "));
+    qahrs_avr_uart_putc((char)('x' + k % 3));
+    puts_P(PSTR(" spread "));
+    qahrs_avr_uart_put_i32(spread);
+    puts_P(PSTR(" counts > limit "));
+    qahrs_avr_uart_put_i32(limit);
+    puts_P(PSTR(" after "));
+    qahrs_avr_uart_put_i32(at + 1);
+    puts_P(PSTR(" samples). Keep the device still; retrying.\r\n"));
+}
+
 static int calibrate(void)
 {
     int32_t sum[6] = {0, 0, 0, 0, 0, 0};
-    int16_t lo[6], hi[6];
+    int16_t lo[9], hi[9];
     raw_t r;
     qahrs_vec3_t m;
     int16_t i;
@@ -235,30 +249,25 @@ static int calibrate(void)
         if (i < 0) {
             continue;
         }
-        for (k = 0; k < 6; k++) {
-            int16_t v = k < 3 ? r.g[k] : r.a[k - 3];
-            sum[k] += v;
+        for (k = 0; k < 9; k++) {
+            int16_t v = k < 3 ? r.g[k] : k < 6 ? r.a[k - 3] : r.m[k - 6];
+            int16_t limit = k < 3   ? APP_CAL_GYRO_SPREAD
+                            : k < 6 ? APP_CAL_ACCEL_SPREAD
+                                    : APP_CAL_MAG_SPREAD;
+            if (k < 6) {
+                sum[k] += v;
+            }
             if (i == 0 || v < lo[k]) {
                 lo[k] = v;
             }
             if (i == 0 || v > hi[k]) {
                 hi[k] = v;
             }
-        }
-    }
-    for (k = 0; k < 6; k++) {
-        int32_t spread = (int32_t)hi[k] - lo[k];
-        int32_t limit = k < 3 ? APP_CAL_GYRO_SPREAD : APP_CAL_ACCEL_SPREAD;
-        if (spread > limit) {
-            puts_P(PSTR("# calibration FAILED: motion detected ("));
-            puts_P(k < 3 ? PSTR("gyro ") : PSTR("accel "));
-            qahrs_avr_uart_putc((char)('x' + k % 3));
-            puts_P(PSTR(" spread "));
-            qahrs_avr_uart_put_i32(spread);
-            puts_P(PSTR(" counts > limit "));
-            qahrs_avr_uart_put_i32(limit);
-            puts_P(PSTR("). Keep the device still; retrying.\r\n"));
-            return QAHRS_ERR_MOTION;
+            /* motion check on every sample: stop at once, do not average a moving window */
+            if ((int32_t)hi[k] - lo[k] > limit) {
+                report_motion(k, (int32_t)hi[k] - lo[k], limit, i);
+                return QAHRS_ERR_MOTION;
+            }
         }
     }
     m.x = mean_q16(sum[0], APP_CAL_SAMPLES);

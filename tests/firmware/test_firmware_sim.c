@@ -1,0 +1,376 @@
+/*
+ * The unmodified thesis firmware ELF (argv[1]) in simavr against the virtual LSM9DS1:
+ *  - attitude within 2 deg of the truth on a multi-axis trajectory after convergence;
+ *  - at run time, "odr 952" over the UART asks for a rate the loop cannot sustain: overruns are
+ *    counted and reported while the loop goes on (the firmware is not modified: the rate is a
+ *    runtime setting of the same binary, as on the bench);
+ *  - no sensor, a wrong WHO_AM_I, a dead magnetometer: a clear message, retried, no hang;
+ *  - motion during the still calibration is detected and reported.
+ * The trajectory is made by qahrs_sim with noise, gyro bias and the hard/soft-iron distortion
+ * that the firmware's app_config.h calibration undoes (S_dist = APP_MAG_SOFT^-1).
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "app_config.h"
+#include "qahrs_sim.h"
+#include "vlsm9ds1.h"
+
+#define RATE 59.5
+#define DEG (3.14159265358979323846 / 180.0)
+
+static const char *g_elf;
+
+/* ---- trajectories ---- */
+
+static void inv3(const double a[3][3], double r[3][3])
+{
+    double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+                 a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+                 a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    r[0][0] = (a[1][1] * a[2][2] - a[1][2] * a[2][1]) / det;
+    r[0][1] = (a[0][2] * a[2][1] - a[0][1] * a[2][2]) / det;
+    r[0][2] = (a[0][1] * a[1][2] - a[0][2] * a[1][1]) / det;
+    r[1][0] = (a[1][2] * a[2][0] - a[1][0] * a[2][2]) / det;
+    r[1][1] = (a[0][0] * a[2][2] - a[0][2] * a[2][0]) / det;
+    r[1][2] = (a[0][2] * a[1][0] - a[0][0] * a[1][2]) / det;
+    r[2][0] = (a[1][0] * a[2][1] - a[1][1] * a[2][0]) / det;
+    r[2][1] = (a[0][1] * a[2][0] - a[0][0] * a[2][1]) / det;
+    r[2][2] = (a[0][0] * a[1][1] - a[0][1] * a[1][0]) / det;
+}
+
+/* Sensor errors: LSM9DS1-like noise, a gyro bias the still calibration must remove, and the
+ * iron distortion whose inverse is the firmware's configured calibration. */
+static void sensor_errors(qahrs_sim_config_t *c)
+{
+    const double soft[3][3] = {{APP_MAG_SOFT_XX, APP_MAG_SOFT_XY, APP_MAG_SOFT_XZ},
+                               {APP_MAG_SOFT_YX, APP_MAG_SOFT_YY, APP_MAG_SOFT_YZ},
+                               {APP_MAG_SOFT_ZX, APP_MAG_SOFT_ZY, APP_MAG_SOFT_ZZ}};
+    c->noise = 1;
+    c->gyro_bias_dps[0] = 0.8;
+    c->gyro_bias_dps[1] = -0.5;
+    c->gyro_bias_dps[2] = 0.3;
+    c->hard_iron_gauss[0] = APP_MAG_HARD_X;
+    c->hard_iron_gauss[1] = APP_MAG_HARD_Y;
+    c->hard_iron_gauss[2] = APP_MAG_HARD_Z;
+    inv3(soft, c->soft_iron);
+}
+
+/* still for t_still seconds, then `motion` for t_move seconds, continuous in attitude */
+static qahrs_sim_sample_t *make_traj(qahrs_sim_scenario_t motion, double t_still, double t_move,
+                                     size_t *n_out)
+{
+    qahrs_sim_config_t cm, cs;
+    qahrs_sim_default_config(&cm, motion, RATE, t_move);
+    sensor_errors(&cm);
+    cm.seed = 7;
+    size_t nm = qahrs_sim_count(&cm);
+    qahrs_sim_sample_t *mv = calloc(nm, sizeof *mv);
+    assert_non_null(mv);
+    assert_int_equal(qahrs_sim_generate(&cm, mv, nm), (long)nm);
+
+    qahrs_sim_default_config(&cs, QAHRS_SIM_STATIC, RATE, t_still);
+    sensor_errors(&cs);
+    cs.seed = 8;
+    cs.q0 = mv[0].q; /* rest where the motion starts */
+    size_t ns = qahrs_sim_count(&cs);
+    qahrs_sim_sample_t *all = calloc(ns + nm, sizeof *all);
+    assert_non_null(all);
+    assert_int_equal(qahrs_sim_generate(&cs, all, ns), (long)ns);
+    for (size_t i = 0; i < nm; i++) {
+        all[ns + i] = mv[i];
+        all[ns + i].t = (double)(ns + i) / RATE;
+    }
+    free(mv);
+    *n_out = ns + nm;
+    return all;
+}
+
+/* ---- UART parsing ---- */
+
+static qahrs_sim_quat_t euler_to_quat(double roll, double pitch, double yaw)
+{
+    /* ZYX: q = qz(yaw) qy(pitch) qx(roll) */
+    qahrs_sim_quat_t qx = {cos(roll / 2), sin(roll / 2), 0, 0};
+    qahrs_sim_quat_t qy = {cos(pitch / 2), 0, sin(pitch / 2), 0};
+    qahrs_sim_quat_t qz = {cos(yaw / 2), 0, 0, sin(yaw / 2)};
+    return qahrs_sim_qmul(qz, qahrs_sim_qmul(qy, qx));
+}
+
+static size_t count(const char *hay, const char *needle)
+{
+    size_t n = 0;
+    for (const char *p = hay; (p = strstr(p, needle)) != NULL; p++) {
+        n++;
+    }
+    return n;
+}
+
+static void dump_tail(const vlsm9ds1_t *v, size_t max)
+{
+    size_t len;
+    const char *u = vlsm9ds1_uart(v, &len);
+    fprintf(stderr, "---- UART (last %zu bytes) ----\n%s\n----\n", max,
+            len > max ? u + len - max : u);
+}
+
+/* Run until a line containing `needle` (after `from`) has been received completely.
+ * @return pointer to the match in the UART buffer, or NULL. */
+static const char *run_until_line(vlsm9ds1_t *v, const char *needle, size_t from, double t_max)
+{
+    if (vlsm9ds1_run_until(v, needle, from, t_max) != 1) {
+        return NULL;
+    }
+    for (;;) {
+        const char *u = vlsm9ds1_uart(v, NULL);
+        const char *m = strstr(u + from, needle);
+        if (m && strchr(m, '\n')) {
+            return m;
+        }
+        if (vlsm9ds1_time(v) > t_max + 1.0 || vlsm9ds1_run(v, vlsm9ds1_time(v) + 0.005) != 0) {
+            return NULL;
+        }
+    }
+}
+
+/* ---- shared run of tests (a) and (c) ---- */
+
+static vlsm9ds1_t *g_run;
+static qahrs_sim_sample_t *g_traj;
+static size_t g_ntraj;
+#define T_STILL 22.0
+#define T_MOVE 40.0
+
+static void test_attitude_within_2deg_of_truth_on_multi_axis_motion(void **state)
+{
+    (void)state;
+    g_traj = make_traj(QAHRS_SIM_MULTI_AXIS, T_STILL, T_MOVE, &g_ntraj);
+    g_run = vlsm9ds1_open(g_elf, NULL);
+    assert_non_null(g_run);
+    vlsm9ds1_set_trajectory(g_run, g_traj, g_ntraj, RATE);
+    int found = vlsm9ds1_run_until(g_run, "# running", 0, T_STILL);
+    if (found != 1) {
+        dump_tail(g_run, 2000);
+    }
+    assert_int_equal(found, 1);
+    printf("  calibration done, filter running at t = %.2f s\n", vlsm9ds1_time(g_run));
+    assert_int_equal(vlsm9ds1_run(g_run, T_STILL + T_MOVE - 0.5), 0);
+
+    size_t len;
+    const char *u = vlsm9ds1_uart(g_run, &len);
+    const char *p = u;
+    double sum2 = 0, worst = 0, worst_t = 0;
+    long lines = 0, used = 0;
+    while ((p = strstr(p, "\nA ")) != NULL) {
+        long n;
+        double r, pt, y;
+        p++;
+        if (sscanf(p, "A %ld %lf %lf %lf", &n, &r, &pt, &y) != 4) {
+            continue;
+        }
+        lines++;
+        long idx = vlsm9ds1_served(g_run, (size_t)n);
+        assert_true(idx >= 0);
+        double t = (double)idx / RATE;
+        if (t < T_STILL + 1.0) {
+            continue; /* convergence: warm-up at rest, then the first second of motion */
+        }
+        qahrs_sim_quat_t qe = euler_to_quat(r * DEG, pt * DEG, y * DEG);
+        double e = qahrs_sim_angle_deg(qe, g_traj[idx].q);
+        sum2 += e * e;
+        used++;
+        if (e > worst) {
+            worst = e;
+            worst_t = t;
+        }
+    }
+    printf("  %ld attitude lines, %ld during motion: RMS %.3f deg, max %.3f deg (t = %.2f s)\n",
+           lines, used, used ? sqrt(sum2 / (double)used) : 0.0, worst, worst_t);
+    if (!(used > 200 && worst < 2.0)) {
+        dump_tail(g_run, 1500);
+    }
+    assert_true(used > 200);
+    assert_true(worst < 2.0);
+    assert_int_equal(count(u, "# overrun"), 0);
+
+    uint64_t bytes;
+    uint32_t viol;
+    vlsm9ds1_bus_stats(g_run, &bytes, &viol);
+    printf("  %llu SPI bytes, %u protocol violations, %zu gyro reads\n",
+           (unsigned long long)bytes, viol, vlsm9ds1_gyro_reads(g_run));
+    assert_int_equal(viol, 0);
+}
+
+static void test_overrun_reported_when_loop_cannot_keep_up(void **state)
+{
+    (void)state;
+    assert_non_null(g_run); /* continues the run of the attitude test */
+    size_t from;
+    vlsm9ds1_uart(g_run, &from);
+    vlsm9ds1_send(g_run, "stat\n");
+    const char *s = run_until_line(g_run, "S t=", from, vlsm9ds1_time(g_run) + 1.0);
+    long ovr = -1, stack = -1, region = -1;
+    assert_non_null(s);
+    assert_non_null(strstr(s, "ovr="));
+    ovr = strtol(strstr(s, "ovr=") + 4, NULL, 10);
+    stack = strtol(strstr(s, "stack=") + 6, NULL, 10);
+    region = strtol(strchr(strstr(s, "stack="), '/') + 1, NULL, 10);
+    printf("  at 59.5 Hz: overruns %ld; peak stack %ld of %ld free bytes (painted, measured)\n",
+           ovr, stack, region);
+    assert_int_equal(ovr, 0);
+    assert_true(stack > 0 && stack < region);
+
+    vlsm9ds1_uart(g_run, &from);
+    vlsm9ds1_send(g_run, "odr 952\n");
+    double t0 = vlsm9ds1_time(g_run);
+    const char *rep = run_until_line(g_run, "# overrun: ", from, t0 + 3.0);
+    if (!rep) {
+        dump_tail(g_run, 1500);
+    }
+    assert_non_null(rep);
+    printf("  odr 952 sent at t = %.2f s, overrun reported at t = %.2f s\n", t0,
+           vlsm9ds1_time(g_run));
+    /* the loop goes on: attitude lines keep coming and further overruns are counted */
+    vlsm9ds1_uart(g_run, &from);
+    assert_int_equal(vlsm9ds1_run(g_run, vlsm9ds1_time(g_run) + 2.0), 0);
+    const char *u = vlsm9ds1_uart(g_run, NULL);
+    printf("  in the next 2 s: %zu attitude lines, %zu overrun reports\n", count(u + from, "\nA "),
+           count(u + from, "# overrun: "));
+    assert_true(count(u + from, "\nA ") >= 10);
+    assert_true(count(u + from, "# overrun: ") >= 1);
+    {
+        const char *last = NULL;
+        for (const char *q = u; (q = strstr(q, "# overrun: ")) != NULL; q++) {
+            last = q;
+        }
+        const char *eol = strchr(last, '\r');
+        printf("  last report: %.*s\n", eol ? (int)(eol - last) : 60, last);
+    }
+    vlsm9ds1_close(g_run);
+    g_run = NULL;
+    free(g_traj);
+}
+
+/* ---- sensor missing / wrong ---- */
+
+static void expect_message(const vlsm9ds1_options_t *o, const char *msg, const char *what)
+{
+    size_t ntraj;
+    qahrs_sim_sample_t *traj = make_traj(QAHRS_SIM_STATIC, 5.0, 1.0, &ntraj);
+    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, o);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, ntraj, RATE);
+    assert_int_equal(vlsm9ds1_run(v, 3.5), 0);
+    const char *u = vlsm9ds1_uart(v, NULL);
+    size_t n = count(u, msg);
+    const char *line = strstr(u, "# ERROR");
+    const char *eol = line ? strchr(line, '\r') : NULL;
+    printf("  %s: %zu reports in 3.5 s: %.*s\n", what, n, eol ? (int)(eol - line) : 0,
+           line ? line : "");
+    if (n < 3) {
+        dump_tail(v, 1000);
+    }
+    assert_true(n >= 3); /* reported and retried every second: no hang */
+    assert_null(strstr(u, "calibrating"));
+    /* the firmware stays responsive while it retries */
+    size_t from;
+    vlsm9ds1_uart(v, &from);
+    vlsm9ds1_send(v, "help\n");
+    assert_int_equal(vlsm9ds1_run_until(v, "# commands:", from, 5.0), 1);
+    vlsm9ds1_close(v);
+    free(traj);
+}
+
+static void test_absent_sensor_reported_no_hang(void **state)
+{
+    (void)state;
+    vlsm9ds1_options_t o;
+    vlsm9ds1_default_options(&o);
+    o.absent = 1;
+    expect_message(&o, "LSM9DS1 not found: accel/gyro WHO_AM_I reads 0xFF", "no sensor");
+}
+
+static void test_wrong_whoami_reported_no_hang(void **state)
+{
+    (void)state;
+    vlsm9ds1_options_t o;
+    vlsm9ds1_default_options(&o);
+    o.whoami_ag = 0x69;
+    expect_message(&o, "wrong sensor: accel/gyro WHO_AM_I is 0x69", "wrong accel/gyro");
+    vlsm9ds1_default_options(&o);
+    o.whoami_m = 0x00;
+    expect_message(&o, "magnetometer not answering: WHO_AM_I_M reads 0x00", "dead magnetometer");
+}
+
+/* ---- motion during calibration ---- */
+
+static void expect_motion_detected(double ax, double ay, double az, double dps, const char *what)
+{
+    qahrs_sim_config_t c;
+    qahrs_sim_default_config(&c, QAHRS_SIM_CONST_RATE, RATE, 12.0);
+    sensor_errors(&c);
+    c.rate_dps = dps;
+    c.axis[0] = ax;
+    c.axis[1] = ay;
+    c.axis[2] = az;
+    c.q0 = (qahrs_sim_quat_t){1, 0, 0, 0}; /* level: the z axis is vertical */
+    size_t n = qahrs_sim_count(&c);
+    qahrs_sim_sample_t *traj = calloc(n, sizeof *traj);
+    assert_non_null(traj);
+    assert_int_equal(qahrs_sim_generate(&c, traj, n), (long)n);
+    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    const char *line = run_until_line(v, "# calibration FAILED: motion detected", 0, 10.0);
+    if (!line) {
+        dump_tail(v, 1000);
+    }
+    assert_non_null(line);
+    const char *u = vlsm9ds1_uart(v, NULL);
+    const char *eol = strchr(line, '\r');
+    printf("  %s, t = %.2f s: %.*s\n", what, vlsm9ds1_time(v), eol ? (int)(eol - line) : 80, line);
+    assert_null(strstr(u, "# running"));
+    assert_null(strstr(u, "calibration done"));
+    vlsm9ds1_close(v);
+    free(traj);
+}
+
+static void test_motion_during_calibration_detected(void **state)
+{
+    (void)state;
+    /* a slow tilting turn (the accelerometer sees it) and a slow turn about the vertical axis at
+     * a constant rate (gyro and accelerometer are constant: only the magnetometer sees it) */
+    expect_motion_detected(1.0, 0.4, 0.0, 8.0, "slow tilt");
+    expect_motion_detected(0.0, 0.0, 1.0, 5.0, "constant-rate turn about the vertical");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: %s thesis.elf\n", argv[0]);
+        return 2;
+    }
+    g_elf = argv[1];
+    FILE *f = fopen(g_elf, "rb");
+    if (!f) {
+        fprintf(stderr, "firmware ELF '%s' not found (nested AVR build missing?)\n", g_elf);
+        return 1;
+    }
+    fclose(f);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_absent_sensor_reported_no_hang),
+        cmocka_unit_test(test_wrong_whoami_reported_no_hang),
+        cmocka_unit_test(test_motion_during_calibration_detected),
+        cmocka_unit_test(test_attitude_within_2deg_of_truth_on_multi_axis_motion),
+        cmocka_unit_test(test_overrun_reported_when_loop_cannot_keep_up),
+    };
+    return cmocka_run_group_tests_name("firmware_sim", tests, NULL, NULL);
+}
