@@ -133,26 +133,29 @@ int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3])
     return QAHRS_OK;
 }
 
-/* sum c_i^2 / 2^32 for |c_i| < 2^31 (error below n LSB), from 16 x 16 products only:
- * c = h 2^16 + l  =>  c^2 / 2^32 = h^2 + 2 h l / 2^16 + l^2 / 2^32 (last term dropped, < 1). */
+/* sum c_i^2 / 2^32 from unsigned 16 x 16 products: |c| = h 2^16 + l  =>
+ * c^2 / 2^32 = h^2 + 2 h l / 2^16 + l^2 / 2^32 (cross term rounded, last term dropped: error < 1.5 per term). */
 uint32_t qahrs_sumsq_q28(const int32_t *c, uint8_t n)
 {
     uint32_t acc = 0;
     for (uint8_t i = 0; i < n; i++) {
-        int16_t h = (int16_t)(c[i] >> 16);
-        uint16_t l = (uint16_t)c[i];
-        acc += (uint32_t)qahrs_mul16(h, h) + (uint32_t)(qahrs_mul16su(h, l) >> 15);
+        uint32_t a = qahrs_abs32(c[i]);
+        uint16_t h = (uint16_t)(a >> 16), l = (uint16_t)a;
+        acc += qahrs_mul16u(h, h) + ((qahrs_mul16u(h, l) + 0x4000u) >> 15);
     }
     return acc;
 }
 
-/* 1/sqrt(n) in Q2.30 for n = n28 / 2^28 in [1/4, 4). */
+/* 1/sqrt(n) in Q2.30 for n = n28 / 2^28 in [1/4, 16). */
 int32_t qahrs_inv_norm_q30(uint32_t n28)
 {
-    uint8_t k = (uint8_t)(qahrs_clz32(n28) & 0xFEu); /* 2 or 4 */
+    uint8_t k = (uint8_t)(qahrs_clz32(n28) & 0xFEu); /* 0, 2 or 4 */
     int32_t y = qahrs_rsqrt_mant(n28 << k);
     /* n = (mm/2^32) 2^(4-k)  =>  1/sqrt(n) = y 2^((k-4)/2) */
-    return k >= 4u ? y : qahrs_rshift_round32(y, 1);
+    if (k >= 4u) {
+        return y;
+    }
+    return qahrs_rshift_round32(y, (uint8_t)(2u - (k >> 1)));
 }
 
 void qahrs_quat_renormalize(qahrs_quat_t *q)
@@ -176,8 +179,9 @@ int qahrs_quat_normalize(qahrs_quat_t *q)
     if (bl == 0u) {
         return QAHRS_ERR_DEGENERATE;
     }
-    /* Largest |component| into [2^29, 2^30): the norm is then in [1/2, 2). */
-    int8_t s = (int8_t)(bl - 30);
+    /* Largest |component| into [2^30, 2^31): the norm is then in [1, 4) and its square keeps
+     * 28 fraction bits in Q4.28. */
+    int8_t s = (int8_t)(bl - 31);
     q->w = scale_pow2(c[0], s);
     q->x = scale_pow2(c[1], s);
     q->y = scale_pow2(c[2], s);
@@ -194,11 +198,11 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
         u[0] = u[1] = u[2] = 0;
         return QAHRS_ERR_DEGENERATE;
     }
-    int8_t s = (int8_t)(bl - 30);
+    int8_t s = (int8_t)(bl - 31); /* largest |component| into [2^30, 2^31) */
     for (uint8_t i = 0; i < 3u; i++) {
         c[i] = scale_pow2(c[i], s);
     }
-    int32_t kk = qahrs_inv_norm_q30(qahrs_sumsq_q28(c, 3)); /* norm^2 in [1/4, 3) */
+    int32_t kk = qahrs_inv_norm_q30(qahrs_sumsq_q28(c, 3)); /* norm^2 in [1, 12) */
     for (uint8_t i = 0; i < 3u; i++) {
         u[i] = qahrs_mul_q30(c[i], kk);
     }

@@ -12,8 +12,8 @@
  * reported as QAHRS_ERR_DEGENERATE (with a zero result), never divided by.
  *
  * Reciprocal square root: a 193-entry uint16 table of 1/sqrt(x) over x in [1/4, 1] (386 bytes,
- * QAHRS_PROGMEM) with linear interpolation gives |relative error| < 3e-5 ("fast", ~15 bits);
- * one Newton step in 32-bit arithmetic brings it below 1e-8 ("precise"). The test
+ * QAHRS_PROGMEM) with linear interpolation gives |relative error| < 3.2e-5 ("fast", 15 bits);
+ * one Newton step in 32-bit arithmetic brings it below 3e-9 ("precise", 28.5 bits). The test
  * tests/core/test_vec.c measures and prints both bounds over the whole input range.
  */
 #ifndef QAHRS_VEC_H
@@ -28,14 +28,14 @@ extern "C" {
 /**
  * @brief Fast 1/sqrt of a normalised mantissa.
  * @param m  x = m / 2^32 with m in [2^30, 2^32), i.e. x in [1/4, 1).
- * @return 1/sqrt(x) in unsigned Q1.15, (32768, 65535]; |relative error| < 3e-5.
+ * @return 1/sqrt(x) in unsigned Q1.15, (32768, 65535]; |relative error| < 3.2e-5.
  */
 uint16_t qahrs_rsqrt_mant_fast(uint32_t m);
 
 /**
  * @brief Precise 1/sqrt of a normalised mantissa (table + one Newton step).
  * @param m  x = m / 2^32 with m in [2^30, 2^32).
- * @return 1/sqrt(x) in Q2.30, (2^30, 2^31 - 1]; |relative error| < 1e-8.
+ * @return 1/sqrt(x) in Q2.30, (2^30, 2^31 - 1]; |relative error| < 3e-9.
  */
 int32_t qahrs_rsqrt_mant(uint32_t m);
 
@@ -50,22 +50,22 @@ qahrs_q30_t qahrs_sqrt_q30(qahrs_q30_t x);
 
 /**
  * @brief Sum of squares of n int32 values divided by 2^32 (for Q2.30 inputs: the squared norm in
- * Q4.28), from 16 x 16 products only; error below n LSB. Requires the result < 2^32.
+ * Q4.28), from 16 x 16 products only; underestimates by less than 2 LSB per value. Requires the result < 2^32.
  */
 uint32_t qahrs_sumsq_q28(const int32_t *c, uint8_t n);
 
-/** @brief 1/sqrt(n) in Q2.30 for n = n28 / 2^28 in [1/4, 4) (precise rsqrt). */
+/** @brief 1/sqrt(n) in Q2.30 for n = n28 / 2^28 in [1/4, 16) (precise rsqrt). */
 int32_t qahrs_inv_norm_q30(uint32_t n28);
 
 /**
- * @brief Unit vector in Q1.15 (fast; direction error < 2^-14 per component).
+ * @brief Unit vector in Q1.15 (fast; error < 3 LSB = 1e-4 per component).
  * A component of exactly +1 saturates to 32767.
  * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
  */
 int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3]);
 
 /**
- * @brief Unit vector in Q2.30 (precise; error < 2^-28 per component for any input).
+ * @brief Unit vector in Q2.30 (precise; error < 8 LSB = 7.5e-9 per component for any input).
  * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
  */
 int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
@@ -83,8 +83,8 @@ int qahrs_vec3_normalize(const qahrs_vec3_t *v, qahrs_vec3_t *out);
 int qahrs_quat_normalize(qahrs_quat_t *q);
 
 /**
- * @brief Normalise a quaternion whose norm is in [1/2, 2) (the filter's case), in place.
- * 8 16x16 products for the norm, one precise rsqrt, 4 Q2.30 products.
+ * @brief Normalise a quaternion whose norm is in [1/2, 4) (the filter's case), in place.
+ * 8 16x16 products for the norm, one precise rsqrt, 4 Q2.30 products; error < 8 LSB.
  */
 void qahrs_quat_renormalize(qahrs_quat_t *q);
 
