@@ -94,8 +94,8 @@ static void madgwick_step(T(madgwick) * f, const R g[3], const R a[3], const R m
     /* 2. gradient step */
     R an2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
     if (an2 > RC(0)) {
-        R an = RSQRT(an2);
-        R ax = a[0] / an, ay = a[1] / an, az = a[2] / an;
+        R ai = RC(1) / RSQRT(an2); /* one division, then products (AVR: div 473, mul 131) */
+        R ax = a[0] * ai, ay = a[1] * ai, az = a[2] * ai;
 
         /* gravity: f_g = R^T [0 0 1] - a (report eq. 25), J_g (eq. 26) */
         R f1 = RC(2) * (q2 * q4 - q1 * q3) - ax;
@@ -108,8 +108,8 @@ static void madgwick_step(T(madgwick) * f, const R g[3], const R a[3], const R m
 
         R mn2 = (m != NULL) ? m[0] * m[0] + m[1] * m[1] + m[2] * m[2] : RC(0);
         if (mn2 > RC(0)) {
-            R mn = RSQRT(mn2);
-            R mx = m[0] / mn, my = m[1] / mn, mz = m[2] / mn;
+            R mi = RC(1) / RSQRT(mn2);
+            R mx = m[0] * mi, my = m[1] * mi, mz = m[2] * mi;
 
             /* reference direction of the field (report 3.4): h = R(q) m, b = [|h_xy| 0 hz] */
             R hx = RC(2) * (mx * (RC(0.5) - q3 * q3 - q4 * q4) + my * (q2 * q3 - q1 * q4) +
@@ -145,11 +145,11 @@ static void madgwick_step(T(madgwick) * f, const R g[3], const R a[3], const R m
 
     /* 3. integrate and normalise */
     R n1 = q1 + qd1 * f->dt, n2 = q2 + qd2 * f->dt, n3 = q3 + qd3 * f->dt, n4 = q4 + qd4 * f->dt;
-    R nn = RSQRT(n1 * n1 + n2 * n2 + n3 * n3 + n4 * n4);
-    f->q[0] = n1 / nn;
-    f->q[1] = n2 / nn;
-    f->q[2] = n3 / nn;
-    f->q[3] = n4 / nn;
+    R ni = RC(1) / RSQRT(n1 * n1 + n2 * n2 + n3 * n3 + n4 * n4);
+    f->q[0] = n1 * ni;
+    f->q[1] = n2 * ni;
+    f->q[2] = n3 * ni;
+    f->q[3] = n4 * ni;
 }
 
 void FN(madgwick_update_imu)(T(madgwick) * f, const R g[3], const R a[3])
