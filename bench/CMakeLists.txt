@@ -1,7 +1,7 @@
 # simavr cycle benchmark (see bench/README.md):
 #  host build: harness library qahrs_avrsim, trajectory generator bench_gen (-> bench_traj.h for
 #              the AVR build), runner bench_runner, target bench_report, ctest gates;
-#  AVR build:  bench firmware bench_fixed.elf (ops_fixed_*.c) and bench_float.elf (ops_float_*.c).
+#  AVR build:  one bench firmware per op group, bench_<impl>_<group>.elf from fw/ops_<impl>_<group>.c.
 set(QAHRS_BENCH_BUDGETS "${CMAKE_CURRENT_SOURCE_DIR}/budgets.txt")
 
 if(NOT QAHRS_AVR)
@@ -32,8 +32,17 @@ if(NOT QAHRS_AVR)
 
   if(QAHRS_BUILD_AVR)
     set(_fwdir "${QAHRS_AVR_BINARY_DIR}/bench")
-    set(_args --elf "${_fwdir}/bench_fixed.elf" --map "${_fwdir}/bench_fixed.map"
-              --elf "${_fwdir}/bench_float.elf" --map "${_fwdir}/bench_float.map"
+    # One firmware per op group (bench/fw/ops_<impl>_<group>.c -> bench_<impl>_<group>.elf), so
+    # that every group fits the 32 KB flash next to the trajectory.
+    file(GLOB _ops CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fw/ops_*.c")
+    list(SORT _ops)
+    set(_args "")
+    foreach(o ${_ops})
+      get_filename_component(_n "${o}" NAME_WE)
+      string(REGEX REPLACE "^ops_" "" _n "${_n}")
+      list(APPEND _args --elf "${_fwdir}/bench_${_n}.elf" --map "${_fwdir}/bench_${_n}.map")
+    endforeach()
+    list(APPEND _args
               --budgets "${QAHRS_BENCH_BUDGETS}"
               --json "${CMAKE_CURRENT_BINARY_DIR}/bench_report.json"
               --csv "${CMAKE_CURRENT_BINARY_DIR}/bench_report.csv")
@@ -63,28 +72,27 @@ else()
       list(APPEND _have BENCH_HAVE_${_M}=0)
     endif()
   endforeach()
-  foreach(fw fixed float)
-    file(GLOB _ops CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fw/ops_${fw}_*.c")
-    list(SORT _ops)
-    set(_groups "")
-    foreach(o ${_ops})
-      get_filename_component(_n "${o}" NAME_WE)
-      string(REGEX REPLACE "^ops_" "" _n "${_n}")
-      string(APPEND _groups " BENCH_GROUP(${_n})")
-    endforeach()
-    set(_gdir "${CMAKE_CURRENT_BINARY_DIR}/gen_${fw}")
-    file(WRITE "${_gdir}/bench_groups.h.tmp" "/* generated from bench/fw/ops_${fw}_*.c */\n#define BENCH_GROUPS${_groups}\n")
+  # One firmware per op group: bench/fw/ops_<impl>_<group>.c -> bench_<impl>_<group>.elf.
+  file(GLOB _ops CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fw/ops_*.c")
+  foreach(o ${_ops})
+    get_filename_component(_n "${o}" NAME_WE)
+    string(REGEX REPLACE "^ops_" "" _n "${_n}")
+    set(_gdir "${CMAKE_CURRENT_BINARY_DIR}/gen_${_n}")
+    file(WRITE "${_gdir}/bench_groups.h.tmp"
+         "/* generated from bench/fw/ops_${_n}.c */\n#define BENCH_GROUPS BENCH_GROUP(${_n})\n")
     file(COPY_FILE "${_gdir}/bench_groups.h.tmp" "${_gdir}/bench_groups.h" ONLY_IF_DIFFERENT)
-    add_executable(bench_${fw} fw/bench_main.c ${_ops})
-    target_include_directories(bench_${fw} PRIVATE "${_gdir}" "${_traj_dir}"
+    set(_t bench_${_n})
+    add_executable(${_t} fw/bench_main.c "${o}")
+    target_include_directories(${_t} PRIVATE "${_gdir}" "${_traj_dir}"
                                "${CMAKE_CURRENT_SOURCE_DIR}/fw" "${CMAKE_CURRENT_SOURCE_DIR}/harness")
-    target_compile_definitions(bench_${fw} PRIVATE ${_have})
-    target_link_libraries(bench_${fw} PRIVATE qahrs_warnings)
-    target_link_options(bench_${fw} PRIVATE "-Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/bench_${fw}.map")
-    set_target_properties(bench_${fw} PROPERTIES SUFFIX ".elf")
+    target_compile_definitions(${_t} PRIVATE ${_have})
+    target_link_libraries(${_t} PRIVATE qahrs_warnings)
+    target_link_options(${_t} PRIVATE "-Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${_t}.map")
+    set_target_properties(${_t} PROPERTIES SUFFIX ".elf")
+    if(_n MATCHES "^float_")
+      target_link_libraries(${_t} PRIVATE qahrs_float m)
+    else()
+      target_link_libraries(${_t} PRIVATE qahrs fixmath)
+    endif()
   endforeach()
-  target_link_libraries(bench_fixed PRIVATE qahrs fixmath)
-  if(TARGET qahrs_float)
-    target_link_libraries(bench_float PRIVATE qahrs_float m)
-  endif()
 endif()
