@@ -9,5 +9,7 @@ if(QAHRS_AVR)
     src/qahrs_avr_hal.c src/qahrs_fmt.c)
   target_include_directories(qahrs_avr PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
   target_link_libraries(qahrs_avr PUBLIC qahrs PRIVATE qahrs_warnings)
+  # Bus, UART and timer code waits on hardware (SPI bytes, baud rate): size matters, speed not.
+  target_compile_options(qahrs_avr PRIVATE -Os)
   add_subdirectory(examples)
 endif()

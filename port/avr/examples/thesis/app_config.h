@@ -33,16 +33,22 @@
 #define APP_CAL_SAMPLES 1000
 /** Samples discarded first (gyro turn-on transient). */
 #define APP_CAL_DISCARD 10
-/** Motion check, on every sample: the calibration is rejected as soon as max - min on any axis
- * exceeds its limit in counts: gyro 400 (at +-245 dps, 8.75 mdps/LSB: 3.5 dps), accel 800 (at
- * +-2 g, 0.061 mg/LSB: 49 mg), magnetometer 300 (at +-4 gauss, 0.14 mgauss/LSB: 42 mgauss, about
- * 11 deg of heading at 0.21 gauss horizontal field). The magnetometer catches a slow turn about the
- * vertical at a constant rate, which neither gyro nor accelerometer spread shows. */
+/** Motion check (qahrs_bias), every 16 samples and at the end: the calibration is rejected as
+ * soon as, on any axis, the standard deviation or the peak-to-peak range exceeds its limit, in
+ * counts. Gyro (+-245 dps, 8.75 mdps/LSB): std 60 (0.5 dps), range 400 (3.5 dps). Accel (+-2 g,
+ * 0.061 mg/LSB): std 120 (7 mg), range 800 (49 mg). Magnetometer (+-4 gauss, 0.14 mgauss/LSB):
+ * std 60 (8 mgauss), range 300 (42 mgauss, about 11 deg of heading at 0.21 gauss horizontal
+ * field). A resting LSM9DS1 shows std of about 15 / 25 / 15 counts. The magnetometer catches a
+ * slow turn about the vertical at a constant rate, which neither gyro nor accelerometer sees. */
+#define APP_CAL_GYRO_STD 60
 #define APP_CAL_GYRO_SPREAD 400
+#define APP_CAL_ACCEL_STD 120
 #define APP_CAL_ACCEL_SPREAD 800
+#define APP_CAL_MAG_STD 60
 #define APP_CAL_MAG_SPREAD 300
-/** Accelerometer bias: 1 = the thesis method (device level, +Z up during calibration: bias =
- * mean - (0, 0, 1 g)); 0 = gyro bias only (safe when the device may rest tilted). */
+/** Accelerometer bias: 1 = the thesis method (the device rests with one axis vertical: bias =
+ * mean - 1 g on that axis, qahrs_bias_accel_finish); 0 = gyro bias only (safe when the device
+ * may rest tilted: a tilt leaves g (1 - cos a) and g sin a in the "bias"). */
 #define APP_CAL_ACCEL_LEVEL 0
 
 /* ---- magnetometer calibration (offline ellipsoid fit, accel/gyro frame, gauss) ----

@@ -24,6 +24,7 @@
 
 #include "app_cmd.h"
 #include "app_config.h"
+#include "qahrs/qahrs_bias.h"
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_euler.h"
 #include "qahrs/qahrs_fixed.h"
@@ -201,43 +202,83 @@ static void loop_sync(void)
 
 /* ---- still calibration ---- */
 
-/* mean = sum / n as Q16.16 counts without 64-bit arithmetic (|sum| < 2^31 / 2^16 * n). */
-static fix16_t mean_q16(int32_t sum, int16_t n)
+static void report_motion(uint8_t sensor, uint8_t axis, const char *what, fix16_t value,
+                          fix16_t limit, int16_t at)
 {
-    int32_t q = sum / n, r = sum % n;
-    return (fix16_t)(q * 65536L + (r * 65536L) / n);
-}
-
-static void report_motion(uint8_t k, int32_t spread, int16_t limit, int16_t at)
-{
+    static const char n_gyro[] PROGMEM = "gyro ";
+    static const char n_accel[] PROGMEM = "accel ";
+    static const char n_mag[] PROGMEM = "mag ";
+    static const char *const names[3] = {n_gyro, n_accel, n_mag};
     puts_P(PSTR("# calibration FAILED: motion detected ("));
-    puts_P(k < 3 ? PSTR("gyro ") : k < 6 ? PSTR("accel ") : PSTR("mag "));
-    qahrs_avr_uart_putc((char)('x' + k % 3));
-    puts_P(PSTR(" spread "));
-    qahrs_avr_uart_put_i32(spread);
+    puts_P(names[sensor]);
+    qahrs_avr_uart_putc((char)('x' + axis));
+    sp();
+    puts_P(what);
+    sp();
+    qahrs_avr_uart_put_q16(value, 1);
     puts_P(PSTR(" counts > limit "));
-    qahrs_avr_uart_put_i32(limit);
+    qahrs_avr_uart_put_q16(limit, 1);
     puts_P(PSTR(" after "));
-    qahrs_avr_uart_put_i32(at + 1);
+    qahrs_avr_uart_put_i32(at);
     puts_P(PSTR(" samples). Keep the device still; retrying.\r\n"));
 }
 
+/* Motion check of one accumulator: standard deviation and peak-to-peak range per axis. */
+static int still(const qahrs_bias_acc_t *acc, uint8_t sensor, fix16_t max_std, fix16_t max_range,
+                 qahrs_bias_t *b)
+{
+    const fix16_t *sd = &b->std.x, *rg = &b->range.x;
+    uint8_t k;
+    int err = qahrs_bias_finish(acc, 0, b);
+    if (err != QAHRS_OK) {
+        return err;
+    }
+    for (k = 0; k < 3; k++) {
+        if (sd[k] > max_std) {
+            report_motion(sensor, k, PSTR("std"), sd[k], max_std, (int16_t)b->n);
+            return QAHRS_ERR_MOTION;
+        }
+        if (rg[k] > max_range) {
+            report_motion(sensor, k, PSTR("range"), rg[k], max_range, (int16_t)b->n);
+            return QAHRS_ERR_MOTION;
+        }
+    }
+    return QAHRS_OK;
+}
+
+static int check_still(const qahrs_bias_acc_t acc[3], qahrs_bias_t b[3])
+{
+    int err = still(&acc[0], 0, F16(APP_CAL_GYRO_STD), F16(APP_CAL_GYRO_SPREAD), &b[0]);
+    if (err == QAHRS_OK) {
+        err = still(&acc[1], 1, F16(APP_CAL_ACCEL_STD), F16(APP_CAL_ACCEL_SPREAD), &b[1]);
+    }
+    if (err == QAHRS_OK) {
+        err = still(&acc[2], 2, F16(APP_CAL_MAG_STD), F16(APP_CAL_MAG_SPREAD), &b[2]);
+    }
+    return err;
+}
+
+/* Still calibration with qahrs_bias: gyro bias (and optionally the accelerometer zero-g offset);
+ * the magnetometer is accumulated only for the motion check (it sees a constant-rate turn about
+ * the vertical that leaves gyro and accelerometer constant). Motion is checked every 16
+ * samples, so a moving device is reported at once instead of after the whole window. */
 static int calibrate(void)
 {
-    int32_t sum[6] = {0, 0, 0, 0, 0, 0};
-    int16_t lo[9], hi[9];
+    qahrs_bias_acc_t acc[3];
+    qahrs_bias_t b[3];
     raw_t r;
-    qahrs_vec3_t m;
     int16_t i;
-    uint8_t k;
     int err;
     puts_P(PSTR("# calibrating gyro"));
     if (APP_CAL_ACCEL_LEVEL) {
-        puts_P(PSTR(" and accel (level, +Z up)"));
+        puts_P(PSTR(" and accel (one axis vertical)"));
     }
     puts_P(PSTR(": keep the device still ("));
     qahrs_avr_uart_put_i32(APP_CAL_SAMPLES);
     puts_P(PSTR(" samples)\r\n"));
+    qahrs_bias_reset(&acc[0]);
+    qahrs_bias_reset(&acc[1]);
+    qahrs_bias_reset(&acc[2]);
     loop_sync();
     for (i = -APP_CAL_DISCARD; i < APP_CAL_SAMPLES; i++) {
         (void)qahrs_avr_loop_wait();
@@ -249,38 +290,32 @@ static int calibrate(void)
         if (i < 0) {
             continue;
         }
-        for (k = 0; k < 9; k++) {
-            int16_t v = k < 3 ? r.g[k] : k < 6 ? r.a[k - 3] : r.m[k - 6];
-            int16_t limit = k < 3   ? APP_CAL_GYRO_SPREAD
-                            : k < 6 ? APP_CAL_ACCEL_SPREAD
-                                    : APP_CAL_MAG_SPREAD;
-            if (k < 6) {
-                sum[k] += v;
-            }
-            if (i == 0 || v < lo[k]) {
-                lo[k] = v;
-            }
-            if (i == 0 || v > hi[k]) {
-                hi[k] = v;
-            }
-            /* motion check on every sample: stop at once, do not average a moving window */
-            if ((int32_t)hi[k] - lo[k] > limit) {
-                report_motion(k, (int32_t)hi[k] - lo[k], limit, i);
-                return QAHRS_ERR_MOTION;
+        (void)qahrs_bias_add(&acc[0], r.g);
+        (void)qahrs_bias_add(&acc[1], r.a);
+        (void)qahrs_bias_add(&acc[2], r.m);
+        if ((i & 15) == 15) {
+            err = check_still(acc, b);
+            if (err != QAHRS_OK) {
+                return err;
             }
         }
     }
-    m.x = mean_q16(sum[0], APP_CAL_SAMPLES);
-    m.y = mean_q16(sum[1], APP_CAL_SAMPLES);
-    m.z = mean_q16(sum[2], APP_CAL_SAMPLES);
-    (void)qahrs_units_gyro_q16(APP_GYRO_FS, &m, &gyro_bias);
+    err = check_still(acc, b);
+    if (err != QAHRS_OK) {
+        return err;
+    }
+    (void)qahrs_units_gyro_q16(APP_GYRO_FS, &b[0].mean, &gyro_bias);
     accel_bias.x = accel_bias.y = accel_bias.z = 0;
     if (APP_CAL_ACCEL_LEVEL) {
-        m.x = mean_q16(sum[3], APP_CAL_SAMPLES);
-        m.y = mean_q16(sum[4], APP_CAL_SAMPLES);
-        m.z = mean_q16(sum[5], APP_CAL_SAMPLES);
-        (void)qahrs_units_accel_q16(APP_ACCEL_FS, &m, &accel_bias);
-        accel_bias.z -= fix16_one;
+        err = qahrs_bias_accel_finish(&acc[1], 0, qahrs_units_accel_one_g_counts(APP_ACCEL_FS),
+                                      &b[1]);
+        if (err != QAHRS_OK) {
+            puts_P(PSTR("# calibration FAILED: no axis is vertical"));
+            print_err(err);
+            nl();
+            return err;
+        }
+        (void)qahrs_units_accel_q16(APP_ACCEL_FS, &b[1].mean, &accel_bias);
     }
     puts_P(PSTR("# calibration done: gyro bias (mrad/s)"));
     sp();
@@ -289,6 +324,13 @@ static int calibrate(void)
     qahrs_avr_uart_put_q16(qahrs_mul_q16(gyro_bias.y, F16(1000)), 2);
     sp();
     qahrs_avr_uart_put_q16(qahrs_mul_q16(gyro_bias.z, F16(1000)), 2);
+    puts_P(PSTR(", gyro noise (counts)"));
+    sp();
+    qahrs_avr_uart_put_q16(b[0].std.x, 1);
+    sp();
+    qahrs_avr_uart_put_q16(b[0].std.y, 1);
+    sp();
+    qahrs_avr_uart_put_q16(b[0].std.z, 1);
     nl();
     return QAHRS_OK;
 }
