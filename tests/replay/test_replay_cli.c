@@ -211,6 +211,28 @@ static void test_bad_input_names_the_line(void **state)
     assert_non_null(strstr(out_text, "\n0,1.000000000,0.000000000,0.000000000,0.000000000,"));
 }
 
+static void test_thf_needs_constant_rate_and_is_not_in_ref(void **state)
+{
+    (void)state;
+    assert_int_equal(run("$R --impl ref --filter thf </dev/null"), 2);
+    assert_non_null(strstr(err_text, "not built"));
+    if (!have_impl("double")) {
+        skip();
+    }
+    write_file("g.csv", HDR ROW0 "0.01,0,0,0,0,0,1,1,0,-1\n0.02,0,0,0,0,0,1,1,0,-1\n");
+    int rc = run("$R --impl double --filter thf g.csv");
+    if (rc == 2 && strstr(err_text, "not built")) {
+        print_message("  thf double not built: %s\n", err_text);
+        skip();
+    }
+    assert_int_equal(rc, 0);
+    expect_bad("--impl double --filter thf",
+               HDR ROW0 "0.01,0,0,0,0,0,1,1,0,-1\n0.03,0,0,0,0,0,1,1,0,-1\n", 4, "constant rate");
+    /* with an imposed rate the jitter is ignored */
+    write_file("j.csv", HDR ROW0 "0.01,0,0,0,0,0,1,1,0,-1\n0.03,0,0,0,0,0,1,1,0,-1\n");
+    assert_int_equal(run("$R --impl double --filter thf --rate 100 j.csv"), 0);
+}
+
 static void test_fixed_rejects_values_outside_q16_16(void **state)
 {
     (void)state;
@@ -351,6 +373,19 @@ static void test_end_to_end_simulated_trajectories(void **state)
             assert_true(m.rms < 1.0);
             assert_true(u.worst_incl < 3.0);
             assert_true(fmax(m.worst_euler, u.worst_euler) < 0.02);
+            /* tilt-heading filter (accelerometer in g here), starts from the first sample */
+            int rc = run("$R --impl %s --filter thf --accel-one-g 1 sim.csv est.csv", impls[k]);
+            if (rc == 2 && strstr(err_text, "is not built into this binary")) {
+                print_message("  %-10s %-6s thf not built, skipped\n", cases[c].name, impls[k]);
+                continue;
+            }
+            assert_int_equal(rc, 0);
+            e2e_t h = compare(s, n, 0.0);
+            print_message("  %-10s %-6s THF  err worst %.3f rms %.3f deg; Euler cols vs q %.4f deg\n",
+                          cases[c].name, impls[k], h.worst, h.rms, h.worst_euler);
+            assert_true(h.worst < 3.0);
+            assert_true(h.rms < 1.0);
+            assert_true(h.worst_euler < 0.02);
         }
     }
     free(sim_buf);
@@ -380,6 +415,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_pipes_files_and_dash_agree),
         cmocka_unit_test(test_header_in_any_order_with_extra_columns),
         cmocka_unit_test(test_bad_input_names_the_line),
+        cmocka_unit_test(test_thf_needs_constant_rate_and_is_not_in_ref),
         cmocka_unit_test(test_fixed_rejects_values_outside_q16_16),
         cmocka_unit_test(test_end_to_end_simulated_trajectories),
     };

@@ -33,13 +33,13 @@ if(NOT QAHRS_AVR)
     message(STATUS "qahrs-replay: lib/ tilt-heading filter missing: --filter thf --impl fixed disabled")
     target_compile_definitions(qahrs_replay_core PUBLIC QAHRS_REPLAY_HAVE_THF_FIXED=0)
   endif()
-  if(EXISTS "${PROJECT_SOURCE_DIR}/tests/thf/ref/thf_ref.c" AND
-     EXISTS "${PROJECT_SOURCE_DIR}/tests/thf/CMakeLists.txt")
-    target_link_libraries(qahrs_replay_core PUBLIC qahrs_thf_ref_dbl qahrs_thf_ref_flt)
-    target_compile_definitions(qahrs_replay_core PUBLIC QAHRS_REPLAY_HAVE_THF_REF=1)
-  else()
-    target_compile_definitions(qahrs_replay_core PUBLIC QAHRS_REPLAY_HAVE_THF_REF=0)
-  endif()
+  # The reference targets are defined after tools/ (in tests/thf): test for them at generate
+  # time, so a rename there disables the THF float/double engines instead of breaking the link.
+  set(_thf_ref "$<AND:$<TARGET_EXISTS:qahrs_thf_ref_dbl>,$<TARGET_EXISTS:qahrs_thf_ref_flt>>")
+  target_link_libraries(qahrs_replay_core PUBLIC
+                        "$<${_thf_ref}:qahrs_thf_ref_dbl>" "$<${_thf_ref}:qahrs_thf_ref_flt>")
+  target_compile_definitions(qahrs_replay_core PUBLIC
+                             "$<IF:${_thf_ref},QAHRS_REPLAY_HAVE_THF_REF=1,QAHRS_REPLAY_HAVE_THF_REF=0>")
 
   add_executable(qahrs-replay qahrs_replay_main.c)
   target_link_libraries(qahrs-replay PRIVATE qahrs_replay_core qahrs_warnings)
