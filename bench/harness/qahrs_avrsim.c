@@ -47,6 +47,14 @@ struct qahrs_avrsim {
     qahrs_avrsim_stats_t st;
     int paint;
     uint32_t heap_start;
+    /* profiler: functions sorted by address, self cycles and calls inside intervals */
+    int profile;
+    size_t nfn;
+    struct fn {
+        uint32_t addr, size;
+        const char *name;
+        uint64_t cycles, calls;
+    } *fn;
     /* uart */
     char *uart;
     size_t uart_len, uart_cap;
@@ -288,8 +296,71 @@ void qahrs_avrsim_close(qahrs_avrsim_t *s)
         free(s->syms[i].name);
     }
     free(s->syms);
+    free(s->fn);
     free(s->uart);
     free(s);
+}
+
+static struct fn *fn_at(qahrs_avrsim_t *s, uint32_t pc)
+{
+    size_t lo = 0, hi = s->nfn;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (s->fn[mid].addr <= pc) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    if (lo == 0) {
+        return NULL;
+    }
+    struct fn *f = &s->fn[lo - 1];
+    return pc < f->addr + (f->size ? f->size : 2) ? f : NULL;
+}
+
+static int fn_cmp(const void *a, const void *b)
+{
+    const struct fn *x = a, *y = b;
+    return x->addr < y->addr ? -1 : x->addr > y->addr;
+}
+
+void qahrs_avrsim_profile(qahrs_avrsim_t *s, int enable)
+{
+    s->profile = enable;
+    if (enable && !s->fn) {
+        s->fn = calloc(s->nsyms ? s->nsyms : 1, sizeof *s->fn);
+        if (!s->fn) {
+            s->profile = 0;
+            return;
+        }
+        for (size_t i = 0; i < s->nsyms; i++) {
+            if (!s->syms[i].is_ram && s->syms[i].size > 0) {
+                s->fn[s->nfn].addr = s->syms[i].addr;
+                s->fn[s->nfn].size = s->syms[i].size;
+                s->fn[s->nfn].name = s->syms[i].name;
+                s->nfn++;
+            }
+        }
+        qsort(s->fn, s->nfn, sizeof *s->fn, fn_cmp);
+    }
+    for (size_t i = 0; i < s->nfn; i++) {
+        s->fn[i].cycles = s->fn[i].calls = 0;
+    }
+}
+
+size_t qahrs_avrsim_profile_get(const qahrs_avrsim_t *s, qahrs_avrsim_fnprof_t *out, size_t max)
+{
+    size_t n = 0;
+    for (size_t i = 0; i < s->nfn && n < max; i++) {
+        if (s->fn[i].cycles || s->fn[i].calls) {
+            out[n].name = s->fn[i].name;
+            out[n].self_cycles = s->fn[i].cycles;
+            out[n].calls = s->fn[i].calls;
+            n++;
+        }
+    }
+    return n;
 }
 
 qahrs_avrsim_status_t qahrs_avrsim_run(qahrs_avrsim_t *s, uint64_t max_cycles, uint8_t *code)
@@ -301,7 +372,17 @@ qahrs_avrsim_status_t qahrs_avrsim_run(qahrs_avrsim_t *s, uint64_t max_cycles, u
     uint64_t end = avr->cycle + max_cycles;
     s->stop = 0;
     for (;;) {
+        uint32_t pc = avr->pc;
+        uint64_t c0 = avr->cycle;
+        int in = s->in_interval;
         int st = avr_run(avr);
+        if (s->profile && in) {
+            struct fn *f = fn_at(s, pc);
+            if (f) {
+                f->cycles += avr->cycle - c0;
+                f->calls += pc == f->addr;
+            }
+        }
         if (s->stop) {
             if (code) {
                 *code = s->code;

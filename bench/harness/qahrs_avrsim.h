@@ -119,6 +119,20 @@ const char *qahrs_avrsim_uart(const qahrs_avrsim_t *s, size_t *len);
 /** @brief Forget the captured UART output. */
 void qahrs_avrsim_uart_clear(qahrs_avrsim_t *s);
 
+/** @brief Per-function profile entry (see qahrs_avrsim_profile). */
+typedef struct {
+    const char *name;     /**< ELF function symbol */
+    uint64_t self_cycles; /**< cycles spent in its own instructions inside timed intervals */
+    uint64_t calls;       /**< times its first instruction ran inside timed intervals */
+} qahrs_avrsim_fnprof_t;
+
+/** @brief Enable (1, and clear) or disable (0) the per-function profiler. It attributes every
+ * instruction executed inside a timed interval to the function containing it (ELF symbols). */
+void qahrs_avrsim_profile(qahrs_avrsim_t *s, int enable);
+
+/** @brief Copy up to max non-zero profile entries, in address order. @return entries copied */
+size_t qahrs_avrsim_profile_get(const qahrs_avrsim_t *s, qahrs_avrsim_fnprof_t *out, size_t max);
+
 /** @brief Current stack pointer. */
 uint16_t qahrs_avrsim_sp(const qahrs_avrsim_t *s);
 

@@ -1,12 +1,13 @@
 /* bench_runner: runs the AVR bench firmware in simavr and prints the cycle/stack/flash report.
  *
  *   bench_runner --elf a.elf [--map a.map] [--elf b.elf [--map b.map]] [--budgets budgets.txt]
- *                [--json out.json] [--csv out.csv] [--gate]
+ *                [--json out.json] [--csv out.csv] [--gate] [--profile <op key>]
  *
  * Every op runs over the firmware's trajectory (BENCH_NVEC vectors); cycles are exact (simavr cycle
  * counter at GPIOR markers, marker overhead subtracted), stack depth by painting, flash per op = sum
  * of the op's components in the link map (input sections kept after --gc-sections).
- * --gate: exit 1 when an op exceeds a budget whose mode is `gate` (see bench/budgets.txt). */
+ * --gate: exit 1 when an op exceeds a budget whose mode is `gate` (see bench/budgets.txt).
+ * --profile key: also print self cycles and calls per function inside that op (all impls). */
 #define _POSIX_C_SOURCE 200809L
 #include <ctype.h>
 #include <stdint.h>
@@ -46,6 +47,7 @@ typedef struct {
     char note[96];
 } budget_t;
 
+static const char *profile_key;
 static op_t ops[MAX_OPS];
 static int nops;
 static budget_t budgets[MAX_BUDGETS];
@@ -220,6 +222,30 @@ static int budget_applies(const budget_t *b, const op_t *o)
 
 /* ---- running the firmware ---- */
 
+static int prof_cmp(const void *a, const void *b)
+{
+    const qahrs_avrsim_fnprof_t *x = a, *y = b;
+    return x->self_cycles < y->self_cycles ? 1 : x->self_cycles > y->self_cycles ? -1 : 0;
+}
+
+static void print_profile(qahrs_avrsim_t *s, const op_t *o)
+{
+    static qahrs_avrsim_fnprof_t p[1024];
+    size_t n = qahrs_avrsim_profile_get(s, p, 1024);
+    qsort(p, n, sizeof p[0], prof_cmp);
+    uint64_t tot = 0;
+    for (size_t i = 0; i < n; i++) {
+        tot += p[i].self_cycles;
+    }
+    printf("Profile of %s (%s), per call averaged over %u vectors:\n", o->key, o->impl, o->n);
+    printf("  %-40s %10s %6s %8s\n", "function", "self cyc", "%", "calls");
+    for (size_t i = 0; i < n && i < 25; i++) {
+        printf("  %-40s %10.1f %5.1f%% %8.2f\n", p[i].name, (double)p[i].self_cycles / o->n,
+               100.0 * (double)p[i].self_cycles / (double)(tot ? tot : 1),
+               (double)p[i].calls / o->n);
+    }
+}
+
 static int run_elf(const char *elf, const char *map)
 {
     qahrs_avrsim_t *s = qahrs_avrsim_open(elf, NULL, 0);
@@ -265,6 +291,7 @@ static int run_elf(const char *elf, const char *map)
             cur->flash = comps_flash(cur->comps, objs, nobj);
             cur->missing = code == 3;
             qahrs_avrsim_stats_reset(s);
+            qahrs_avrsim_profile(s, profile_key && strcmp(profile_key, cur->key) == 0);
         } else if (code == 2 && cur) {
             qahrs_avrsim_stats_t stt;
             qahrs_avrsim_stats(s, &stt);
@@ -273,6 +300,9 @@ static int run_elf(const char *elf, const char *map)
             cur->max = stt.max;
             cur->mean = stt.count ? (double)stt.sum / stt.count : 0.0;
             cur->stack = stt.stack_max;
+            if (profile_key && strcmp(profile_key, cur->key) == 0) {
+                print_profile(s, cur);
+            }
             cur = NULL;
         } else {
             fprintf(stderr, "bench_runner: %s: unexpected command %u\n", elf, code);
@@ -327,12 +357,14 @@ int main(int argc, char **argv)
             json = argv[++i];
         } else if (strcmp(argv[i], "--csv") == 0 && i + 1 < argc) {
             csv = argv[++i];
+        } else if (strcmp(argv[i], "--profile") == 0 && i + 1 < argc) {
+            profile_key = argv[++i];
         } else if (strcmp(argv[i], "--gate") == 0) {
             gate = 1;
         } else {
             fprintf(stderr,
                     "usage: %s --elf fw.elf [--map fw.map] ... [--budgets f] [--json f] [--csv f] "
-                    "[--gate]\n",
+                    "[--gate] [--profile <op key>]\n",
                     argv[0]);
             return 2;
         }
