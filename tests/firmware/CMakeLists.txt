@@ -32,4 +32,16 @@ if(NOT QAHRS_AVR)
   else()
     message(WARNING "qahrs: simavr/libelf or qahrs_sim missing: no virtual LSM9DS1, no firmware tests")
   endif()
+
+  # Size budget of the example firmware: it must fit an Arduino Uno with its 512-byte optiboot
+  # bootloader (32256 B of flash) and leave at least half of the 2 KB SRAM to the stack (the
+  # measured stack peak is checked in test_firmware_sim).
+  find_program(QAHRS_HOST_AVR_SIZE avr-size)
+  if(QAHRS_BUILD_AVR AND QAHRS_HOST_AVR_SIZE)
+    add_test(NAME test_firmware_size
+             COMMAND ${CMAKE_COMMAND} -DELF=${QAHRS_AVR_BINARY_DIR}/port/avr/examples/thesis/thesis.elf
+                     -DAVR_SIZE=${QAHRS_HOST_AVR_SIZE} -DFLASH_LIMIT=32256 -DRAM_LIMIT=1024
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
+    set_tests_properties(test_firmware_size PROPERTIES LABELS "avr;firmware" TIMEOUT 30)
+  endif()
 endif()

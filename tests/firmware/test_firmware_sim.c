@@ -223,10 +223,11 @@ static void test_overrun_reported_when_loop_cannot_keep_up(void **state)
     ovr = strtol(strstr(s, "ovr=") + 4, NULL, 10);
     stack = strtol(strstr(s, "stack=") + 6, NULL, 10);
     region = strtol(strchr(strstr(s, "stack="), '/') + 1, NULL, 10);
-    printf("  at 59.5 Hz: overruns %ld; peak stack %ld of %ld free bytes (painted, measured)\n",
+    printf("  at 59.5 Hz: overruns %ld; peak stack %ld B of the %ld B above .data/.bss "
+           "(painted at reset, measured since: start-up, calibration, filter, printing)\n",
            ovr, stack, region);
     assert_int_equal(ovr, 0);
-    assert_true(stack > 0 && stack < region);
+    assert_true(stack > 0 && stack + 256 < region); /* at least 256 B never touched */
 
     vlsm9ds1_uart(g_run, &from);
     vlsm9ds1_send(g_run, "odr 952\n");

@@ -224,10 +224,10 @@ static void report_motion(uint8_t sensor, uint8_t axis, const char *what, fix16_
 }
 
 /* Motion check of one accumulator: standard deviation and peak-to-peak range per axis. */
-static int still(const qahrs_bias_acc_t *acc, uint8_t sensor, fix16_t max_std, fix16_t max_range,
+static int still(const qahrs_bias_acc_t *acc, uint8_t sensor, fix16_t max_std, uint16_t max_range,
                  qahrs_bias_t *b)
 {
-    const fix16_t *sd = &b->std.x, *rg = &b->range.x;
+    const fix16_t *sd = &b->std.x;
     uint8_t k;
     int err = qahrs_bias_finish(acc, 0, b);
     if (err != QAHRS_OK) {
@@ -238,8 +238,10 @@ static int still(const qahrs_bias_acc_t *acc, uint8_t sensor, fix16_t max_std, f
             report_motion(sensor, k, PSTR("std"), sd[k], max_std, (int16_t)b->n);
             return QAHRS_ERR_MOTION;
         }
-        if (rg[k] > max_range) {
-            report_motion(sensor, k, PSTR("range"), rg[k], max_range, (int16_t)b->n);
+        if (b->range[k] > max_range) {
+            uint16_t r = b->range[k] > 32767u ? 32767u : b->range[k];
+            report_motion(sensor, k, PSTR("range"), (fix16_t)((int32_t)r * 65536L),
+                          (fix16_t)((int32_t)max_range * 65536L), (int16_t)b->n);
             return QAHRS_ERR_MOTION;
         }
     }
@@ -248,12 +250,12 @@ static int still(const qahrs_bias_acc_t *acc, uint8_t sensor, fix16_t max_std, f
 
 static int check_still(const qahrs_bias_acc_t acc[3], qahrs_bias_t b[3])
 {
-    int err = still(&acc[0], 0, F16(APP_CAL_GYRO_STD), F16(APP_CAL_GYRO_SPREAD), &b[0]);
+    int err = still(&acc[0], 0, F16(APP_CAL_GYRO_STD), APP_CAL_GYRO_SPREAD, &b[0]);
     if (err == QAHRS_OK) {
-        err = still(&acc[1], 1, F16(APP_CAL_ACCEL_STD), F16(APP_CAL_ACCEL_SPREAD), &b[1]);
+        err = still(&acc[1], 1, F16(APP_CAL_ACCEL_STD), APP_CAL_ACCEL_SPREAD, &b[1]);
     }
     if (err == QAHRS_OK) {
-        err = still(&acc[2], 2, F16(APP_CAL_MAG_STD), F16(APP_CAL_MAG_SPREAD), &b[2]);
+        err = still(&acc[2], 2, F16(APP_CAL_MAG_STD), APP_CAL_MAG_SPREAD, &b[2]);
     }
     return err;
 }
