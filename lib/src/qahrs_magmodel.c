@@ -1,0 +1,140 @@
+/**
+ * @file qahrs_magmodel.c
+ * @brief Magnetometer hard/soft-iron model (see qahrs_magmodel.h).
+ */
+#include "qahrs/qahrs_magmodel.h"
+
+#include "qahrs/qahrs_error.h"
+#include "qahrs/qahrs_fixed.h"
+
+#define D_LIMIT ((int32_t)1 << 28) /* |u - h| < 2^12 units, Q16.16 */
+
+int qahrs_magmodel_init(qahrs_magmodel_t *mm, const fix16_t s[9], const qahrs_vec3_t *h)
+{
+    uint32_t big = 0;
+    int8_t e;
+    uint8_t i;
+    if (mm == 0 || s == 0 || h == 0) {
+        return QAHRS_ERR_INVAL;
+    }
+    for (i = 0; i < 9; i++) {
+        uint32_t a = s[i] < 0 ? 0u - (uint32_t)s[i] : (uint32_t)s[i];
+        if (a > big) {
+            big = a;
+        }
+    }
+    if (big == 0) {
+        return QAHRS_ERR_DEGENERATE;
+    }
+    /* Smallest e with round(big 2^(15 - 16 - e)) <= 32767, i.e. M = round(S_q16 / 2^(1 + e)). */
+    for (e = -16; e < 16; e++) {
+        int8_t sh = (int8_t)(1 + e);
+        uint32_t m = sh >= 0 ? (big + ((uint32_t)1 << sh >> 1)) >> sh : big << -sh;
+        if (sh < 0 && big >= ((uint32_t)1 << (31 + sh))) {
+            continue; /* would overflow the shift */
+        }
+        if (m <= 32767u) {
+            break;
+        }
+    }
+    for (i = 0; i < 9; i++) {
+        int8_t sh = (int8_t)(1 + e);
+        int32_t v = s[i];
+        int32_t m;
+        if (sh > 0) {
+            m = (int32_t)(((int64_t)v + ((int64_t)1 << (sh - 1))) >> sh);
+        } else {
+            m = (int32_t)((int64_t)v * ((int64_t)1 << -sh));
+        }
+        mm->m[i] = (qahrs_q15_t)(m > 32767 ? 32767 : m < -32768 ? -32768 : m);
+    }
+    mm->e = e;
+    mm->h = *h;
+    return QAHRS_OK;
+}
+
+int qahrs_magmodel_from_magcal(qahrs_magmodel_t *mm, const fix16_t a[9], const qahrs_vec3_t *b)
+{
+    fix16_t s[9];
+    uint8_t r, c;
+    if (a == 0) {
+        return QAHRS_ERR_INVAL;
+    }
+    for (r = 0; r < 3; r++) {
+        for (c = 0; c < 3; c++) {
+            s[3 * r + c] = a[3 * c + r]; /* S = A^T */
+        }
+    }
+    return qahrs_magmodel_init(mm, s, b);
+}
+
+void qahrs_magmodel_identity(qahrs_magmodel_t *mm)
+{
+    static const fix16_t id[9] = {65536, 0, 0, 0, 65536, 0, 0, 0, 65536};
+    static const qahrs_vec3_t zero = {0, 0, 0};
+    (void)qahrs_magmodel_init(mm, id, &zero);
+}
+
+/* x 2^e, saturated at +-(2^31 - 1); right shifts round half up. Sets *bad on saturation. */
+static fix16_t scale_exp(int32_t x, int8_t e, uint8_t *bad)
+{
+    if (e >= 0) {
+        int32_t lim = (int32_t)0x7FFFFFFF >> e;
+        if (x > lim || x < -lim) {
+            *bad = 1;
+            return x > 0 ? (fix16_t)0x7FFFFFFF : (fix16_t)-0x7FFFFFFF;
+        }
+        return (fix16_t)(int32_t)((uint32_t)x << e);
+    }
+    {
+        uint8_t sh = (uint8_t)-e;
+        return (fix16_t)((x + ((int32_t)1 << (sh - 1))) >> sh);
+    }
+}
+
+/* One row: M_i0 d0 + M_i1 d1 + M_i2 d2, each product rounded to the format of d. |d| < 2^29
+ * (after the doubling below) and |M| <= 2^15 bound each product by 2^29, so the sum
+ * (< 1.5 2^30) cannot overflow. */
+static int32_t row(const qahrs_q15_t *m, int32_t d0, int32_t d1, int32_t d2)
+{
+    return qahrs_mul_q15x32(d0, m[0]) + qahrs_mul_q15x32(d1, m[1]) + qahrs_mul_q15x32(d2, m[2]);
+}
+
+/* a - b, and whether it left [-D_LIMIT, D_LIMIT] or wrapped (modular, no signed overflow). */
+static int32_t diff(int32_t a, int32_t b, uint8_t *bad)
+{
+    int32_t d = (int32_t)((uint32_t)a - (uint32_t)b);
+    if (((a ^ b) & (a ^ d)) < 0 || d >= D_LIMIT || d <= -D_LIMIT) {
+        *bad = 1;
+    }
+    return d;
+}
+
+int qahrs_magmodel_apply(const qahrs_magmodel_t *mm, const qahrs_vec3_t *u, qahrs_vec3_t *out)
+{
+    int32_t d0, d1, d2;
+    uint8_t bad = 0;
+    int8_t e;
+    if (mm == 0 || u == 0 || out == 0) {
+        return QAHRS_ERR_INVAL;
+    }
+    d0 = diff(u->x, mm->h.x, &bad);
+    d1 = diff(u->y, mm->h.y, &bad);
+    d2 = diff(u->z, mm->h.z, &bad);
+    if (bad) {
+        out->x = out->y = out->z = 0;
+        return QAHRS_ERR_RANGE;
+    }
+    e = mm->e;
+    if (e > 0) {
+        /* move one factor 2 into d: one bit more precision, and exact for S = I (M = 2^14) */
+        d0 *= 2;
+        d1 *= 2;
+        d2 *= 2;
+        e--;
+    }
+    out->x = scale_exp(row(&mm->m[0], d0, d1, d2), e, &bad);
+    out->y = scale_exp(row(&mm->m[3], d0, d1, d2), e, &bad);
+    out->z = scale_exp(row(&mm->m[6], d0, d1, d2), e, &bad);
+    return bad ? QAHRS_ERR_RANGE : QAHRS_OK;
+}
