@@ -85,6 +85,9 @@ static int have_impl(const char *impl)
     return 1;
 }
 
+#define HDR "t,gx,gy,gz,ax,ay,az,mx,my,mz\n"
+#define ROW0 "0,0,0,0,0,0,1,1,0,-1\n"
+
 static const char *good = "t,gx,gy,gz,ax,ay,az,mx,my,mz\n"
                           "0.00,0.01,-0.02,0.03,0.1,0.2,9.7,20,-3,-40\n"
                           "0.01,0.02,-0.02,0.03,0.1,0.2,9.8,20,-3,-40\n"
@@ -138,6 +141,16 @@ static void test_pipes_files_and_dash_agree(void **state)
     assert_true(strcmp(out_text, piped) != 0);
 }
 
+static void test_epoch_timestamps_keep_their_fraction(void **state)
+{
+    (void)state;
+    write_file("epoch.csv", HDR "1702473600.0035,0,0,0,0,0,1,1,0,-1\n"
+                                "1702473600.0070,0,0,0,0,0,1,1,0,-1\n");
+    assert_int_equal(run("$R --impl ref epoch.csv"), 0);
+    assert_non_null(strstr(out_text, "\n1702473600.0035,"));
+    assert_non_null(strstr(out_text, "\n1702473600.007,"));
+}
+
 static void test_header_in_any_order_with_extra_columns(void **state)
 {
     (void)state;
@@ -170,8 +183,6 @@ static void expect_bad(const char *opts, const char *text, int line, const char 
     assert_non_null(strstr(err_text, tag));
 }
 
-#define HDR "t,gx,gy,gz,ax,ay,az,mx,my,mz\n"
-#define ROW0 "0,0,0,0,0,0,1,1,0,-1\n"
 
 static void test_bad_input_names_the_line(void **state)
 {
@@ -414,6 +425,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_help_and_usage_errors),
         cmocka_unit_test(test_pipes_files_and_dash_agree),
         cmocka_unit_test(test_header_in_any_order_with_extra_columns),
+        cmocka_unit_test(test_epoch_timestamps_keep_their_fraction),
         cmocka_unit_test(test_bad_input_names_the_line),
         cmocka_unit_test(test_thf_needs_constant_rate_and_is_not_in_ref),
         cmocka_unit_test(test_fixed_rejects_values_outside_q16_16),

@@ -211,7 +211,7 @@ static int write_row(FILE *out, double t, const qahrs_engine_t *e)
     double q[4], rpy[3];
     qahrs_engine_quat(e, q);
     qahrs_engine_euler_deg(e, rpy);
-    return fprintf(out, "%.10g,%.9f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f\n", t, q[0], q[1], q[2], q[3],
+    return fprintf(out, "%.15g,%.9f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f\n", t, q[0], q[1], q[2], q[3],
                    rpy[0], rpy[1], rpy[2]) < 0;
 }
 
@@ -251,7 +251,7 @@ static int run(const options_t *o, FILE *in, const char *in_name, FILE *out)
     }
     qahrs_engine_t e;
     if (have_next && !(nxt[C_T] > cur[C_T])) {
-        fprintf(stderr, "qahrs-replay: %s:%ld: t = %.10g is not greater than the previous %.10g\n",
+        fprintf(stderr, "qahrs-replay: %s:%ld: t = %.15g is not greater than the previous %.15g\n",
                 r.name, r.line, nxt[C_T], cur[C_T]);
         return 1;
     }
@@ -302,7 +302,7 @@ static int run(const options_t *o, FILE *in, const char *in_name, FILE *out)
         }
         if (have_next && !(nxt[C_T] > cur[C_T])) {
             fprintf(stderr,
-                    "qahrs-replay: %s:%ld: t = %.10g is not greater than the previous %.10g\n",
+                    "qahrs-replay: %s:%ld: t = %.15g is not greater than the previous %.15g\n",
                     r.name, r.line, nxt[C_T], cur[C_T]);
             return 1;
         }
