@@ -13,6 +13,9 @@ const char *qahrs_strerror(int err)
     case QAHRS_ERR_TIMEOUT: return "sensor data not ready (timeout)";
     case QAHRS_ERR_WHOAMI_AG: return "accel/gyro WHO_AM_I mismatch (sensor absent?)";
     case QAHRS_ERR_WHOAMI_M: return "magnetometer WHO_AM_I mismatch (sensor absent?)";
+    case QAHRS_ERR_ABSENT_AG: return "accel/gyro does not answer (WHO_AM_I reads 0x00/0xFF)";
+    case QAHRS_ERR_ABSENT_M: return "magnetometer does not answer (WHO_AM_I reads 0x00/0xFF)";
+    case QAHRS_ERR_VERIFY: return "sensor register did not read back";
     case QAHRS_ERR_MAGCAL_COVERAGE: return "magnetometer calibration: rotate more";
     case QAHRS_ERR_MAGCAL_QUALITY: return "magnetometer calibration: fit rejected (disturbed?)";
     default: return "unknown error";
