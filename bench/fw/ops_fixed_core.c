@@ -101,6 +101,56 @@ static void euler_run(uint16_t i)
 }
 #endif
 
+#if BENCH_HAVE_MAGMODEL
+static qahrs_magmodel_t mm;
+static qahrs_vec3_t out_m;
+
+#define Q16C(v) ((fix16_t)((v) * 65536.0 + ((v) < 0 ? -0.5 : 0.5)))
+static void cal_setup(void)
+{
+    static const double sd[9] = BENCH_MAGCAL_S;
+    static const double hd[3] = BENCH_MAGCAL_H;
+    fix16_t sq[9];
+    for (uint8_t k = 0; k < 9; k++) {
+        sq[k] = Q16C(sd[k]);
+    }
+    qahrs_vec3_t h = {Q16C(hd[0]), Q16C(hd[1]), Q16C(hd[2])};
+    qahrs_magmodel_init(&mm, sq, &h);
+}
+
+static void cal_run(uint16_t i)
+{
+    load_filter_inputs(i);
+    QAHRS_AVRSIM_START();
+    qahrs_magmodel_apply(&mm, &in_m, &out_m);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&out_m, sizeof out_m);
+}
+#endif
+
+#if BENCH_HAVE_UNITS && BENCH_HAVE_MAGMODEL && BENCH_HAVE_MADGWICK && BENCH_HAVE_EULER
+static void pipeline_setup(void)
+{
+    cal_setup();
+    filter_setup();
+}
+
+/* one sample: raw counts -> units -> calibrated mag -> MARG -> Euler */
+static void pipeline_run(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    QAHRS_AVRSIM_START();
+    qahrs_units_gyro(QAHRS_GYRO_FS_500, s->g, &in_g);
+    qahrs_units_accel(QAHRS_ACCEL_FS_4G, s->a, &in_a);
+    qahrs_units_mag(QAHRS_MAG_FS_4GS, s->m, &in_m);
+    qahrs_magmodel_apply(&mm, &in_m, &out_m);
+    qahrs_madgwick_update_marg(&filt, &in_g, &in_a, &out_m);
+    qahrs_quat_to_euler(qahrs_madgwick_quat(&filt), &out_e);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&out_e, sizeof out_e);
+}
+#endif
+
 void bench_group_fixed_core(void);
 void bench_group_fixed_core(void)
 {
@@ -114,8 +164,11 @@ void bench_group_fixed_core(void)
 #else
     bench_missing(PSTR("units_scale|fixed|qahrs_units,@libgcc"));
 #endif
-    /* TODO(bench): wire qahrs_magmodel (m = S (u - h)) and the fixed pipeline when it lands */
+#if BENCH_HAVE_MAGMODEL
+    bench_run_op(PSTR("mag_calibrate|fixed|qahrs_magmodel,@libgcc"), cal_setup, cal_run);
+#else
     bench_missing(PSTR("mag_calibrate|fixed|qahrs_magmodel"));
+#endif
 #if BENCH_HAVE_MADGWICK
     bench_run_op(PSTR("madgwick_imu|fixed|qahrs_madgwick,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), filter_setup,
                  imu_run);
@@ -130,5 +183,11 @@ void bench_group_fixed_core(void)
 #else
     bench_missing(PSTR("quat_to_euler|fixed|qahrs_euler"));
 #endif
-    bench_missing(PSTR("pipeline|fixed|qahrs_units,qahrs_magmodel,qahrs_madgwick,qahrs_euler,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"));
+#define PIPE_DESC "pipeline|fixed|qahrs_units,qahrs_magmodel,qahrs_madgwick,qahrs_euler,qahrs_vec," \
+                  "qahrs_mul_avr,@libfixmath,@libgcc"
+#if BENCH_HAVE_UNITS && BENCH_HAVE_MAGMODEL && BENCH_HAVE_MADGWICK && BENCH_HAVE_EULER
+    bench_run_op(PSTR(PIPE_DESC), pipeline_setup, pipeline_run);
+#else
+    bench_missing(PSTR(PIPE_DESC));
+#endif
 }

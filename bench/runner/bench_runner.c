@@ -384,7 +384,7 @@ int main(int argc, char **argv)
            "trajectory;\nmarker overhead subtracted; stack = deepest use inside the call (painted); "
            "flash = the op's components.\n");
     printf("worst case as %% of the gyro ODR budget; speed-up = float max / fixed max.\n");
-    printf("%-16s %-6s %7s %9s %7s %6s %6s |", "op", "impl", "min", "mean", "max", "stack",
+    printf("%-20s %-6s %7s %9s %7s %6s %6s |", "op", "impl", "min", "mean", "max", "stack",
            "flash");
     for (int b = 0; b < NBUDGETS; b++) {
         char hz[16];
@@ -404,11 +404,11 @@ int main(int argc, char **argv)
                 continue;
             }
             if (x->missing) {
-                printf("%-16s %-6s %7s   (module not built yet: %s)\n", x->key, x->impl, "missing",
+                printf("%-20s %-6s %7s   (module not built yet: %s)\n", x->key, x->impl, "missing",
                        x->comps);
                 continue;
             }
-            printf("%-16s %-6s %7llu %9.1f %7llu %6u %6lu |", x->key, x->impl,
+            printf("%-20s %-6s %7llu %9.1f %7llu %6u %6lu |", x->key, x->impl,
                    (unsigned long long)x->min, x->mean, (unsigned long long)x->max, x->stack,
                    x->flash);
             for (int b = 0; b < NBUDGETS; b++) {
