@@ -20,6 +20,8 @@
 
 #define CS_AG_PIN 2 /* PB2 */
 #define CS_M_PIN 1  /* PB1 */
+#define SPCR_ADDR 0x4C /* data-space addresses on the ATmega48/88/168/328 */
+#define SPSR_ADDR 0x4D
 #define PI 3.14159265358979323846
 
 enum { DIE_NONE = -1, DIE_AG = 0, DIE_M = 1 };
@@ -40,6 +42,7 @@ struct vlsm9ds1 {
     int read, ms;
     uint64_t bytes;
     uint32_t violations;
+    uint8_t spcr, spsr; /* SPI control/status at the last byte */
     /* sample timing */
     int powered;          /* CTRL_REG1_G ODR != 0 seen */
     double t_first_on;    /* sim time the gyro was first switched on */
@@ -322,6 +325,13 @@ static void on_spi_byte(struct avr_irq_t *irq, uint32_t value, void *param)
     uint8_t mosi = (uint8_t)value, miso = 0xFF;
     (void)irq;
     v->bytes++;
+    /* The LSM9DS1 wants SPI mode 3 (clock idles high, data sampled on the rising edge), MSB
+     * first, and at most 10 MHz: anything else is a protocol violation. */
+    v->spcr = v->avr->data[SPCR_ADDR];
+    v->spsr = v->avr->data[SPSR_ADDR];
+    if ((v->spcr & 0x5Cu) != 0x5Cu || (v->spcr & 0x20u) != 0) { /* SPE MSTR CPOL CPHA, !DORD */
+        v->violations++;
+    }
     if (v->opt.absent || v->die == DIE_NONE) {
         avr_raise_irq(v->spi_in, 0xFF);
         return;
@@ -609,6 +619,16 @@ void vlsm9ds1_bus_stats(const vlsm9ds1_t *v, uint64_t *bytes, uint32_t *violatio
     if (violations) {
         *violations = v->violations;
     }
+}
+
+uint32_t vlsm9ds1_spi_clock_hz(const vlsm9ds1_t *v, int *mode)
+{
+    static const uint8_t div_log2[4] = {2, 4, 6, 7}; /* SPR1:0 -> /4 /16 /64 /128 */
+    unsigned d = div_log2[v->spcr & 3u] - ((v->spsr & 1u) ? 1u : 0u);
+    if (mode) {
+        *mode = ((v->spcr >> 2) & 3u); /* CPOL:CPHA */
+    }
+    return (uint32_t)(v->avr->frequency >> d);
 }
 
 long vlsm9ds1_load_csv(const char *path, qahrs_sim_sample_t **out, double *rate_hz)

@@ -74,8 +74,12 @@ long vlsm9ds1_served(const vlsm9ds1_t *v, size_t n);
 /** @brief A register of the model (die 0 = accel/gyro, 1 = magnetometer). */
 uint8_t vlsm9ds1_reg(const vlsm9ds1_t *v, int die, uint8_t reg);
 
-/** @brief SPI bytes clocked so far, and protocol violations seen (both chip selects low, ...). */
+/** @brief SPI bytes clocked so far, and protocol violations seen (both chip selects low, not
+ * SPI mode 3 / MSB first / master). */
 void vlsm9ds1_bus_stats(const vlsm9ds1_t *v, uint64_t *bytes, uint32_t *violations);
+
+/** @brief SPI clock the master used for the last byte, and its mode (CPOL:CPHA, 3 = mode 3). */
+uint32_t vlsm9ds1_spi_clock_hz(const vlsm9ds1_t *v, int *mode);
 
 /**
  * @brief Read a CSV written by qahrs-sim (t,gx,gy,gz,ax,ay,az,mx,my,mz,qw,qx,qy,qz[,...]).

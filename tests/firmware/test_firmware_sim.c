@@ -132,7 +132,7 @@ static const char *run_until_line(vlsm9ds1_t *v, const char *needle, size_t from
     for (;;) {
         const char *u = vlsm9ds1_uart(v, NULL);
         const char *m = strstr(u + from, needle);
-        if (m && strchr(m, '\n')) {
+        if (m && strchr(m + 1, '\n')) {
             return m;
         }
         if (vlsm9ds1_time(v) > t_max + 1.0 || vlsm9ds1_run(v, vlsm9ds1_time(v) + 0.005) != 0) {
@@ -207,6 +207,49 @@ static void test_attitude_within_2deg_of_truth_on_multi_axis_motion(void **state
     printf("  %llu SPI bytes, %u protocol violations, %zu gyro reads\n",
            (unsigned long long)bytes, viol, vlsm9ds1_gyro_reads(g_run));
     assert_int_equal(viol, 0);
+    int mode = -1;
+    uint32_t hz = vlsm9ds1_spi_clock_hz(g_run, &mode);
+    printf("  SPI mode %d at %u Hz (F_CPU / %d)\n", mode, (unsigned)hz, (int)(16000000u / hz));
+    assert_int_equal(mode, 3);
+    assert_int_equal(hz, 16000000u / APP_SPI_DIV);
+}
+
+/* Raw counts on the UART against the trajectory: full scales, the magnetometer's axis
+ * alignment and the hard-iron offset registers, end to end. */
+static void check_raw_line(const char *line)
+{
+    long n;
+    long c[9];
+    assert_int_equal(sscanf(line, "R %ld %ld %ld %ld %ld %ld %ld %ld %ld %ld", &n, &c[0], &c[1],
+                            &c[2], &c[3], &c[4], &c[5], &c[6], &c[7], &c[8]),
+                     10);
+    long idx = vlsm9ds1_served(g_run, (size_t)n);
+    assert_true(idx >= 0);
+    const qahrs_sim_sample_t *t = &g_traj[idx];
+    const double hard[3] = {APP_MAG_HARD_X, APP_MAG_HARD_Y, APP_MAG_HARD_Z};
+    double worst_g = 0, worst_a = 0, worst_m = 0;
+    for (int i = 0; i < 3; i++) {
+        double g = t->gyro[i] * 180.0 / 3.14159265358979323846 / 0.00875; /* 8.75 mdps/LSB */
+        double a = t->accel[i] / 0.000061;                                 /* 0.061 mg/LSB */
+        worst_g = fmax(worst_g, fabs((double)c[i] - g));
+        worst_a = fmax(worst_a, fabs((double)c[3 + i] - a));
+    }
+    /* the magnetometer is read at its own 80 Hz: compare with the trajectory samples around */
+    worst_m = 1e9;
+    for (long j = idx - 2; j <= idx + 2; j++) {
+        if (j < 0 || (size_t)j >= g_ntraj) {
+            continue;
+        }
+        double w = 0;
+        for (int i = 0; i < 3; i++) {
+            w = fmax(w, fabs((double)c[6 + i] - (g_traj[j].mag[i] - hard[i]) / 0.00014));
+        }
+        worst_m = fmin(worst_m, w);
+    }
+    printf("  raw line n=%ld: |counts - truth| gyro %.2f, accel %.2f, mag %.2f (offset regs)\n",
+           n, worst_g, worst_a, worst_m);
+    assert_true(worst_g <= 1.0 && worst_a <= 1.0);
+    assert_true(worst_m <= 3.0); /* hard-iron rounding to counts: +-1 per term */
 }
 
 static void test_overrun_reported_when_loop_cannot_keep_up(void **state)
@@ -228,6 +271,15 @@ static void test_overrun_reported_when_loop_cannot_keep_up(void **state)
            ovr, stack, region);
     assert_int_equal(ovr, 0);
     assert_true(stack > 0 && stack + 256 < region); /* at least 256 B never touched */
+    double temp = strtod(strstr(s, "temp=") + 5, NULL);
+    printf("  temperature %.2f degC (virtual die at 30.00)\n", temp);
+    assert_true(fabs(temp - 30.0) < 0.07);
+
+    vlsm9ds1_uart(g_run, &from);
+    vlsm9ds1_send(g_run, "out ar\n");
+    const char *raw = run_until_line(g_run, "\nR ", from, vlsm9ds1_time(g_run) + 1.0);
+    assert_non_null(raw);
+    check_raw_line(raw + 1);
 
     vlsm9ds1_uart(g_run, &from);
     vlsm9ds1_send(g_run, "odr 952\n");
