@@ -124,7 +124,7 @@ static uint8_t block27(const int32_t *in, int32_t *out, uint8_t n)
     }
     int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 27);
     for (uint8_t i = 0; i < n; i++) {
-        out[i] = s > 0 ? in[i] >> s : qahrs_shl32(in[i], (uint8_t)-s);
+        out[i] = qahrs_scale_pow2(in[i], s);
     }
     return 1u;
 }
@@ -136,7 +136,7 @@ static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
     int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 30); /* largest into [2^29, 2^30) */
     int32_t c[4];
     for (uint8_t i = 0; i < 4u; i++) {
-        c[i] = s > 0 ? g[i] >> s : qahrs_shl32(g[i], (uint8_t)-s);
+        c[i] = qahrs_scale_pow2(g[i], s);
     }
     /* |c|^2 in [1/4, 4): 1/|c| in Q2.30, folded with beta dt into one factor */
     int32_t k = qahrs_mul_q30(qahrs_inv_norm_q30(qahrs_sumsq_q28(c, 4)), bdt);
@@ -192,14 +192,14 @@ static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs, const int
     const int32_t xz = qahrs_mul_q30(qq->x, qq->z), yz = qahrs_mul_q30(qq->y, qq->z);
     const int32_t wx = qahrs_mul_q30(qq->w, qq->x), wy = qahrs_mul_q30(qq->w, qq->y);
     const int32_t wz = qahrs_mul_q30(qq->w, qq->z);
-    /* Rows of R in Q2.30 */
+    /* Rows 1 and 3 of R in Q2.30 (row 2 is not needed, see b below) */
     const int32_t r1[3] = {QAHRS_Q30_ONE - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)};
-    const int32_t r2[3] = {2 * (xy + wz), QAHRS_Q30_ONE - 2 * (xx + zz), 2 * (yz - wx)};
     const int32_t r3[3] = {2 * (xz - wy), 2 * (yz + wx), QAHRS_Q30_ONE - 2 * (xx + yy)};
-    /* h = R m (earth-frame field direction), Q2.30; b = [sqrt(hx^2 + hy^2), 0, hz] */
-    const int32_t hx = qahrs_dot3_q30(r1, m), hy = qahrs_dot3_q30(r2, m);
-    const int32_t bz = qahrs_dot3_q30(r3, m);
-    const int32_t bx = qahrs_sqrt_q30(qahrs_mul_q30(hx, hx) + qahrs_mul_q30(hy, hy));
+    /* h = R m (earth-frame field direction); b = [sqrt(hx^2 + hy^2), 0, hz]. As |h| = |m| = 1,
+     * sqrt(hx^2 + hy^2) = sqrt(1 - hz^2): only hz = r3 . m is formed (saves 11 products). */
+    const int32_t bz = qahrs_mul_q30(r3[0], m[0]) + qahrs_mul_q30(r3[1], m[1]) +
+                       qahrs_mul_q30(r3[2], m[2]);
+    const int32_t bx = qahrs_sqrt_q30(QAHRS_Q30_ONE - qahrs_mul_q30(bz, bz));
     /* f_g = r3 - a, f_b = bx r1 + bz r3 - m, both Q3.29 */
     int32_t fv[6], fs[6];
     for (uint8_t i = 0; i < 3u; i++) {

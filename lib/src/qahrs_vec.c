@@ -48,7 +48,7 @@ uint16_t qahrs_rsqrt_mant_fast(uint32_t m)
 int32_t qahrs_rsqrt_mant(uint32_t m)
 {
     /* One Newton step y1 = y0 + y0 (1 - x y0^2) / 2, all in Q2.30. */
-    int32_t y0 = (int32_t)((uint32_t)qahrs_rsqrt_mant_fast(m) << 15);
+    int32_t y0 = (int32_t)(((uint32_t)qahrs_rsqrt_mant_fast(m) << 16) >> 1);
     int32_t x = (int32_t)(m >> 2); /* x in Q2.30, [2^28, 2^30) */
     int32_t p = qahrs_mul_q30(qahrs_mul_q30(x, y0), y0);
     int32_t corr = qahrs_mul_q30(y0, QAHRS_Q30_ONE - p);
@@ -62,7 +62,7 @@ fix16_t qahrs_rsqrt_q30(qahrs_q30_t x)
         return 0;
     }
     uint8_t k = (uint8_t)(qahrs_clz32((uint32_t)x) & 0xFEu); /* even: 0..30 */
-    uint32_t y = (uint32_t)qahrs_rsqrt_mant((uint32_t)x << k);
+    uint32_t y = (uint32_t)qahrs_rsqrt_mant((uint32_t)qahrs_shl32(x, k));
     /* x = (mm/2^32) 2^(2-k)  =>  1/sqrt(x) = y 2^-30 2^((k-2)/2); in Q16.16: y >> (15 - k/2). */
     uint8_t s = (uint8_t)(15u - (k >> 1));
     if (s == 0u) {
@@ -77,7 +77,7 @@ qahrs_q30_t qahrs_sqrt_q30(qahrs_q30_t x)
         return 0;
     }
     uint8_t k = (uint8_t)(qahrs_clz32((uint32_t)x) & 0xFEu);
-    uint32_t mm = (uint32_t)x << k;
+    uint32_t mm = (uint32_t)qahrs_shl32(x, k);
     int32_t y = qahrs_rsqrt_mant(mm);
     /* sqrt(mm/2^32) = (mm/2^32) * y/2^30, in Q2.30, in [2^29, 2^30). */
     int32_t s30 = qahrs_mul_q30((int32_t)(mm >> 2), y);
@@ -101,12 +101,6 @@ static uint8_t max_bitlen(const int32_t *c, uint8_t n)
     return (uint8_t)(32u - qahrs_clz32(m));
 }
 
-/* c * 2^-s (floor) for s > 0, c * 2^-s exactly for s <= 0. */
-static int32_t scale_pow2(int32_t c, int8_t s)
-{
-    return s > 0 ? c >> s : qahrs_shl32(c, (uint8_t)-s);
-}
-
 int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3])
 {
     const int32_t c[3] = {v->x, v->y, v->z};
@@ -119,12 +113,12 @@ int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3])
     int8_t s = (int8_t)(bl - 15);
     int16_t a[3];
     for (uint8_t i = 0; i < 3u; i++) {
-        a[i] = (int16_t)scale_pow2(c[i], s);
+        a[i] = (int16_t)qahrs_scale_pow2(c[i], s);
     }
     uint32_t s2 = (uint32_t)qahrs_mul16(a[0], a[0]) + (uint32_t)qahrs_mul16(a[1], a[1]) +
                   (uint32_t)qahrs_mul16(a[2], a[2]); /* [2^28, 3 * 2^30] */
     uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu);  /* 0 or 2 */
-    uint16_t y = qahrs_rsqrt_mant_fast(s2 << k);
+    uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
     /* 1/sqrt(s2) = y 2^-15 2^(k/2 - 16); u in Q1.15 = a y 2^(k/2 - 16). */
     uint8_t sh = (uint8_t)(16u - (k >> 1));
     for (uint8_t i = 0; i < 3u; i++) {
@@ -141,7 +135,7 @@ uint32_t qahrs_sumsq_q28(const int32_t *c, uint8_t n)
     for (uint8_t i = 0; i < n; i++) {
         uint32_t a = qahrs_abs32(c[i]);
         uint16_t h = (uint16_t)(a >> 16), l = (uint16_t)a;
-        acc += qahrs_mul16u(h, h) + ((qahrs_mul16u(h, l) + 0x4000u) >> 15);
+        acc += qahrs_mul16u(h, h) + qahrs_shr15(qahrs_mul16u(h, l) + 0x4000u);
     }
     return acc;
 }
@@ -150,7 +144,7 @@ uint32_t qahrs_sumsq_q28(const int32_t *c, uint8_t n)
 int32_t qahrs_inv_norm_q30(uint32_t n28)
 {
     uint8_t k = (uint8_t)(qahrs_clz32(n28) & 0xFEu); /* 0, 2 or 4 */
-    int32_t y = qahrs_rsqrt_mant(n28 << k);
+    int32_t y = qahrs_rsqrt_mant((uint32_t)qahrs_shl32((int32_t)n28, k));
     /* n = (mm/2^32) 2^(4-k)  =>  1/sqrt(n) = y 2^((k-4)/2) */
     if (k >= 4u) {
         return y;
@@ -182,10 +176,10 @@ int qahrs_quat_normalize(qahrs_quat_t *q)
     /* Largest |component| into [2^30, 2^31): the norm is then in [1, 4) and its square keeps
      * 28 fraction bits in Q4.28. */
     int8_t s = (int8_t)(bl - 31);
-    q->w = scale_pow2(c[0], s);
-    q->x = scale_pow2(c[1], s);
-    q->y = scale_pow2(c[2], s);
-    q->z = scale_pow2(c[3], s);
+    q->w = qahrs_scale_pow2(c[0], s);
+    q->x = qahrs_scale_pow2(c[1], s);
+    q->y = qahrs_scale_pow2(c[2], s);
+    q->z = qahrs_scale_pow2(c[3], s);
     qahrs_quat_renormalize(q);
     return QAHRS_OK;
 }
@@ -200,7 +194,7 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
     }
     int8_t s = (int8_t)(bl - 31); /* largest |component| into [2^30, 2^31) */
     for (uint8_t i = 0; i < 3u; i++) {
-        c[i] = scale_pow2(c[i], s);
+        c[i] = qahrs_scale_pow2(c[i], s);
     }
     int32_t kk = qahrs_inv_norm_q30(qahrs_sumsq_q28(c, 3)); /* norm^2 in [1, 12) */
     for (uint8_t i = 0; i < 3u; i++) {

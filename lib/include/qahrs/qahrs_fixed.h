@@ -52,15 +52,80 @@ int32_t qahrs_mul_q15x32_avr(int32_t a, int16_t b);
 #define qahrs_mul_q30(a, b)    qahrs_mul_q30_avr((a), (b))
 #define qahrs_mul_q16(a, b)    qahrs_mul_q16_avr((a), (b))
 #define qahrs_mul_q15x32(a, b) qahrs_mul_q15x32_avr((a), (b))
+
+/* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
+ * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */
+static inline int32_t qahrs_mul16su_avr(int16_t a, uint16_t b)
+{
+    int32_t r;
+    uint8_t t;
+    __asm__("clr  %[t]\n\t"
+            "mul  %A[a], %A[b]\n\t"
+            "movw %A[r], r0\n\t"
+            "mulsu %B[a], %B[b]\n\t"
+            "movw %C[r], r0\n\t"
+            "mul  %A[a], %B[b]\n\t"
+            "add  %B[r], r0\n\t"
+            "adc  %C[r], r1\n\t"
+            "adc  %D[r], %[t]\n\t"
+            "mulsu %B[a], %A[b]\n\t"
+            "sbc  %D[r], %[t]\n\t"
+            "add  %B[r], r0\n\t"
+            "adc  %C[r], r1\n\t"
+            "adc  %D[r], %[t]\n\t"
+            "clr  __zero_reg__"
+            : [r] "=&r"(r), [t] "=&r"(t)
+            : [a] "a"(a), [b] "a"(b)
+            : "r0");
+    return r;
+}
+
+static inline uint32_t qahrs_mul16u_avr(uint16_t a, uint16_t b)
+{
+    uint32_t r;
+    uint8_t t;
+    __asm__("clr  %[t]\n\t"
+            "mul  %A[a], %A[b]\n\t"
+            "movw %A[r], r0\n\t"
+            "mul  %B[a], %B[b]\n\t"
+            "movw %C[r], r0\n\t"
+            "mul  %A[a], %B[b]\n\t"
+            "add  %B[r], r0\n\t"
+            "adc  %C[r], r1\n\t"
+            "adc  %D[r], %[t]\n\t"
+            "mul  %B[a], %A[b]\n\t"
+            "add  %B[r], r0\n\t"
+            "adc  %C[r], r1\n\t"
+            "adc  %D[r], %[t]\n\t"
+            "clr  __zero_reg__"
+            : [r] "=&r"(r), [t] "=&r"(t)
+            : [a] "r"(a), [b] "r"(b)
+            : "r0");
+    return r;
+}
+#define qahrs_mul16su(a, b) qahrs_mul16su_avr((a), (b))
+#define qahrs_mul16u(a, b)  qahrs_mul16u_avr((a), (b))
 #else
 #define qahrs_mul_q30(a, b)    qahrs_mul_q30_c((a), (b))
 #define qahrs_mul_q16(a, b)    qahrs_mul_q16_c((a), (b))
 #define qahrs_mul_q15x32(a, b) qahrs_mul_q15x32_c((a), (b))
 #endif
 
+/* avr-gcc only emits its 16 x 16 -> 32 multiply (__mulhisi3 and friends) when it can see that
+ * both operands are 16-bit values; an operand cut out of a 32-bit word makes it fall back to the
+ * 32 x 32 __mulsi3 (73 cycles). An empty asm pins the operands as 16-bit registers. It changes
+ * no value: the C definition is the same on every target. */
+#if defined(__AVR__) && defined(__GNUC__)
+#define QAHRS_PIN16(v) __asm__("" : "+r"(v))
+#else
+#define QAHRS_PIN16(v) ((void)0)
+#endif
+
 /** @brief Exact 16 x 16 -> 32 signed product (never relies on int promotion). */
 static inline int32_t qahrs_mul16(int16_t a, int16_t b)
 {
+    QAHRS_PIN16(a);
+    QAHRS_PIN16(b);
     return (int32_t)a * (int32_t)b;
 }
 
@@ -71,12 +136,16 @@ static inline int32_t qahrs_mul16(int16_t a, int16_t b)
 /** @brief Exact signed x unsigned 16 x 16 -> 32 product: a * b, |result| < 2^31. */
 static inline int32_t qahrs_mul16su_c(int16_t a, uint16_t b)
 {
+    QAHRS_PIN16(a);
+    QAHRS_PIN16(b);
     return (int32_t)a * (int32_t)b;
 }
 
 /** @brief Exact unsigned 16 x 16 -> 32 product. */
 static inline uint32_t qahrs_mul16u_c(uint16_t a, uint16_t b)
 {
+    QAHRS_PIN16(a);
+    QAHRS_PIN16(b);
     return (uint32_t)a * (uint32_t)b;
 }
 
@@ -91,30 +160,32 @@ static inline int32_t qahrs_dot3_q30_c(const int32_t a[3], const int32_t b[3])
     return (int32_t)((s + ((int64_t)1 << 29)) >> 30);
 }
 
-/** @brief Count of leading zero bits of a 32-bit word; qahrs_clz32(0) == 32. */
+/** @brief Count of leading zero bits of a 32-bit word; qahrs_clz32(0) == 32.
+ * Word and byte steps first (register moves on an 8-bit core), then bit steps on one byte. */
 static inline uint8_t qahrs_clz32_c(uint32_t x)
 {
     uint8_t n = 0;
     if (x == 0u) {
         return 32u;
     }
-    if ((x & 0xFFFF0000u) == 0u) {
-        n = (uint8_t)(n + 16u);
+    if ((x >> 16) == 0u) {
+        n = 16u;
         x <<= 16;
     }
-    if ((x & 0xFF000000u) == 0u) {
+    if ((x >> 24) == 0u) {
         n = (uint8_t)(n + 8u);
         x <<= 8;
     }
-    if ((x & 0xF0000000u) == 0u) {
+    uint8_t b = (uint8_t)(x >> 24);
+    if (b < 0x10u) {
         n = (uint8_t)(n + 4u);
-        x <<= 4;
+        b = (uint8_t)(b << 4);
     }
-    if ((x & 0xC0000000u) == 0u) {
+    if (b < 0x40u) {
         n = (uint8_t)(n + 2u);
-        x <<= 2;
+        b = (uint8_t)(b << 2);
     }
-    if ((x & 0x80000000u) == 0u) {
+    if (b < 0x80u) {
         n = (uint8_t)(n + 1u);
     }
     return n;
@@ -141,16 +212,75 @@ static inline uint32_t qahrs_abs32(int32_t x)
     return x < 0 ? 0u - (uint32_t)x : (uint32_t)x;
 }
 
-/** @brief x * 2^s for 0 <= s < 32 without undefined behaviour (wraps like the hardware). */
+/* Shifts by a run-time count: an 8-bit core has no barrel shifter and compilers emit one loop
+ * iteration per bit; splitting the count into 16/8/4/2/1 steps costs at most ~30 cycles. */
+
+/** @brief x * 2^s (modulo 2^32, like the hardware) for 0 <= s < 32, without undefined behaviour. */
 static inline int32_t qahrs_shl32(int32_t x, uint8_t s)
 {
-    return (int32_t)((uint32_t)x << s);
+    uint32_t u = (uint32_t)x;
+    if (s & 16u) {
+        u <<= 16;
+    }
+    if (s & 8u) {
+        u <<= 8;
+    }
+    if (s & 4u) {
+        u <<= 4;
+    }
+    if (s & 2u) {
+        u <<= 2;
+    }
+    if (s & 1u) {
+        u <<= 1;
+    }
+    return (int32_t)u;
+}
+
+/** @brief floor(x / 2^s) (arithmetic shift right) for 0 <= s < 32. */
+static inline int32_t qahrs_sar32(int32_t x, uint8_t s)
+{
+    if (s & 16u) {
+        x >>= 16;
+    }
+    if (s & 8u) {
+        x >>= 8;
+    }
+    if (s & 4u) {
+        x >>= 4;
+    }
+    if (s & 2u) {
+        x >>= 2;
+    }
+    if (s & 1u) {
+        x >>= 1;
+    }
+    return x;
+}
+
+/** @brief x * 2^-s: floor for s > 0, exact left shift for s <= 0 (-31 <= s <= 31). */
+static inline int32_t qahrs_scale_pow2(int32_t x, int8_t s)
+{
+    return s > 0 ? qahrs_sar32(x, (uint8_t)s) : qahrs_shl32(x, (uint8_t)-s);
 }
 
 /** @brief round(x / 2^s) = floor(x / 2^s + 1/2), for 1 <= s <= 31; never overflows. */
 static inline int32_t qahrs_rshift_round32(int32_t x, uint8_t s)
 {
-    return (x >> s) + ((x >> (s - 1)) & 1);
+    int32_t t = qahrs_sar32(x, (uint8_t)(s - 1u));
+    return (t >> 1) + (t & 1);
+}
+
+/** @brief floor(x / 2^15) by a word move and one bit shift (avr-gcc loops 15 times for x >> 15). */
+static inline int32_t qahrs_sar15(int32_t x)
+{
+    return (int32_t)(((uint32_t)(x >> 16) << 1) | (uint32_t)((uint16_t)x >> 15));
+}
+
+/** @brief floor(x / 2^15) for unsigned x, as qahrs_sar15. */
+static inline uint32_t qahrs_shr15(uint32_t x)
+{
+    return ((x >> 16) << 1) | (uint32_t)((uint16_t)x >> 15);
 }
 
 /** @brief Saturate to the int16 range: Q1.15 +1.0 becomes 32767 (error 2^-15). */
@@ -162,7 +292,7 @@ static inline int16_t qahrs_sat16(int32_t x)
 /** @brief Q2.30 -> Q1.15, rounded half up, saturated (+1.0 -> 32767). */
 static inline qahrs_q15_t qahrs_q30_to_q15(qahrs_q30_t x)
 {
-    return qahrs_sat16((x >> 15) + ((x >> 14) & 1));
+    return qahrs_sat16(qahrs_sar15(x) + (int32_t)(((uint16_t)x >> 14) & 1u));
 }
 
 #ifdef __cplusplus
