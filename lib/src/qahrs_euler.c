@@ -19,14 +19,15 @@
  *
  * atan2 on 8-bit parts
  * --------------------
- * Octant reduction to t = min/max in [0, 1] (Q0.16), with min/max from a 128-entry reciprocal
- * table and one Newton step (three 16 x 16 products, no division), then atan(t) from 32
- * quadratic segments (two 16 x 16 products). Angles are kept in binary units (2^23 per turn:
+ * Octant reduction to t = min/max in [0, 1] (Q0.16), with 1/max linearly interpolated in a
+ * 257-entry reciprocal table (one 16 x 16 product and one 16-bit product, no division), then
+ * atan(t) from 32 quadratic segments (two 16 x 16 products). Angles are kept in binary units (2^23 per turn:
  * 2^20 = 45 deg), so wrapping is an integer add and degrees are an exact multiply by 45/16.
  * The tables come from tests/conv/gen_euler_tables.py.
  */
 #include "qahrs/qahrs_euler.h"
 
+#include "qahrs/qahrs_fixed.h"
 #include "qahrs/qahrs_port.h"
 
 #if defined(__GNUC__)
@@ -53,39 +54,40 @@ struct hyp_seg {
     int16_t h2;  /* curvature per d-LSB^2, x 2^32 */
 };
 
-static const uint16_t QAHRS_PROGMEM recip_tab[256] = {
-    65409u, 65155u, 64903u, 64653u, 64405u, 64159u, 63914u, 63672u,
-    63431u, 63192u, 62955u, 62719u, 62486u, 62254u, 62024u, 61795u,
-    61569u, 61344u, 61120u, 60898u, 60678u, 60459u, 60242u, 60027u,
-    59813u, 59600u, 59389u, 59180u, 58972u, 58765u, 58560u, 58356u,
-    58154u, 57953u, 57754u, 57556u, 57359u, 57163u, 56969u, 56776u,
-    56585u, 56395u, 56206u, 56018u, 55832u, 55647u, 55463u, 55280u,
-    55098u, 54918u, 54739u, 54561u, 54384u, 54208u, 54034u, 53860u,
-    53688u, 53517u, 53346u, 53177u, 53009u, 52842u, 52676u, 52511u,
-    52348u, 52185u, 52023u, 51862u, 51702u, 51544u, 51386u, 51229u,
-    51073u, 50918u, 50764u, 50611u, 50458u, 50307u, 50157u, 50007u,
-    49859u, 49711u, 49564u, 49418u, 49273u, 49129u, 48985u, 48843u,
-    48701u, 48560u, 48420u, 48280u, 48142u, 48004u, 47867u, 47731u,
-    47595u, 47461u, 47327u, 47194u, 47061u, 46930u, 46799u, 46669u,
-    46539u, 46411u, 46282u, 46155u, 46029u, 45903u, 45777u, 45653u,
-    45529u, 45406u, 45283u, 45161u, 45040u, 44919u, 44799u, 44680u,
-    44561u, 44443u, 44326u, 44209u, 44093u, 43977u, 43862u, 43748u,
-    43634u, 43521u, 43409u, 43296u, 43185u, 43074u, 42964u, 42854u,
-    42745u, 42636u, 42528u, 42421u, 42314u, 42207u, 42101u, 41996u,
-    41891u, 41787u, 41683u, 41580u, 41477u, 41375u, 41273u, 41171u,
-    41071u, 40970u, 40871u, 40771u, 40672u, 40574u, 40476u, 40379u,
-    40282u, 40185u, 40089u, 39994u, 39899u, 39804u, 39710u, 39616u,
-    39523u, 39430u, 39337u, 39245u, 39154u, 39063u, 38972u, 38882u,
-    38792u, 38702u, 38613u, 38524u, 38436u, 38348u, 38261u, 38174u,
-    38087u, 38001u, 37915u, 37829u, 37744u, 37660u, 37575u, 37491u,
-    37408u, 37324u, 37242u, 37159u, 37077u, 36995u, 36914u, 36833u,
-    36752u, 36672u, 36592u, 36512u, 36433u, 36354u, 36275u, 36197u,
-    36119u, 36042u, 35964u, 35887u, 35811u, 35735u, 35659u, 35583u,
-    35508u, 35433u, 35358u, 35284u, 35210u, 35136u, 35062u, 34989u,
-    34916u, 34844u, 34772u, 34700u, 34628u, 34557u, 34486u, 34415u,
-    34345u, 34274u, 34205u, 34135u, 34066u, 33997u, 33928u, 33859u,
-    33791u, 33723u, 33656u, 33588u, 33521u, 33454u, 33388u, 33321u,
-    33255u, 33190u, 33124u, 33059u, 32994u, 32929u, 32865u, 32800u,
+static const uint16_t QAHRS_PROGMEM recip_tab[257] = {
+    65535u, 65026u, 64520u, 64018u, 63520u, 63025u, 62534u, 62047u,
+    61564u, 61084u, 60608u, 60136u, 59667u, 59202u, 58740u, 58281u,
+    57826u, 57374u, 56925u, 56480u, 56038u, 55599u, 55163u, 54731u,
+    54301u, 53875u, 53451u, 53031u, 52613u, 52199u, 51787u, 51378u,
+    50972u, 50569u, 50169u, 49771u, 49376u, 48984u, 48595u, 48208u,
+    47824u, 47442u, 47063u, 46686u, 46312u, 45941u, 45571u, 45205u,
+    44840u, 44479u, 44119u, 43762u, 43407u, 43054u, 42704u, 42356u,
+    42010u, 41667u, 41325u, 40986u, 40649u, 40314u, 39981u, 39650u,
+    39322u, 38995u, 38670u, 38348u, 38027u, 37708u, 37392u, 37077u,
+    36764u, 36453u, 36144u, 35837u, 35532u, 35228u, 34926u, 34626u,
+    34328u, 34032u, 33737u, 33445u, 33154u, 32864u, 32576u, 32290u,
+    32006u, 31723u, 31442u, 31163u, 30885u, 30609u, 30334u, 30061u,
+    29789u, 29519u, 29251u, 28984u, 28718u, 28454u, 28191u, 27930u,
+    27671u, 27413u, 27156u, 26900u, 26647u, 26394u, 26143u, 25893u,
+    25645u, 25397u, 25152u, 24907u, 24664u, 24422u, 24182u, 23942u,
+    23705u, 23468u, 23232u, 22998u, 22765u, 22533u, 22303u, 22073u,
+    21845u, 21618u, 21393u, 21168u, 20944u, 20722u, 20501u, 20281u,
+    20062u, 19844u, 19628u, 19412u, 19197u, 18984u, 18772u, 18560u,
+    18350u, 18141u, 17933u, 17726u, 17520u, 17314u, 17110u, 16907u,
+    16705u, 16504u, 16304u, 16105u, 15907u, 15710u, 15513u, 15318u,
+    15124u, 14930u, 14738u, 14546u, 14356u, 14166u, 13977u, 13789u,
+    13602u, 13416u, 13230u, 13046u, 12862u, 12679u, 12498u, 12317u,
+    12136u, 11957u, 11778u, 11601u, 11424u, 11248u, 11072u, 10898u,
+    10724u, 10551u, 10379u, 10208u, 10037u, 9867u, 9698u, 9530u,
+    9362u, 9195u, 9029u, 8864u, 8699u, 8536u, 8372u, 8210u,
+    8048u, 7887u, 7727u, 7567u, 7408u, 7250u, 7093u, 6936u,
+    6780u, 6624u, 6469u, 6315u, 6162u, 6009u, 5856u, 5705u,
+    5554u, 5404u, 5254u, 5105u, 4957u, 4809u, 4662u, 4515u,
+    4369u, 4224u, 4079u, 3935u, 3791u, 3648u, 3506u, 3364u,
+    3223u, 3082u, 2942u, 2803u, 2664u, 2526u, 2388u, 2251u,
+    2114u, 1978u, 1842u, 1707u, 1573u, 1439u, 1305u, 1173u,
+    1040u, 908u, 777u, 646u, 516u, 386u, 257u, 128u,
+    0u,
 };
 static const struct atan_seg QAHRS_PROGMEM atan_tab[32] = {
     {0UL, 41729u, -20},
@@ -165,41 +167,43 @@ static inline uint16_t hi16(uint32_t v)
     return (uint16_t)(v >> 16);
 }
 
-/* t = mn / mx in Q0.16 (saturated at 0xFFFF), for 0 <= mn <= mx and mx >= 0x8000. */
+/* t = mn / mx in Q0.16 (saturated at 0xFFFF), for 0 <= mn <= mx and mx >= 0x8000:
+ * t 2^16 = mn (2^16 + r) / 2^16 with r = 2^32 / mx - 2^16 interpolated from the table. */
 static uint16_t ratio_q16(uint16_t mn, uint16_t mx)
 {
-    uint16_t r0 = QAHRS_PGM_READ_U16(&recip_tab[(uint8_t)(mx >> 7)]); /* ~2^31 / mx, |e| <= 2^-9 */
-    uint32_t t0 = (uint32_t)mn * r0;                                 /* t (1 + e) 2^31 */
-    int16_t eh = (int16_t)((int32_t)((uint32_t)mx * r0 - 0x80000000UL) >> 8); /* e 2^23 */
-    /* Newton: t = t0 (1 - e) to e^2 <= 2^-18; t0 e 2^31 = (t0 / 2^16)(e 2^23) / 2^7 */
-    int32_t corr = (int32_t)hi16(t0) * eh;
-    uint32_t y = t0 - (uint32_t)((int32_t)((uint32_t)corr << 1) >> 8) + 0x4000u;
-    if (y & 0x80000000UL) {
-        return 0xFFFFu;
-    }
-    return hi16(y << 1); /* round(t 2^16) */
+    const uint16_t *e = &recip_tab[(uint8_t)(mx >> 7)];
+    uint16_t r0 = QAHRS_PGM_READ_U16(e);
+    uint16_t step = (uint16_t)(r0 - QAHRS_PGM_READ_U16(e + 1)); /* < 512 */
+    uint16_t f = mx & 0x7Fu;
+    uint16_t r = (uint16_t)(r0 - (uint16_t)((uint16_t)(step * f + 64u) >> 7)); /* < 2^16 */
+    uint32_t t = (uint32_t)mn + hi16(qahrs_mul16u(mn, r) + 0x8000u);
+    return t > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)t;
 }
+
+/* Segment of t in the atan / hypot tables, and the offset d in it scaled to 16 bits. */
+#define SEG(t) ((uint8_t)((t) >> 11))
+#define SEG_D(t) ((uint16_t)((t) << 5))
 
 /* atan(t / 2^16) in angle units, [0, 2^20]. */
 static int32_t atan_q16(uint16_t t)
 {
-    const struct atan_seg *s = &atan_tab[t >> 11];
-    uint16_t d = (uint16_t)(t << 5);
+    const struct atan_seg *s = &atan_tab[SEG(t)];
+    uint16_t d = SEG_D(t);
     int16_t c2 = (int16_t)QAHRS_PGM_READ_U16(&s->c2);
     uint16_t c1 = QAHRS_PGM_READ_U16(&s->c1);
-    uint16_t slope = (uint16_t)(c1 + (int16_t)hi16((uint32_t)((int32_t)c2 * (int32_t)d)));
-    return (int32_t)QAHRS_PGM_READ_U32(&s->c0) + (int32_t)hi16((uint32_t)d * slope);
+    uint16_t slope = (uint16_t)(c1 + (int16_t)hi16((uint32_t)qahrs_mul16su(c2, d)));
+    return (int32_t)QAHRS_PGM_READ_U32(&s->c0) + (int32_t)hi16(qahrs_mul16u(d, slope));
 }
 
 /* sqrt(1 + (t / 2^16)^2) - 1 in Q0.17. */
 static uint16_t hypm1_q17(uint16_t t)
 {
-    const struct hyp_seg *s = &hyp_tab[t >> 11];
-    uint16_t d = (uint16_t)(t << 5);
+    const struct hyp_seg *s = &hyp_tab[SEG(t)];
+    uint16_t d = SEG_D(t);
     int16_t h2 = (int16_t)QAHRS_PGM_READ_U16(&s->h2);
     uint16_t h1 = QAHRS_PGM_READ_U16(&s->h1);
-    uint16_t slope = (uint16_t)(h1 + (int16_t)hi16((uint32_t)((int32_t)h2 * (int32_t)d)));
-    return (uint16_t)(QAHRS_PGM_READ_U16(&s->h0) + hi16((uint32_t)d * slope));
+    uint16_t slope = (uint16_t)(h1 + (int16_t)hi16((uint32_t)qahrs_mul16su(h2, d)));
+    return (uint16_t)(QAHRS_PGM_READ_U16(&s->h0) + hi16(qahrs_mul16u(d, slope)));
 }
 
 /* v >> n for any n (byte steps first: cheap on 8-bit parts). */
@@ -259,7 +263,7 @@ static QAHRS_NOINLINE void pair_finish(uint16_t m16, uint16_t n16, uint8_t oct, 
     }
     p->ang = a;
     /* m16 (1 + g / 2^17) 2^15 = m16 2^15 + m16 g / 4 (written to avoid a 15-step shift) */
-    p->len = (((uint32_t)m16 << 16) >> 1) + (((uint32_t)m16 * hypm1_q17(t)) >> 2);
+    p->len = (((uint32_t)m16 << 16) >> 1) + (qahrs_mul16u(m16, hypm1_q17(t)) >> 2);
 }
 
 static void pair_eval(int32_t y, int32_t x, struct pair *p)
@@ -370,27 +374,26 @@ static void euler_units(const qahrs_quat_t *q, int32_t ang[3])
 }
 
 /*
- * angle units -> Q16.16 radians: round(a 2 pi / 2^7) = round(a K / 2^24) with
- * K = round(2 pi 2^17) = 12 2^16 + 37118, from 16 x 16 products (a = ah 2^16 + al).
+ * angle units -> Q16.16 radians: round(a 2 pi 2^16 / 2^23) with 2 pi 2^16 / 2^23 ~ 3217 / 2^16
+ * (relative error 2.8e-6: at most 0.6 LSB at +-pi), split a = ah 2^16 + al so that both
+ * products are 16 x 16 bits: round(a K / 2^16) = ah K + floor((al K + 2^15) / 2^16).
  */
+#define RAD_K 3217u
 static fix16_t units_to_rad(int32_t a)
 {
     int16_t ah = (int16_t)(a >> 16);
     uint16_t al = (uint16_t)a;
-    int32_t acc = (int32_t)((uint32_t)(int32_t)(int16_t)(ah * 12) << 16) +
-                  (int32_t)ah * (int32_t)37118L + (int32_t)((uint32_t)al * 12u) +
-                  (int32_t)hi16((uint32_t)al * 37118u);
-    return (fix16_t)((acc + 128) >> 8);
+    return (fix16_t)(qahrs_mul16(ah, (int16_t)RAD_K) + (int32_t)hi16(qahrs_mul16u(al, RAD_K) + 0x8000u));
 }
 
-/* angle units -> Q16.16 degrees: round(a 360 / 2^7) = round(a 720 / 2^8), exact:
+/* angle units -> Q16.16 degrees: round(a 360 2^16 / 2^23) = round(a 720 / 2^8), exact:
  * a 720 / 2^8 = ah 720 2^8 + al 720 / 2^8. */
 static fix16_t units_to_deg(int32_t a)
 {
     int16_t ah = (int16_t)(a >> 16);
     uint16_t al = (uint16_t)a;
-    return (fix16_t)((int32_t)((uint32_t)((int32_t)ah * 720) << 8) +
-                     (int32_t)(((uint32_t)al * 720u + 128u) >> 8));
+    return (fix16_t)((int32_t)((uint32_t)qahrs_mul16(ah, 720) << 8) +
+                     (int32_t)((qahrs_mul16u(al, 720u) + 128u) >> 8));
 }
 
 void qahrs_quat_to_euler(const qahrs_quat_t *q, qahrs_euler_t *out)

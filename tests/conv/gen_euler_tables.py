@@ -2,7 +2,8 @@
 """Generate the PROGMEM tables of lib/src/qahrs_euler.c (paste the output there).
 
 Formats (see qahrs_euler.c):
-  reciprocal: r0[i] ~ 2^31 / m for m in [32768 + 128 i, 32768 + 128 i + 127]  (256 x uint16)
+  reciprocal: r[i] = 2^32 / (32768 + 128 i) - 2^16 (257 x uint16, r[0] clamped to 65535),
+              linearly interpolated: 2^32 / m - 2^16 within 1.5 units (3.8e-6 relative)
   atan:       t in Q0.16, 32 segments of 2048; a(t) = atan(t) * 2^20 / (pi/4)
               a = c0 + ((d * (c1 + ((c2 * d) >> 16))) >> 16),  d = (t & 2047) << 5
   hypot:      g(t) = (sqrt(1 + t^2) - 1) * 2^17 (Q0.17), same segments
@@ -23,14 +24,13 @@ def cheb_quad(f, lo, w):
 def main():
     out = []
     rec = []
-    for i in range(256):
-        lo = 32768 + 128 * i
-        hi = lo + 127
-        r = round(2 ** 32 / (lo + hi))
-        assert r < 65536
+    for i in range(257):
+        r = min(65535, round(2 ** 32 / (32768 + 128 * i) - 65536))
+        if i:
+            assert 0 <= rec[-1] - r < 512
         rec.append(r)
-    out.append("static const uint16_t QAHRS_PROGMEM recip_tab[256] = {")
-    for i in range(0, 256, 8):
+    out.append("static const uint16_t QAHRS_PROGMEM recip_tab[257] = {")
+    for i in range(0, 257, 8):
         out.append("    " + ", ".join("%du" % v for v in rec[i:i + 8]) + ",")
     out.append("};")
 
