@@ -9,7 +9,9 @@
 
 #define KFW_BATCH 64
 
-volatile uint8_t g_op;      /* 0 stop, 1 mul_q30, 2 mul_q16, 3 mul_q15x32, 4 fix16_mul, 5 fix16_div, 6 fix16_sqrt */
+/* 0 stop, 1 mul_q30, 2 mul_q16, 3 mul_q15x32, 4 fix16_mul, 5 fix16_div, 6 fix16_sqrt,
+ * 7 mul16su, 8 mul16u, 9 dot3_q30 (a = {a_i, b_i, a_i+1}, b = {b_i, a_i, b_i+1}), 10 clz32 */
+volatile uint8_t g_op;
 volatile uint8_t g_n;       /* operands in this batch */
 volatile uint8_t g_kernels; /* 1 when built with the assembly kernels */
 volatile int32_t g_a[KFW_BATCH];
@@ -59,9 +61,33 @@ int main(void)
                 r = fix16_div(a, b);
                 QAHRS_AVRSIM_STOP();
                 break;
-            default:
+            case 6:
                 QAHRS_AVRSIM_START();
                 r = fix16_sqrt(a);
+                QAHRS_AVRSIM_STOP();
+                break;
+            case 7:
+                QAHRS_AVRSIM_START();
+                r = qahrs_mul16su((int16_t)a, (uint16_t)b);
+                QAHRS_AVRSIM_STOP();
+                break;
+            case 8:
+                QAHRS_AVRSIM_START();
+                r = (int32_t)qahrs_mul16u((uint16_t)a, (uint16_t)b);
+                QAHRS_AVRSIM_STOP();
+                break;
+            case 9: {
+                uint8_t j = (uint8_t)(i + 1 < n ? i + 1 : 0);
+                int32_t va[3] = {a, b, g_a[j]};
+                int32_t vb[3] = {b, a, g_b[j]};
+                QAHRS_AVRSIM_START();
+                r = qahrs_dot3_q30(va, vb);
+                QAHRS_AVRSIM_STOP();
+                break;
+            }
+            default:
+                QAHRS_AVRSIM_START();
+                r = qahrs_clz32((uint32_t)a);
                 QAHRS_AVRSIM_STOP();
                 break;
             }

@@ -80,6 +80,12 @@ static int32_t ref_q15x32(int32_t a, int32_t b) { return qahrs_mul_q15x32_c(a, (
 static int32_t ref_fmul(int32_t a, int32_t b) { return fix16_mul(a, b); }
 static int32_t ref_fdiv(int32_t a, int32_t b) { return fix16_div(a, b); }
 static int32_t ref_fsqrt(int32_t a, int32_t b) { (void)b; return fix16_sqrt(a); }
+static int32_t ref_m16su(int32_t a, int32_t b) { return qahrs_mul16su_c((int16_t)a, (uint16_t)b); }
+static int32_t ref_m16u(int32_t a, int32_t b)
+{
+    return (int32_t)qahrs_mul16u_c((uint16_t)a, (uint16_t)b);
+}
+static int32_t ref_clz(int32_t a, int32_t b) { (void)b; return qahrs_clz32_c((uint32_t)a); }
 
 /* Operand pair number i of the test sequence for `fn`. */
 static void operands(const fn_t *fn, long i, int32_t *a, int32_t *b)
@@ -114,6 +120,14 @@ static void operands(const fn_t *fn, long i, int32_t *a, int32_t *b)
     if (fn->b_is_q15) {
         *b = (int16_t)*b;
     }
+    if (fn->op == 7 || fn->op == 8) { /* 16-bit operands: edges and random, both halves */
+        *a = (i & 2) ? (int16_t)(*a >> 16) : (int16_t)*a;
+        *b = (i & 4) ? (uint16_t)(*b >> 16) : (uint16_t)*b;
+    }
+    if (fn->op == 9) { /* Q2.30 range [-2^30, 2^30) so the exact sum of three fits int64 */
+        *a >>= 1;
+        *b >>= 1;
+    }
 }
 
 static void check_fn(const fn_t *fn)
@@ -134,7 +148,14 @@ static void check_fn(const fn_t *fn)
         assert_int_equal(qahrs_avrsim_expect(sim, 10000000, 1), 0);
         assert_int_equal(qahrs_avrsim_read_sym(sim, "g_r", 0, r, 4u * n), 0);
         for (uint8_t k = 0; k < n; k++) {
-            int32_t want = fn->ref(a[k], b[k]);
+            int32_t want;
+            if (fn->op == 9) {
+                uint8_t j = (uint8_t)(k + 1 < n ? k + 1 : 0);
+                int32_t va[3] = {a[k], b[k], a[j]}, vb[3] = {b[k], a[k], b[j]};
+                want = qahrs_dot3_q30_c(va, vb);
+            } else {
+                want = fn->ref(a[k], b[k]);
+            }
             if (r[k] != want) {
                 if (mism < 5) {
                     printf("  MISMATCH %s(0x%08x, 0x%08x): avr 0x%08x host 0x%08x\n", fn->name,
@@ -182,6 +203,8 @@ static const fn_t fns[] = {
     {"qahrs_mul_q30", 1, 0, 0, ref_q30},     {"qahrs_mul_q16", 2, 0, 0, ref_q16},
     {"qahrs_mul_q15x32", 3, 1, 0, ref_q15x32}, {"fix16_mul (libfixmath)", 4, 0, 0, ref_fmul},
     {"fix16_div (libfixmath)", 5, 0, 0, ref_fdiv}, {"fix16_sqrt (libfixmath)", 6, 0, 1, ref_fsqrt},
+    {"qahrs_mul16su", 7, 0, 0, ref_m16su}, {"qahrs_mul16u", 8, 0, 0, ref_m16u},
+    {"qahrs_dot3_q30", 9, 0, 0, NULL}, {"qahrs_clz32", 10, 0, 1, ref_clz},
 };
 
 static void test_mul_q30_bit_exact(void **s) { (void)s; check_fn(&fns[0]); }
@@ -190,6 +213,10 @@ static void test_mul_q15x32_bit_exact(void **s) { (void)s; check_fn(&fns[2]); }
 static void test_fix16_mul_host_equals_avr(void **s) { (void)s; check_fn(&fns[3]); }
 static void test_fix16_div_host_equals_avr(void **s) { (void)s; check_fn(&fns[4]); }
 static void test_fix16_sqrt_host_equals_avr(void **s) { (void)s; check_fn(&fns[5]); }
+static void test_mul16su_bit_exact(void **s) { (void)s; check_fn(&fns[6]); }
+static void test_mul16u_bit_exact(void **s) { (void)s; check_fn(&fns[7]); }
+static void test_dot3_q30_bit_exact(void **s) { (void)s; check_fn(&fns[8]); }
+static void test_clz32_bit_exact(void **s) { (void)s; check_fn(&fns[9]); }
 
 int main(int argc, char **argv)
 {
@@ -205,6 +232,10 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fix16_mul_host_equals_avr),
         cmocka_unit_test(test_fix16_div_host_equals_avr),
         cmocka_unit_test(test_fix16_sqrt_host_equals_avr),
+        cmocka_unit_test(test_mul16su_bit_exact),
+        cmocka_unit_test(test_mul16u_bit_exact),
+        cmocka_unit_test(test_dot3_q30_bit_exact),
+        cmocka_unit_test(test_clz32_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
