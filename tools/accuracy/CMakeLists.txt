@@ -30,4 +30,11 @@ if(NOT QAHRS_AVR)
                    --out-dir "${CMAKE_CURRENT_BINARY_DIR}/ref_sanity")
   set_tests_properties(accuracy_reference_sanity PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
                        LABELS "host;accuracy;broad")
+  # The checks above must be able to fail: with zero tolerance both must report FAIL.
+  add_test(NAME accuracy_checks_can_fail
+           COMMAND qahrs-accuracy --impl fixed,ref --filter marg --check-ref 0 --check-fixed 0
+                   --broad-dir "${QAHRS_BROAD_DIR}" --out-dir "${CMAKE_CURRENT_BINARY_DIR}/can_fail")
+  set_tests_properties(accuracy_checks_can_fail PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+                       PASS_REGULAR_EXPRESSION "FAIL ref sanity.*FAIL marg +285.7 Hz fixed-ref"
+                       LABELS "host;accuracy;broad")
 endif()

@@ -14,6 +14,7 @@
 
 #define EXIT_SKIP  77
 #define MAX_TRIALS 64
+#define MAX_DEC    4
 
 enum { C_T, C_GX, C_GY, C_GZ, C_AX, C_AY, C_AZ, C_MX, C_MY, C_MZ, C_QW, C_QX, C_QY, C_QZ, C_MOV,
        C_COUNT };
@@ -47,6 +48,8 @@ typedef struct {
     int check_ref, check_fixed;
     int use_impl[QAHRS_IMPL_COUNT];
     int use_filter[QAHRS_FILTER_COUNT];
+    int decim[MAX_DEC]; /* decimation factors, decim[0] = 1 */
+    int ndec;
 } options_t;
 
 /* BROAD's accelerometer is in m/s^2; the tilt-heading filter wants its 1 g reading. */
@@ -77,11 +80,15 @@ static void print_help(void)
           "  --impl LIST        comma-separated subset of fixed,float,double,ref (default all)\n"
           "  --filter LIST      subset of imu,marg,thf,thf-learn (default marg,thf,thf-learn)\n"
           "  --trace PREFIX     trial whose trace is written (default 02_)\n"
+          "  --decimate LIST    also score the trials decimated by these integer factors\n"
+          "                     (block means of gyro, accel and mag; truth at the block end),\n"
+          "                     e.g. 2,5 for 142.9 and 57.1 Hz (default: none)\n"
           "  --check-ref TOL    fail unless the ref Madgwick MARG total RMSE is within TOL deg\n"
           "                     of the issue's sanity figures on every trial\n"
           "  --check-fixed TOL  fail unless |fixed - double| total RMSE <= TOL deg on every\n"
           "                     trial, for every filter (double = float twin's double build, or\n"
-          "                     the THF reference; for Madgwick also the independent ref)\n"
+          "                     the THF reference; for Madgwick also the independent ref),\n"
+          "                     at the native rate (decimated rates: reported, flagged 'note')\n"
           "\n"
           "Exit status: 0 ok, 1 error or failed check, 77 data absent (skipped).\n",
           stdout);
@@ -106,6 +113,8 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->dir = (env && *env) ? env : "../shared/data/broad";
     o->out_dir = ".";
     o->trace = "02_";
+    o->decim[0] = 1;
+    o->ndec = 1;
     o->beta = 0.12;
     for (int i = 0; i < QAHRS_IMPL_COUNT; i++)
         o->use_impl[i] = qahrs_impl_available((qahrs_impl_t)i);
@@ -139,6 +148,20 @@ static int parse_args(int argc, char **argv, options_t *o)
             o->check_fixed = 1;
             if (parse_tol(v, &o->fixed_tol))
                 return 2;
+        } else if (strcmp(a, "--decimate") == 0) {
+            char buf[128];
+            snprintf(buf, sizeof buf, "%s", v);
+            for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+                char *end;
+                long k = strtol(tok, &end, 10);
+                if (*end || k < 2 || k > 64 || o->ndec == MAX_DEC) {
+                    fprintf(stderr, "qahrs-accuracy: --decimate: '%s' is not a factor 2..64 "
+                                    "(at most %d factors)\n",
+                            tok, MAX_DEC - 1);
+                    return 2;
+                }
+                o->decim[o->ndec++] = (int)k;
+            }
         } else if (strcmp(a, "--filter") == 0) {
             char buf[128];
             snprintf(buf, sizeof buf, "%s", v);
@@ -260,6 +283,27 @@ static int load_trial(const char *path, data_t *d)
     if (d->n < 2) {
         fprintf(stderr, "qahrs-accuracy: %s: fewer than two rows\n", path);
         return -1;
+    }
+    return 0;
+}
+
+/* Block means of N rows (gyro, accel, mag); time, truth and movement of the block's last row. */
+static int decimate(const data_t *d, int n, data_t *out)
+{
+    out->n = d->n / n;
+    out->v = malloc((size_t)(out->n > 0 ? out->n : 1) * C_COUNT * sizeof(double));
+    if (!out->v)
+        return -1;
+    for (long k = 0; k < out->n; k++) {
+        double *o = out->v + k * C_COUNT;
+        const double *last = d->v + ((k + 1) * n - 1) * C_COUNT;
+        memcpy(o, last, C_COUNT * sizeof(double));
+        for (int c = C_GX; c <= C_MZ; c++) {
+            double sum = 0.0;
+            for (int j = 0; j < n; j++)
+                sum += d->v[(k * n + j) * C_COUNT + c];
+            o[c] = sum / n;
+        }
     }
     return 0;
 }
@@ -446,6 +490,37 @@ static void write_tables(FILE *f, const options_t *o, const trial_t *t, int nt, 
     }
 }
 
+/* One line per rate x filter x implementation: mean RMSE over the trials, and the worst
+ * |fixed - double| total RMSE difference over the trials. */
+static void write_summary(FILE *f, const options_t *o, trial_t (*t)[MAX_TRIALS], int nt)
+{
+    fprintf(f, "\n| rate (Hz) | filter | impl | mean total | mean heading | mean inclination | "
+               "worst abs(fixed-double) total |\n|---:|---|---|---:|---:|---:|---:|\n");
+    for (int j = 0; j < o->ndec; j++) {
+        for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
+            const int dimpl = double_impl(o, fl);
+            for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
+                if (!run_wanted(o, fl, k))
+                    continue;
+                double m[3] = {0, 0, 0}, worst = 0.0;
+                for (int i = 0; i < nt; i++) {
+                    for (int c = 0; c < 3; c++)
+                        m[c] += t[j][i].rmse[fl][k][c] / nt;
+                    if (dimpl >= 0)
+                        worst = fmax(worst, fabs(t[j][i].rmse[fl][k][0] - t[j][i].rmse[fl][dimpl][0]));
+                }
+                fprintf(f, "| %.1f | %s | %s | %.3f | %.3f | %.3f |", t[j][0].rate_hz,
+                        qahrs_filter_name((qahrs_filter_t)fl), qahrs_impl_name((qahrs_impl_t)k),
+                        m[0], m[1], m[2]);
+                if (k == QAHRS_IMPL_FIXED && dimpl >= 0)
+                    fprintf(f, " %.4f (vs %s) |\n", worst, qahrs_impl_name((qahrs_impl_t)dimpl));
+                else
+                    fprintf(f, " |\n");
+            }
+        }
+    }
+}
+
 int main(int argc, char **argv)
 {
     options_t o;
@@ -463,73 +538,88 @@ int main(int argc, char **argv)
         return EXIT_SKIP;
     }
     mkdir(o.out_dir, 0777);
-    static trial_t trials[MAX_TRIALS];
+    static trial_t trials[MAX_DEC][MAX_TRIALS];
     int failed = 0;
     for (int i = 0; i < nt; i++) {
-        trial_t *tr = &trials[i];
-        memset(tr, 0, sizeof *tr);
-        snprintf(tr->name, sizeof tr->name, "%s", names[i]);
-        char *dot = strstr(tr->name, ".csv.gz");
-        if (dot)
-            *dot = '\0';
         char path[1024];
         snprintf(path, sizeof path, "%s/%s", o.dir, names[i]);
-        data_t d;
-        if (load_trial(path, &d)) {
-            free(d.v);
+        data_t full;
+        if (load_trial(path, &full)) {
+            free(full.v);
             return 1;
         }
-        const double *last = d.v + (d.n - 1) * C_COUNT;
-        tr->n = d.n;
-        tr->rate_hz = (double)(d.n - 1) / (last[C_T] - d.v[C_T]);
-        int tracing = strncmp(tr->name, o.trace, strlen(o.trace)) == 0;
-        trace_run_t runs[TRACE_MAX];
-        int nruns = 0;
-        for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
-            for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
-                if (!run_wanted(&o, fl, k))
-                    continue;
-                double *q = NULL;
-                if (tracing && nruns < TRACE_MAX &&
-                    (fl == QAHRS_FILTER_MARG || fl == QAHRS_FILTER_THF) &&
-                    (k == QAHRS_IMPL_FIXED || k == double_impl(&o, fl))) {
-                    q = malloc((size_t)d.n * 4 * sizeof(double));
-                    if (q)
-                        runs[nruns++] = (trace_run_t){(qahrs_filter_t)fl, (qahrs_impl_t)k, q};
-                }
-                if (run_one(&d, tr, (qahrs_impl_t)k, (qahrs_filter_t)fl, o.beta, q)) {
-                    free(d.v);
-                    return 1;
+        for (int j = 0; j < o.ndec; j++) {
+            trial_t *tr = &trials[j][i];
+            memset(tr, 0, sizeof *tr);
+            snprintf(tr->name, sizeof tr->name, "%s", names[i]);
+            char *dot = strstr(tr->name, ".csv.gz");
+            if (dot)
+                *dot = '\0';
+            data_t d = full;
+            if (o.decim[j] > 1 && decimate(&full, o.decim[j], &d)) {
+                free(full.v);
+                return 1;
+            }
+            const double *last = d.v + (d.n - 1) * C_COUNT;
+            tr->n = d.n;
+            tr->rate_hz = (double)(d.n - 1) / (last[C_T] - d.v[C_T]);
+            int tracing = j == 0 && strncmp(tr->name, o.trace, strlen(o.trace)) == 0;
+            trace_run_t runs[TRACE_MAX];
+            int nruns = 0;
+            for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
+                for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
+                    if (!run_wanted(&o, fl, k))
+                        continue;
+                    double *q = NULL;
+                    if (tracing && nruns < TRACE_MAX &&
+                        (fl == QAHRS_FILTER_MARG || fl == QAHRS_FILTER_THF) &&
+                        (k == QAHRS_IMPL_FIXED || k == double_impl(&o, fl))) {
+                        q = malloc((size_t)d.n * 4 * sizeof(double));
+                        if (q)
+                            runs[nruns++] = (trace_run_t){(qahrs_filter_t)fl, (qahrs_impl_t)k, q};
+                    }
+                    if (run_one(&d, tr, (qahrs_impl_t)k, (qahrs_filter_t)fl, o.beta, q)) {
+                        if (d.v != full.v)
+                            free(d.v);
+                        free(full.v);
+                        return 1;
+                    }
                 }
             }
-        }
-        if (tracing) {
-            char tp[1100];
-            snprintf(tp, sizeof tp, "%s/accuracy_trace.csv", o.out_dir);
-            write_trace(tp, &d, tr, runs, nruns);
+            if (tracing) {
+                char tp[1100];
+                snprintf(tp, sizeof tp, "%s/accuracy_trace.csv", o.out_dir);
+                write_trace(tp, &d, tr, runs, nruns);
+            }
             for (int k = 0; k < nruns; k++)
                 free(runs[k].q);
+            if (d.v != full.v)
+                free(d.v);
+            fprintf(stderr, "qahrs-accuracy: %s: %ld rows at %.3f Hz, %ld scored\n", tr->name,
+                    tr->n, tr->rate_hz, tr->scored);
         }
-        free(d.v);
-        fprintf(stderr, "qahrs-accuracy: %s: %ld rows at %.3f Hz, %ld scored\n", tr->name, tr->n,
-                tr->rate_hz, tr->scored);
+        free(full.v);
     }
 
     char path[1100];
     FILE *csv = open_out(&o, "accuracy.csv", path, sizeof path);
     if (!csv)
         return 1;
-    fprintf(csv, "trial,filter,impl,beta,rows,scored,total_rmse_deg,heading_rmse_deg,"
-                 "inclination_rmse_deg\n");
-    for (int i = 0; i < nt; i++)
-        for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++)
-            for (int k = 0; k < QAHRS_IMPL_COUNT; k++)
-                if (trials[i].ok[fl][k])
-                    fprintf(csv, "%s,%s,%s,%g,%ld,%ld,%.6f,%.6f,%.6f\n", trials[i].name,
-                            qahrs_filter_name((qahrs_filter_t)fl), qahrs_impl_name((qahrs_impl_t)k),
-                            fl <= QAHRS_FILTER_MARG ? o.beta : (double)NAN, trials[i].n, trials[i].scored,
-                            trials[i].rmse[fl][k][0], trials[i].rmse[fl][k][1],
-                            trials[i].rmse[fl][k][2]);
+    fprintf(csv, "trial,rate_hz,decimation,filter,impl,beta,rows,scored,total_rmse_deg,"
+                 "heading_rmse_deg,inclination_rmse_deg\n");
+    for (int j = 0; j < o.ndec; j++)
+        for (int i = 0; i < nt; i++)
+            for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++)
+                for (int k = 0; k < QAHRS_IMPL_COUNT; k++) {
+                    const trial_t *tr = &trials[j][i];
+                    if (!tr->ok[fl][k])
+                        continue;
+                    fprintf(csv, "%s,%.3f,%d,%s,%s,%g,%ld,%ld,%.6f,%.6f,%.6f\n", tr->name,
+                            tr->rate_hz, o.decim[j], qahrs_filter_name((qahrs_filter_t)fl),
+                            qahrs_impl_name((qahrs_impl_t)k),
+                            fl <= QAHRS_FILTER_MARG ? o.beta : (double)NAN, tr->n, tr->scored,
+                            tr->rmse[fl][k][0], tr->rmse[fl][k][1], tr->rmse[fl][k][2]);
+                }
     fclose(csv);
     FILE *md = open_out(&o, "accuracy.md", path, sizeof path);
     if (!md)
@@ -541,12 +631,28 @@ int main(int argc, char **argv)
                 "(tools/replay/replay_ref.c). Madgwick starts settled on the first sample; THF "
                 "starts from its first sample by itself.\n",
             o.dir, nt);
-    write_tables(md, &o, trials, nt, 1);
+    fprintf(md, "\n## Summary (means over the %d trials)\n", nt);
+    write_summary(md, &o, trials, nt);
+    for (int j = 0; j < o.ndec; j++) {
+        if (o.ndec > 1)
+            fprintf(md, "\n# %s: %.1f Hz\n", j == 0 ? "native rate" : "decimated",
+                    trials[j][0].rate_hz);
+        if (j > 0)
+            fprintf(md, "\nDecimated by %d: block means of gyro, accelerometer and magnetometer, "
+                        "truth at the block end.\n",
+                    o.decim[j]);
+        write_tables(md, &o, trials[j], nt, 1);
+    }
     fprintf(md, "\nPlot: accuracy_trace.png (trial %s*): Euler angles of fixed and double "
                 "against the optical truth, total error over time.\n",
             o.trace);
     fclose(md);
-    write_tables(stdout, &o, trials, nt, 0);
+    for (int j = 0; j < o.ndec; j++) {
+        printf("\n######## %.1f Hz%s\n", trials[j][0].rate_hz, j ? " (decimated)" : "");
+        write_tables(stdout, &o, trials[j], nt, 0);
+    }
+    printf("\n######## summary (means over the %d trials)\n", nt);
+    write_summary(stdout, &o, trials, nt);
     printf("\nreport: %s/accuracy.md, %s/accuracy.csv, %s/accuracy_trace.csv\n", o.out_dir,
            o.out_dir, o.out_dir);
 
@@ -558,13 +664,14 @@ int main(int argc, char **argv)
         size_t matched = 0;
         for (size_t j = 0; j < REF_EXPECT_N && !failed; j++) {
             for (int i = 0; i < nt; i++) {
-                if (strncmp(trials[i].name, ref_expect[j].prefix, strlen(ref_expect[j].prefix)))
+                const trial_t *tr = &trials[0][i];
+                if (strncmp(tr->name, ref_expect[j].prefix, strlen(ref_expect[j].prefix)))
                     continue;
                 matched++;
-                double got = trials[i].rmse[QAHRS_FILTER_MARG][QAHRS_IMPL_REF][0];
+                double got = tr->rmse[QAHRS_FILTER_MARG][QAHRS_IMPL_REF][0];
                 int ok = fabs(got - ref_expect[j].total) <= o.ref_tol;
                 printf("%s ref sanity %-44s total %.3f expected %.2f (tol %.2f)\n",
-                       ok ? "ok  " : "FAIL", trials[i].name, got, ref_expect[j].total, o.ref_tol);
+                       ok ? "ok  " : "FAIL", tr->name, got, ref_expect[j].total, o.ref_tol);
                 failed |= !ok;
             }
         }
@@ -588,13 +695,20 @@ int main(int argc, char **argv)
                 if (!run_wanted(&o, fl, k))
                     continue;
                 checked = 1;
-                for (int i = 0; i < nt; i++) {
-                    double dd = trials[i].rmse[fl][QAHRS_IMPL_FIXED][0] - trials[i].rmse[fl][k][0];
-                    int ok = fabs(dd) <= o.fixed_tol;
-                    printf("%s %-9s fixed-%-6s total RMSE %-44s %+.4f deg (tol %.3f)\n",
-                           ok ? "ok  " : "FAIL", qahrs_filter_name((qahrs_filter_t)fl),
-                           qahrs_impl_name((qahrs_impl_t)k), trials[i].name, dd, o.fixed_tol);
-                    failed |= !ok;
+                for (int j = 0; j < o.ndec; j++) {
+                    for (int i = 0; i < nt; i++) {
+                        const trial_t *tr = &trials[j][i];
+                        double dd = tr->rmse[fl][QAHRS_IMPL_FIXED][0] - tr->rmse[fl][k][0];
+                        /* The requirement is on the trials as recorded; decimated rates are
+                         * reported (a difference over the tolerance is flagged, not failed). */
+                        int ok = fabs(dd) <= o.fixed_tol;
+                        printf("%s %-9s %5.1f Hz fixed-%-6s total RMSE %-44s %+.4f deg "
+                               "(tol %.3f)\n",
+                               ok ? "ok  " : (j == 0 ? "FAIL" : "note"),
+                               qahrs_filter_name((qahrs_filter_t)fl), tr->rate_hz,
+                               qahrs_impl_name((qahrs_impl_t)k), tr->name, dd, o.fixed_tol);
+                        failed |= !ok && j == 0;
+                    }
                 }
             }
             if (!checked)

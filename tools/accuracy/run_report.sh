@@ -6,7 +6,7 @@
 # turns a skip into success after printing why.
 tool=$1 py=$2 plot=$3 out=$4 broad=$5 mode=${6:-test}
 mkdir -p "$out" || exit 1
-"$tool" --broad-dir "$broad" --out-dir "$out" --check-fixed 0.05
+"$tool" --broad-dir "$broad" --out-dir "$out" --check-fixed 0.05 --decimate 2,5
 rc=$?
 if [ $rc -eq 77 ] && [ ! -f "$out/accuracy_trace.csv" ]; then
     [ "$mode" = target ] && exit 0
