@@ -96,6 +96,16 @@ uint16_t qahrs_avr_loop_overruns(void);
 /** @brief Timer1 count now (0 .. compare value): time spent in the current period. */
 uint16_t qahrs_avr_loop_elapsed_counts(void);
 
+/**
+ * @brief Loop load: call at the end of each iteration's work. Records the deepest point in the
+ * period reached so far (Timer1 count; a period with an overrun counts as 100 %).
+ */
+void qahrs_avr_loop_mark_done(void);
+
+/** @brief Highest load since qahrs_avr_loop_start() (or the last reset), in per mille of the
+ * period; `reset` = 1 starts a new maximum. */
+uint16_t qahrs_avr_loop_load_permille(uint8_t reset);
+
 /* ---- stack watermark ---- */
 
 /**

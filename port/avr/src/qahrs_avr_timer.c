@@ -11,6 +11,9 @@ static volatile uint16_t loop_ticks;
 static uint16_t loop_seen;
 static uint16_t loop_overruns;
 static uint32_t loop_period;
+static uint16_t loop_top;      /* OCR1A */
+static uint16_t loop_max_busy; /* deepest Timer1 count at the end of an iteration */
+static uint8_t loop_late;      /* an overrun happened since the last load reset */
 
 ISR(TIMER0_COMPA_vect)
 {
@@ -76,6 +79,9 @@ int qahrs_avr_loop_start(uint16_t rate_tenths_hz)
     TCCR1A = 0;
     TCNT1 = 0;
     OCR1A = (uint16_t)(counts - 1u);
+    loop_top = (uint16_t)(counts - 1u);
+    loop_max_busy = 0;
+    loop_late = 0;
     TIFR1 = _BV(OCF1A);
     TIMSK1 = _BV(OCIE1A);
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
@@ -111,6 +117,9 @@ uint16_t qahrs_avr_loop_wait(void)
         sleep_disable();
     }
     missed = (uint16_t)(now - loop_seen - 1u);
+    if (missed != 0u) {
+        loop_late = 1;
+    }
     loop_seen = now;
     if ((uint16_t)(loop_overruns + missed) < loop_overruns) {
         loop_overruns = 0xFFFFu;
@@ -133,4 +142,24 @@ uint16_t qahrs_avr_loop_elapsed_counts(void)
         t = TCNT1;
     }
     return t;
+}
+
+void qahrs_avr_loop_mark_done(void)
+{
+    uint16_t t = qahrs_avr_loop_elapsed_counts();
+    if (t > loop_max_busy) {
+        loop_max_busy = t;
+    }
+}
+
+uint16_t qahrs_avr_loop_load_permille(uint8_t reset)
+{
+    uint16_t r = loop_late ? 1000u
+                           : (uint16_t)(((uint32_t)loop_max_busy * 1000u + loop_top / 2u) /
+                                        ((uint32_t)loop_top + 1u));
+    if (reset) {
+        loop_max_busy = 0;
+        loop_late = 0;
+    }
+    return r;
 }

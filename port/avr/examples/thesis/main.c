@@ -12,7 +12,8 @@
  *   Q <n> <w> <x> <y> <z>             quaternion sensor -> NWU
  *   R <n> <gx> <gy> <gz> <ax> <ay> <az> <mx> <my> <mz>   raw counts (mag in accel/gyro axes)
  *   T <n> <degC>
- *   S t=<ms> n=<n> ovr=<overruns> late=<missing samples> stack=<peak>/<region> temp=<degC>
+ *   S t=<ms> n=<n> ovr=<overruns> late=<missing samples> load=<peak % of the period used>
+ *     stack=<peak>/<region> temp=<degC>
  * where n counts gyro samples read since reset.
  */
 #include <avr/interrupt.h>
@@ -65,6 +66,7 @@ static qahrs_lsm9ds1_t dev;
 static qahrs_lsm9ds1_odr_t odr = APP_ODR;
 static uint8_t out_sel = APP_OUT_DEFAULT;
 static uint8_t want_cal;
+static uint8_t sensor_ready; /* the sensor is configured and the loop timer runs */
 static uint32_t nsamples; /* gyro samples read since reset (printed as n) */
 static uint16_t late;     /* samples that did not arrive within the timeout */
 static qahrs_vec3_t gyro_bias; /* rad/s */
@@ -189,6 +191,7 @@ static void sensor_start(void)
         report_init_error(err);
         wait_ms_polling(1000);
     }
+    sensor_ready = 1;
     puts_P(PSTR("# LSM9DS1 found (WHO_AM_I 0x68 / 0x3D), configured\r\n"));
 }
 
@@ -447,6 +450,9 @@ static void print_status(void)
     qahrs_avr_uart_put_i32(qahrs_avr_loop_overruns());
     puts_P(PSTR(" late="));
     qahrs_avr_uart_put_i32(late);
+    puts_P(PSTR(" load="));
+    qahrs_avr_uart_put_q16((fix16_t)((int32_t)qahrs_avr_loop_load_permille(1) * 65536L / 10), 1);
+    qahrs_avr_uart_putc('%');
     puts_P(PSTR(" stack="));
     qahrs_avr_uart_put_i32(qahrs_avr_stack_peak());
     qahrs_avr_uart_putc('/');
@@ -475,6 +481,12 @@ static void cmd_odr(const char *args)
         return;
     }
     odr = (qahrs_lsm9ds1_odr_t)(QAHRS_LSM9DS1_ODR_14_9 + i);
+    if (!sensor_ready) {
+        puts_P(PSTR("# odr "));
+        qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
+        puts_P(PSTR(" Hz from the start\r\n"));
+        return;
+    }
     if (qahrs_lsm9ds1_set_odr(&dev, odr) != QAHRS_OK) {
         puts_P(PSTR("# odr: sensor write failed\r\n"));
     }
@@ -595,6 +607,7 @@ int main(void)
             qahrs_avr_uart_put_i32((int32_t)qahrs_avr_loop_period_cycles());
             puts_P(PSTR(" cycles)\r\n"));
         }
+        qahrs_avr_loop_mark_done(); /* end of the sample: read, filter, output queued */
         if ((uint32_t)(t - t_status) >= APP_STATUS_MS) {
             t_status = t;
             print_status();
