@@ -386,14 +386,12 @@ static fix16_t units_to_rad(int32_t a)
     return (fix16_t)(qahrs_mul16(ah, (int16_t)RAD_K) + (int32_t)hi16(qahrs_mul16u(al, RAD_K) + 0x8000u));
 }
 
-/* angle units -> Q16.16 degrees: round(a 360 2^16 / 2^23) = round(a 720 / 2^8), exact:
- * a 720 / 2^8 = ah 720 2^8 + al 720 / 2^8. */
+/* angle units -> Q16.16 degrees: round(a 360 2^16 / 2^23) = floor((45 a + 8) / 16), exactly
+ * 3 a - floor((3 a + 7) / 16) (since 45 a = 48 a - 3 a): no product at all. */
 static fix16_t units_to_deg(int32_t a)
 {
-    int16_t ah = (int16_t)(a >> 16);
-    uint16_t al = (uint16_t)a;
-    return (fix16_t)((int32_t)((uint32_t)qahrs_mul16(ah, 720) << 8) +
-                     (int32_t)((qahrs_mul16u(al, 720u) + 128u) >> 8));
+    int32_t a3 = a + a + a; /* |a| <= 2^22 */
+    return (fix16_t)(a3 - ((a3 + 7) >> 4));
 }
 
 void qahrs_quat_to_euler(const qahrs_quat_t *q, qahrs_euler_t *out)

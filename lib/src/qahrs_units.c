@@ -5,6 +5,7 @@
 #include "qahrs/qahrs_units.h"
 
 #include "qahrs/qahrs_error.h"
+#include "qahrs/qahrs_fixed.h"
 #include "qahrs/qahrs_port.h"
 
 /*
@@ -41,16 +42,16 @@ static const uint32_t QAHRS_PROGMEM accel_one_g[4] = {
  * raw*K = P*2^16 + L, and floor((P*2^16 + L + 2^23) / 2^24) = floor((P + floor(L/2^16) + 2^7) / 2^8)
  * because P and 2^7 are integers. |P| <= 32768 * 20497 < 2^30, so the sum cannot overflow.
  */
-static inline fix16_t scale_s16(int16_t raw, int16_t hi, uint16_t lo)
+static inline fix16_t scale_s16(int16_t raw, uint16_t hi, uint16_t lo)
 {
-    int32_t p = (int32_t)raw * (int32_t)hi;
-    int32_t l = (int32_t)raw * (int32_t)lo;
+    int32_t p = qahrs_mul16su(raw, hi);
+    int32_t l = qahrs_mul16su(raw, lo);
     return (fix16_t)((p + (l >> 16) + (int32_t)128) >> 8);
 }
 
 static void scale3(const int16_t raw[3], uint32_t k, qahrs_vec3_t *out)
 {
-    int16_t hi = (int16_t)(k >> 16);
+    uint16_t hi = (uint16_t)(k >> 16);
     uint16_t lo = (uint16_t)(k & 0xFFFFu);
     out->x = scale_s16(raw[0], hi, lo);
     out->y = scale_s16(raw[1], hi, lo);

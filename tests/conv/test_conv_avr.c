@@ -117,9 +117,12 @@ static void test_euler_on_target_bit_exact_and_cycles(void **state)
 {
     (void)state;
     static const char *names[3] = {"quat_to_euler (rad)", "quat_to_euler_deg", "quat_to_matrix"};
+    static const int cut[4] = {0, 2000, 2300, EULER_N};
+    static const char *part[3] = {"random", "near/at lock", "axes/octants"};
     for (uint8_t op = 1; op <= 3; op++) {
         rng_s = 0x2545F4914F6CDD1Dull;
         qahrs_avrsim_stats_reset(sim);
+        uint64_t pmax[3] = {0, 0, 0};
         for (int i = 0; i < EULER_N; i++) {
             qahrs_quat_t q = euler_input(i);
             int32_t in[4] = {q.w, q.x, q.y, q.z}, out[9], want[9];
@@ -135,8 +138,16 @@ static void test_euler_on_target_bit_exact_and_cycles(void **state)
                 assert_int_equal(out[1], e.pitch);
                 assert_int_equal(out[2], e.yaw);
             }
+            qahrs_avrsim_stats_t st;
+            qahrs_avrsim_stats(sim, &st);
+            for (int k = 0; k < 3; k++) {
+                if (i >= cut[k] && i < cut[k + 1] && st.last > pmax[k]) pmax[k] = st.last;
+            }
         }
         print_stats(names[op - 1]);
+        printf("    max by input class: %s %llu, %s %llu, %s %llu\n", part[0],
+               (unsigned long long)pmax[0], part[1], (unsigned long long)pmax[1], part[2],
+               (unsigned long long)pmax[2]);
     }
 }
 
