@@ -24,7 +24,9 @@
 #include "qahrs_sim.h"
 #include "vlsm9ds1.h"
 
-#define RATE 59.5
+/* trajectory and firmware rate of the current test (59.5 Hz is the firmware default) */
+static double g_rate = 59.5;
+#define RATE g_rate
 #define DEG (3.14159265358979323846 / 180.0)
 
 static const char *g_elf;
@@ -146,23 +148,31 @@ static const char *run_until_line(vlsm9ds1_t *v, const char *needle, size_t from
 static vlsm9ds1_t *g_run;
 static qahrs_sim_sample_t *g_traj;
 static size_t g_ntraj;
-#define T_STILL 22.0
-#define T_MOVE 40.0
 
-static void test_attitude_within_2deg_of_truth_on_multi_axis_motion(void **state)
+/* Run the multi-axis trajectory at `rate` (boot_cmd selects it when not the default), check the
+ * attitude after convergence, the loop rate and the bus. Leaves the simulation in g_run. */
+static void run_attitude(double rate, const char *boot_cmd, double t_still, double t_move)
 {
-    (void)state;
-    g_traj = make_traj(QAHRS_SIM_MULTI_AXIS, T_STILL, T_MOVE, &g_ntraj);
+    g_rate = rate;
+    g_traj = make_traj(QAHRS_SIM_MULTI_AXIS, t_still, t_move, &g_ntraj);
     g_run = vlsm9ds1_open(g_elf, NULL);
     assert_non_null(g_run);
     vlsm9ds1_set_trajectory(g_run, g_traj, g_ntraj, RATE);
-    int found = vlsm9ds1_run_until(g_run, "# running", 0, T_STILL);
+    if (boot_cmd) {
+        vlsm9ds1_send(g_run, boot_cmd); /* read in the firmware's 100 ms boot command window */
+    }
+    int found = vlsm9ds1_run_until(g_run, "# running", 0, t_still);
     if (found != 1) {
         dump_tail(g_run, 2000);
     }
     assert_int_equal(found, 1);
-    printf("  calibration done, filter running at t = %.2f s\n", vlsm9ds1_time(g_run));
-    assert_int_equal(vlsm9ds1_run(g_run, T_STILL + T_MOVE - 0.5), 0);
+    double t_run = vlsm9ds1_time(g_run);
+    size_t reads_run = vlsm9ds1_gyro_reads(g_run);
+    printf("  %.1f Hz: calibration done, filter running at t = %.2f s\n", rate, t_run);
+    assert_int_equal(vlsm9ds1_run(g_run, t_still + t_move - 0.5), 0);
+    double loop_hz = (double)(vlsm9ds1_gyro_reads(g_run) - reads_run) / (vlsm9ds1_time(g_run) - t_run);
+    printf("  loop rate %.3f Hz (sensor ODR %.1f Hz)\n", loop_hz, rate);
+    assert_true(fabs(loop_hz - rate) < 0.005 * rate);
 
     size_t len;
     const char *u = vlsm9ds1_uart(g_run, &len);
@@ -180,7 +190,7 @@ static void test_attitude_within_2deg_of_truth_on_multi_axis_motion(void **state
         long idx = vlsm9ds1_served(g_run, (size_t)n);
         assert_true(idx >= 0);
         double t = (double)idx / RATE;
-        if (t < T_STILL + 1.0) {
+        if (t < t_still + 1.0) {
             continue; /* convergence: warm-up at rest, then the first second of motion */
         }
         qahrs_sim_quat_t qe = euler_to_quat(r * DEG, pt * DEG, y * DEG);
@@ -194,10 +204,10 @@ static void test_attitude_within_2deg_of_truth_on_multi_axis_motion(void **state
     }
     printf("  %ld attitude lines, %ld during motion: RMS %.3f deg, max %.3f deg (t = %.2f s)\n",
            lines, used, used ? sqrt(sum2 / (double)used) : 0.0, worst, worst_t);
-    if (!(used > 200 && worst < 2.0)) {
+    if (!(used > 5.0 * (t_move - 2.0) && worst < 2.0)) {
         dump_tail(g_run, 1500);
     }
-    assert_true(used > 200);
+    assert_true(used > 5.0 * (t_move - 2.0)); /* 10 lines/s are printed */
     assert_true(worst < 2.0);
     assert_int_equal(count(u, "# overrun"), 0);
 
@@ -212,6 +222,22 @@ static void test_attitude_within_2deg_of_truth_on_multi_axis_motion(void **state
     printf("  SPI mode %d at %u Hz (F_CPU / %d)\n", mode, (unsigned)hz, (int)(16000000u / hz));
     assert_int_equal(mode, 3);
     assert_int_equal(hz, 16000000u / APP_SPI_DIV);
+}
+
+static void test_attitude_within_2deg_of_truth_on_multi_axis_motion(void **state)
+{
+    (void)state;
+    run_attitude(59.5, NULL, 22.0, 40.0); /* the firmware's default rate (the thesis') */
+}
+
+static void test_attitude_at_119hz_selected_at_boot(void **state)
+{
+    (void)state;
+    run_attitude(119.0, "odr 119\n", 12.0, 30.0);
+    vlsm9ds1_close(g_run);
+    g_run = NULL;
+    free(g_traj);
+    g_traj = NULL;
 }
 
 /* Raw counts on the UART against the trajectory: full scales, the magnetometer's axis
@@ -266,9 +292,9 @@ static void test_overrun_reported_when_loop_cannot_keep_up(void **state)
     ovr = strtol(strstr(s, "ovr=") + 4, NULL, 10);
     stack = strtol(strstr(s, "stack=") + 6, NULL, 10);
     region = strtol(strchr(strstr(s, "stack="), '/') + 1, NULL, 10);
-    printf("  at 59.5 Hz: overruns %ld; peak stack %ld B of the %ld B above .data/.bss "
+    printf("  at %.1f Hz: overruns %ld; peak stack %ld B of the %ld B above .data/.bss "
            "(painted at reset, measured since: start-up, calibration, filter, printing)\n",
-           ovr, stack, region);
+           g_rate, ovr, stack, region);
     assert_int_equal(ovr, 0);
     assert_true(stack > 0 && stack + 256 < region); /* at least 256 B never touched */
     double temp = strtod(strstr(s, "temp=") + 5, NULL);
@@ -422,6 +448,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_absent_sensor_reported_no_hang),
         cmocka_unit_test(test_wrong_whoami_reported_no_hang),
         cmocka_unit_test(test_motion_during_calibration_detected),
+        cmocka_unit_test(test_attitude_at_119hz_selected_at_boot),
         cmocka_unit_test(test_attitude_within_2deg_of_truth_on_multi_axis_motion),
         cmocka_unit_test(test_overrun_reported_when_loop_cannot_keep_up),
     };
