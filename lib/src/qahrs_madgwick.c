@@ -129,19 +129,28 @@ static uint8_t block27(const int32_t *in, int32_t *out, uint8_t n)
     return 1u;
 }
 
-/* step = beta dt g / |g| in Q2.30 (g: any int32 4-vector, not all zero). */
+/* step = beta dt g / |g| in Q2.30 (g: any int32 4-vector, not all zero). The direction keeps the
+ * full 32-bit components; only the common factor 1/|g| comes from the fast (15-bit) rsqrt, which
+ * changes the step length by < 3.2e-5 of beta dt and not its direction. */
 static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
 {
     uint32_t m = qahrs_abs32(g[0]) | qahrs_abs32(g[1]) | qahrs_abs32(g[2]) | qahrs_abs32(g[3]);
     int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 30); /* largest into [2^29, 2^30) */
     int32_t c[4];
+    uint32_t s2 = 0;
     for (uint8_t i = 0; i < 4u; i++) {
         c[i] = qahrs_scale_pow2(g[i], s);
+        int16_t h = (int16_t)(c[i] >> 16); /* [2^13, 2^14) for the largest */
+        s2 += (uint32_t)qahrs_mul16(h, h);  /* [2^26, 2^30) */
     }
-    /* |c|^2 in [1/4, 4): 1/|c| in Q2.30, folded with beta dt into one factor */
-    int32_t k = qahrs_mul_q30(qahrs_inv_norm_q30(qahrs_sumsq_q28(c, 4)), bdt);
+    uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu); /* 2, 4 or 6 */
+    uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
+    /* 1/|c| = 2^(k/2 - 2) y / 2^15 (c as Q2.30); step_i = c_i beta dt / |c|
+     *       = mul_q30(c_i, kq) 2^(k/2 - 1) with kq = beta dt y / 2^16 */
+    int32_t kq = qahrs_mul_q15x32(bdt, (int16_t)(y >> 1));
+    uint8_t sh = (uint8_t)((k >> 1) - 1u);
     for (uint8_t i = 0; i < 4u; i++) {
-        step[i] = qahrs_mul_q30(c[i], k);
+        step[i] = qahrs_shl32(qahrs_mul_q30(c[i], kq), sh);
     }
 }
 

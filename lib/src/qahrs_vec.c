@@ -47,12 +47,17 @@ uint16_t qahrs_rsqrt_mant_fast(uint32_t m)
 
 int32_t qahrs_rsqrt_mant(uint32_t m)
 {
-    /* One Newton step y1 = y0 + y0 (1 - x y0^2) / 2, all in Q2.30. */
-    int32_t y0 = (int32_t)(((uint32_t)qahrs_rsqrt_mant_fast(m) << 16) >> 1);
-    int32_t x = (int32_t)(m >> 2); /* x in Q2.30, [2^28, 2^30) */
-    int32_t p = qahrs_mul_q30(qahrs_mul_q30(x, y0), y0);
-    int32_t corr = qahrs_mul_q30(y0, QAHRS_Q30_ONE - p);
-    uint32_t y1 = (uint32_t)y0 + (uint32_t)((corr + 1) >> 1); /* corr is small: no overflow */
+    /* One Newton step y1 = y0 + y0 (1 - x y0^2) / 2 with 32 x 16 products only. y0 is the
+     * unsigned Q1.15 table value in (1, 2): y0 = 1 + e with e = y0 - 32768 an int16, so that
+     * a * y0 = a + a * e. */
+    const uint16_t y0 = qahrs_rsqrt_mant_fast(m);
+    const int16_t e = (int16_t)(y0 - 32768u);
+    const int32_t x = (int32_t)(m >> 2);                /* x in Q2.30, [2^28, 2^30) */
+    const int32_t t1 = x + qahrs_mul_q15x32(x, e);      /* x y0, in [1/2, 1) */
+    const int32_t t2 = t1 + qahrs_mul_q15x32(t1, e);    /* x y0^2 ~ 1 */
+    const int32_t d = QAHRS_Q30_ONE - t2;               /* small */
+    const int32_t corr = (d + qahrs_mul_q15x32(d, e)) >> 1; /* y0 d / 2 */
+    uint32_t y1 = ((uint32_t)y0 << 15) + (uint32_t)corr;
     return y1 > 0x7FFFFFFFu ? (int32_t)0x7FFFFFFF : (int32_t)y1;
 }
 
