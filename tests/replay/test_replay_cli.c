@@ -239,6 +239,11 @@ static void test_thf_needs_constant_rate_and_is_not_in_ref(void **state)
     assert_int_equal(rc, 0);
     expect_bad("--impl double --filter thf",
                HDR ROW0 "0.01,0,0,0,0,0,1,1,0,-1\n0.03,0,0,0,0,0,1,1,0,-1\n", 4, "constant rate");
+    /* an accelerometer unit that does not match --accel-one-g is caught on the first row */
+    expect_bad("--impl double --filter thf", HDR "0,0,0,0,0,0,9.81,1,0,-1\n0.01,0,0,0,0,0,9.81,1,0,-1\n",
+               2, "--accel-one-g");
+    write_file("ms2.csv", HDR "0,0,0,0,0,0,9.81,1,0,-1\n0.01,0,0,0,0,0,9.81,1,0,-1\n");
+    assert_int_equal(run("$R --impl double --filter thf --accel-one-g 9.80665 ms2.csv"), 0);
     /* with an imposed rate the jitter is ignored */
     write_file("j.csv", HDR ROW0 "0.01,0,0,0,0,0,1,1,0,-1\n0.03,0,0,0,0,0,1,1,0,-1\n");
     assert_int_equal(run("$R --impl double --filter thf --rate 100 j.csv"), 0);

@@ -44,7 +44,8 @@ static void print_help(FILE *f)
         "                   and is not in --impl ref.\n"
         "  --beta B         Madgwick gain in rad/s (default 0.1)\n"
         "  --accel-one-g G  accelerometer reading at 1 g in the input's unit (default 1 = g;\n"
-        "                   9.80665 for m/s^2). Used by thf only (Madgwick uses directions).\n"
+        "                   9.80665 for m/s^2). Used by thf only (Madgwick uses directions);\n"
+        "                   a first row far from 1 g (outside 1/3..3 g) is an error.\n"
         "  --rate HZ        constant sample rate; or\n"
         "  --dt S           constant sample period. Without either, the period of row k is\n"
         "                   t[k] - t[k-1] (row 0 uses t[1] - t[0]).\n"
@@ -266,6 +267,19 @@ static int run(const options_t *o, FILE *in, const char *in_name, FILE *out)
     }
     double g[3], a[3], m[3];
     sample_vectors(o, cur, g, a, m);
+    if (qahrs_filter_self_starting(o->filter)) {
+        /* The tilt-heading filter works in g: catch a wrong --accel-one-g (a log in m/s^2 read
+         * as g, say) on the first row instead of filtering garbage. */
+        double ng = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) / cfg.accel_one_g;
+        if (!(ng > 1.0 / 3.0 && ng < 3.0)) {
+            fprintf(stderr,
+                    "qahrs-replay: %s:%ld: the first accelerometer row reads %.3g g with "
+                    "--accel-one-g %g: give the reading at 1 g in the file's unit (1 for g, "
+                    "9.80665 for m/s^2)\n",
+                    r.name, cur_line, ng, o->one_g);
+            return 1;
+        }
+    }
     if (o->settle && !qahrs_filter_self_starting(o->filter)) {
         double q0[4];
         if (qahrs_replay_settle(a, o->filter == QAHRS_FILTER_MARG ? m : NULL, q0)) {
