@@ -93,7 +93,10 @@ static void marg_run(uint16_t i)
 static void euler_run(uint16_t i)
 {
     const bench_sample_t *s = bench_sample(i);
-    memcpy(&in_q, s->q, sizeof in_q);
+    in_q.w = (int32_t)s->q[0] * 32768; /* Q1.15 -> Q2.30 */
+    in_q.x = (int32_t)s->q[1] * 32768;
+    in_q.y = (int32_t)s->q[2] * 32768;
+    in_q.z = (int32_t)s->q[3] * 32768;
     QAHRS_AVRSIM_START();
     qahrs_quat_to_euler(&in_q, &out_e);
     QAHRS_AVRSIM_STOP();

@@ -86,7 +86,7 @@ static void euler_run(uint16_t i)
 {
     const bench_sample_t *s = bench_sample(i);
     for (uint8_t k = 0; k < 4; k++) {
-        fq[k] = (float)s->q[k] * (1.0f / 1073741824.0f);
+        fq[k] = (float)s->q[k] * (1.0f / 32768.0f);
     }
     QAHRS_AVRSIM_START();
     qahrs_flt_quat_to_euler(fq, frpy);

@@ -2,7 +2,7 @@
  * The motion and sensor model is qahrs_sim (moderate multi-axis motion at 119 Hz with LSM9DS1-like
  * noise, gyro/accel bias and hard/soft-iron distortion), quantised to LSM9DS1 raw counts at
  * +-500 dps, +-4 g, +-4 gauss. It also writes the calibration (S, h with m = S (u - h)) that undoes
- * the simulated iron distortion, and the true attitudes (Q2.30) for the Euler benchmark.
+ * the simulated iron distortion, and the true attitudes (Q1.15) for the Euler benchmark.
  * usage: bench_gen <out.h> [n] */
 #include <math.h>
 #include <stdio.h>
@@ -20,10 +20,10 @@ static int raw16(double v, double lsb)
     return c > 32767 ? 32767 : c < -32768 ? -32768 : (int)c;
 }
 
-static long q30(double v)
+static int q15(double v)
 {
-    double c = floor(v * 1073741824.0 + 0.5);
-    return c > 2147483647.0 ? 2147483647L : c < -2147483648.0 ? (long)-2147483647L - 1 : (long)c;
+    double c = floor(v * 32768.0 + 0.5);
+    return c > 32767 ? 32767 : c < -32768 ? -32768 : (int)c;
 }
 
 /* 3x3 inverse */
@@ -99,19 +99,19 @@ int main(int argc, char **argv)
     fprintf(f, "#define BENCH_MAGCAL_H {%.9f, %.9f, %.9f}\n\n", c.hard_iron_gauss[0],
             c.hard_iron_gauss[1], c.hard_iron_gauss[2]);
     fprintf(f, "typedef struct {\n    int16_t g[3], a[3], m[3]; /* raw counts */\n"
-               "    int32_t q[4];             /* true attitude, Q2.30, w x y z */\n"
+               "    int16_t q[4];             /* true attitude, Q1.15, w x y z (flash: 8 B, not 16) */\n"
                "} bench_sample_t;\n\n");
     fprintf(f, "#ifdef BENCH_TRAJ_DEFINE\nconst bench_sample_t bench_traj[BENCH_NVEC] PROGMEM = {\n");
     const double r2d = 180.0 / 3.14159265358979323846;
     for (size_t k = 0; k < n; k++) {
         const qahrs_sim_sample_t *p = &s[k];
-        fprintf(f, "    {{%d, %d, %d}, {%d, %d, %d}, {%d, %d, %d}, {%ldL, %ldL, %ldL, %ldL}},\n",
+        fprintf(f, "    {{%d, %d, %d}, {%d, %d, %d}, {%d, %d, %d}, {%d, %d, %d, %d}},\n",
                 raw16(p->gyro[0] * r2d, GYRO_LSB_DPS), raw16(p->gyro[1] * r2d, GYRO_LSB_DPS),
                 raw16(p->gyro[2] * r2d, GYRO_LSB_DPS), raw16(p->accel[0], ACCEL_LSB_G),
                 raw16(p->accel[1], ACCEL_LSB_G), raw16(p->accel[2], ACCEL_LSB_G),
                 raw16(p->mag[0], MAG_LSB_GAUSS), raw16(p->mag[1], MAG_LSB_GAUSS),
-                raw16(p->mag[2], MAG_LSB_GAUSS), q30(p->q.w), q30(p->q.x), q30(p->q.y),
-                q30(p->q.z));
+                raw16(p->mag[2], MAG_LSB_GAUSS), q15(p->q.w), q15(p->q.x), q15(p->q.y),
+                q15(p->q.z));
     }
     fprintf(f, "};\n#else\nextern const bench_sample_t bench_traj[BENCH_NVEC];\n#endif\n#endif\n");
     fclose(f);
