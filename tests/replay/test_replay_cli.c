@@ -116,6 +116,8 @@ static void test_help_and_usage_errors(void **state)
     assert_int_equal(run("$R a b c"), 2);
     assert_int_equal(run("$R no_such_file.csv"), 1);
     assert_non_null(strstr(err_text, "cannot open no_such_file.csv"));
+    assert_int_equal(run("mkdir -p adir && $R adir"), 1);
+    assert_non_null(strstr(err_text, "adir:1: read error"));
 }
 
 static void test_pipes_files_and_dash_agree(void **state)

@@ -273,7 +273,8 @@ static int load_trial(const char *path, data_t *d)
     }
     int st = pclose(p);
     if (rc != 0) {
-        fprintf(stderr, "qahrs-accuracy: %s: %s\n", path, r.err);
+        fprintf(stderr, "qahrs-accuracy: %s: %s%s\n", path, r.err,
+                st != 0 ? " (and `gzip -dc` failed: is gzip installed, is the file intact?)" : "");
         return -1;
     }
     if (st != 0) {

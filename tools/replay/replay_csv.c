@@ -27,11 +27,12 @@ static void set_err(qahrs_csv_reader_t *r, const char *fmt, ...)
 static int read_line(qahrs_csv_reader_t *r)
 {
     size_t n = 0;
+    errno = 0;
     int c = getc_unlocked(r->f);
     if (c == EOF) {
         if (ferror(r->f)) {
             r->line++;
-            set_err(r, "read error");
+            set_err(r, "read error: %s", strerror(errno));
             return -1;
         }
         return 0;
@@ -50,7 +51,7 @@ static int read_line(qahrs_csv_reader_t *r)
         c = getc_unlocked(r->f);
     }
     if (c == EOF && ferror(r->f)) {
-        set_err(r, "read error");
+        set_err(r, "read error: %s", strerror(errno));
         return -1;
     }
     if (n > 0 && r->buf[n - 1] == '\r')
