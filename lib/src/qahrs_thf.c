@@ -6,9 +6,9 @@
  *  q, rotation matrix, gains k, small angles          Q2.30
  *  rate for integration (omega)                        Q7.25 rad/s (+-64)
  *  rate for rest detection (glp)                       Q8.24 rad/s, inputs saturated at +-64
- *  bias                                                rad/s * 2^19 in int16 (+-0.0625 rad/s)
+ *  bias                                                rad/s * 2^17 in int16 (+-0.25 rad/s)
  *  accelerometer, its low-passes                       Q6.26 g, inputs saturated at +-16 g
- *  field (scaled by 2^mag_shift at the first sample)   Q3.29, sensor components saturated at +-1
+ *  field (scaled by 2^mag_shift at the first sample)   Q3.29, sensor components saturated at +-2
  *  field in the disturbance tests                      Q2.14 (int16), products Q4.28
  * Only init divides; update uses qahrs_fixed.h products, shifts and one qahrs_rsqrt_mant.
  */
@@ -17,6 +17,13 @@
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_fixed.h"
 #include "qahrs/qahrs_vec.h"
+
+/* Keep cold and repeated code out of line: the update is otherwise inlined into ~13 KB on AVR. */
+#if defined(__GNUC__)
+#define THF_NOINLINE __attribute__((noinline))
+#else
+#define THF_NOINLINE
+#endif
 
 /* flags */
 #define F_STARTED  0x01u /* attitude initialised from the accelerometer */
@@ -30,17 +37,23 @@
 
 #define ONE QAHRS_Q30_ONE
 
+/* (int16_t)(x >> n) for a constant n in 9..15 when the result fits 16 bits, written with 16-bit
+ * shifts: 8-bit targets shift a 32-bit word one bit per step, 16-bit halves are cheap */
+#define SHR16(x, n)                                                                              \
+    ((int16_t)(uint16_t)((uint16_t)((uint16_t)((uint32_t)(x) >> 16) << (16 - (n))) |            \
+                         (uint16_t)((uint16_t)(x) >> (n))))
+
 /* VQF's published thresholds in the internal formats (see qahrs_thf.h). */
-/* (2 deg/s * 2^13)^2: gyro deviation, Q.13 rad/s squared */
-#define REST_TH_GYRO2 81767L
-/* (0.5 / 9.80665 g * 2^13)^2: accelerometer deviation, Q.13 g squared */
-#define REST_TH_ACC2 174449L
+/* (2 deg/s * 2^16)^2: gyro deviation, Q.16 rad/s squared */
+#define REST_TH_GYRO2 5233000L
+/* (0.5 / 9.80665 g * 2^18)^2: accelerometer deviation, Q.18 g squared */
+#define REST_TH_ACC2 178639000L
 /* 4 deg/s in Q16.16: largest still gyro reading per axis (bias clip + rest threshold) */
 #define REST_MAX_RATE 4575L
-/* 2 deg/s * 2^19: bias clip */
-#define BIAS_CLIP 18301
-/* (20 deg/s * 2^13)^2: rotation needed to accept a new field */
-#define NEW_MIN_GYRO2 8177000L
+/* 2 deg/s * 2^17: bias clip */
+#define BIAS_CLIP 4575
+/* (20 deg/s * 2^9)^2: rotation needed to accept a new field */
+#define NEW_MIN_GYRO2 31941L
 /* relative norm bounds (1 - 0.1)^2 = 0.81, (1 + 0.1)^2 = 1.21: 0.19 and 0.21 in Q1.15 */
 #define NORM_LO_Q15 6226
 #define NORM_HI_Q15 6881
@@ -70,7 +83,7 @@ static int16_t sat16(int32_t x)
 }
 
 /* x << s with saturation at +-lim (s >= 0), or arithmetic x >> -s */
-static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
+THF_NOINLINE static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
 {
     if (s < 0) {
         return sat32(x >> (-s), lim);
@@ -108,39 +121,8 @@ static int32_t shift_signed(int32_t x, int8_t s)
     return s >= 0 ? (int32_t)((uint32_t)x << s) : x >> (-s);
 }
 
-/* q = q + [0, p] (x) q, p = (px, py, pz): a small earth-frame rotation by 2p */
-static void rotate_earth(qahrs_quat_t *q, int32_t px, int32_t py, int32_t pz)
-{
-    int32_t w = q->w, x = q->x, y = q->y, z = q->z;
-    q->w = w - qahrs_mul_q30(px, x) - qahrs_mul_q30(py, y) - qahrs_mul_q30(pz, z);
-    q->x = x + qahrs_mul_q30(px, w) + qahrs_mul_q30(py, z) - qahrs_mul_q30(pz, y);
-    q->y = y - qahrs_mul_q30(px, z) + qahrs_mul_q30(py, w) + qahrs_mul_q30(pz, x);
-    q->z = z + qahrs_mul_q30(px, y) - qahrs_mul_q30(py, x) + qahrs_mul_q30(pz, w);
-}
 
-/* rotation matrix rows of q (sensor to earth), Q2.30 */
-static void rot_matrix(const qahrs_quat_t *q, int32_t r[9])
-{
-    int32_t xx = qahrs_mul_q30(q->x, q->x), yy = qahrs_mul_q30(q->y, q->y);
-    int32_t zz = qahrs_mul_q30(q->z, q->z), xy = qahrs_mul_q30(q->x, q->y);
-    int32_t xz = qahrs_mul_q30(q->x, q->z), yz = qahrs_mul_q30(q->y, q->z);
-    int32_t wx = qahrs_mul_q30(q->w, q->x), wy = qahrs_mul_q30(q->w, q->y);
-    int32_t wz = qahrs_mul_q30(q->w, q->z);
-    r[0] = ONE - (yy + zz) - (yy + zz);
-    r[1] = (xy - wz) * 2;
-    r[2] = (xz + wy) * 2;
-    r[3] = (xy + wz) * 2;
-    r[4] = ONE - (xx + zz) - (xx + zz);
-    r[5] = (yz - wx) * 2;
-    r[6] = (xz - wy) * 2;
-    r[7] = (yz + wx) * 2;
-    r[8] = ONE - (xx + yy) - (xx + yy);
-}
 
-static int32_t dot_row(const int32_t *r, const int32_t v[3])
-{
-    return qahrs_mul_q30(r[0], v[0]) + qahrs_mul_q30(r[1], v[1]) + qahrs_mul_q30(r[2], v[2]);
-}
 
 /* q * (3 - |q|^2) / 2: one Newton step towards |q| = 1 (q is always close to unit here) */
 static void renorm(qahrs_quat_t *q)
@@ -155,7 +137,7 @@ static void renorm(qahrs_quat_t *q)
 }
 
 /* full normalisation of a quaternion of any length (start-up only) */
-static void normalize_full(qahrs_quat_t *q)
+THF_NOINLINE static void normalize_full(qahrs_quat_t *q)
 {
     /* bring the largest component near 1/2 first so that the squares cannot overflow */
     int32_t a[4] = {q->w, q->x, q->y, q->z}, mx = 0, n, y;
@@ -194,8 +176,33 @@ static void normalize_full(qahrs_quat_t *q)
     renorm(q);
 }
 
+/* out = q v q* with full-precision products (start-up only); v, out Q3.29 */
+THF_NOINLINE static void rotate30(const qahrs_quat_t *q, const int32_t v[3], int32_t o[3])
+{
+    int32_t xx = qahrs_mul_q30(q->x, q->x), yy = qahrs_mul_q30(q->y, q->y);
+    int32_t zz = qahrs_mul_q30(q->z, q->z), xy = qahrs_mul_q30(q->x, q->y);
+    int32_t xz = qahrs_mul_q30(q->x, q->z), yz = qahrs_mul_q30(q->y, q->z);
+    int32_t wx = qahrs_mul_q30(q->w, q->x), wy = qahrs_mul_q30(q->w, q->y);
+    int32_t wz = qahrs_mul_q30(q->w, q->z);
+    int32_t r[9];
+    uint8_t i;
+    r[0] = ONE - (yy + zz) - (yy + zz);
+    r[1] = (xy - wz) * 2;
+    r[2] = (xz + wy) * 2;
+    r[3] = (xy + wz) * 2;
+    r[4] = ONE - (xx + zz) - (xx + zz);
+    r[5] = (yz - wx) * 2;
+    r[6] = (xz - wy) * 2;
+    r[7] = (yz + wx) * 2;
+    r[8] = ONE - (xx + yy) - (xx + yy);
+    for (i = 0; i < 3; i++) {
+        o[i] = qahrs_mul_q30(r[3 * i], v[0]) + qahrs_mul_q30(r[3 * i + 1], v[1]) +
+               qahrs_mul_q30(r[3 * i + 2], v[2]);
+    }
+}
+
 /* product a (x) b into out (start-up only) */
-static void qmul(const qahrs_quat_t *a, const qahrs_quat_t *b, qahrs_quat_t *o)
+THF_NOINLINE static void qmul(const qahrs_quat_t *a, const qahrs_quat_t *b, qahrs_quat_t *o)
 {
     qahrs_quat_t r;
     r.w = qahrs_mul_q30(a->w, b->w) - qahrs_mul_q30(a->x, b->x) - qahrs_mul_q30(a->y, b->y) -
@@ -210,7 +217,7 @@ static void qmul(const qahrs_quat_t *a, const qahrs_quat_t *b, qahrs_quat_t *o)
 }
 
 /* norm and dip of (h, v) agree with (hr, vr): all Q2.14, products Q4.28 */
-static int consistent(int16_t h, int16_t v, int16_t hr, int16_t vr)
+THF_NOINLINE static int consistent(int16_t h, int16_t v, int16_t hr, int16_t vr)
 {
     int32_t n2 = qahrs_mul16(h, h) + qahrs_mul16(v, v);
     int32_t r2 = qahrs_mul16(hr, hr) + qahrs_mul16(vr, vr);
@@ -235,7 +242,7 @@ static int consistent(int16_t h, int16_t v, int16_t hr, int16_t vr)
 /* ---------------------------------------------------------------- init */
 
 /* k = 1 - exp(-x) for x = 1/(rate * tau) (rate, tau Q16.16), Q2.30. Init only. */
-static int32_t gain(fix16_t rate, fix16_t tau)
+THF_NOINLINE static int32_t gain(fix16_t rate, fix16_t tau)
 {
     uint64_t rt = (uint64_t)(uint32_t)rate * (uint32_t)tau; /* Q32.32 */
     int64_t x, e, t, k;
@@ -296,7 +303,7 @@ int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
     f->s1[0] = f->s1[1] = f->s2[0] = f->s2[1] = 0;
     f->ref_h = f->ref_v = 0;
     f->cand_h = f->cand_v = 0;
-    f->k_rest = gain(rate, (fix16_t)(1L << 15)); /* 0.5 s */
+    f->k_rest = (gain(rate, (fix16_t)(1L << 15)) + (1L << 14)) >> 15; /* 0.5 s, Q1.15 */
     f->k_acc = gain(rate, s->tau_acc_s);
     f->k_mag = gain(rate, s->tau_mag_s);
     f->k_ref = gain(rate, (fix16_t)(20L << 16));
@@ -344,7 +351,7 @@ int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
 
 /* ---------------------------------------------------------------- start-up */
 
-static void start_tilt(qahrs_thf_t *f, const int32_t a[3])
+THF_NOINLINE static void start_tilt(qahrs_thf_t *f, const int32_t a[3])
 {
     /* q = normalise([|a| + a_z, a_y, -a_x, 0]) rotates a onto +z; |a| via rsqrt */
     int32_t n2, y, an;
@@ -381,9 +388,10 @@ static void start_tilt(qahrs_thf_t *f, const int32_t a[3])
     f->flags |= F_STARTED;
 }
 
-/* choose the field scale from the first sample: largest component into [2^25, 2^26) Q3.29,
- * i.e. [1/16, 1/8): the norm is then below 0.22 and a field 8 times stronger still fits */
-static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag)
+/* choose the field scale from the first sample: largest component into [2^27, 2^28) Q3.29,
+ * i.e. [1/4, 1/2): the norm is then below 0.87; components saturate at +-2, 4 to 8 times the
+ * first sample's largest one, and the Q2.14 copies of the disturbance test keep 13-15 bits */
+THF_NOINLINE static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag)
 {
     int32_t c[3] = {mag->x, mag->y, mag->z}, mx = 0;
     int8_t l = 0;
@@ -395,54 +403,158 @@ static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag)
     while ((mx >> l) > 1) {
         l++;
     }
-    f->mag_shift = (int8_t)(25 - l);
+    f->mag_shift = (int8_t)(27 - l);
 }
 
 /* ---------------------------------------------------------------- update */
 
+/* q to Q1.15 (floor; |q_i| <= 1 so only +1.0 itself saturates) */
+/* Q16.16 rad/s -> Q8.24, saturated at +-(2^30 - 2^22) (+-63.75 rad/s: 2 g24 - bias fits) */
+static int32_t g24_of(int32_t g)
+{
+    if (g >= (1L << 22) - (1L << 14)) {
+        return ONE - (1L << 22);
+    }
+    if (g <= -((1L << 22) - (1L << 14))) {
+        return -(ONE - (1L << 22));
+    }
+    return (int32_t)((uint32_t)g << 8);
+}
+
+/* deviation >> 8 to int16, saturated at +-16383 (so three squares fit) */
+static int16_t dev16(int32_t d)
+{
+    return d >= (16383L << 8) ? 16383 : (d <= -(16383L << 8) ? -16383 : (int16_t)(d >> 8));
+}
+
+/* Q3.29 -> Q2.14, saturated at +-2 */
+static int16_t q14_of(int32_t v)
+{
+    return v >= ONE - (1L << 15) ? 32767 : (v <= -ONE ? -32768 : SHR16(v, 15));
+}
+
+static int16_t q15_of(int32_t v)
+{
+    return v >= ONE ? 32767 : SHR16(v, 15);
+}
+
+static int16_t diag15(int32_t v)
+{
+    return v >= ONE ? 32767 : (v <= -ONE ? -32768 : SHR16(v, 15));
+}
+
+static int16_t off15(int32_t v)
+{
+    return v >= (ONE >> 1) ? 32767 : (v <= -(ONE >> 1) ? -32768 : SHR16(v, 14));
+}
+
+/* rotation matrix (sensor to earth) from q in Q1.15; entries Q1.15 (+1.0 saturates to 32767) */
+THF_NOINLINE static void rot_matrix15(const int16_t q[4], int16_t r[9])
+{
+    int32_t xx = qahrs_mul16(q[1], q[1]), yy = qahrs_mul16(q[2], q[2]);
+    int32_t zz = qahrs_mul16(q[3], q[3]), xy = qahrs_mul16(q[1], q[2]);
+    int32_t xz = qahrs_mul16(q[1], q[3]), yz = qahrs_mul16(q[2], q[3]);
+    int32_t wx = qahrs_mul16(q[0], q[1]), wy = qahrs_mul16(q[0], q[2]);
+    int32_t wz = qahrs_mul16(q[0], q[3]);
+    /* products are Q2.30; 2 p in Q2.30 is p >> 14 in Q1.15; |q| <= 1 keeps 1 - 2 s in [-1, 1]
+     * and |p| <= 1/2 (+1.0 saturates to 32767) */
+    r[0] = diag15(ONE - (yy + zz) - (yy + zz));
+    r[1] = off15(xy - wz);
+    r[2] = off15(xz + wy);
+    r[3] = off15(xy + wz);
+    r[4] = diag15(ONE - (xx + zz) - (xx + zz));
+    r[5] = off15(yz - wx);
+    r[6] = off15(xz - wy);
+    r[7] = off15(yz + wx);
+    r[8] = diag15(ONE - (xx + yy) - (xx + yy));
+}
+
+/* row . v, v in any 32-bit format (result in the same format) */
+static int32_t dot15(const int16_t *r, const int32_t v[3])
+{
+    return qahrs_mul_q15x32(v[0], r[0]) + qahrs_mul_q15x32(v[1], r[1]) +
+           qahrs_mul_q15x32(v[2], r[2]);
+}
+
+/* first magnetometer sample: heading (field along +x) and reference field, precise */
+THF_NOINLINE static void start_heading(qahrs_thf_t *f, const int32_t m[3])
+{
+    int32_t me[3], hq, sn, yp, cs, h2p;
+    qahrs_quat_t qh;
+    int8_t s2;
+    /* initial heading: rotate by -psi about z, q_h = [cos psi/2, 0, 0, -sin psi/2]
+     * = normalise([1 + cos, 0, 0, -sin]) (cos >= 0) or ([sin, 0, 0, cos - 1]), the
+     * form that stays well conditioned (halved: 1 + cos may reach 2) */
+    rotate30(&f->q, m, me); /* precise earth-frame field, once */
+    h2p = qahrs_mul_q30(me[0], me[0]) + qahrs_mul_q30(me[1], me[1]);
+    yp = rsqrt_q28(h2p > 0 ? h2p : 1, &s2); /* precise, once */
+    hq = shift_signed(qahrs_mul_q30(h2p, yp), s2); /* |horizontal field|, Q3.29 */
+    cs = sat32(shift_signed(qahrs_mul_q30(me[0], yp), s2), ONE);
+    sn = sat32(shift_signed(qahrs_mul_q30(me[1], yp), s2), ONE);
+    qh.x = qh.y = 0;
+    if (cs >= 0) {
+        qh.w = (ONE >> 1) + (cs >> 1);
+        qh.z = -(sn >> 1);
+    } else {
+        qh.w = sn >> 1;
+        qh.z = (cs >> 1) - (ONE >> 1);
+    }
+    normalize_full(&qh);
+    qmul(&qh, &f->q, &f->q);
+    f->flags |= F_MAG;
+    f->ref_h = hq;
+    f->ref_v = me[2];
+    f->cand_h = q14_of(hq);
+    f->cand_v = q14_of(me[2]);
+    f->cand_count = 1;
+    if (!(f->flags & F_LEARN)) {
+        f->flags |= F_HAS_REF;
+    }
+}
+
 void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3_t *accel,
                       const qahrs_vec3_t *mag)
 {
-    int32_t gr[3] = {gyro->x, gyro->y, gyro->z};
-    int32_t ar[3] = {accel->x, accel->y, accel->z};
-    int32_t a[3], w[3], r[9], me[3] = {0, 0, 0}, m[3];
-    int have_acc = ar[0] != 0 || ar[1] != 0 || ar[2] != 0;
-    int have_mag = mag && (mag->x != 0 || mag->y != 0 || mag->z != 0);
-    int i;
+    int32_t a[3], w[3], me[3] = {0, 0, 0}, m[3];
+    int16_t q15[4], r[9];
+    uint8_t have_acc = accel->x != 0 || accel->y != 0 || accel->z != 0;
+    uint8_t have_mag = mag && (mag->x != 0 || mag->y != 0 || mag->z != 0);
+    uint8_t i;
 
     /* accelerometer in Q6.26 g, saturated at +-16 g */
-    for (i = 0; i < 3; i++) {
-        a[i] = qahrs_mul_q30(shl_sat(ar[i], f->acc_shift, 0x3FFFFFFFL), f->acc_r);
-        a[i] = sat32(a[i], 0x40000000L);
-    }
+    a[0] = sat32(qahrs_mul_q30(shl_sat(accel->x, f->acc_shift, 0x3FFFFFFFL), f->acc_r), ONE);
+    a[1] = sat32(qahrs_mul_q30(shl_sat(accel->y, f->acc_shift, 0x3FFFFFFFL), f->acc_r), ONE);
+    a[2] = sat32(qahrs_mul_q30(shl_sat(accel->z, f->acc_shift, 0x3FFFFFFFL), f->acc_r), ONE);
     if (!(f->flags & F_STARTED)) {
         if (!have_acc) {
             return;
         }
         start_tilt(f, a);
-        for (i = 0; i < 3; i++) {
-            f->glp[i] = shl_sat(gr[i], 8, 0x40000000L);
-        }
+        f->glp[0] = g24_of(gyro->x);
+        f->glp[1] = g24_of(gyro->y);
+        f->glp[2] = g24_of(gyro->z);
     }
 
     /* 1. rest detection and gyro bias */
     {
+        const int32_t gr[3] = {gyro->x, gyro->y, gyro->z};
+        int16_t kr = (int16_t)f->k_rest; /* Q1.15 */
         int32_t dg = 0, da = 0;
-        int still = 1;
+        uint8_t still = (f->flags & F_BIAS) != 0;
         for (i = 0; i < 3; i++) {
-            int32_t g24 = shl_sat(gr[i], 8, 0x40000000L);
+            int32_t g24 = g24_of(gr[i]);
             int16_t d;
-            f->glp[i] += qahrs_mul_q30(f->k_rest, g24 - f->glp[i]);
-            f->alp[i] += qahrs_mul_q30(f->k_rest, a[i] - f->alp[i]);
-            d = (int16_t)sat32((g24 - f->glp[i]) >> 11, 16383); /* Q.13 rad/s, sum of 3 fits */
+            f->glp[i] += qahrs_mul_q15x32(g24 - f->glp[i], kr);
+            f->alp[i] += qahrs_mul_q15x32(a[i] - f->alp[i], kr);
+            d = dev16(g24 - f->glp[i]); /* Q.16 rad/s, +-0.25 */
             dg += qahrs_mul16(d, d);
-            d = (int16_t)sat32((a[i] - f->alp[i]) >> 13, 16383); /* Q.13 g */
+            d = dev16(a[i] - f->alp[i]); /* Q.18 g, +-0.0625 */
             da += qahrs_mul16(d, d);
             if (gr[i] > REST_MAX_RATE || gr[i] < -REST_MAX_RATE) {
                 still = 0;
             }
         }
-        if (dg >= REST_TH_GYRO2 || da >= REST_TH_ACC2 || !(f->flags & F_BIAS)) {
+        if (dg >= REST_TH_GYRO2 || da >= REST_TH_ACC2) {
             still = 0;
         }
         if (!still) {
@@ -451,12 +563,12 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
             f->flags &= (uint8_t)~F_REST;
         } else if (++f->rest_count >= f->rest_n) {
             f->flags |= F_REST;
-            for (i = 0; i < 3; i++) {
-                f->bsum[i] += gr[i];
-            }
+            f->bsum[0] += gr[0];
+            f->bsum[1] += gr[1];
+            f->bsum[2] += gr[2];
             if ((uint16_t)(f->rest_count - f->rest_n + 1) == (uint16_t)(1U << f->block_shift)) {
-                /* block mean, Q16.16 -> rad/s * 2^19, rounded */
-                uint8_t sh = (uint8_t)(f->block_shift - 3); /* block_shift >= 4 */
+                /* block mean, Q16.16 -> rad/s * 2^17, rounded */
+                uint8_t sh = (uint8_t)(f->block_shift - 1); /* block_shift >= 4 */
                 for (i = 0; i < 3; i++) {
                     int32_t b = (f->bsum[i] + ((int32_t)1 << (sh - 1))) >> sh;
                     f->bias[i] = (int16_t)sat32(b, BIAS_CLIP);
@@ -465,50 +577,71 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
                 f->rest_count = (uint16_t)(f->rest_count - (1U << f->block_shift));
             }
         }
+        /* Q7.25: 2 * (Q8.24, saturated at +-64 rad/s) - bias * 2^8 */
+        for (i = 0; i < 3; i++) {
+            w[i] = 2 * g24_of(gr[i]) - (int32_t)((uint32_t)(int32_t)f->bias[i] << 8);
+        }
     }
 
-    /* 2. strapdown integration: q = q (x) [1 - |h|^2/2, h (1 - |h|^2/6)], h = omega dt / 2 */
+    /* 2. strapdown integration: q = q (x) [1 - |h|^2/2, h (1 - |h|^2/6)], h = omega dt / 2.
+     * The increments use q in Q1.15 (a relative error below 3e-5 of each increment). */
+    q15[0] = q15_of(f->q.w);
+    q15[1] = q15_of(f->q.x);
+    q15[2] = q15_of(f->q.y);
+    q15[3] = q15_of(f->q.z);
     {
-        int32_t h[3], h2, c;
-        qahrs_quat_t q = f->q;
+        int32_t h[3], h2;
+        int16_t h16[3], t;
         for (i = 0; i < 3; i++) {
-            w[i] = shl_sat(gr[i], 9, 0x7F000000L) - ((int32_t)f->bias[i] * 64); /* Q7.25 */
-            h[i] = qahrs_mul_q30(w[i], f->half_dt);                             /* Q2.30 rad */
+            h[i] = qahrs_mul_q30(w[i], f->half_dt); /* Q2.30 rad, |h| < 0.4 */
+            h16[i] = SHR16(h[i], 15);
         }
-        h2 = qahrs_mul_q30(h[0], h[0]) + qahrs_mul_q30(h[1], h[1]) + qahrs_mul_q30(h[2], h[2]);
-        c = ONE - qahrs_mul_q15x32(h2, 5461); /* 1 - h2/6 (5461 = 2^15/6) */
-        for (i = 0; i < 3; i++) {
-            h[i] = qahrs_mul_q30(h[i], c);
+        h2 = qahrs_mul16(h16[0], h16[0]) + qahrs_mul16(h16[1], h16[1]) +
+             qahrs_mul16(h16[2], h16[2]); /* |h|^2 Q2.30 */
+        t = SHR16(h2 + (1L << 14), 15); /* |h|^2 in Q1.15 (< 0.5) */
+        if (t != 0) {
+            int16_t t6 = SHR16(qahrs_mul16(t, 5461), 15); /* |h|^2 / 6 */
+            int16_t t2 = (int16_t)(t >> 1);                    /* |h|^2 / 2 */
+            for (i = 0; i < 3; i++) {
+                h[i] -= qahrs_mul_q15x32(h[i], t6);
+            }
+            f->q.w -= qahrs_mul_q15x32(f->q.w, t2);
+            f->q.x -= qahrs_mul_q15x32(f->q.x, t2);
+            f->q.y -= qahrs_mul_q15x32(f->q.y, t2);
+            f->q.z -= qahrs_mul_q15x32(f->q.z, t2);
         }
-        h2 >>= 1; /* |h|^2 / 2 */
-        f->q.w = q.w - qahrs_mul_q30(q.w, h2) - qahrs_mul_q30(q.x, h[0]) -
-                 qahrs_mul_q30(q.y, h[1]) - qahrs_mul_q30(q.z, h[2]);
-        f->q.x = q.x - qahrs_mul_q30(q.x, h2) + qahrs_mul_q30(q.w, h[0]) +
-                 qahrs_mul_q30(q.y, h[2]) - qahrs_mul_q30(q.z, h[1]);
-        f->q.y = q.y - qahrs_mul_q30(q.y, h2) + qahrs_mul_q30(q.w, h[1]) -
-                 qahrs_mul_q30(q.x, h[2]) + qahrs_mul_q30(q.z, h[0]);
-        f->q.z = q.z - qahrs_mul_q30(q.z, h2) + qahrs_mul_q30(q.w, h[2]) +
-                 qahrs_mul_q30(q.x, h[1]) - qahrs_mul_q30(q.y, h[0]);
+        f->q.w += -qahrs_mul_q15x32(h[0], q15[1]) - qahrs_mul_q15x32(h[1], q15[2]) -
+                  qahrs_mul_q15x32(h[2], q15[3]);
+        f->q.x += qahrs_mul_q15x32(h[0], q15[0]) + qahrs_mul_q15x32(h[2], q15[2]) -
+                  qahrs_mul_q15x32(h[1], q15[3]);
+        f->q.y += qahrs_mul_q15x32(h[1], q15[0]) - qahrs_mul_q15x32(h[2], q15[1]) +
+                  qahrs_mul_q15x32(h[0], q15[3]);
+        f->q.z += qahrs_mul_q15x32(h[2], q15[0]) + qahrs_mul_q15x32(h[1], q15[1]) -
+                  qahrs_mul_q15x32(h[0], q15[2]);
     }
-
-    rot_matrix(&f->q, r);
+    /* rotation with the integrated q (in Q1.15: errors below 1e-4 rad in the rotated vectors) */
+    q15[0] = q15_of(f->q.w);
+    q15[1] = q15_of(f->q.x);
+    q15[2] = q15_of(f->q.y);
+    q15[3] = q15_of(f->q.z);
+    rot_matrix15(q15, r);
 
     /* field: scaled Q3.29, saturated at +-1; first sample sets scale, heading and reference */
     if (have_mag) {
         if (!(f->flags & F_MAG)) {
             start_mag_scale(f, mag);
         }
-        m[0] = shl_sat(mag->x, f->mag_shift, 1L << 29);
-        m[1] = shl_sat(mag->y, f->mag_shift, 1L << 29);
-        m[2] = shl_sat(mag->z, f->mag_shift, 1L << 29);
-        me[0] = dot_row(&r[0], m);
-        me[1] = dot_row(&r[3], m);
-        me[2] = dot_row(&r[6], m);
+        m[0] = shl_sat(mag->x, f->mag_shift, ONE);
+        m[1] = shl_sat(mag->y, f->mag_shift, ONE);
+        m[2] = shl_sat(mag->z, f->mag_shift, ONE);
+        me[0] = dot15(&r[0], m);
+        me[1] = dot15(&r[3], m);
+        me[2] = dot15(&r[6], m);
     }
 
     /* 3. inclination */
     if (f->k_acc > 0 && have_acc) {
-        int32_t ax = dot_row(&r[0], a), ay = dot_row(&r[3], a);
+        int32_t ax = dot15(&r[0], a), ay = dot15(&r[3], a);
         int32_t k = f->k_acc, c0, c1, px, py;
         f->s1[0] += qahrs_mul_q30(k, ax - f->s1[0]);
         f->s1[1] += qahrs_mul_q30(k, ay - f->s1[1]);
@@ -516,60 +649,51 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
         f->s2[1] += qahrs_mul_q30(k, f->s1[1] - f->s2[1]);
         c0 = qahrs_mul_q30(k, f->s2[0]); /* Q6.26 */
         c1 = qahrs_mul_q30(k, f->s2[1]);
-        /* rotation vector phi = (c1, -c0, 0) rad: half of it in Q2.30 is (c1, -c0) * 8 */
+        /* rotation vector phi = (c1, -c0, 0) rad; half of it in Q2.30 is (c1, -c0) * 8.
+         * q += [0, px, py, 0] (x) q */
         px = c1 * 8;
         py = -c0 * 8;
-        rotate_earth(&f->q, px, py, 0);
+        f->q.w += -qahrs_mul_q15x32(px, q15[1]) - qahrs_mul_q15x32(py, q15[2]);
+        f->q.x += qahrs_mul_q15x32(px, q15[0]) + qahrs_mul_q15x32(py, q15[3]);
+        f->q.y += -qahrs_mul_q15x32(px, q15[3]) + qahrs_mul_q15x32(py, q15[0]);
+        f->q.z += qahrs_mul_q15x32(px, q15[2]) - qahrs_mul_q15x32(py, q15[1]);
         f->s1[0] -= c0;
         f->s1[1] -= c1;
         f->s2[0] -= c0;
         f->s2[1] -= c1;
-        if (have_mag) { /* me += phi x me, phi = 2 (px, py, 0) */
-            int32_t x = me[0], y = me[1], z = me[2];
-            me[0] = x + 2 * qahrs_mul_q30(py, z);
-            me[1] = y - 2 * qahrs_mul_q30(px, z);
-            me[2] = z + 2 * (qahrs_mul_q30(px, y) - qahrs_mul_q30(py, x));
+        if (have_mag) { /* me += phi x me, phi = 2 (px, py, 0); me in Q2.14 for the product */
+            int16_t x = q14_of(me[0]), y = q14_of(me[1]), z = q14_of(me[2]);
+            me[0] += 2 * qahrs_mul_q15x32(py, z);
+            me[1] -= 2 * qahrs_mul_q15x32(px, z);
+            me[2] += 2 * (qahrs_mul_q15x32(px, y) - qahrs_mul_q15x32(py, x));
         }
     }
 
     /* 4. heading */
     if (have_mag) {
-        int32_t h2 = qahrs_mul_q30(me[0], me[0]) + qahrs_mul_q30(me[1], me[1]); /* Q4.28 */
+        int16_t mx16 = q14_of(me[0]), my16 = q14_of(me[1]); /* Q2.14 */
+        int32_t h2 = qahrs_mul16(mx16, mx16) + qahrs_mul16(my16, my16);     /* Q4.28 */
         if (h2 > 0) {
-            int8_t sh;
-            int32_t y = rsqrt_q28(h2, &sh);
-            /* h (Q3.29) and sin(heading error) (Q2.30) */
-            int32_t hq = shift_signed(qahrs_mul_q30(h2, y), sh);
-            int32_t sn = shift_signed(qahrs_mul_q30(me[1], y), sh);
-            int32_t k = f->k_mag;
-            sn = sat32(sn, ONE);
+            /* 1/h: M = h2 * 4^j in [2^30, 2^32); y = 2^15 / sqrt(M / 2^32) (3e-5) */
+            uint32_t mm = (uint32_t)h2;
+            int8_t sh = -1;
+            int16_t y;
+            int32_t hq, sn, k = f->k_mag;
+            while (mm < 0x40000000UL) {
+                mm <<= 2;
+                sh++;
+            }
+            y = (int16_t)(qahrs_rsqrt_mant_fast(mm) >> 1);
+            /* P / h in P's format = mul_q15x32(P, y) * 2^sh; h in Q3.29, sin in Q2.30 */
+            hq = shift_signed(qahrs_mul_q15x32(h2, y), (int8_t)(sh + 1));
+            sn = sat32(shift_signed(qahrs_mul_q15x32(me[1], y), (int8_t)(sh + 1)), ONE);
             if (!(f->flags & F_MAG)) {
-                /* initial heading: rotate by -psi about z, q_h = normalise([1 + cos, 0, 0, -sin]) */
-                qahrs_quat_t qh;
-                int32_t cs = sat32(shift_signed(qahrs_mul_q30(me[0], y), sh), ONE);
-                qh.w = (ONE >> 1) + (cs >> 1); /* halved: 1 + cos may reach 2 */
-                qh.x = qh.y = 0;
-                qh.z = -(sn >> 1);
-                if (qh.w < 64 && sn > -128 && sn < 128) {
-                    qh.w = 0;
-                    qh.z = ONE;
-                }
-                normalize_full(&qh);
-                qmul(&qh, &f->q, &f->q);
-                f->flags |= F_MAG;
-                f->ref_h = hq;
-                f->ref_v = me[2];
-                f->cand_h = sat16(hq >> 15);
-                f->cand_v = sat16(me[2] >> 15);
-                f->cand_count = 1;
-                if (!(f->flags & F_LEARN)) {
-                    f->flags |= F_HAS_REF;
-                }
+                start_heading(f, m);
                 k = 0;
             } else if (f->flags & F_REJECT) {
-                int16_t h16 = sat16(hq >> 15), v16 = sat16(me[2] >> 15);
+                int16_t h16 = q14_of(hq), v16 = q14_of(me[2]);
                 if ((f->flags & F_HAS_REF) &&
-                    consistent(h16, v16, sat16(f->ref_h >> 15), sat16(f->ref_v >> 15))) {
+                    consistent(h16, v16, q14_of(f->ref_h), q14_of(f->ref_v))) {
                     f->flags &= (uint8_t)~F_DIST;
                     f->reject_count = f->reject_count > 2 ? (uint16_t)(f->reject_count - 2) : 0;
                     f->ref_h += qahrs_mul_q30(f->k_ref, hq - f->ref_h);
@@ -588,7 +712,7 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
                     if (f->cand_count > 0 && consistent(h16, v16, f->cand_h, f->cand_v)) {
                         int32_t wn = 0;
                         for (i = 0; i < 3; i++) {
-                            int16_t wi = (int16_t)sat32(w[i] >> 12, 16383); /* Q.13 */
+                            int16_t wi = sat16(w[i] >> 16); /* Q.9 */
                             wn += qahrs_mul16(wi, wi);
                         }
                         if (!(f->flags & F_HAS_REF) || wn > NEW_MIN_GYRO2) {
@@ -613,7 +737,12 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
                 }
             }
             if (k > 0) {
-                rotate_earth(&f->q, 0, 0, -(qahrs_mul_q30(k, sn) >> 1));
+                /* q += [0, 0, 0, pz] (x) q, pz = -k sin / 2 */
+                int32_t pz = -(qahrs_mul_q30(k, sn) >> 1);
+                f->q.w -= qahrs_mul_q15x32(pz, q15[3]);
+                f->q.x -= qahrs_mul_q15x32(pz, q15[2]);
+                f->q.y += qahrs_mul_q15x32(pz, q15[1]);
+                f->q.z += qahrs_mul_q15x32(pz, q15[0]);
             }
         }
     }
@@ -636,10 +765,10 @@ int qahrs_thf_mag_disturbed(const qahrs_thf_t *f)
 
 void qahrs_thf_gyro_bias(const qahrs_thf_t *f, qahrs_vec3_t *b)
 {
-    /* 2^19 -> 2^16, rounded */
-    b->x = ((int32_t)f->bias[0] + 4) >> 3;
-    b->y = ((int32_t)f->bias[1] + 4) >> 3;
-    b->z = ((int32_t)f->bias[2] + 4) >> 3;
+    /* 2^17 -> 2^16, rounded */
+    b->x = ((int32_t)f->bias[0] + 1) >> 1;
+    b->y = ((int32_t)f->bias[1] + 1) >> 1;
+    b->z = ((int32_t)f->bias[2] + 1) >> 1;
 }
 
 int qahrs_thf_set_gyro_bias(qahrs_thf_t *f, const qahrs_vec3_t *b)
@@ -647,12 +776,12 @@ int qahrs_thf_set_gyro_bias(qahrs_thf_t *f, const qahrs_vec3_t *b)
     int32_t c[3] = {b->x, b->y, b->z};
     int i;
     for (i = 0; i < 3; i++) {
-        if (c[i] > (BIAS_CLIP >> 3) || c[i] < -(BIAS_CLIP >> 3)) {
+        if (c[i] > (BIAS_CLIP >> 1) || c[i] < -(BIAS_CLIP >> 1)) {
             return QAHRS_ERR_RANGE;
         }
     }
     for (i = 0; i < 3; i++) {
-        f->bias[i] = (int16_t)(c[i] * 8);
+        f->bias[i] = (int16_t)(c[i] * 2);
     }
     return QAHRS_OK;
 }

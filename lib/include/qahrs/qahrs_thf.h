@@ -30,7 +30,7 @@
  * Per update: no division, no trigonometry, one reciprocal square root; all products through
  * qahrs_fixed.h. Internal formats: q Q2.30; rate Q7.25 rad/s; accelerometer Q6.26 in g; field
  * Q3.29 scaled by a power of two fixed at the first magnetometer sample (so uT, gauss or raw
- * counts all work and nothing overflows up to 8 times the first field's largest component).
+ * counts all work; components saturate at 4 to 8 times the first field's largest component).
  *
  * Limits: sample rate 10 .. 1000 Hz; accelerometer within +-16 g (saturated beyond);
  * gyro within +-64 rad/s (saturated); gyro bias estimate +-2 deg/s (calibrate a larger offset
@@ -82,7 +82,7 @@ typedef struct {
     int32_t k_rest, k_acc, k_mag, k_ref; /**< gains k(tau), Q2.30 */
     int32_t half_dt;      /**< dt/2, scaled 2^35 */
     int32_t acc_r;        /**< accelerometer to Q6.26 g: (a << acc_shift) * acc_r / 2^30 */
-    int16_t bias[3];      /**< gyro bias, rad/s * 2^19 */
+    int16_t bias[3];      /**< gyro bias, rad/s * 2^17 */
     int16_t cand_h, cand_v; /**< candidate new reference field, scaled Q2.14 */
     uint16_t rest_count;  /**< still samples (minus completed blocks) */
     uint16_t reject_count; /**< samples of heading rejection */
