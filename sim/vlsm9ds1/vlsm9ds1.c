@@ -631,6 +631,17 @@ uint32_t vlsm9ds1_spi_clock_hz(const vlsm9ds1_t *v, int *mode)
     return (uint32_t)(v->avr->frequency >> d);
 }
 
+void vlsm9ds1_set_absent(vlsm9ds1_t *v, int absent)
+{
+    if (v->opt.absent && !absent) {
+        /* plugged back in: a power-on reset (the trajectory clock keeps running) */
+        reset_ag(v);
+        reset_m(v);
+        v->k_gyro = v->k_accel = v->k_temp = v->k_mag = -1;
+    }
+    v->opt.absent = absent;
+}
+
 long vlsm9ds1_load_csv(const char *path, qahrs_sim_sample_t **out, double *rate_hz)
 {
     FILE *f = fopen(path, "r");

@@ -47,6 +47,10 @@ void vlsm9ds1_close(vlsm9ds1_t *v);
 /** @brief Samples to serve, at `rate_hz` (the array is not copied: keep it alive). */
 void vlsm9ds1_set_trajectory(vlsm9ds1_t *v, const qahrs_sim_sample_t *s, size_t n, double rate_hz);
 
+/** @brief Unplug (1) or plug back (0) the sensor while running; plugging back is a power-on
+ * reset of both dies. */
+void vlsm9ds1_set_absent(vlsm9ds1_t *v, int absent);
+
 /** @brief Queue text for the firmware's UART input (one byte per millisecond). */
 void vlsm9ds1_send(vlsm9ds1_t *v, const char *text);
 

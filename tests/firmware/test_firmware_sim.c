@@ -234,6 +234,35 @@ static void test_attitude_at_119hz_selected_at_boot(void **state)
 {
     (void)state;
     run_attitude(119.0, "odr 119\n", 12.0, 30.0);
+}
+
+/* Continues the 119 Hz run: the sensor drops off the bus for 2.5 s, then comes back (a power-on
+ * reset): the loss is reported, the firmware retries without hanging and resumes by itself. */
+static void test_sensor_lost_while_running_is_reported_and_recovered(void **state)
+{
+    (void)state;
+    assert_non_null(g_run);
+    size_t from;
+    vlsm9ds1_uart(g_run, &from);
+    double t0 = vlsm9ds1_time(g_run);
+    vlsm9ds1_set_absent(g_run, 1);
+    const char *lost = run_until_line(g_run, "# ERROR: sensor lost", from, t0 + 2.0);
+    assert_non_null(lost);
+    double t_lost = vlsm9ds1_time(g_run);
+    assert_int_equal(vlsm9ds1_run(g_run, t0 + 2.5), 0);
+    const char *u = vlsm9ds1_uart(g_run, NULL);
+    size_t retries = count(u + from, "LSM9DS1 not found");
+    vlsm9ds1_set_absent(g_run, 0);
+    size_t from2;
+    vlsm9ds1_uart(g_run, &from2);
+    assert_non_null(run_until_line(g_run, "# LSM9DS1 found", from2, t0 + 5.0));
+    double t_back = vlsm9ds1_time(g_run);
+    assert_non_null(run_until_line(g_run, "\nA ", from2, t0 + 6.0));
+    const char *eol = strchr(lost, '\r');
+    printf("  unplugged at %.2f s: '%.*s' after %.2f s, %zu retry reports; replugged at %.2f s, "
+           "running again at %.2f s\n",
+           t0, eol ? (int)(eol - lost) : 60, lost, t_lost - t0, retries, t0 + 2.5, t_back);
+    assert_true(retries >= 1);
     vlsm9ds1_close(g_run);
     g_run = NULL;
     free(g_traj);
@@ -449,6 +478,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_wrong_whoami_reported_no_hang),
         cmocka_unit_test(test_motion_during_calibration_detected),
         cmocka_unit_test(test_attitude_at_119hz_selected_at_boot),
+        cmocka_unit_test(test_sensor_lost_while_running_is_reported_and_recovered),
         cmocka_unit_test(test_attitude_within_2deg_of_truth_on_multi_axis_motion),
         cmocka_unit_test(test_overrun_reported_when_loop_cannot_keep_up),
     };

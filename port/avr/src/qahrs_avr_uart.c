@@ -16,6 +16,7 @@
 
 static volatile uint8_t tx_buf[QAHRS_AVR_UART_TX_SIZE];
 static volatile uint8_t tx_head, tx_tail;
+static volatile uint8_t tx_sent; /* a byte went to UDR0 since the last flush */
 static volatile uint8_t rx_buf[QAHRS_AVR_UART_RX_SIZE];
 static volatile uint8_t rx_head, rx_tail;
 
@@ -37,7 +38,9 @@ ISR(USART_UDRE_vect)
         UCSR0B &= (uint8_t)~_BV(UDRIE0);
         return;
     }
+    UCSR0A |= _BV(TXC0); /* writing 1 clears TXC0: it is set again when this byte has left */
     UDR0 = tx_buf[t];
+    tx_sent = 1;
     tx_tail = (uint8_t)((t + 1u) & (QAHRS_AVR_UART_TX_SIZE - 1u));
 }
 
@@ -94,11 +97,13 @@ int qahrs_avr_uart_getc(void)
 void qahrs_avr_uart_flush(void)
 {
     while (tx_head != tx_tail) {
+        /* the UDRE interrupt is still moving bytes into UDR0 */
     }
-    /* the last byte may still be in the shift register: TXC is set after it left */
-    UCSR0A |= _BV(TXC0);
-    if ((UCSR0B & _BV(UDRIE0)) == 0) {
-        /* nothing more queued; wait for the final stop bit unless the line was idle */
+    if (tx_sent) {
+        while ((UCSR0A & _BV(TXC0)) == 0) {
+            /* the last byte is still in the shift register */
+        }
+        tx_sent = 0;
     }
 }
 

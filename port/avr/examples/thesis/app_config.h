@@ -20,6 +20,8 @@
 #define APP_ACCEL_FS QAHRS_ACCEL_FS_2G
 #define APP_MAG_FS QAHRS_MAG_FS_4GS
 #define APP_MAG_ODR QAHRS_LSM9DS1_MODR_80
+/** WHO_AM_I is re-checked this often while running: a lost sensor is reported and re-initialised. */
+#define APP_ID_CHECK_MS 1000
 /** Data-ready wait limit in ms (a missing sample is reported, never waited for forever). */
 #define APP_SENSOR_TIMEOUT_MS 50
 

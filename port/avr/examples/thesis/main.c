@@ -543,7 +543,7 @@ static void cmd_help(const char *args)
 
 int main(void)
 {
-    uint32_t t_print, t_status, t_ovr_msg, t_start;
+    uint32_t t_print, t_status, t_ovr_msg, t_start, t_id;
     uint16_t ovr_reported = 0;
     uint8_t warm = 1;
     qahrs_avr_tick_init();
@@ -569,7 +569,7 @@ int main(void)
     puts_P(PSTR("# running at "));
     qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
     puts_P(PSTR(" Hz\r\n"));
-    t_start = t_print = t_status = t_ovr_msg = now_ms();
+    t_start = t_print = t_status = t_ovr_msg = t_id = now_ms();
     loop_sync();
     for (;;) {
         qahrs_vec3_t g, a, m;
@@ -611,6 +611,20 @@ int main(void)
         if ((uint32_t)(t - t_status) >= APP_STATUS_MS) {
             t_status = t;
             print_status();
+        }
+        if ((uint32_t)(t - t_id) >= APP_ID_CHECK_MS) {
+            /* a sensor that drops off the bus (connector, power) is noticed and re-initialised
+             * instead of feeding 0xFF bytes to the filter */
+            t_id = t;
+            err = qahrs_lsm9ds1_check_id(&dev, &qahrs_avr_hal);
+            if (err != QAHRS_OK) {
+                puts_P(PSTR("# ERROR: sensor lost"));
+                print_err(err);
+                puts_P(PSTR("; re-initialising\r\n"));
+                sensor_ready = 0;
+                sensor_start();
+                loop_sync();
+            }
         }
         app_cmd_poll();
         if (want_cal) {
