@@ -503,7 +503,26 @@ int main(int argc, char **argv)
                 }
                 fprintf(f, "}%s\n", i + 1 < nops ? "," : "");
             }
-            fprintf(f, "  ],\n  \"gate_violations\": %d\n}\n", violations);
+            fprintf(f, "  ],\n  \"budgets_checked\": [\n");
+            int first = 1;
+            for (int b = 0; b < nbudgets; b++) {
+                for (int i = 0; i < nops; i++) {
+                    const op_t *o = &ops[i];
+                    if (!budget_applies(&budgets[b], o)) {
+                        continue;
+                    }
+                    const char *res = o->missing ? "missing"
+                                      : o->max <= budgets[b].limit ? "ok"
+                                      : strcmp(budgets[b].mode, "gate") == 0 ? "fail"
+                                                                             : "not_met";
+                    fprintf(f, "%s    {\"op\": \"%s\", \"impl\": \"%s\", \"max_cycles\": %lu, "
+                               "\"mode\": \"%s\", \"measured_max\": %llu, \"result\": \"%s\"}",
+                            first ? "" : ",\n", o->key, o->impl, budgets[b].limit, budgets[b].mode,
+                            (unsigned long long)o->max, res);
+                    first = 0;
+                }
+            }
+            fprintf(f, "\n  ],\n  \"gate_violations\": %d\n}\n", violations);
             fclose(f);
             printf("\nJSON: %s\n", json);
         }
