@@ -15,6 +15,8 @@
  * qahrs_lsm9ds1_set_mag_offset()): the datasheet's pin/axis figure (figure 1) draws the
  * magnetometer X axis opposite to the accelerometer/gyroscope X axis; Y and Z agree. The driver
  * therefore returns magnetometer vectors in the accel/gyro frame: (x, y, z)_AG = (-x, y, z)_M.
+ * (Cross-checked with independent users of the part: PX4's LSM9DS1 driver negates mag X citing
+ * the same figure; Kris Winer's LSM9DS1 AHRS feeds -mx, my, mz to its filter.)
  * Every vector this driver returns (and the hard-iron offsets it accepts) is in the accel/gyro
  * frame, right-handed, so a filter can use all three sensors without further care. -32768 on the
  * magnetometer X axis (never produced inside the full scale) saturates to +32767.
@@ -154,8 +156,11 @@ typedef struct {
 } qahrs_lsm9ds1_t;
 
 /**
- * @brief Check both WHO_AM_I registers, soft-reset both dies, write every control register,
- * and read CTRL_REG1_G / CTRL_REG1_M back.
+ * @brief Check both WHO_AM_I registers, soft-reset both dies (waiting for SW_RESET to clear,
+ * bounded by cfg->timeout_ms), write every control register (magnetometer first, CTRL_REG1_G
+ * last so the gyro starts fully configured), clear the hard-iron offsets, and read all control
+ * registers back as bursts 0x10..0x13, 0x1E..0x24 and 0x20..0x24 (M), which also proves that
+ * both auto-increment schemes work.
  * @return QAHRS_OK; QAHRS_ERR_ABSENT_AG / QAHRS_ERR_ABSENT_M when a die reads 0x00 or 0xFF
  * (nothing answers: wiring, power, chip select); QAHRS_ERR_WHOAMI_AG / QAHRS_ERR_WHOAMI_M for
  * any other wrong value (another part); QAHRS_ERR_BUS on a HAL failure; QAHRS_ERR_VERIFY when a
