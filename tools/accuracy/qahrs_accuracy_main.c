@@ -70,8 +70,8 @@ static void print_help(void)
           "metric (RMSE of total, heading and inclination error over movement == 1 samples,\n"
           "rows without truth skipped). Madgwick starts from the attitude settled on the trial's\n"
           "first sample; the tilt-heading filter starts from its first sample by itself. Writes\n"
-          "accuracy.csv, accuracy.md and a decimated trace accuracy_trace.csv of one trial (for\n"
-          "plot_accuracy.py) into the output directory and prints the table.\n"
+          "accuracy.csv, accuracy.md and traces accuracy_trace_<trial>.csv (every 4th sample,\n"
+          "for plot_accuracy.py) into the output directory and prints the tables.\n"
           "\n"
           "Options:\n"
           "  --broad-dir DIR    trials (default $QAHRS_BROAD_DIR, else ../shared/data/broad)\n"
@@ -79,7 +79,8 @@ static void print_help(void)
           "  --beta B           Madgwick gain (default 0.12)\n"
           "  --impl LIST        comma-separated subset of fixed,float,double,ref (default all)\n"
           "  --filter LIST      subset of imu,marg,thf,thf-learn (default marg,thf,thf-learn)\n"
-          "  --trace PREFIX     trial whose trace is written (default 02_)\n"
+          "  --trace LIST       comma-separated trial prefixes whose trace is written\n"
+          "                     (default 02_,29_: slow rotation, stationary magnet)\n"
           "  --decimate LIST    also score the trials decimated by these integer factors\n"
           "                     (block means of gyro, accel and mag; truth at the block end),\n"
           "                     e.g. 2,5 for 142.9 and 57.1 Hz (default: none)\n"
@@ -112,7 +113,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     const char *env = getenv("QAHRS_BROAD_DIR");
     o->dir = (env && *env) ? env : "../shared/data/broad";
     o->out_dir = ".";
-    o->trace = "02_";
+    o->trace = "02_,29_";
     o->decim[0] = 1;
     o->ndec = 1;
     o->beta = 0.12;
@@ -195,6 +196,20 @@ static int parse_args(int argc, char **argv, options_t *o)
             fprintf(stderr, "qahrs-accuracy: unknown option %s\n", a);
             return 2;
         }
+    }
+    return 0;
+}
+
+/* True if name starts with one of the comma-separated prefixes in list. */
+static int traced(const char *list, const char *name)
+{
+    for (const char *p = list; *p;) {
+        size_t len = strcspn(p, ",");
+        if (len > 0 && strncmp(name, p, len) == 0)
+            return 1;
+        p += len;
+        if (*p == ',')
+            p++;
     }
     return 0;
 }
@@ -564,7 +579,7 @@ int main(int argc, char **argv)
             const double *last = d.v + (d.n - 1) * C_COUNT;
             tr->n = d.n;
             tr->rate_hz = (double)(d.n - 1) / (last[C_T] - d.v[C_T]);
-            int tracing = j == 0 && strncmp(tr->name, o.trace, strlen(o.trace)) == 0;
+            int tracing = j == 0 && traced(o.trace, tr->name);
             trace_run_t runs[TRACE_MAX];
             int nruns = 0;
             for (int fl = 0; fl < QAHRS_FILTER_COUNT; fl++) {
@@ -589,7 +604,7 @@ int main(int argc, char **argv)
             }
             if (tracing) {
                 char tp[1100];
-                snprintf(tp, sizeof tp, "%s/accuracy_trace.csv", o.out_dir);
+                snprintf(tp, sizeof tp, "%s/accuracy_trace_%.40s.csv", o.out_dir, tr->name);
                 write_trace(tp, &d, tr, runs, nruns);
             }
             for (int k = 0; k < nruns; k++)
@@ -644,8 +659,8 @@ int main(int argc, char **argv)
                     o.decim[j]);
         write_tables(md, &o, trials[j], nt, 1);
     }
-    fprintf(md, "\nPlot: accuracy_trace.png (trial %s*): Euler angles of fixed and double "
-                "against the optical truth, total error over time.\n",
+    fprintf(md, "\nPlots: accuracy_trace_<trial>.png (trials %s): Euler angles of fixed and "
+                "double against the optical truth, total error over time.\n",
             o.trace);
     fclose(md);
     for (int j = 0; j < o.ndec; j++) {
@@ -654,7 +669,7 @@ int main(int argc, char **argv)
     }
     printf("\n######## summary (means over the %d trials)\n", nt);
     write_summary(stdout, &o, trials, nt);
-    printf("\nreport: %s/accuracy.md, %s/accuracy.csv, %s/accuracy_trace.csv\n", o.out_dir,
+    printf("\nreport: %s/accuracy.md, %s/accuracy.csv, %s/accuracy_trace_*.csv\n", o.out_dir,
            o.out_dir, o.out_dir);
 
     if (o.check_ref) {

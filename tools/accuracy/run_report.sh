@@ -6,17 +6,20 @@
 # turns a skip into success after printing why.
 tool=$1 py=$2 plot=$3 out=$4 broad=$5 mode=${6:-test}
 mkdir -p "$out" || exit 1
+rm -f "$out"/accuracy_trace_*.csv
 "$tool" --broad-dir "$broad" --out-dir "$out" --check-fixed 0.05 --decimate 2,5
 rc=$?
-if [ $rc -eq 77 ] && [ ! -f "$out/accuracy_trace.csv" ]; then
+rm -f "$out"/accuracy_trace_*.png
+traces=$(ls "$out"/accuracy_trace_*.csv 2>/dev/null)
+if [ $rc -eq 77 ] && [ -z "$traces" ]; then
     [ "$mode" = target ] && exit 0
     exit 77
 fi
-if [ -f "$out/accuracy_trace.csv" ]; then
-    if ! "$py" "$plot" "$out/accuracy_trace.csv" "$out/accuracy_trace.png"; then
-        echo "run_report.sh: plot failed ($py $plot)" >&2
+for tr in $traces; do
+    if ! "$py" "$plot" "$tr" "${tr%.csv}.png"; then
+        echo "run_report.sh: plot failed ($py $plot $tr)" >&2
         [ $rc -eq 0 ] && rc=1
     fi
-fi
+done
 [ $rc -eq 77 ] && [ "$mode" = target ] && exit 0
 exit $rc
