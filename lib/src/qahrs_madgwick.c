@@ -154,15 +154,29 @@ static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
     }
 }
 
-/* g = J_z^T u (halved): the gradient of u . r3(q) over q, with Q1.15 q (|u| < 2^28). */
-static void jz_t(const int16_t *q, const int32_t *u, int32_t *g)
+/* Block scale n int32 values to int16 mantissas (common power of two), largest |value| in
+ * [2^12, 2^13): the Jacobian sums below then stay inside int32 (|g_i| <= 2 |u| + 2 |v|). */
+static void block13(const int32_t *in, int16_t *out, uint8_t n)
+{
+    uint32_t m = 0;
+    for (uint8_t i = 0; i < n; i++) {
+        m |= qahrs_abs32(in[i]);
+    }
+    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 13);
+    for (uint8_t i = 0; i < n; i++) {
+        out[i] = (int16_t)qahrs_scale_pow2(in[i], s);
+    }
+}
+
+/* g = J_z^T u (halved): the gradient of u . r3(q) over q; Q1.15 q, 16-bit u. */
+static void jz_t(const int16_t *q, const int16_t *u, int32_t *g)
 {
     const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const int32_t u2x2 = u[2] * 2;
-    g[0] = qahrs_mul_q15x32(u[1], x) - qahrs_mul_q15x32(u[0], y);
-    g[1] = qahrs_mul_q15x32(u[0], z) + qahrs_mul_q15x32(u[1], w) - qahrs_mul_q15x32(u2x2, x);
-    g[2] = qahrs_mul_q15x32(u[1], z) - qahrs_mul_q15x32(u[0], w) - qahrs_mul_q15x32(u2x2, y);
-    g[3] = qahrs_mul_q15x32(u[0], x) + qahrs_mul_q15x32(u[1], y);
+    const int16_t u2x2 = (int16_t)(u[2] * 2);
+    g[0] = qahrs_mul16(x, u[1]) - qahrs_mul16(y, u[0]);
+    g[1] = qahrs_mul16(z, u[0]) + qahrs_mul16(w, u[1]) - qahrs_mul16(x, u2x2);
+    g[2] = qahrs_mul16(z, u[1]) - qahrs_mul16(w, u[0]) - qahrs_mul16(y, u2x2);
+    g[3] = qahrs_mul16(x, u[0]) + qahrs_mul16(y, u[1]);
 }
 
 /* IMU gradient step (beta dt grad f_g / |grad f_g|, Q2.30). Returns 0 if the gradient vanishes.
@@ -173,15 +187,17 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
                         int32_t *step)
 {
     const qahrs_quat_t *q = &f->q;
-    int32_t fg[3], u[3], g[4];
+    int32_t fg[3], u32[3], g[4];
+    int16_t u[3];
     /* f_g = r3 - a in Q3.29: a Q2.30 product equals twice the value in Q3.29 */
     fg[0] = qahrs_mul_q30(q->x, q->z) - qahrs_mul_q30(q->w, q->y) - (a[0] >> 1);
     fg[1] = qahrs_mul_q30(q->y, q->z) + qahrs_mul_q30(q->w, q->x) - (a[1] >> 1);
     fg[2] = (int32_t)0x20000000L - qahrs_mul_q30(q->x, q->x) - qahrs_mul_q30(q->y, q->y) -
             (a[2] >> 1);
-    if (!block27(fg, u, 3)) {
+    if (!block27(fg, u32, 3)) {
         return 0u;
     }
+    block13(u32, u, 3);
     jz_t(qs, u, g);
     if ((g[0] | g[1] | g[2] | g[3]) == 0) {
         return 0u;
@@ -210,28 +226,32 @@ static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs, const int
                        qahrs_mul_q30(r3[2], m[2]);
     const int32_t bx = qahrs_sqrt_q30(QAHRS_Q30_ONE - qahrs_mul_q30(bz, bz));
     /* f_g = r3 - a, f_b = bx r1 + bz r3 - m, both Q3.29 */
-    int32_t fv[6], fs[6];
+    int32_t fv[6]; /* reused in place: f, then block-scaled f, then u and v */
     for (uint8_t i = 0; i < 3u; i++) {
         fv[i] = (r3[i] >> 1) - (a[i] >> 1);
         fv[3u + i] = ((qahrs_mul_q30(bx, r1[i]) + qahrs_mul_q30(bz, r3[i])) >> 1) - (m[i] >> 1);
     }
-    if (!block27(fv, fs, 6)) {
+    if (!block27(fv, fv, 6)) {
         return 0u;
     }
     /* u = f_g + bz f_b (|u| < 2^28), v = bx f_b (|v| < 2^27), same block scale */
     const int16_t bx15 = qahrs_q30_to_q15(bx), bz15 = qahrs_q30_to_q15(bz);
-    int32_t u[3], v[3], g[4];
+    int32_t g[4];
+    int16_t uv[6];
     for (uint8_t i = 0; i < 3u; i++) {
-        u[i] = fs[i] + qahrs_mul_q15x32(fs[3u + i], bz15);
-        v[i] = qahrs_mul_q15x32(fs[3u + i], bx15);
+        const int32_t fb = fv[3u + i];
+        fv[i] += qahrs_mul_q15x32(fb, bz15);
+        fv[3u + i] = qahrs_mul_q15x32(fb, bx15);
     }
-    jz_t(qs, u, g);
+    block13(fv, uv, 6); /* u = uv[0..2], v = uv[3..5] */
+    const int16_t *v = &uv[3];
+    jz_t(qs, uv, g);
     /* + J_x^T v (halved): r1 = [1 - 2(y^2 + z^2), 2(xy - wz), 2(xz + wy)] */
-    const int32_t v0x2 = v[0] * 2;
-    g[0] += qahrs_mul_q15x32(v[2], y) - qahrs_mul_q15x32(v[1], z);
-    g[1] += qahrs_mul_q15x32(v[1], y) + qahrs_mul_q15x32(v[2], z);
-    g[2] += qahrs_mul_q15x32(v[1], x) + qahrs_mul_q15x32(v[2], w) - qahrs_mul_q15x32(v0x2, y);
-    g[3] += qahrs_mul_q15x32(v[2], x) - qahrs_mul_q15x32(v[1], w) - qahrs_mul_q15x32(v0x2, z);
+    const int16_t v0x2 = (int16_t)(v[0] * 2);
+    g[0] += qahrs_mul16(v[2], y) - qahrs_mul16(v[1], z);
+    g[1] += qahrs_mul16(v[1], y) + qahrs_mul16(v[2], z);
+    g[2] += qahrs_mul16(v[1], x) + qahrs_mul16(v[2], w) - qahrs_mul16(v0x2, y);
+    g[3] += qahrs_mul16(v[2], x) - qahrs_mul16(v[1], w) - qahrs_mul16(v0x2, z);
     if ((g[0] | g[1] | g[2] | g[3]) == 0) {
         return 0u;
     }
