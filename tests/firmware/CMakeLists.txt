@@ -28,6 +28,21 @@ if(NOT QAHRS_AVR)
       # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer would
       # fail every simavr runner, so leak detection is off for this test only.
       set_property(TEST test_firmware_sim APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+
+      # The command-line front end on a trajectory file written by qahrs-sim (the file path the
+      # library tests skip), and with no sensor on the bus.
+      add_test(NAME test_vlsm9ds1_cli_trajectory_file
+               COMMAND sh -c "\"$1\" --scenario static --rate 59.5 --duration 4 --noise 1 > \"$2\" && \"$3\" --duration 3 \"$4\" \"$2\""
+                       sh $<TARGET_FILE:qahrs-sim> ${CMAKE_CURRENT_BINARY_DIR}/static.csv
+                       $<TARGET_FILE:vlsm9ds1> ${_elf})
+      set_tests_properties(test_vlsm9ds1_cli_trajectory_file PROPERTIES LABELS "avr;firmware"
+        TIMEOUT 60 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0"
+        PASS_REGULAR_EXPRESSION "LSM9DS1 found.*calibrating gyro")
+      add_test(NAME test_vlsm9ds1_cli_absent_sensor
+               COMMAND vlsm9ds1 --absent --duration 2.5 ${_elf})
+      set_tests_properties(test_vlsm9ds1_cli_absent_sensor PROPERTIES LABELS "avr;firmware"
+        TIMEOUT 60 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0"
+        PASS_REGULAR_EXPRESSION "LSM9DS1 not found.*Retrying.*LSM9DS1 not found")
     endif()
   else()
     message(WARNING "qahrs: simavr/libelf or qahrs_sim missing: no virtual LSM9DS1, no firmware tests")
