@@ -1,6 +1,9 @@
 /*
  * LSM9DS1 driver over qahrs_hal.h. Register facts: ST LSM9DS1 datasheet (DocID025715),
- * register map table 21 and sections 7 (accel/gyro) and 8 (magnetometer).
+ * register map table 21 and sections 7 (accel/gyro) and 8 (magnetometer); every address and bit
+ * field used here was cross-checked against the register description in ST's reference driver
+ * (lsm9ds1_reg.h): FS_XL order 2/16/4/8 g, FS_G 245/500/-/2000 dps, SIM = 0 is 4-wire SPI on
+ * both dies, ZYXDA = STATUS_REG_M bit 3, and the matching ODR_G / ODR_XL codes.
  */
 #include "qahrs/qahrs_lsm9ds1.h"
 
