@@ -7,7 +7,8 @@
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_fixed.h"
 
-#define D_LIMIT ((int32_t)1 << 28) /* |u - h| < 2^12 units, Q16.16 */
+#define D_LIMIT ((int32_t)1 << 27) /* |u - h| < 2^11 units, Q16.16 */
+#define D_OFF   ((uint32_t)1 << 28) /* makes every (doubled) difference non-negative */
 
 int qahrs_magmodel_init(qahrs_magmodel_t *mm, const fix16_t s[9], const qahrs_vec3_t *h)
 {
@@ -50,6 +51,10 @@ int qahrs_magmodel_init(qahrs_magmodel_t *mm, const fix16_t s[9], const qahrs_ve
     }
     mm->e = e;
     mm->h = *h;
+    for (i = 0; i < 3; i++) {
+        /* D_OFF sum_j M_ij / 2^15, the part of row i that the offset adds */
+        mm->c[i] = ((int32_t)mm->m[3 * i] + mm->m[3 * i + 1] + mm->m[3 * i + 2]) * (int32_t)(D_OFF >> 15);
+    }
     return QAHRS_OK;
 }
 
@@ -76,9 +81,12 @@ void qahrs_magmodel_identity(qahrs_magmodel_t *mm)
 }
 
 /* x 2^e, saturated at +-(2^31 - 1); right shifts round half up. Sets *bad on saturation. */
-static fix16_t scale_exp(int32_t x, int8_t e, uint8_t *bad)
+static inline fix16_t scale_exp(int32_t x, int8_t e, uint8_t *bad)
 {
-    if (e >= 0) {
+    if (e == 0) {
+        return x;
+    }
+    if (e > 0) {
         int32_t lim = (int32_t)0x7FFFFFFF >> e;
         if (x > lim || x < -lim) {
             *bad = 1;
@@ -92,12 +100,23 @@ static fix16_t scale_exp(int32_t x, int8_t e, uint8_t *bad)
     }
 }
 
-/* One row: M_i0 d0 + M_i1 d1 + M_i2 d2, each product rounded to the format of d. |d| < 2^29
- * (after the doubling below) and |M| <= 2^15 bound each product by 2^29, so the sum
- * (< 1.5 2^30) cannot overflow. */
-static int32_t row(const qahrs_q15_t *m, int32_t d0, int32_t d1, int32_t d2)
+/*
+ * One row: round(sum_j M_j d_j / 2^15) - with d_j + D_OFF = D_j = Dh_j 2^16 + Dl_j >= 0, so that
+ * every product is signed x unsigned (the fast primitive) and the offset comes back as the
+ * constant c = D_OFF sum_j M_j / 2^15:
+ *   sum_j M_j D_j / 2^15 = 2 hi + lo_full / 2^15,  hi = sum M_j Dh_j (exact, < 3 2^28),
+ * with the low products summed at 2^-8 (floor; error < 3 2^8 / 2^15 = 0.023 output LSB):
+ *   round(.) = 2 hi + floor((lo + 2^6) / 2^7) - c.
+ */
+static int32_t row(const qahrs_q15_t *m, int32_t c, const uint16_t dh[3], const uint16_t dl[3])
 {
-    return qahrs_mul_q15x32(d0, m[0]) + qahrs_mul_q15x32(d1, m[1]) + qahrs_mul_q15x32(d2, m[2]);
+    int32_t hi = 0, lo = 0;
+    uint8_t j;
+    for (j = 0; j < 3; j++) {
+        hi += qahrs_mul16su(m[j], dh[j]);
+        lo += qahrs_mul16su(m[j], dl[j]) >> 8;
+    }
+    return 2 * hi - c + ((int32_t)((uint32_t)(lo + 64) << 1) >> 8);
 }
 
 /* a - b, and whether it left [-D_LIMIT, D_LIMIT] or wrapped (modular, no signed overflow). */
@@ -133,8 +152,15 @@ int qahrs_magmodel_apply(const qahrs_magmodel_t *mm, const qahrs_vec3_t *u, qahr
         d2 *= 2;
         e--;
     }
-    out->x = scale_exp(row(&mm->m[0], d0, d1, d2), e, &bad);
-    out->y = scale_exp(row(&mm->m[3], d0, d1, d2), e, &bad);
-    out->z = scale_exp(row(&mm->m[6], d0, d1, d2), e, &bad);
+    {
+        uint32_t D0 = (uint32_t)d0 + D_OFF, D1 = (uint32_t)d1 + D_OFF, D2 = (uint32_t)d2 + D_OFF;
+        uint16_t dh[3] = {(uint16_t)(D0 >> 16), (uint16_t)(D1 >> 16), (uint16_t)(D2 >> 16)};
+        uint16_t dl[3] = {(uint16_t)D0, (uint16_t)D1, (uint16_t)D2};
+        fix16_t *o = &out->x;
+        uint8_t i;
+        for (i = 0; i < 3; i++) {
+            o[i] = scale_exp(row(&mm->m[3 * i], mm->c[i], dh, dl), e, &bad);
+        }
+    }
     return bad ? QAHRS_ERR_RANGE : QAHRS_OK;
 }

@@ -65,14 +65,23 @@ static fix16_t scale_q16(fix16_t c, uint32_t k)
     return (fix16_t)(p >> 40);
 }
 
-static void scale3_q16(const qahrs_vec3_t *c, uint32_t k, qahrs_vec3_t *out)
+/* One implementation behind the three Q16.16-count functions (small code: it is also in the AVR
+ * firmware's flash). tab/n: the sensor's constant table and its number of full scales. */
+static int convert(const uint32_t *tab, uint8_t n, unsigned fs, const qahrs_vec3_t *cnt,
+                   qahrs_vec3_t *out)
 {
-    fix16_t x = scale_q16(c->x, k);
-    fix16_t y = scale_q16(c->y, k);
-    fix16_t z = scale_q16(c->z, k);
-    out->x = x;
-    out->y = y;
-    out->z = z;
+    uint32_t k;
+    if (out == 0 || cnt == 0 || fs >= n) {
+        return QAHRS_ERR_INVAL;
+    }
+    k = QAHRS_PGM_READ_U32(&tab[fs]);
+    {
+        fix16_t x = scale_q16(cnt->x, k), y = scale_q16(cnt->y, k), z = scale_q16(cnt->z, k);
+        out->x = x;
+        out->y = y;
+        out->z = z;
+    }
+    return QAHRS_OK;
 }
 
 int qahrs_units_gyro(qahrs_gyro_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out)
@@ -80,7 +89,7 @@ int qahrs_units_gyro(qahrs_gyro_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out
     if (raw == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_GYRO_FS_2000) {
         return QAHRS_ERR_INVAL;
     }
-    scale3(raw, QAHRS_PGM_READ_U32(&gyro_k[fs]), out);
+    scale3(raw, QAHRS_PGM_READ_U32(&gyro_k[fs]), out); /* per-sample path: no detour */
     return QAHRS_OK;
 }
 
@@ -89,7 +98,7 @@ int qahrs_units_accel(qahrs_accel_fs_t fs, const int16_t raw[3], qahrs_vec3_t *o
     if (raw == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_ACCEL_FS_16G) {
         return QAHRS_ERR_INVAL;
     }
-    scale3(raw, QAHRS_PGM_READ_U32(&accel_k[fs]), out);
+    scale3(raw, QAHRS_PGM_READ_U32(&accel_k[fs]), out); /* per-sample path: no detour */
     return QAHRS_OK;
 }
 
@@ -98,35 +107,23 @@ int qahrs_units_mag(qahrs_mag_fs_t fs, const int16_t raw[3], qahrs_vec3_t *out)
     if (raw == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_MAG_FS_16GS) {
         return QAHRS_ERR_INVAL;
     }
-    scale3(raw, QAHRS_PGM_READ_U32(&mag_k[fs]), out);
+    scale3(raw, QAHRS_PGM_READ_U32(&mag_k[fs]), out); /* per-sample path: no detour */
     return QAHRS_OK;
 }
 
 int qahrs_units_gyro_q16(qahrs_gyro_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out)
 {
-    if (counts == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_GYRO_FS_2000) {
-        return QAHRS_ERR_INVAL;
-    }
-    scale3_q16(counts, QAHRS_PGM_READ_U32(&gyro_k[fs]), out);
-    return QAHRS_OK;
+    return counts == 0 ? QAHRS_ERR_INVAL : convert(gyro_k, 3, (unsigned)fs, counts, out);
 }
 
 int qahrs_units_accel_q16(qahrs_accel_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out)
 {
-    if (counts == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_ACCEL_FS_16G) {
-        return QAHRS_ERR_INVAL;
-    }
-    scale3_q16(counts, QAHRS_PGM_READ_U32(&accel_k[fs]), out);
-    return QAHRS_OK;
+    return counts == 0 ? QAHRS_ERR_INVAL : convert(accel_k, 4, (unsigned)fs, counts, out);
 }
 
 int qahrs_units_mag_q16(qahrs_mag_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out)
 {
-    if (counts == 0 || out == 0 || (unsigned)fs > (unsigned)QAHRS_MAG_FS_16GS) {
-        return QAHRS_ERR_INVAL;
-    }
-    scale3_q16(counts, QAHRS_PGM_READ_U32(&mag_k[fs]), out);
-    return QAHRS_OK;
+    return counts == 0 ? QAHRS_ERR_INVAL : convert(mag_k, 4, (unsigned)fs, counts, out);
 }
 
 fix16_t qahrs_units_accel_one_g_counts(qahrs_accel_fs_t fs)

@@ -11,6 +11,11 @@
 
 #include "qahrs/qahrs_euler.h"
 #include "qahrs/qahrs_units.h"
+#include "qahrs/qahrs_magmodel.h"
+#include "qahrs/qahrs_bias.h"
+
+static qahrs_magmodel_t mm;
+static qahrs_bias_acc_t acc;
 
 volatile uint8_t g_op;
 volatile uint8_t g_fs;
@@ -77,6 +82,48 @@ int main(void)
             QAHRS_AVRSIM_STOP();
             memcpy(out, &v, sizeof v);
             out[3] = rc;
+            break;
+        }
+        case 7: { /* build the magnetometer model from magcal A (9) and b (3), untimed */
+            qahrs_vec3_t b = {in[9], in[10], in[11]};
+            out[0] = qahrs_magmodel_from_magcal(&mm, in, &b);
+            break;
+        }
+        case 8: { /* apply it */
+            qahrs_vec3_t u = {in[0], in[1], in[2]}, m;
+            int rc;
+            QAHRS_AVRSIM_START();
+            rc = qahrs_magmodel_apply(&mm, &u, &m);
+            QAHRS_AVRSIM_STOP();
+            memcpy(out, &m, sizeof m);
+            out[3] = rc;
+            break;
+        }
+        case 9:
+            qahrs_bias_reset(&acc);
+            break;
+        case 10: { /* one bias sample */
+            int16_t raw[3] = {(int16_t)in[0], (int16_t)in[1], (int16_t)in[2]};
+            QAHRS_AVRSIM_START();
+            out[0] = qahrs_bias_add(&acc, raw);
+            QAHRS_AVRSIM_STOP();
+            break;
+        }
+        case 11: { /* finish: mean, std, range, n (accelerometer variant if fs != 0) */
+            qahrs_bias_t b;
+            int rc;
+            QAHRS_AVRSIM_START();
+            rc = fs ? qahrs_bias_accel_finish(&acc, in[0], in[1], &b)
+                    : qahrs_bias_finish(&acc, in[0], &b);
+            QAHRS_AVRSIM_STOP();
+            out[0] = rc;
+            memcpy(&out[1], &b.mean, sizeof b.mean);
+            memcpy(&out[4], &b.std, sizeof b.std);
+            out[7] = b.range[0];
+            out[8] = b.range[1];
+            out[9] = b.range[2];
+            out[10] = b.n;
+            out[11] = b.up_axis;
             break;
         }
         default:

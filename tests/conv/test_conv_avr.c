@@ -14,8 +14,11 @@
 #include <cmocka.h>
 
 #include "qahrs_avrsim.h"
+#include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_euler.h"
 #include "qahrs/qahrs_units.h"
+#include "qahrs/qahrs_magmodel.h"
+#include "qahrs/qahrs_bias.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -100,29 +103,36 @@ static qahrs_quat_t euler_input(int i)
         return quat_from_euler((urand() * 2 - 1) * M_PI, (urand() * 2 - 1) * M_PI / 2,
                                (urand() * 2 - 1) * M_PI);
     }
-    if (i < 2200) { /* within 1e-6 .. 1 deg of the lock */
-        double off = pow(10.0, -6.0 + 6.0 * urand()) * M_PI / 180.0;
+    if (i < 3200) { /* within 1e-7 .. 1 deg of the lock */
+        double off = pow(10.0, -7.0 + 7.0 * urand()) * M_PI / 180.0;
         double p = (i & 1 ? 1 : -1) * (M_PI / 2 - off);
         return quat_from_euler(urand() * 6 - 3, p, urand() * 6 - 3);
     }
-    if (i < 2300) {
+    if (i < 3300) {
         return quat_from_euler(urand() * 6 - 3, (i & 1 ? 1 : -1) * M_PI / 2, urand() * 6 - 3);
+    }
+    if (i < 3600) { /* not quite unit (norm 0.7 .. 1.35), as between filter normalisations */
+        qahrs_quat_t q = quat_from_euler((urand() * 2 - 1) * M_PI, (urand() * 2 - 1) * M_PI / 2,
+                                         (urand() * 2 - 1) * M_PI);
+        double s = 0.7 + 0.65 * urand();
+        q.w = (int32_t)(q.w * s), q.x = (int32_t)(q.x * s), q.y = (int32_t)(q.y * s), q.z = (int32_t)(q.z * s);
+        return q;
     }
     return quat_from_euler((i % 8) * M_PI / 4 - M_PI, ((i / 8) % 5 - 2) * M_PI / 4,
                            ((i / 40) % 8) * M_PI / 4 - M_PI);
 }
-#define EULER_N 2620
+#define EULER_N 3920
 
 static void test_euler_on_target_bit_exact_and_cycles(void **state)
 {
     (void)state;
     static const char *names[3] = {"quat_to_euler (rad)", "quat_to_euler_deg", "quat_to_matrix"};
-    static const int cut[4] = {0, 2000, 2300, EULER_N};
-    static const char *part[3] = {"random", "near/at lock", "axes/octants"};
+    static const int cut[5] = {0, 2000, 3300, 3600, EULER_N};
+    static const char *part[4] = {"random", "near/at lock", "non-unit", "axes/octants"};
     for (uint8_t op = 1; op <= 3; op++) {
         rng_s = 0x2545F4914F6CDD1Dull;
         qahrs_avrsim_stats_reset(sim);
-        uint64_t pmax[3] = {0, 0, 0};
+        uint64_t pmax[4] = {0, 0, 0, 0};
         for (int i = 0; i < EULER_N; i++) {
             qahrs_quat_t q = euler_input(i);
             int32_t in[4] = {q.w, q.x, q.y, q.z}, out[9], want[9];
@@ -140,14 +150,14 @@ static void test_euler_on_target_bit_exact_and_cycles(void **state)
             }
             qahrs_avrsim_stats_t st;
             qahrs_avrsim_stats(sim, &st);
-            for (int k = 0; k < 3; k++) {
+            for (int k = 0; k < 4; k++) {
                 if (i >= cut[k] && i < cut[k + 1] && st.last > pmax[k]) pmax[k] = st.last;
             }
         }
         print_stats(names[op - 1]);
-        printf("    max by input class: %s %llu, %s %llu, %s %llu\n", part[0],
+        printf("    max by input class: %s %llu, %s %llu, %s %llu, %s %llu\n", part[0],
                (unsigned long long)pmax[0], part[1], (unsigned long long)pmax[1], part[2],
-               (unsigned long long)pmax[2]);
+               (unsigned long long)pmax[2], part[3], (unsigned long long)pmax[3]);
     }
 }
 
@@ -181,6 +191,84 @@ static void test_units_on_target_bit_exact_and_cycles(void **state)
     }
 }
 
+static int32_t f16(double v)
+{
+    return (int32_t)llround(v * 65536.0);
+}
+
+static void test_magmodel_on_target_bit_exact_and_cycles(void **state)
+{
+    (void)state;
+    qahrs_avrsim_stats_reset(sim);
+    for (int m = 0; m < 6; m++) {
+        double scale = m == 0 ? 0.02 : m == 1 ? 3.0 : 0.6 + urand();
+        int32_t in[12], out[4];
+        for (int i = 0; i < 9; i++) in[i] = f16(scale * ((i % 4 == 0) + 0.3 * (urand() - 0.5)));
+        for (int j = 0; j < 3; j++) in[9 + j] = f16(urand() - 0.5);
+        qahrs_magmodel_t mm;
+        qahrs_vec3_t b = {in[9], in[10], in[11]};
+        int rc = qahrs_magmodel_from_magcal(&mm, in, &b);
+        request(7, 0, in, 12, out, 1);
+        assert_int_equal(out[0], rc);
+        for (int k = 0; k < 100; k++) {
+            int32_t u[3];
+            for (int j = 0; j < 3; j++) {
+                u[j] = k < 3 ? (j == k ? 2047 * 65536 : -2047 * 65536) : f16((urand() - 0.5) * 8.0);
+            }
+            qahrs_vec3_t uv = {u[0], u[1], u[2]}, mv;
+            int r2 = qahrs_magmodel_apply(&mm, &uv, &mv);
+            request(8, 0, u, 3, out, 4);
+            assert_int_equal(out[3], r2);
+            assert_int_equal(out[0], mv.x);
+            assert_int_equal(out[1], mv.y);
+            assert_int_equal(out[2], mv.z);
+        }
+    }
+    print_stats("magmodel_apply");
+}
+
+static void test_bias_on_target_bit_exact_and_cycles(void **state)
+{
+    (void)state;
+    for (int variant = 0; variant < 2; variant++) {
+        qahrs_bias_acc_t acc;
+        int32_t out[12], none[1] = {0};
+        qahrs_bias_reset(&acc);
+        request(9, 0, none, 1, out, 1);
+        qahrs_avrsim_stats_reset(sim);
+        for (int i = 0; i < 600; i++) {
+            int16_t r[3];
+            for (int j = 0; j < 3; j++) {
+                r[j] = (int16_t)(i < 4 ? ((i + j) & 1 ? 32767 : -32768)
+                                       : (j == 2 && variant ? 16393 : 0) + urand() * 40 - 20);
+            }
+            int32_t in[3] = {r[0], r[1], r[2]};
+            assert_int_equal(qahrs_bias_add(&acc, r), QAHRS_OK);
+            request(10, 0, in, 3, out, 1);
+            assert_int_equal(out[0], QAHRS_OK);
+        }
+        print_stats(variant ? "bias_add (accel data)" : "bias_add (gyro data)");
+        qahrs_avrsim_stats_reset(sim);
+        qahrs_bias_t b;
+        int32_t lim[2] = {5 * 65536, qahrs_units_accel_one_g_counts(QAHRS_ACCEL_FS_2G)};
+        int rc = variant ? qahrs_bias_accel_finish(&acc, lim[0], lim[1], &b)
+                         : qahrs_bias_finish(&acc, lim[0], &b);
+        request(11, (uint8_t)variant, lim, 2, out, 12);
+        assert_int_equal(out[0], rc);
+        assert_int_equal(out[1], b.mean.x);
+        assert_int_equal(out[2], b.mean.y);
+        assert_int_equal(out[3], b.mean.z);
+        assert_int_equal(out[4], b.std.x);
+        assert_int_equal(out[5], b.std.y);
+        assert_int_equal(out[6], b.std.z);
+        assert_int_equal(out[7], b.range[0]);
+        assert_int_equal(out[9], b.range[2]);
+        assert_int_equal(out[10], b.n);
+        assert_int_equal(out[11], b.up_axis);
+        print_stats(variant ? "bias_accel_finish (once)" : "bias_finish (once)");
+    }
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -191,6 +279,8 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_euler_on_target_bit_exact_and_cycles),
         cmocka_unit_test(test_units_on_target_bit_exact_and_cycles),
+        cmocka_unit_test(test_magmodel_on_target_bit_exact_and_cycles),
+        cmocka_unit_test(test_bias_on_target_bit_exact_and_cycles),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -132,7 +132,7 @@ static void test_range_limits_and_bad_arguments(void **state)
     assert_int_equal(qahrs_magmodel_from_magcal(&mm, NULL, &h), QAHRS_ERR_INVAL);
     /* |u - h| >= 8192 units is refused */
     qahrs_magmodel_identity(&mm);
-    qahrs_vec3_t far = {4096 * 65536, 0, 0}, near = {4095 * 65536, 0, 0};
+    qahrs_vec3_t far = {2048 * 65536, 0, 0}, near = {2047 * 65536, 0, 0};
     assert_int_equal(qahrs_magmodel_apply(&mm, &far, &o), QAHRS_ERR_RANGE);
     assert_int_equal(qahrs_magmodel_apply(&mm, &near, &o), QAHRS_OK);
     assert_int_equal(o.x, near.x);
