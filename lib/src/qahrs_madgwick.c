@@ -129,28 +129,27 @@ static uint8_t block27(const int32_t *in, int32_t *out, uint8_t n)
     return 1u;
 }
 
-/* step = beta dt g / |g| in Q2.30 (g: any int32 4-vector, not all zero). The direction keeps the
- * full 32-bit components; only the common factor 1/|g| comes from the fast (15-bit) rsqrt, which
- * changes the step length by < 3.2e-5 of beta dt and not its direction. */
+/* step = beta dt g / |g| in Q2.30 (g: any int32 4-vector, not all zero). g comes from 16-bit
+ * Jacobian products (about 13 significant bits), so a 15-bit mantissa keeps its direction; the
+ * length factor comes from the fast rsqrt (relative error < 3.2e-5 of beta dt). */
 static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
 {
     uint32_t m = qahrs_abs32(g[0]) | qahrs_abs32(g[1]) | qahrs_abs32(g[2]) | qahrs_abs32(g[3]);
-    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 30); /* largest into [2^29, 2^30) */
-    int32_t c[4];
+    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 14); /* largest into [2^13, 2^14) */
+    int16_t c[4];
     uint32_t s2 = 0;
     for (uint8_t i = 0; i < 4u; i++) {
-        c[i] = qahrs_scale_pow2(g[i], s);
-        int16_t h = (int16_t)(c[i] >> 16); /* [2^13, 2^14) for the largest */
-        s2 += (uint32_t)qahrs_mul16(h, h);  /* [2^26, 2^30) */
+        c[i] = (int16_t)qahrs_scale_pow2_round(g[i], s); /* round: no bias (see qahrs_fixed.h) */
+        s2 += (uint32_t)qahrs_mul16(c[i], c[i]); /* [2^26, 2^30) */
     }
-    uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu); /* 2, 4 or 6 */
+    uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu); /* 2 or 4 */
     uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
-    /* 1/|c| = 2^(k/2 - 2) y / 2^15 (c as Q2.30); step_i = c_i beta dt / |c|
-     *       = mul_q30(c_i, kq) 2^(k/2 - 1) with kq = beta dt y / 2^16 */
+    /* |c| = sqrt(s2) = sqrt(mm / 2^32) 2^(16 - k/2)  =>  1/|c| = y 2^(k/2 - 31);
+     * step_i = c_i beta dt / |c| = mul_q15x32(kq, c_i) 2^(k/2), kq = beta dt y / 2^16 */
     int32_t kq = qahrs_mul_q15x32(bdt, (int16_t)(y >> 1));
-    uint8_t sh = (uint8_t)((k >> 1) - 1u);
     for (uint8_t i = 0; i < 4u; i++) {
-        step[i] = qahrs_shl32(qahrs_mul_q30(c[i], kq), sh);
+        int32_t p = qahrs_mul_q15x32(kq, c[i]);
+        step[i] = k == 2u ? p * 2 : p * 4;
     }
 }
 
@@ -164,7 +163,7 @@ static void block13(const int32_t *in, int16_t *out, uint8_t n)
     }
     int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 13);
     for (uint8_t i = 0; i < n; i++) {
-        out[i] = (int16_t)qahrs_scale_pow2(in[i], s);
+        out[i] = (int16_t)qahrs_scale_pow2_round(in[i], s);
     }
 }
 

@@ -103,6 +103,32 @@ static inline uint32_t qahrs_mul16u_avr(uint16_t a, uint16_t b)
             : "r0");
     return r;
 }
+static inline int32_t qahrs_mul16_avr(int16_t a, int16_t b)
+{
+    int32_t r;
+    uint8_t t;
+    __asm__("clr  %[t]\n\t"
+            "muls %B[a], %B[b]\n\t"
+            "movw %C[r], r0\n\t"
+            "mul  %A[a], %A[b]\n\t"
+            "movw %A[r], r0\n\t"
+            "mulsu %B[a], %A[b]\n\t"
+            "sbc  %D[r], %[t]\n\t"
+            "add  %B[r], r0\n\t"
+            "adc  %C[r], r1\n\t"
+            "adc  %D[r], %[t]\n\t"
+            "mulsu %B[b], %A[a]\n\t"
+            "sbc  %D[r], %[t]\n\t"
+            "add  %B[r], r0\n\t"
+            "adc  %C[r], r1\n\t"
+            "adc  %D[r], %[t]\n\t"
+            "clr  __zero_reg__"
+            : [r] "=&r"(r), [t] "=&r"(t)
+            : [a] "a"(a), [b] "a"(b)
+            : "r0");
+    return r;
+}
+//TMP#define QAHRS_MUL16_KERNEL(a, b) qahrs_mul16_avr((a), (b)) /* used by qahrs_mul16 below */
 #define qahrs_mul16su(a, b) qahrs_mul16su_avr((a), (b))
 #define qahrs_mul16u(a, b)  qahrs_mul16u_avr((a), (b))
 #else
@@ -124,9 +150,13 @@ static inline uint32_t qahrs_mul16u_avr(uint16_t a, uint16_t b)
 /** @brief Exact 16 x 16 -> 32 signed product (never relies on int promotion). */
 static inline int32_t qahrs_mul16(int16_t a, int16_t b)
 {
+#if defined(QAHRS_MUL16_KERNEL)
+    return QAHRS_MUL16_KERNEL(a, b); /* bit-exact inline asm (AVR mapping block above) */
+#else
     QAHRS_PIN16(a);
     QAHRS_PIN16(b);
     return (int32_t)a * (int32_t)b;
+#endif
 }
 
 /* ---- Further primitives (core helper). Each has an exact portable definition `*_c`; the
@@ -264,11 +294,19 @@ static inline int32_t qahrs_scale_pow2(int32_t x, int8_t s)
     return s > 0 ? qahrs_sar32(x, (uint8_t)s) : qahrs_shl32(x, (uint8_t)-s);
 }
 
-/** @brief round(x / 2^s) = floor(x / 2^s + 1/2), for 1 <= s <= 31; never overflows. */
+/** @brief round(x / 2^s) = floor(x / 2^s + 1/2), for 1 <= s <= 31; never overflows.
+ * (Round, not floor, wherever a common mantissa feeds a direction: floor biases every component
+ * by -1/2 LSB, i.e. along a fixed direction, which integrates into a slow rotation.) */
 static inline int32_t qahrs_rshift_round32(int32_t x, uint8_t s)
 {
     int32_t t = qahrs_sar32(x, (uint8_t)(s - 1u));
     return (t >> 1) + (t & 1);
+}
+
+/** @brief x * 2^-s: rounded (half up) for s > 0, exact left shift for s <= 0 (-31 <= s <= 31). */
+static inline int32_t qahrs_scale_pow2_round(int32_t x, int8_t s)
+{
+    return s > 0 ? qahrs_rshift_round32(x, (uint8_t)s) : qahrs_shl32(x, (uint8_t)-s);
 }
 
 /** @brief floor(x / 2^15) by a word move and one bit shift (avr-gcc loops 15 times for x >> 15). */
