@@ -39,10 +39,14 @@ static uint8_t fs_g_bits(qahrs_gyro_fs_t fs)
 static uint8_t fs_xl_bits(qahrs_accel_fs_t fs)
 {
     switch (fs) {
-    case QAHRS_ACCEL_FS_2G: return 0u;
-    case QAHRS_ACCEL_FS_16G: return 1u;
-    case QAHRS_ACCEL_FS_4G: return 2u;
-    default: return 3u;
+    case QAHRS_ACCEL_FS_2G:
+        return 0u;
+    case QAHRS_ACCEL_FS_16G:
+        return 1u;
+    case QAHRS_ACCEL_FS_4G:
+        return 2u;
+    default:
+        return 3u;
     }
 }
 
@@ -84,7 +88,7 @@ static void build_ag_image(const qahrs_lsm9ds1_config_t *c, reg_val_t img[13])
     img[1] = (reg_val_t){QAHRS_LSM9DS1_CTRL_REG9, QAHRS_LSM9DS1_CTRL9_I2C_DISABLE};
     img[2] = (reg_val_t){QAHRS_LSM9DS1_INT1_CTRL, 0x00u};
     img[3] = (reg_val_t){QAHRS_LSM9DS1_INT2_CTRL, 0x00u};
-    img[4] = (reg_val_t){QAHRS_LSM9DS1_FIFO_CTRL, 0x00u}; /* bypass */
+    img[4] = (reg_val_t){QAHRS_LSM9DS1_FIFO_CTRL, 0x00u};                          /* bypass */
     img[5] = (reg_val_t){QAHRS_LSM9DS1_CTRL_REG2_G, c->gyro_lpf2 ? 0x02u : 0x00u}; /* OUT_SEL */
     img[6] = (reg_val_t){QAHRS_LSM9DS1_CTRL_REG3_G, 0x00u};  /* no low-power, no HPF */
     img[7] = (reg_val_t){QAHRS_LSM9DS1_ORIENT_CFG_G, 0x00u}; /* no sign flips */
@@ -333,8 +337,8 @@ int qahrs_lsm9ds1_set_odr(qahrs_lsm9ds1_t *dev, qahrs_lsm9ds1_odr_t odr)
     dev->cfg.odr = odr;
     err = qahrs_lsm9ds1_write_reg(dev, QAHRS_CS_AG, QAHRS_LSM9DS1_CTRL_REG6_XL, reg6_xl(&dev->cfg));
     if (err == QAHRS_OK) {
-        err = qahrs_lsm9ds1_write_reg(dev, QAHRS_CS_AG, QAHRS_LSM9DS1_CTRL_REG1_G,
-                                      reg1_g(&dev->cfg));
+        err =
+            qahrs_lsm9ds1_write_reg(dev, QAHRS_CS_AG, QAHRS_LSM9DS1_CTRL_REG1_G, reg1_g(&dev->cfg));
     }
     return err;
 }
@@ -342,13 +346,20 @@ int qahrs_lsm9ds1_set_odr(qahrs_lsm9ds1_t *dev, qahrs_lsm9ds1_odr_t odr)
 uint16_t qahrs_lsm9ds1_odr_tenths_hz(qahrs_lsm9ds1_odr_t odr)
 {
     switch (odr) {
-    case QAHRS_LSM9DS1_ODR_14_9: return 149u;
-    case QAHRS_LSM9DS1_ODR_59_5: return 595u;
-    case QAHRS_LSM9DS1_ODR_119: return 1190u;
-    case QAHRS_LSM9DS1_ODR_238: return 2380u;
-    case QAHRS_LSM9DS1_ODR_476: return 4760u;
-    case QAHRS_LSM9DS1_ODR_952: return 9520u;
-    default: return 0u;
+    case QAHRS_LSM9DS1_ODR_14_9:
+        return 149u;
+    case QAHRS_LSM9DS1_ODR_59_5:
+        return 595u;
+    case QAHRS_LSM9DS1_ODR_119:
+        return 1190u;
+    case QAHRS_LSM9DS1_ODR_238:
+        return 2380u;
+    case QAHRS_LSM9DS1_ODR_476:
+        return 4760u;
+    case QAHRS_LSM9DS1_ODR_952:
+        return 9520u;
+    default:
+        return 0u;
     }
 }
 

@@ -108,9 +108,11 @@ int main(int argc, char **argv)
     uint64_t bytes;
     uint32_t viol;
     vlsm9ds1_bus_stats(v, &bytes, &viol);
-    fprintf(stderr, "vlsm9ds1: %.3f s simulated, %llu SPI bytes, %u protocol violations, %zu gyro reads%s\n",
-            vlsm9ds1_time(v), (unsigned long long)bytes, viol, vlsm9ds1_gyro_reads(v),
-            rc ? ", CPU stopped/crashed" : "");
+    fprintf(
+        stderr,
+        "vlsm9ds1: %.3f s simulated, %llu SPI bytes, %u protocol violations, %zu gyro reads%s\n",
+        vlsm9ds1_time(v), (unsigned long long)bytes, viol, vlsm9ds1_gyro_reads(v),
+        rc ? ", CPU stopped/crashed" : "");
     vlsm9ds1_close(v);
     free(traj);
     return rc ? 1 : 0;

@@ -18,11 +18,11 @@
 #include <sim_io.h>
 #include <sim_irq.h>
 
-#define CS_AG_PIN 2 /* PB2 */
-#define CS_M_PIN 1  /* PB1 */
+#define CS_AG_PIN 2    /* PB2 */
+#define CS_M_PIN  1    /* PB1 */
 #define SPCR_ADDR 0x4C /* data-space addresses on the ATmega48/88/168/328 */
 #define SPSR_ADDR 0x4D
-#define PI 3.14159265358979323846
+#define PI        3.14159265358979323846
 
 enum { DIE_NONE = -1, DIE_AG = 0, DIE_M = 1 };
 
@@ -44,10 +44,10 @@ struct vlsm9ds1 {
     uint32_t violations;
     uint8_t spcr, spsr; /* SPI control/status at the last byte */
     /* sample timing */
-    int powered;          /* CTRL_REG1_G ODR != 0 seen */
-    double t_first_on;    /* sim time the gyro was first switched on */
-    double t_on;          /* sim time of the current ODR epoch */
-    double odr;           /* Hz, 0 = power-down */
+    int powered;                  /* CTRL_REG1_G ODR != 0 seen */
+    double t_first_on;            /* sim time the gyro was first switched on */
+    double t_on;                  /* sim time of the current ODR epoch */
+    double odr;                   /* Hz, 0 = power-down */
     long k_gyro, k_accel, k_temp; /* last sample index latched per output */
     long k_mag;
     /* trajectory */

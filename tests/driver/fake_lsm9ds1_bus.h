@@ -23,13 +23,13 @@ typedef struct {
     uint8_t ag[128];
     uint8_t m[64];
     /* fault injection */
-    int absent_ag;       /* 1: MISO reads idle_ag for every byte on CS_AG */
+    int absent_ag; /* 1: MISO reads idle_ag for every byte on CS_AG */
     int absent_m;
-    uint8_t idle_ag;     /* 0xFF (pulled up) or 0x00 */
+    uint8_t idle_ag; /* 0xFF (pulled up) or 0x00 */
     uint8_t idle_m;
-    int fail_at;         /* transfer number (1-based) that returns an error; 0 = never */
-    int reset_stuck;     /* 1: SW_RESET never clears */
-    int ignore_add_inc;  /* 1: accel/gyro never auto-increments */
+    int fail_at;        /* transfer number (1-based) that returns an error; 0 = never */
+    int reset_stuck;    /* 1: SW_RESET never clears */
+    int ignore_add_inc; /* 1: accel/gyro never auto-increments */
     /* observation */
     int transfers;
     uint32_t now_ms;

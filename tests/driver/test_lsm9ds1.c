@@ -33,7 +33,7 @@ static int setup(void **state)
 }
 
 #define AG 0
-#define M 1
+#define M  1
 
 /* Datasheet field helpers (CTRL_REG1_G: ODR_G[7:5] FS_G[4:3] BW_G[1:0]). */
 static uint8_t ctrl1g(unsigned odr_code, unsigned fs_code, unsigned bw)
@@ -100,7 +100,8 @@ static void test_init_writes_every_control_register_with_datasheet_values(void *
         for (j = 0; j < (int)(sizeof(expect) / sizeof(expect[0])); j++) {
             if (expect[j].die == f->bus.log[i].die && expect[j].reg >= 0x05 &&
                 ((expect[j].reg == f->bus.log[i].reg) ||
-                 (f->bus.log[i].die == M && f->bus.log[i].reg >= 0x05 && f->bus.log[i].reg <= 0x0A))) {
+                 (f->bus.log[i].die == M && f->bus.log[i].reg >= 0x05 &&
+                  f->bus.log[i].reg <= 0x0A))) {
                 known = 1;
             }
         }
@@ -117,8 +118,8 @@ static void test_odr_and_full_scale_fields(void **state)
         unsigned code;
         uint16_t tenths;
     } odrs[] = {{QAHRS_LSM9DS1_ODR_14_9, 1, 149}, {QAHRS_LSM9DS1_ODR_59_5, 2, 595},
-                {QAHRS_LSM9DS1_ODR_119, 3, 1190},  {QAHRS_LSM9DS1_ODR_238, 4, 2380},
-                {QAHRS_LSM9DS1_ODR_476, 5, 4760},  {QAHRS_LSM9DS1_ODR_952, 6, 9520}};
+                {QAHRS_LSM9DS1_ODR_119, 3, 1190}, {QAHRS_LSM9DS1_ODR_238, 4, 2380},
+                {QAHRS_LSM9DS1_ODR_476, 5, 4760}, {QAHRS_LSM9DS1_ODR_952, 6, 9520}};
     /* FS_G: 245 = 00, 500 = 01, 2000 = 11 ; FS_XL: 2 = 00, 16 = 01, 4 = 10, 8 = 11;
      * magnetometer FS: 4 = 00, 8 = 01, 12 = 10, 16 = 11 (bits 6:5). */
     static const unsigned gfs[3] = {0, 1, 3};
@@ -235,9 +236,9 @@ static void test_temperature_and_status(void **state)
     assert_int_equal(qahrs_lsm9ds1_status_m(&f->dev, &st), QAHRS_OK);
     assert_int_equal(f->bus.last_tx[0], 0xA7);
     assert_int_equal(st, 0x08);
-    assert_int_equal(qahrs_lsm9ds1_wait_ag(&f->dev, QAHRS_LSM9DS1_STATUS_GDA |
-                                                      QAHRS_LSM9DS1_STATUS_XLDA),
-                     QAHRS_OK);
+    assert_int_equal(
+        qahrs_lsm9ds1_wait_ag(&f->dev, QAHRS_LSM9DS1_STATUS_GDA | QAHRS_LSM9DS1_STATUS_XLDA),
+        QAHRS_OK);
 }
 
 static void test_data_ready_timeout_never_hangs(void **state)
@@ -247,9 +248,9 @@ static void test_data_ready_timeout_never_hangs(void **state)
     assert_int_equal(qahrs_lsm9ds1_init(&f->dev, &f->hal, &qahrs_lsm9ds1_default_config), 0);
     f->bus.ag[0x17] = QAHRS_LSM9DS1_STATUS_XLDA; /* accel ready, gyro never */
     t0 = f->bus.now_ms;
-    assert_int_equal(qahrs_lsm9ds1_wait_ag(&f->dev, QAHRS_LSM9DS1_STATUS_GDA |
-                                                      QAHRS_LSM9DS1_STATUS_XLDA),
-                     QAHRS_ERR_TIMEOUT);
+    assert_int_equal(
+        qahrs_lsm9ds1_wait_ag(&f->dev, QAHRS_LSM9DS1_STATUS_GDA | QAHRS_LSM9DS1_STATUS_XLDA),
+        QAHRS_ERR_TIMEOUT);
     printf("  timed out after %u fake ms (limit %u)\n", (unsigned)(f->bus.now_ms - t0),
            (unsigned)f->dev.cfg.timeout_ms);
     assert_true(f->bus.now_ms - t0 >= f->dev.cfg.timeout_ms);
@@ -369,7 +370,8 @@ static void test_invalid_arguments(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup(test_init_writes_every_control_register_with_datasheet_values, setup),
+        cmocka_unit_test_setup(test_init_writes_every_control_register_with_datasheet_values,
+                               setup),
         cmocka_unit_test_setup(test_odr_and_full_scale_fields, setup),
         cmocka_unit_test_setup(test_burst_reads_use_read_bit_and_auto_increment, setup),
         cmocka_unit_test_setup(test_temperature_and_status, setup),

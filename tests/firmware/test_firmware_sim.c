@@ -27,7 +27,7 @@
 /* trajectory and firmware rate of the current test (59.5 Hz is the firmware default) */
 static double g_rate = 59.5;
 #define RATE g_rate
-#define DEG (3.14159265358979323846 / 180.0)
+#define DEG  (3.14159265358979323846 / 180.0)
 
 static const char *g_elf;
 
@@ -170,7 +170,8 @@ static void run_attitude(double rate, const char *boot_cmd, double t_still, doub
     size_t reads_run = vlsm9ds1_gyro_reads(g_run);
     printf("  %.1f Hz: calibration done, filter running at t = %.2f s\n", rate, t_run);
     assert_int_equal(vlsm9ds1_run(g_run, t_still + t_move - 0.5), 0);
-    double loop_hz = (double)(vlsm9ds1_gyro_reads(g_run) - reads_run) / (vlsm9ds1_time(g_run) - t_run);
+    double loop_hz =
+        (double)(vlsm9ds1_gyro_reads(g_run) - reads_run) / (vlsm9ds1_time(g_run) - t_run);
     printf("  loop rate %.3f Hz (sensor ODR %.1f Hz)\n", loop_hz, rate);
     assert_true(fabs(loop_hz - rate) < 0.005 * rate);
 
@@ -214,8 +215,8 @@ static void run_attitude(double rate, const char *boot_cmd, double t_still, doub
     uint64_t bytes;
     uint32_t viol;
     vlsm9ds1_bus_stats(g_run, &bytes, &viol);
-    printf("  %llu SPI bytes, %u protocol violations, %zu gyro reads\n",
-           (unsigned long long)bytes, viol, vlsm9ds1_gyro_reads(g_run));
+    printf("  %llu SPI bytes, %u protocol violations, %zu gyro reads\n", (unsigned long long)bytes,
+           viol, vlsm9ds1_gyro_reads(g_run));
     assert_int_equal(viol, 0);
     int mode = -1;
     uint32_t hz = vlsm9ds1_spi_clock_hz(g_run, &mode);
@@ -285,7 +286,7 @@ static void check_raw_line(const char *line)
     double worst_g = 0, worst_a = 0, worst_m = 0;
     for (int i = 0; i < 3; i++) {
         double g = t->gyro[i] * 180.0 / 3.14159265358979323846 / 0.00875; /* 8.75 mdps/LSB */
-        double a = t->accel[i] / 0.000061;                                 /* 0.061 mg/LSB */
+        double a = t->accel[i] / 0.000061;                                /* 0.061 mg/LSB */
         worst_g = fmax(worst_g, fabs((double)c[i] - g));
         worst_a = fmax(worst_a, fabs((double)c[3 + i] - a));
     }
@@ -301,8 +302,8 @@ static void check_raw_line(const char *line)
         }
         worst_m = fmin(worst_m, w);
     }
-    printf("  raw line n=%ld: |counts - truth| gyro %.2f, accel %.2f, mag %.2f (offset regs)\n",
-           n, worst_g, worst_a, worst_m);
+    printf("  raw line n=%ld: |counts - truth| gyro %.2f, accel %.2f, mag %.2f (offset regs)\n", n,
+           worst_g, worst_a, worst_m);
     assert_true(worst_g <= 1.0 && worst_a <= 1.0);
     assert_true(worst_m <= 3.0); /* hard-iron rounding to counts: +-1 per term */
 }

@@ -37,59 +37,60 @@ extern "C" {
 
 /** @name Register addresses, accel/gyro die (CS_A/G) */
 /**@{*/
-#define QAHRS_LSM9DS1_INT1_CTRL 0x0Cu
-#define QAHRS_LSM9DS1_INT2_CTRL 0x0Du
-#define QAHRS_LSM9DS1_WHO_AM_I 0x0Fu /**< reads 0x68 */
-#define QAHRS_LSM9DS1_CTRL_REG1_G 0x10u
-#define QAHRS_LSM9DS1_CTRL_REG2_G 0x11u
-#define QAHRS_LSM9DS1_CTRL_REG3_G 0x12u
+#define QAHRS_LSM9DS1_INT1_CTRL    0x0Cu
+#define QAHRS_LSM9DS1_INT2_CTRL    0x0Du
+#define QAHRS_LSM9DS1_WHO_AM_I     0x0Fu /**< reads 0x68 */
+#define QAHRS_LSM9DS1_CTRL_REG1_G  0x10u
+#define QAHRS_LSM9DS1_CTRL_REG2_G  0x11u
+#define QAHRS_LSM9DS1_CTRL_REG3_G  0x12u
 #define QAHRS_LSM9DS1_ORIENT_CFG_G 0x13u
-#define QAHRS_LSM9DS1_OUT_TEMP_L 0x15u
-#define QAHRS_LSM9DS1_STATUS_REG 0x17u /**< also mirrored at 0x27 */
-#define QAHRS_LSM9DS1_OUT_X_L_G 0x18u
-#define QAHRS_LSM9DS1_CTRL_REG4 0x1Eu
+#define QAHRS_LSM9DS1_OUT_TEMP_L   0x15u
+#define QAHRS_LSM9DS1_STATUS_REG   0x17u /**< also mirrored at 0x27 */
+#define QAHRS_LSM9DS1_OUT_X_L_G    0x18u
+#define QAHRS_LSM9DS1_CTRL_REG4    0x1Eu
 #define QAHRS_LSM9DS1_CTRL_REG5_XL 0x1Fu
 #define QAHRS_LSM9DS1_CTRL_REG6_XL 0x20u
 #define QAHRS_LSM9DS1_CTRL_REG7_XL 0x21u
-#define QAHRS_LSM9DS1_CTRL_REG8 0x22u
-#define QAHRS_LSM9DS1_CTRL_REG9 0x23u
-#define QAHRS_LSM9DS1_CTRL_REG10 0x24u
-#define QAHRS_LSM9DS1_STATUS_REG2 0x27u
-#define QAHRS_LSM9DS1_OUT_X_L_XL 0x28u
-#define QAHRS_LSM9DS1_FIFO_CTRL 0x2Eu
+#define QAHRS_LSM9DS1_CTRL_REG8    0x22u
+#define QAHRS_LSM9DS1_CTRL_REG9    0x23u
+#define QAHRS_LSM9DS1_CTRL_REG10   0x24u
+#define QAHRS_LSM9DS1_STATUS_REG2  0x27u
+#define QAHRS_LSM9DS1_OUT_X_L_XL   0x28u
+#define QAHRS_LSM9DS1_FIFO_CTRL    0x2Eu
 /**@}*/
 
 /** @name Register addresses, magnetometer die (CS_M) */
 /**@{*/
-#define QAHRS_LSM9DS1_OFFSET_X_REG_L_M 0x05u /**< 0x05..0x0A: X, Y, Z hard-iron offsets, LSB first */
-#define QAHRS_LSM9DS1_WHO_AM_I_M 0x0Fu       /**< reads 0x3D */
-#define QAHRS_LSM9DS1_CTRL_REG1_M 0x20u
-#define QAHRS_LSM9DS1_CTRL_REG2_M 0x21u
-#define QAHRS_LSM9DS1_CTRL_REG3_M 0x22u
-#define QAHRS_LSM9DS1_CTRL_REG4_M 0x23u
-#define QAHRS_LSM9DS1_CTRL_REG5_M 0x24u
+#define QAHRS_LSM9DS1_OFFSET_X_REG_L_M                                                             \
+    0x05u                                /**< 0x05..0x0A: X, Y, Z hard-iron offsets, LSB first */
+#define QAHRS_LSM9DS1_WHO_AM_I_M   0x0Fu /**< reads 0x3D */
+#define QAHRS_LSM9DS1_CTRL_REG1_M  0x20u
+#define QAHRS_LSM9DS1_CTRL_REG2_M  0x21u
+#define QAHRS_LSM9DS1_CTRL_REG3_M  0x22u
+#define QAHRS_LSM9DS1_CTRL_REG4_M  0x23u
+#define QAHRS_LSM9DS1_CTRL_REG5_M  0x24u
 #define QAHRS_LSM9DS1_STATUS_REG_M 0x27u
-#define QAHRS_LSM9DS1_OUT_X_L_M 0x28u
-#define QAHRS_LSM9DS1_INT_CFG_M 0x30u
+#define QAHRS_LSM9DS1_OUT_X_L_M    0x28u
+#define QAHRS_LSM9DS1_INT_CFG_M    0x30u
 /**@}*/
 
 /** @name Protocol and bit fields */
 /**@{*/
-#define QAHRS_LSM9DS1_WHO_AM_I_AG_VALUE 0x68u
-#define QAHRS_LSM9DS1_WHO_AM_I_M_VALUE 0x3Du
-#define QAHRS_LSM9DS1_SPI_READ 0x80u    /**< address byte bit 7: read */
-#define QAHRS_LSM9DS1_SPI_M_MS 0x40u    /**< magnetometer address byte bit 6: auto-increment */
-#define QAHRS_LSM9DS1_STATUS_XLDA 0x01u /**< STATUS_REG: new accelerometer data */
-#define QAHRS_LSM9DS1_STATUS_GDA 0x02u  /**< STATUS_REG: new gyroscope data */
-#define QAHRS_LSM9DS1_STATUS_TDA 0x04u  /**< STATUS_REG: new temperature data */
-#define QAHRS_LSM9DS1_STATUS_M_ZYXDA 0x08u /**< STATUS_REG_M: new X, Y and Z data */
-#define QAHRS_LSM9DS1_CTRL8_BDU 0x40u
-#define QAHRS_LSM9DS1_CTRL8_IF_ADD_INC 0x04u
-#define QAHRS_LSM9DS1_CTRL8_SW_RESET 0x01u
-#define QAHRS_LSM9DS1_CTRL9_I2C_DISABLE 0x04u
-#define QAHRS_LSM9DS1_CTRL2M_SOFT_RST 0x04u
+#define QAHRS_LSM9DS1_WHO_AM_I_AG_VALUE  0x68u
+#define QAHRS_LSM9DS1_WHO_AM_I_M_VALUE   0x3Du
+#define QAHRS_LSM9DS1_SPI_READ           0x80u /**< address byte bit 7: read */
+#define QAHRS_LSM9DS1_SPI_M_MS           0x40u /**< magnetometer address byte bit 6: auto-increment */
+#define QAHRS_LSM9DS1_STATUS_XLDA        0x01u /**< STATUS_REG: new accelerometer data */
+#define QAHRS_LSM9DS1_STATUS_GDA         0x02u /**< STATUS_REG: new gyroscope data */
+#define QAHRS_LSM9DS1_STATUS_TDA         0x04u /**< STATUS_REG: new temperature data */
+#define QAHRS_LSM9DS1_STATUS_M_ZYXDA     0x08u /**< STATUS_REG_M: new X, Y and Z data */
+#define QAHRS_LSM9DS1_CTRL8_BDU          0x40u
+#define QAHRS_LSM9DS1_CTRL8_IF_ADD_INC   0x04u
+#define QAHRS_LSM9DS1_CTRL8_SW_RESET     0x01u
+#define QAHRS_LSM9DS1_CTRL9_I2C_DISABLE  0x04u
+#define QAHRS_LSM9DS1_CTRL2M_SOFT_RST    0x04u
 #define QAHRS_LSM9DS1_CTRL3M_I2C_DISABLE 0x80u
-#define QAHRS_LSM9DS1_CTRL5M_BDU 0x40u
+#define QAHRS_LSM9DS1_CTRL5M_BDU         0x40u
 /**@}*/
 
 /**
@@ -127,18 +128,18 @@ typedef enum {
 
 /** @brief Driver configuration (start from qahrs_lsm9ds1_default_config). */
 typedef struct {
-    qahrs_lsm9ds1_odr_t odr;          /**< gyro + accel rate */
-    qahrs_gyro_fs_t gyro_fs;          /**< gyro full scale */
-    qahrs_accel_fs_t accel_fs;        /**< accel full scale */
-    qahrs_mag_fs_t mag_fs;            /**< magnetometer full scale */
-    uint8_t gyro_bw;                  /**< BW_G, 0..3: LPF2 cut-off (datasheet table 47) */
-    uint8_t gyro_lpf2;                /**< 1: gyro output through LPF1+LPF2 (OUT_SEL = 10b) */
-    uint8_t accel_bw;                 /**< 0..3 BW_XL (anti-alias filter) when accel_bw_manual */
-    uint8_t accel_bw_manual;          /**< 1: BW_SCAL_ODR = 1, use accel_bw; 0: from the ODR */
-    qahrs_lsm9ds1_mag_odr_t mag_odr;  /**< magnetometer rate */
+    qahrs_lsm9ds1_odr_t odr;           /**< gyro + accel rate */
+    qahrs_gyro_fs_t gyro_fs;           /**< gyro full scale */
+    qahrs_accel_fs_t accel_fs;         /**< accel full scale */
+    qahrs_mag_fs_t mag_fs;             /**< magnetometer full scale */
+    uint8_t gyro_bw;                   /**< BW_G, 0..3: LPF2 cut-off (datasheet table 47) */
+    uint8_t gyro_lpf2;                 /**< 1: gyro output through LPF1+LPF2 (OUT_SEL = 10b) */
+    uint8_t accel_bw;                  /**< 0..3 BW_XL (anti-alias filter) when accel_bw_manual */
+    uint8_t accel_bw_manual;           /**< 1: BW_SCAL_ODR = 1, use accel_bw; 0: from the ODR */
+    qahrs_lsm9ds1_mag_odr_t mag_odr;   /**< magnetometer rate */
     qahrs_lsm9ds1_mag_mode_t mag_mode; /**< X/Y and Z performance mode */
-    uint8_t mag_temp_comp;            /**< 1: magnetometer temperature compensation */
-    uint16_t timeout_ms;              /**< data-ready wait limit, > 0 */
+    uint8_t mag_temp_comp;             /**< 1: magnetometer temperature compensation */
+    uint16_t timeout_ms;               /**< data-ready wait limit, > 0 */
 } qahrs_lsm9ds1_config_t;
 
 /**

@@ -10,20 +10,42 @@ int qahrs_avr_spi_init(uint8_t clock_div)
     /* SPR1:SPR0 and SPI2X for each divider (table 19-5). */
     uint8_t spr, x2;
     switch (clock_div) {
-    case 2: spr = 0; x2 = 1; break;
-    case 4: spr = 0; x2 = 0; break;
-    case 8: spr = 1; x2 = 1; break;
-    case 16: spr = 1; x2 = 0; break;
-    case 32: spr = 2; x2 = 1; break;
-    case 64: spr = 2; x2 = 0; break;
-    case 128: spr = 3; x2 = 0; break;
-    default: return -1;
+    case 2:
+        spr = 0;
+        x2 = 1;
+        break;
+    case 4:
+        spr = 0;
+        x2 = 0;
+        break;
+    case 8:
+        spr = 1;
+        x2 = 1;
+        break;
+    case 16:
+        spr = 1;
+        x2 = 0;
+        break;
+    case 32:
+        spr = 2;
+        x2 = 1;
+        break;
+    case 64:
+        spr = 2;
+        x2 = 0;
+        break;
+    case 128:
+        spr = 3;
+        x2 = 0;
+        break;
+    default:
+        return -1;
     }
-    PORTB |= CS_MASK;                               /* deselect before driving the pins */
+    PORTB |= CS_MASK;                                 /* deselect before driving the pins */
     DDRB |= CS_MASK | _BV(PB3) | _BV(PB5) | _BV(PB2); /* CS, MOSI, SCK, SS outputs */
-    DDRB &= (uint8_t)~_BV(PB4);                     /* MISO input */
-    PORTB |= _BV(PB4);                              /* pull-up: an absent sensor reads 0xFF */
-    PORTB |= _BV(PB5);                              /* SCK idles high (CPOL = 1) */
+    DDRB &= (uint8_t)~_BV(PB4);                       /* MISO input */
+    PORTB |= _BV(PB4);                                /* pull-up: an absent sensor reads 0xFF */
+    PORTB |= _BV(PB5);                                /* SCK idles high (CPOL = 1) */
     SPCR = (uint8_t)(_BV(SPE) | _BV(MSTR) | _BV(CPOL) | _BV(CPHA) | spr);
     SPSR = x2 ? _BV(SPI2X) : 0;
     return 0;

@@ -15,12 +15,13 @@
 /** Gyro/accel output data rate: THE one place to change the loop rate. The Timer1 loop period,
  * the filter's sample rate and the sensor's ODR all follow it (and the "odr" serial command
  * changes all three together at run time). 59.5 Hz is the thesis rate. */
-#define APP_ODR QAHRS_LSM9DS1_ODR_59_5
-#define APP_GYRO_FS QAHRS_GYRO_FS_245
+#define APP_ODR      QAHRS_LSM9DS1_ODR_59_5
+#define APP_GYRO_FS  QAHRS_GYRO_FS_245
 #define APP_ACCEL_FS QAHRS_ACCEL_FS_2G
-#define APP_MAG_FS QAHRS_MAG_FS_4GS
-#define APP_MAG_ODR QAHRS_LSM9DS1_MODR_80
-/** WHO_AM_I is re-checked this often while running: a lost sensor is reported and re-initialised. */
+#define APP_MAG_FS   QAHRS_MAG_FS_4GS
+#define APP_MAG_ODR  QAHRS_LSM9DS1_MODR_80
+/** WHO_AM_I is re-checked this often while running: a lost sensor is reported and re-initialised.
+ */
 #define APP_ID_CHECK_MS 1000
 /** Data-ready wait limit in ms (a missing sample is reported, never waited for forever). */
 #define APP_SENSOR_TIMEOUT_MS 50
@@ -28,7 +29,7 @@
 /* ---- bus and serial ---- */
 /** SPI clock = F_CPU / APP_SPI_DIV: 128 -> 125 kHz (the thesis setting). */
 #define APP_SPI_DIV 128
-#define APP_BAUD 115200UL
+#define APP_BAUD    115200UL
 
 /* ---- still calibration of gyro and accelerometer ---- */
 /** Samples averaged (the thesis used 1000). */
@@ -42,12 +43,12 @@
  * std 60 (8 mgauss), range 300 (42 mgauss, about 11 deg of heading at 0.21 gauss horizontal
  * field). A resting LSM9DS1 shows std of about 15 / 25 / 15 counts. The magnetometer catches a
  * slow turn about the vertical at a constant rate, which neither gyro nor accelerometer sees. */
-#define APP_CAL_GYRO_STD 60
-#define APP_CAL_GYRO_SPREAD 400
-#define APP_CAL_ACCEL_STD 120
+#define APP_CAL_GYRO_STD     60
+#define APP_CAL_GYRO_SPREAD  400
+#define APP_CAL_ACCEL_STD    120
 #define APP_CAL_ACCEL_SPREAD 800
-#define APP_CAL_MAG_STD 60
-#define APP_CAL_MAG_SPREAD 300
+#define APP_CAL_MAG_STD      60
+#define APP_CAL_MAG_SPREAD   300
 /** Accelerometer bias: 1 = the thesis method (the device rests with one axis vertical: bias =
  * mean - 1 g on that axis, qahrs_bias_accel_finish); 0 = gyro bias only (safe when the device
  * may rest tilted: a tilt leaves g (1 - cos a) and g sin a in the "bias"). */
@@ -57,9 +58,9 @@
  * Model: measured = S_dist * true + h. The firmware writes h to the sensor's hard-iron offset
  * registers (the sensor subtracts it) and multiplies by APP_MAG_SOFT = S_dist^-1 in software:
  * m = APP_MAG_SOFT * (measured - h). */
-#define APP_MAG_HARD_X 0.080
-#define APP_MAG_HARD_Y (-0.120)
-#define APP_MAG_HARD_Z 0.045
+#define APP_MAG_HARD_X  0.080
+#define APP_MAG_HARD_Y  (-0.120)
+#define APP_MAG_HARD_Z  0.045
 #define APP_MAG_SOFT_XX 0.950
 #define APP_MAG_SOFT_XY 0.020
 #define APP_MAG_SOFT_XZ (-0.010)
@@ -73,9 +74,9 @@
 /* ---- filter ---- */
 /** Madgwick gain in rad/s after the warm-up, and during the warm-up (fast convergence from the
  * identity start). */
-#define APP_BETA 0.10
+#define APP_BETA        0.10
 #define APP_BETA_WARMUP 2.5
-#define APP_WARMUP_MS 3000
+#define APP_WARMUP_MS   3000
 
 /* ---- output ---- */
 /** Attitude line period in ms. */

@@ -37,16 +37,16 @@
 #include "qahrs_avr.h"
 
 #define OUT_EULER 0x01u
-#define OUT_QUAT 0x02u
-#define OUT_RAW 0x04u
-#define OUT_TEMP 0x08u
+#define OUT_QUAT  0x02u
+#define OUT_RAW   0x04u
+#define OUT_TEMP  0x08u
 
 /* Magnetometer sensitivity in gauss/LSB for the configured full scale (for the offset
  * registers, which take counts). */
-#define MAG_LSB_GAUSS                                                                          \
-    (APP_MAG_FS == QAHRS_MAG_FS_4GS    ? 0.00014                                                \
-     : APP_MAG_FS == QAHRS_MAG_FS_8GS  ? 0.00029                                                \
-     : APP_MAG_FS == QAHRS_MAG_FS_12GS ? 0.00043                                                \
+#define MAG_LSB_GAUSS                                                                              \
+    (APP_MAG_FS == QAHRS_MAG_FS_4GS    ? 0.00014                                                   \
+     : APP_MAG_FS == QAHRS_MAG_FS_8GS  ? 0.00029                                                   \
+     : APP_MAG_FS == QAHRS_MAG_FS_12GS ? 0.00043                                                   \
                                        : 0.00058)
 #define COUNTS(g) ((int16_t)((g) >= 0 ? (g) / MAG_LSB_GAUSS + 0.5 : (g) / MAG_LSB_GAUSS - 0.5))
 
@@ -66,10 +66,10 @@ static qahrs_lsm9ds1_t dev;
 static qahrs_lsm9ds1_odr_t odr = APP_ODR;
 static uint8_t out_sel = APP_OUT_DEFAULT;
 static uint8_t want_cal;
-static uint8_t sensor_ready; /* the sensor is configured and the loop timer runs */
-static uint32_t nsamples; /* gyro samples read since reset (printed as n) */
-static uint16_t late;     /* samples that did not arrive within the timeout */
-static qahrs_vec3_t gyro_bias; /* rad/s */
+static uint8_t sensor_ready;    /* the sensor is configured and the loop timer runs */
+static uint32_t nsamples;       /* gyro samples read since reset (printed as n) */
+static uint16_t late;           /* samples that did not arrive within the timeout */
+static qahrs_vec3_t gyro_bias;  /* rad/s */
 static qahrs_vec3_t accel_bias; /* g */
 static raw_t last_raw;
 #if APP_HAVE_MADGWICK
@@ -428,7 +428,9 @@ static void print_outputs(void)
         print_n('R');
         for (k = 0; k < 9; k++) {
             sp();
-            qahrs_avr_uart_put_i32(k < 3 ? last_raw.g[k] : k < 6 ? last_raw.a[k - 3] : last_raw.m[k - 6]);
+            qahrs_avr_uart_put_i32(k < 3   ? last_raw.g[k]
+                                   : k < 6 ? last_raw.a[k - 3]
+                                           : last_raw.m[k - 6]);
         }
         nl();
     }
@@ -503,8 +505,11 @@ static void cmd_out(const char *args)
 {
     uint8_t sel = 0;
     for (; *args != '\0'; args++) {
-        sel |= *args == 'a' ? OUT_EULER : *args == 'q' ? OUT_QUAT : *args == 'r' ? OUT_RAW
-             : *args == 't' ? OUT_TEMP : 0u;
+        sel |= *args == 'a'   ? OUT_EULER
+               : *args == 'q' ? OUT_QUAT
+               : *args == 'r' ? OUT_RAW
+               : *args == 't' ? OUT_TEMP
+                              : 0u;
     }
     out_sel = sel;
 }
@@ -528,7 +533,7 @@ static const char name_cal[] PROGMEM = "cal";
 static const char name_stat[] PROGMEM = "stat";
 
 const app_cmd_t app_cmds[] = {
-    {name_help, cmd_help}, {name_odr, cmd_odr}, {name_out, cmd_out},
+    {name_help, cmd_help}, {name_odr, cmd_odr},   {name_out, cmd_out},
     {name_cal, cmd_cal},   {name_stat, cmd_stat},
 };
 const uint8_t app_ncmds = sizeof(app_cmds) / sizeof(app_cmds[0]);
