@@ -150,28 +150,28 @@ static void test_csv_field_count_mismatch(void **state)
 static void test_csv_overlong_line_and_nul_byte(void **state)
 {
     (void)state;
-    size_t n = QAHRS_CSV_MAX_LINE + 100;
-    char *text = malloc(n + 64);
-    assert_non_null(text);
-    strcpy(text, "t,gx,ax\n1,2,");
-    size_t len = strlen(text);
+    static char text[QAHRS_CSV_MAX_LINE + 200];
+    const size_t n = QAHRS_CSV_MAX_LINE + 100;
+    const char *head = "t,gx,ax\n1,2,"; /* line 2 starts with "1,2," (4 bytes) */
+    const size_t len = strlen(head);
+    memcpy(text, head, len);
     memset(text + len, '1', n);
-    strcpy(text + len + n, "\n");
+    text[len + n] = '\n';
+    text[len + n + 1] = '\0';
     expect_error(text, "in.csv:2:", "longer than");
     /* exactly the limit is fine */
-    strcpy(text, "t,gx,ax\n1,2,");
-    len = strlen(text);
-    size_t pad = QAHRS_CSV_MAX_LINE - 4;
+    const size_t pad = QAHRS_CSV_MAX_LINE - 4;
     memset(text + len, '0', pad);
-    strcpy(text + len + pad, "\n");
+    text[len + pad] = '\n';
+    text[len + pad + 1] = '\0';
     double v[C_COUNT];
     assert_int_equal(read_all(text, v), 1);
     assert_true(v[C_AX] == 0.0);
     /* overlong header */
     memset(text, 'a', n);
-    strcpy(text + n, "\n");
+    text[n] = '\n';
+    text[n + 1] = '\0';
     expect_error(text, "in.csv:1:", "longer than");
-    free(text);
 
     static const char nul[] = "t,gx,ax\n1,2\0,3\n";
     FILE *f = fmemopen((void *)nul, sizeof nul - 1, "r");

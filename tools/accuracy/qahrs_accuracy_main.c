@@ -558,8 +558,8 @@ int main(int argc, char **argv)
     int failed = 0;
     for (int i = 0; i < nt; i++) {
         char path[1024];
-        snprintf(path, sizeof path, "%s/%s", o.dir, names[i]);
-        data_t full;
+        snprintf(path, sizeof path, "%.700s/%.255s", o.dir, names[i]);
+        data_t full = {NULL, 0};
         if (load_trial(path, &full)) {
             free(full.v);
             return 1;
@@ -567,7 +567,7 @@ int main(int argc, char **argv)
         for (int j = 0; j < o.ndec; j++) {
             trial_t *tr = &trials[j][i];
             memset(tr, 0, sizeof *tr);
-            snprintf(tr->name, sizeof tr->name, "%s", names[i]);
+            snprintf(tr->name, sizeof tr->name, "%.127s", names[i]);
             char *dot = strstr(tr->name, ".csv.gz");
             if (dot)
                 *dot = '\0';
