@@ -31,6 +31,10 @@ extern bench_sample_t bench_cur;
 /** Copy bench_traj[i] (PROGMEM) into bench_cur. Untimed helper; returns &bench_cur. */
 const bench_sample_t *bench_sample(uint16_t i);
 
+/** The true attitude at sample i, Q1.15 (w x y z). Untimed; firmware that never calls it does not
+ * carry the 2 KB table. */
+void bench_truth_q15(uint16_t i, int16_t q[4]);
+
 /** Keep a 32-bit result live (the optimiser cannot drop the computation that produced it). */
 void bench_sink(const void *p, uint8_t n);
 

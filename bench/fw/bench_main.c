@@ -22,6 +22,11 @@ const bench_sample_t *bench_sample(uint16_t i)
     return &bench_cur;
 }
 
+void bench_truth_q15(uint16_t i, int16_t q[4])
+{
+    memcpy_P(q, bench_traj_q[i], 4 * sizeof(int16_t));
+}
+
 void bench_sink(const void *p, uint8_t n)
 {
     const uint8_t *b = p;

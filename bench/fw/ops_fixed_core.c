@@ -92,11 +92,12 @@ static void marg_run(uint16_t i)
 #if BENCH_HAVE_EULER
 static void euler_run(uint16_t i)
 {
-    const bench_sample_t *s = bench_sample(i);
-    in_q.w = (int32_t)s->q[0] * 32768; /* Q1.15 -> Q2.30 */
-    in_q.x = (int32_t)s->q[1] * 32768;
-    in_q.y = (int32_t)s->q[2] * 32768;
-    in_q.z = (int32_t)s->q[3] * 32768;
+    int16_t q[4];
+    bench_truth_q15(i, q);
+    in_q.w = (int32_t)q[0] * 32768; /* Q1.15 -> Q2.30 */
+    in_q.x = (int32_t)q[1] * 32768;
+    in_q.y = (int32_t)q[2] * 32768;
+    in_q.z = (int32_t)q[3] * 32768;
     QAHRS_AVRSIM_START();
     qahrs_quat_to_euler(&in_q, &out_e);
     QAHRS_AVRSIM_STOP();

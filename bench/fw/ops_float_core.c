@@ -84,9 +84,10 @@ static void marg_run(uint16_t i)
 
 static void euler_run(uint16_t i)
 {
-    const bench_sample_t *s = bench_sample(i);
+    int16_t q[4];
+    bench_truth_q15(i, q);
     for (uint8_t k = 0; k < 4; k++) {
-        fq[k] = (float)s->q[k] * (1.0f / 32768.0f);
+        fq[k] = (float)q[k] * (1.0f / 32768.0f);
     }
     QAHRS_AVRSIM_START();
     qahrs_flt_quat_to_euler(fq, frpy);

@@ -99,21 +99,26 @@ int main(int argc, char **argv)
     fprintf(f, "#define BENCH_MAGCAL_H {%.9f, %.9f, %.9f}\n\n", c.hard_iron_gauss[0],
             c.hard_iron_gauss[1], c.hard_iron_gauss[2]);
     fprintf(f, "typedef struct {\n    int16_t g[3], a[3], m[3]; /* raw counts */\n"
-               "    int16_t q[4];             /* true attitude, Q1.15, w x y z (flash: 8 B, not 16) */\n"
                "} bench_sample_t;\n\n");
-    fprintf(f, "#ifdef BENCH_TRAJ_DEFINE\nconst bench_sample_t bench_traj[BENCH_NVEC] PROGMEM = {\n");
+    fprintf(f, "#ifdef BENCH_TRAJ_DEFINE\n/* true attitude, Q1.15, w x y z (own array: dropped from firmware that does "
+               "not use it) */\nconst int16_t bench_traj_q[BENCH_NVEC][4] PROGMEM = {\n");
+    for (size_t k = 0; k < n; k++) {
+        fprintf(f, "    {%d, %d, %d, %d},\n", q15(s[k].q.w), q15(s[k].q.x), q15(s[k].q.y),
+                q15(s[k].q.z));
+    }
+    fprintf(f, "};\nconst bench_sample_t bench_traj[BENCH_NVEC] PROGMEM = {\n");
     const double r2d = 180.0 / 3.14159265358979323846;
     for (size_t k = 0; k < n; k++) {
         const qahrs_sim_sample_t *p = &s[k];
-        fprintf(f, "    {{%d, %d, %d}, {%d, %d, %d}, {%d, %d, %d}, {%d, %d, %d, %d}},\n",
+        fprintf(f, "    {{%d, %d, %d}, {%d, %d, %d}, {%d, %d, %d}},\n",
                 raw16(p->gyro[0] * r2d, GYRO_LSB_DPS), raw16(p->gyro[1] * r2d, GYRO_LSB_DPS),
                 raw16(p->gyro[2] * r2d, GYRO_LSB_DPS), raw16(p->accel[0], ACCEL_LSB_G),
                 raw16(p->accel[1], ACCEL_LSB_G), raw16(p->accel[2], ACCEL_LSB_G),
                 raw16(p->mag[0], MAG_LSB_GAUSS), raw16(p->mag[1], MAG_LSB_GAUSS),
-                raw16(p->mag[2], MAG_LSB_GAUSS), q15(p->q.w), q15(p->q.x), q15(p->q.y),
-                q15(p->q.z));
+                raw16(p->mag[2], MAG_LSB_GAUSS));
     }
-    fprintf(f, "};\n#else\nextern const bench_sample_t bench_traj[BENCH_NVEC];\n#endif\n#endif\n");
+    fprintf(f, "};\n#else\nextern const bench_sample_t bench_traj[BENCH_NVEC];\n"
+               "extern const int16_t bench_traj_q[BENCH_NVEC][4];\n#endif\n#endif\n");
     fclose(f);
     free(s);
     return 0;

@@ -10,7 +10,8 @@
 #define KFW_BATCH 64
 
 /* 0 stop, 1 mul_q30, 2 mul_q16, 3 mul_q15x32, 4 fix16_mul, 5 fix16_div, 6 fix16_sqrt,
- * 7 mul16su, 8 mul16u, 9 dot3_q30 (a = {a_i, b_i, a_i+1}, b = {b_i, a_i, b_i+1}), 10 clz32 */
+ * 7 mul16su, 8 mul16u, 9 dot3_q30 (a = {a_i, b_i, a_i+1}, b = {b_i, a_i, b_i+1}), 10 clz32,
+ * 11 mul16 */
 volatile uint8_t g_op;
 volatile uint8_t g_n;       /* operands in this batch */
 volatile uint8_t g_kernels; /* 1 when built with the assembly kernels */
@@ -85,6 +86,11 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 break;
             }
+            case 11:
+                QAHRS_AVRSIM_START();
+                r = qahrs_mul16((int16_t)a, (int16_t)b);
+                QAHRS_AVRSIM_STOP();
+                break;
             default:
                 QAHRS_AVRSIM_START();
                 r = qahrs_clz32((uint32_t)a);

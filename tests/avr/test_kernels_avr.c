@@ -86,6 +86,7 @@ static int32_t ref_m16u(int32_t a, int32_t b)
     return (int32_t)qahrs_mul16u_c((uint16_t)a, (uint16_t)b);
 }
 static int32_t ref_clz(int32_t a, int32_t b) { (void)b; return qahrs_clz32_c((uint32_t)a); }
+static int32_t ref_m16(int32_t a, int32_t b) { return (int32_t)(int16_t)a * (int32_t)(int16_t)b; }
 
 /* Operand pair number i of the test sequence for `fn`. */
 static void operands(const fn_t *fn, long i, int32_t *a, int32_t *b)
@@ -120,9 +121,12 @@ static void operands(const fn_t *fn, long i, int32_t *a, int32_t *b)
     if (fn->b_is_q15) {
         *b = (int16_t)*b;
     }
-    if (fn->op == 7 || fn->op == 8) { /* 16-bit operands: edges and random, both halves */
+    if (fn->op == 7 || fn->op == 8 || fn->op == 11) { /* 16-bit operands, both halves */
         *a = (i & 2) ? (int16_t)(*a >> 16) : (int16_t)*a;
         *b = (i & 4) ? (uint16_t)(*b >> 16) : (uint16_t)*b;
+        if (fn->op == 11) {
+            *b = (int16_t)*b;
+        }
     }
     if (fn->op == 9) { /* Q2.30 range [-2^30, 2^30) so the exact sum of three fits int64 */
         *a >>= 1;
@@ -205,6 +209,7 @@ static const fn_t fns[] = {
     {"fix16_div (libfixmath)", 5, 0, 0, ref_fdiv}, {"fix16_sqrt (libfixmath)", 6, 0, 1, ref_fsqrt},
     {"qahrs_mul16su", 7, 0, 0, ref_m16su}, {"qahrs_mul16u", 8, 0, 0, ref_m16u},
     {"qahrs_dot3_q30", 9, 0, 0, NULL}, {"qahrs_clz32", 10, 0, 1, ref_clz},
+    {"qahrs_mul16", 11, 0, 0, ref_m16},
 };
 
 static void test_mul_q30_bit_exact(void **s) { (void)s; check_fn(&fns[0]); }
@@ -217,6 +222,7 @@ static void test_mul16su_bit_exact(void **s) { (void)s; check_fn(&fns[6]); }
 static void test_mul16u_bit_exact(void **s) { (void)s; check_fn(&fns[7]); }
 static void test_dot3_q30_bit_exact(void **s) { (void)s; check_fn(&fns[8]); }
 static void test_clz32_bit_exact(void **s) { (void)s; check_fn(&fns[9]); }
+static void test_mul16_bit_exact(void **s) { (void)s; check_fn(&fns[10]); }
 
 int main(int argc, char **argv)
 {
@@ -236,6 +242,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_mul16u_bit_exact),
         cmocka_unit_test(test_dot3_q30_bit_exact),
         cmocka_unit_test(test_clz32_bit_exact),
+        cmocka_unit_test(test_mul16_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
