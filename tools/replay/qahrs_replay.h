@@ -199,8 +199,9 @@ typedef struct {
 int qahrs_filter_self_starting(qahrs_filter_t filter);
 
 /**
- * @brief Set up an engine at the identity attitude.
- * @return 0, or -1 with e->err set (implementation not built in, bad beta or dt).
+ * @brief Set up an engine at the identity attitude (Madgwick; set another with
+ * qahrs_engine_set_quat) or awaiting its first sample (tilt-heading filter).
+ * @return 0, or -1 with e->err set (filter not built in, bad beta, dt or accel_one_g).
  */
 int qahrs_engine_init(qahrs_engine_t *e, qahrs_impl_t impl, qahrs_filter_t filter,
                       const qahrs_engine_cfg_t *cfg);
@@ -214,7 +215,8 @@ int qahrs_engine_set_dt(qahrs_engine_t *e, double dt);
  * @return 0 or -1 with e->err set. */
 int qahrs_engine_set_quat(qahrs_engine_t *e, const double q[4]);
 /**
- * @brief One update. g in rad/s, a and m in any units (m ignored by IMU filters). For the fixed
+ * @brief One update. g in rad/s, a and m in any units (m ignored by IMU filters; THF takes a in
+ * units of cfg.accel_one_g and treats an all-zero m as "no magnetometer"). For the fixed
  * implementation every value must satisfy |x| < 32767 (Q16.16).
  * @return 0, or -1 with e->err set (value out of range for the implementation).
  */
