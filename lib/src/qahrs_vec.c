@@ -162,10 +162,21 @@ void qahrs_quat_renormalize(qahrs_quat_t *q)
     int32_t *c = &q->w;
     const int32_t c4[4] = {q->w, q->x, q->y, q->z};
     uint32_t n28 = qahrs_sumsq_q28(c4, 4);
-    if (n28 < (1uL << 26)) {
-        n28 = 1uL << 26; /* outside the documented range: avoid overflow, keep direction */
+    int32_t kk;
+    const int32_t d28 = (int32_t)(n28 - (1uL << 28)); /* |q|^2 - 1, Q4.28 */
+    if (d28 > -(1L << 21) && d28 < (1L << 21)) {
+        /* |d| < 2^-7 (every step of the filter up to ~0.09 rad per half sample):
+         * 1/sqrt(1 + d) = 1 - d/2 + 3 d^2/8 - 5 d^3/16 + O(0.28 d^4), error < 1e-9 */
+        const int32_t d = qahrs_shl32(d28, 2); /* Q2.30 */
+        const int32_t d2 = qahrs_mul_q30(d, d);
+        const int32_t d3 = qahrs_mul_q30(d2, d);
+        kk = QAHRS_Q30_ONE - (d >> 1) + ((d2 * 3) >> 3) - ((d3 * 5) >> 4);
+    } else {
+        if (n28 < (1uL << 26)) {
+            n28 = 1uL << 26; /* outside the documented range: avoid overflow, keep direction */
+        }
+        kk = qahrs_inv_norm_q30(n28);
     }
-    int32_t kk = qahrs_inv_norm_q30(n28);
     for (uint8_t i = 0; i < 4u; i++) {
         c[i] = qahrs_mul_q30(c4[i], kk);
     }

@@ -245,6 +245,42 @@ static void test_quat_normalize_mul_rotate_against_double(void **state)
     assert_true(ef < 12.0 / 65536.0);
 }
 
+/* qahrs_quat_renormalize: series path (|q|^2 - 1 < 2^-7) and rsqrt path, norms 1/2 .. 2 */
+static void test_quat_renormalize_near_one_and_far(void **state)
+{
+    (void)state;
+    double e_near = 0.0, e_far = 0.0;
+    for (int t = 0; t < 200000; t++) {
+        double a[4];
+        rand_quat(a);
+        double sc = (t % 2) ? 1.0 + ((double)(rng() % 20001) - 10000.0) / 10000.0 * 0.0045
+                            : 0.71 + (double)(rng() % 10000) / 10000.0 * 1.27;
+        qahrs_quat_t q = {dbl_to_q30(a[0] * sc), dbl_to_q30(a[1] * sc), dbl_to_q30(a[2] * sc),
+                          dbl_to_q30(a[3] * sc)};
+        double in[4], nn = 0.0, o[4];
+        quat_fix_to_dbl(&q, in);
+        for (int i = 0; i < 4; i++) {
+            nn += in[i] * in[i];
+        }
+        nn = sqrt(nn);
+        qahrs_quat_renormalize(&q);
+        quat_fix_to_dbl(&q, o);
+        for (int i = 0; i < 4; i++) {
+            double e = fabs(o[i] - in[i] / nn);
+            if (t % 2) {
+                e_near = e > e_near ? e : e_near;
+            } else {
+                e_far = e > e_far ? e : e_far;
+            }
+        }
+    }
+    printf("  quat_renormalize max component error: |q| within 0.45%% of 1 (series) %.3g (%.2f LSB), "
+           "|q| in [0.71, 1.98] %.3g (%.2f LSB)\n",
+           e_near, e_near * 1073741824.0, e_far, e_far * 1073741824.0);
+    assert_true(e_near < 12.0 / 1073741824.0);
+    assert_true(e_far < 16.0 / 1073741824.0);
+}
+
 static void test_conversions_and_from_fix16(void **state)
 {
     (void)state;
@@ -304,6 +340,7 @@ int main(void)
         cmocka_unit_test(test_normalise_never_overflows_and_is_accurate),
         cmocka_unit_test(test_zero_vector_is_degenerate_not_divided),
         cmocka_unit_test(test_quat_normalize_mul_rotate_against_double),
+        cmocka_unit_test(test_quat_renormalize_near_one_and_far),
         cmocka_unit_test(test_conversions_and_from_fix16),
         cmocka_unit_test(test_clz_and_rounding_helpers),
     };

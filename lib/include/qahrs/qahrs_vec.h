@@ -84,7 +84,9 @@ int qahrs_quat_normalize(qahrs_quat_t *q);
 
 /**
  * @brief Normalise a quaternion whose norm is in [1/2, 4) (the filter's case), in place.
- * 8 16x16 products for the norm, one precise rsqrt, 4 Q2.30 products; error < 8 LSB.
+ * 8 16x16 products for the norm; for |q|^2 within 2^-7 of 1 (every filter step up to ~0.09 rad
+ * per half sample) a 3rd-order series of 1/sqrt (2 products), else the precise rsqrt; then 4 Q2.30
+ * products. Error < 12 LSB near 1, < 16 LSB over [1/2, 2).
  */
 void qahrs_quat_renormalize(qahrs_quat_t *q);
 
