@@ -118,21 +118,31 @@ static qahrs_quat_t euler_input(int i)
         q.w = (int32_t)(q.w * s), q.x = (int32_t)(q.x * s), q.y = (int32_t)(q.y * s), q.z = (int32_t)(q.z * s);
         return q;
     }
-    return quat_from_euler((i % 8) * M_PI / 4 - M_PI, ((i / 8) % 5 - 2) * M_PI / 4,
-                           ((i / 40) % 8) * M_PI / 4 - M_PI);
+    if (i < 3920) {
+        return quat_from_euler((i % 8) * M_PI / 4 - M_PI, ((i / 8) % 5 - 2) * M_PI / 4,
+                               ((i / 40) % 8) * M_PI / 4 - M_PI);
+    }
+    { /* worst-case search: the short pair's leading bit at every position 1..30 (every count of
+       * byte and bit normalisation steps), both lock signs, several roll/yaw */
+        int j = i - 3920, bits = 1 + j % 30, sgn = (j / 30) & 1 ? 1 : -1;
+        double len = 1.3 * ldexp(1.0, bits - 30); /* |short pair| ~ sqrt(2) sin(off / 2) */
+        double off = 2.0 * asin(len / sqrt(2.0));
+        return quat_from_euler(0.3 + 0.7 * (j / 60), sgn * (M_PI / 2 - off), -1.1 + 0.45 * (j / 60));
+    }
 }
-#define EULER_N 3920
+#define EULER_N (3920 + 480)
 
 static void test_euler_on_target_bit_exact_and_cycles(void **state)
 {
     (void)state;
     static const char *names[3] = {"quat_to_euler (rad)", "quat_to_euler_deg", "quat_to_matrix"};
-    static const int cut[5] = {0, 2000, 3300, 3600, EULER_N};
-    static const char *part[4] = {"random", "near/at lock", "non-unit", "axes/octants"};
+    static const int cut[6] = {0, 2000, 3300, 3600, 3920, EULER_N};
+    static const char *part[5] = {"random", "near/at lock", "non-unit", "axes/octants",
+                                  "short pair at every bit length"};
     for (uint8_t op = 1; op <= 3; op++) {
         rng_s = 0x2545F4914F6CDD1Dull;
         qahrs_avrsim_stats_reset(sim);
-        uint64_t pmax[4] = {0, 0, 0, 0};
+        uint64_t pmax[5] = {0, 0, 0, 0, 0};
         for (int i = 0; i < EULER_N; i++) {
             qahrs_quat_t q = euler_input(i);
             int32_t in[4] = {q.w, q.x, q.y, q.z}, out[9], want[9];
@@ -150,14 +160,13 @@ static void test_euler_on_target_bit_exact_and_cycles(void **state)
             }
             qahrs_avrsim_stats_t st;
             qahrs_avrsim_stats(sim, &st);
-            for (int k = 0; k < 4; k++) {
+            for (int k = 0; k < 5; k++) {
                 if (i >= cut[k] && i < cut[k + 1] && st.last > pmax[k]) pmax[k] = st.last;
             }
         }
         print_stats(names[op - 1]);
-        printf("    max by input class: %s %llu, %s %llu, %s %llu, %s %llu\n", part[0],
-               (unsigned long long)pmax[0], part[1], (unsigned long long)pmax[1], part[2],
-               (unsigned long long)pmax[2], part[3], (unsigned long long)pmax[3]);
+        printf("    max by input class:");
+        for (int k = 0; k < 5; k++) printf(" %s %llu%s", part[k], (unsigned long long)pmax[k], k < 4 ? "," : "\n");
     }
 }
 
