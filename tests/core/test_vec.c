@@ -11,6 +11,7 @@
 
 #include "core_test_util.h"
 #include "qahrs/qahrs_error.h"
+#include "qahrs/qahrs_formats.h"
 #include "qahrs/qahrs_vec.h"
 
 static uint32_t rng_state = 2463534242u;
@@ -328,6 +329,11 @@ static void test_clz_and_rounding_helpers(void **state)
     }
     assert_int_equal(qahrs_q30_to_q15(QAHRS_Q30_ONE), 32767); /* +1 saturates */
     assert_int_equal(qahrs_q30_to_q15(-QAHRS_Q30_ONE), -32768);
+    assert_int_equal(qahrs_q30_from_q15(-32768), -QAHRS_Q30_ONE);
+    assert_int_equal(qahrs_q30_from_q15(16384), QAHRS_Q30_ONE / 2);
+    assert_int_equal(qahrs_q29_from_q30(QAHRS_Q30_ONE), QAHRS_Q29_ONE); /* 1.0 stays 1.0 */
+    assert_int_equal(qahrs_q29_from_q30(-3), -2);
+    assert_int_equal(QAHRS_Q28_ONE, 1u << 28);
     assert_int_equal(qahrs_sat16(40000), 32767);
     assert_int_equal(qahrs_sat16(-40000), -32768);
 }
