@@ -19,6 +19,14 @@
 
 #include "qahrs/qahrs_port.h"
 
+/* The solve is long straight integer code used once: keep its helpers out of line (code size on
+ * 8-bit targets, where every inlined 64-bit operation costs ~100 bytes). */
+#if defined(__GNUC__)
+#define MC_NOINLINE __attribute__((noinline))
+#else
+#define MC_NOINLINE
+#endif
+
 /* ---------------------------------------------------------------- small integer helpers */
 
 static uint8_t mono_idx(uint8_t a, uint8_t b, uint8_t c)
@@ -51,7 +59,7 @@ static uint64_t abs64(int64_t v)
 }
 
 /* floor(sqrt(v)) */
-static uint32_t isqrt64(uint64_t v)
+MC_NOINLINE static uint32_t isqrt64(uint64_t v)
 {
     uint64_t res = 0;
     uint64_t bit = (uint64_t)1 << 62;
@@ -77,19 +85,32 @@ static uint32_t isqrt64(uint64_t v)
  * the denominator shifted down only as far as needed, so the relative error stays below 2^-22
  * (2^-31 in all calls whose result is small). den == 0 saturates.
  */
-static int64_t div_q(int64_t num, int64_t den, int8_t q)
+MC_NOINLINE static int64_t div_q(int64_t num, int64_t den, int8_t q)
 {
     uint64_t n = abs64(num);
     uint64_t d = abs64(den);
     uint8_t neg = (uint8_t)((num < 0) != (den < 0));
     uint64_t r;
+    /* byte steps first (same result as the bit loops, fewer 64-bit shifts) */
+    while (q >= 8 && n < ((uint64_t)1 << 54)) {
+        n <<= 8;
+        q = (int8_t)(q - 8);
+    }
     while (q > 0 && n < ((uint64_t)1 << 62)) {
         n <<= 1;
         q--;
     }
+    while (q >= 8) {
+        d >>= 8;
+        q = (int8_t)(q - 8);
+    }
     while (q > 0) {
         d >>= 1;
         q--;
+    }
+    while (q <= -8 && d < ((uint64_t)1 << 54)) {
+        d <<= 8;
+        q = (int8_t)(q + 8);
     }
     while (q < 0) {
         if (d < ((uint64_t)1 << 62)) {
@@ -109,7 +130,7 @@ static int64_t div_q(int64_t num, int64_t den, int8_t q)
     return neg ? -(int64_t)r : (int64_t)r;
 }
 
-static int32_t sat32(int64_t v)
+MC_NOINLINE static int32_t sat32(int64_t v)
 {
     if (v > INT32_MAX) {
         return INT32_MAX;
@@ -121,9 +142,43 @@ static int32_t sat32(int64_t v)
 }
 
 /* round(v / 2^s), s > 0 */
-static int64_t rshr(int64_t v, uint8_t s)
+MC_NOINLINE static int64_t rshr(int64_t v, uint8_t s)
 {
     return (v + ((int64_t)1 << (s - 1u))) >> s;
+}
+
+
+/* sat32(round(a * b / 2^s)) */
+static MC_NOINLINE int32_t mulsh(int32_t a, int32_t b, uint8_t s)
+{
+    return sat32(rshr((int64_t)a * b, s));
+}
+
+/* sat32(div_q(num, den, q)) */
+static MC_NOINLINE int32_t dq32(int64_t num, int64_t den, int8_t q)
+{
+    return sat32(div_q(num, den, q));
+}
+
+static int32_t abs32(int32_t v)
+{
+    return v < 0 ? -v : v;
+}
+
+/* The two axes (p <= q) of quadratic monomial m (0..5) or the axis of linear monomial m (6..8). */
+static void mono_axes(uint8_t m, uint8_t *p, uint8_t *q)
+{
+    uint8_t ax;
+    *p = 3u;
+    *q = 3u;
+    for (ax = 0; ax < 3u; ax++) {
+        if (phi_e(m, ax) != 0u) {
+            if (*p == 3u) {
+                *p = ax;
+            }
+            *q = ax;
+        }
+    }
 }
 
 /* ---------------------------------------------------------------- sampling */
@@ -154,16 +209,29 @@ static uint8_t axis_class(int32_t d, int32_t half)
     return 1u;
 }
 
-int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
+
+/* sum += v, 32-bit operations only */
+static inline void sum_add32(qahrs_magcal_sum64_t *sm, int32_t v)
 {
-    int16_t x, y, z;
-    int32_t u[3];
-    int32_t xx, xy, xz, yy, yz, zz;
+    uint32_t lo = sm->lo + (uint32_t)v;
+    sm->hi += (int32_t)(lo < sm->lo) - (int32_t)(v < 0);
+    sm->lo = lo;
+}
+
+/* sum += v (|v| < 2^62), the 64-bit addition done as two 32-bit ones */
+static inline void sum_add64(qahrs_magcal_sum64_t *sm, int64_t v)
+{
+    uint32_t vl = (uint32_t)((uint64_t)v & 0xFFFFFFFFu);
+    uint32_t lo = sm->lo + vl;
+    sm->hi += (int32_t)(v >> 32) + (int32_t)(lo < vl); /* arithmetic shift (GCC, see qahrs_fixed.h) */
+    sm->lo = lo;
+}
+
+/* Acceptance rule and reduction: 1 accepted (u filled), 0 skipped, or an error. */
+MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], int16_t u[3])
+{
     uint8_t i;
-    if (mc == 0 || raw == 0) {
-        return QAHRS_ERR_INVAL;
-    }
-    if (mc->n >= QAHRS_MAGCAL_MAX_SAMPLES) {
+    if (mc->n >= QAHRS_MAGCAL_MAX_SAMPLES || mc->pending) {
         return 0;
     }
     if (mc->n == 0u) {
@@ -183,87 +251,147 @@ int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
         }
     }
     for (i = 0; i < 3u; i++) {
-        u[i] = ((int32_t)raw[i] - (int32_t)mc->r0[i] + 8) >> 4;
-        if (u[i] > QAHRS_MAGCAL_U_MAX || u[i] < -QAHRS_MAGCAL_U_MAX) {
+        int32_t v = ((int32_t)raw[i] - (int32_t)mc->r0[i] + 8) >> 4;
+        if (v > QAHRS_MAGCAL_U_MAX || v < -QAHRS_MAGCAL_U_MAX) {
             if (mc->rejected < 255u) {
                 mc->rejected++;
             }
             return QAHRS_ERR_RANGE;
         }
+        u[i] = (int16_t)v;
     }
-    x = (int16_t)u[0];
-    y = (int16_t)u[1];
-    z = (int16_t)u[2];
-    xx = qahrs_mul16(x, x);
-    xy = qahrs_mul16(x, y);
-    xz = qahrs_mul16(x, z);
-    yy = qahrs_mul16(y, y);
-    yz = qahrs_mul16(y, z);
-    zz = qahrs_mul16(z, z);
-    mc->s1[0] += x;
-    mc->s1[1] += y;
-    mc->s1[2] += z;
-    mc->s2[0] += xx;
-    mc->s2[1] += xy;
-    mc->s2[2] += xz;
-    mc->s2[3] += yy;
-    mc->s2[4] += yz;
-    mc->s2[5] += zz;
-    /* |u| <= 1023: every cubic fits int32, every quartic fits 41 bits. */
-    mc->s3[0] += (int32_t)(xx * (int32_t)x);
-    mc->s3[1] += (int32_t)(xx * (int32_t)y);
-    mc->s3[2] += (int32_t)(xx * (int32_t)z);
-    mc->s3[3] += (int32_t)(xy * (int32_t)y);
-    mc->s3[4] += (int32_t)(xy * (int32_t)z);
-    mc->s3[5] += (int32_t)(xz * (int32_t)z);
-    mc->s3[6] += (int32_t)(yy * (int32_t)y);
-    mc->s3[7] += (int32_t)(yy * (int32_t)z);
-    mc->s3[8] += (int32_t)(yz * (int32_t)z);
-    mc->s3[9] += (int32_t)(zz * (int32_t)z);
-    mc->s4[0] += (int64_t)xx * xx;
-    mc->s4[1] += (int64_t)xx * xy;
-    mc->s4[2] += (int64_t)xx * xz;
-    mc->s4[3] += (int64_t)xx * yy;
-    mc->s4[4] += (int64_t)xx * yz;
-    mc->s4[5] += (int64_t)xx * zz;
-    mc->s4[6] += (int64_t)xy * yy;
-    mc->s4[7] += (int64_t)xy * yz;
-    mc->s4[8] += (int64_t)xy * zz;
-    mc->s4[9] += (int64_t)xz * zz;
-    mc->s4[10] += (int64_t)yy * yy;
-    mc->s4[11] += (int64_t)yy * yz;
-    mc->s4[12] += (int64_t)yy * zz;
-    mc->s4[13] += (int64_t)yz * zz;
-    mc->s4[14] += (int64_t)zz * zz;
     for (i = 0; i < 3u; i++) {
         mc->last[i] = raw[i];
     }
+    return 1;
+}
+
+static void products2(const int16_t u[3], int32_t p2[6])
+{
+    p2[0] = qahrs_mul16(u[0], u[0]);
+    p2[1] = qahrs_mul16(u[0], u[1]);
+    p2[2] = qahrs_mul16(u[0], u[2]);
+    p2[3] = qahrs_mul16(u[1], u[1]);
+    p2[4] = qahrs_mul16(u[1], u[2]);
+    p2[5] = qahrs_mul16(u[2], u[2]);
+}
+
+/* Degrees 1..3, the count and the coverage bins. */
+MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3])
+{
+    int32_t p2[6];
+    uint8_t i;
+    products2(u, p2);
+    for (i = 0; i < 3u; i++) {
+        mc->s1[i] += u[i];
+    }
+    for (i = 0; i < 6u; i++) {
+        mc->s2[i] += p2[i];
+    }
+    /* |u| <= 1023: every cubic fits int32. */
+    sum_add32(&mc->s3[0], p2[0] * (int32_t)u[0]);
+    sum_add32(&mc->s3[1], p2[0] * (int32_t)u[1]);
+    sum_add32(&mc->s3[2], p2[0] * (int32_t)u[2]);
+    sum_add32(&mc->s3[3], p2[1] * (int32_t)u[1]);
+    sum_add32(&mc->s3[4], p2[1] * (int32_t)u[2]);
+    sum_add32(&mc->s3[5], p2[2] * (int32_t)u[2]);
+    sum_add32(&mc->s3[6], p2[3] * (int32_t)u[1]);
+    sum_add32(&mc->s3[7], p2[3] * (int32_t)u[2]);
+    sum_add32(&mc->s3[8], p2[4] * (int32_t)u[2]);
+    sum_add32(&mc->s3[9], p2[5] * (int32_t)u[2]);
     mc->n++;
     {
         /* Direction bin of the sample seen from the running mean: n*u - sum = n*(u - mean). */
         int32_t dv[3];
         int32_t mx = 0;
-        uint8_t bin;
+        uint8_t bin = 0u;
         for (i = 0; i < 3u; i++) {
-            dv[i] = qahrs_mul16((int16_t)mc->n, (int16_t)u[i]) - mc->s1[i];
-            if (dv[i] > mx) {
-                mx = dv[i];
-            }
-            if (-dv[i] > mx) {
-                mx = -dv[i];
+            dv[i] = qahrs_mul16((int16_t)mc->n, u[i]) - mc->s1[i];
+            if (abs32(dv[i]) > mx) {
+                mx = abs32(dv[i]);
             }
         }
         if (mx != 0) {
             mx >>= 1;
-            bin = (uint8_t)(axis_class(dv[0], mx) * 9u + axis_class(dv[1], mx) * 3u +
-                            axis_class(dv[2], mx));
+            for (i = 0; i < 3u; i++) {
+                bin = (uint8_t)(bin * 3u + axis_class(dv[i], mx));
+            }
             if (bin > 13u) {
                 bin--; /* bin 13 (the centre) cannot occur */
             }
             mc->bins |= (uint32_t)1 << bin;
         }
     }
+}
+
+/* Degree 4: every quartic fits 41 bits. */
+MC_NOINLINE static void accumulate_quartic(qahrs_magcal_t *mc, const int16_t u[3])
+{
+    int32_t p2[6];
+    products2(u, p2);
+    sum_add64(&mc->s4[0], (int64_t)p2[0] * p2[0]);
+    sum_add64(&mc->s4[1], (int64_t)p2[0] * p2[1]);
+    sum_add64(&mc->s4[2], (int64_t)p2[0] * p2[2]);
+    sum_add64(&mc->s4[3], (int64_t)p2[0] * p2[3]);
+    sum_add64(&mc->s4[4], (int64_t)p2[0] * p2[4]);
+    sum_add64(&mc->s4[5], (int64_t)p2[0] * p2[5]);
+    sum_add64(&mc->s4[6], (int64_t)p2[1] * p2[3]);
+    sum_add64(&mc->s4[7], (int64_t)p2[1] * p2[4]);
+    sum_add64(&mc->s4[8], (int64_t)p2[1] * p2[5]);
+    sum_add64(&mc->s4[9], (int64_t)p2[2] * p2[5]);
+    sum_add64(&mc->s4[10], (int64_t)p2[3] * p2[3]);
+    sum_add64(&mc->s4[11], (int64_t)p2[3] * p2[4]);
+    sum_add64(&mc->s4[12], (int64_t)p2[3] * p2[5]);
+    sum_add64(&mc->s4[13], (int64_t)p2[4] * p2[5]);
+    sum_add64(&mc->s4[14], (int64_t)p2[5] * p2[5]);
+}
+
+int qahrs_magcal_finish(qahrs_magcal_t *mc)
+{
+    if (mc == 0) {
+        return QAHRS_ERR_INVAL;
+    }
+    if (!mc->pending) {
+        return 0;
+    }
+    accumulate_quartic(mc, mc->pend);
+    mc->pending = 0u;
     return 1;
+}
+
+int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
+{
+    int16_t u[3];
+    int rc;
+    uint8_t i;
+    if (mc == 0 || raw == 0) {
+        return QAHRS_ERR_INVAL;
+    }
+    rc = accept(mc, raw, u);
+    if (rc == 1) {
+        accumulate_low(mc, u);
+        for (i = 0; i < 3u; i++) {
+            mc->pend[i] = u[i];
+        }
+        mc->pending = 1u;
+    }
+    return rc;
+}
+
+int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
+{
+    int16_t u[3];
+    int rc;
+    if (mc == 0 || raw == 0) {
+        return QAHRS_ERR_INVAL;
+    }
+    (void)qahrs_magcal_finish(mc);
+    rc = accept(mc, raw, u);
+    if (rc == 1) {
+        accumulate_low(mc, u);
+        accumulate_quartic(mc, u);
+    }
+    return rc;
 }
 
 int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
@@ -287,6 +415,11 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 
 /* ---------------------------------------------------------------- moments */
 
+static int64_t sum_get(const qahrs_magcal_sum64_t *sm)
+{
+    return (int64_t)sm->hi * ((int64_t)1 << 32) + (int64_t)sm->lo;
+}
+
 static int64_t raw_sum(const qahrs_magcal_t *mc, uint8_t a, uint8_t b, uint8_t c)
 {
     uint8_t d = (uint8_t)(a + b + c);
@@ -299,9 +432,9 @@ static int64_t raw_sum(const qahrs_magcal_t *mc, uint8_t a, uint8_t b, uint8_t c
     case 2:
         return (int64_t)mc->s2[pos];
     case 3:
-        return mc->s3[pos];
+        return sum_get(&mc->s3[pos]);
     default:
-        return mc->s4[pos];
+        return sum_get(&mc->s4[pos]);
     }
 }
 
@@ -323,7 +456,7 @@ static int64_t ipow(int64_t b, uint8_t e)
 }
 
 /* Exact sum of (x-cx)^a (y-cy)^b (z-cz)^c over the accepted samples (binomial re-centring). */
-static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t a, uint8_t b,
+MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t a, uint8_t b,
                            uint8_t c)
 {
     int64_t acc = 0;
@@ -342,7 +475,7 @@ static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t cen[3], uint8
 }
 
 /* mu = S / (n * 2^(k*deg)) in Q56; requires 56 - k*deg in [4, 50] for deg >= 1. */
-static int64_t to_q56(int64_t s, uint16_t n, uint8_t shift_bits)
+MC_NOINLINE static int64_t to_q56(int64_t s, uint16_t n, uint8_t shift_bits)
 {
     uint8_t sh = (uint8_t)(56u - shift_bits);
     int64_t q = s / (int64_t)n;
@@ -354,7 +487,7 @@ static int64_t to_q56(int64_t s, uint16_t n, uint8_t shift_bits)
     return q * ((int64_t)1 << sh) + (r * ((int64_t)1 << sh)) / (int64_t)n;
 }
 
-static int64_t mu_raw(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t k, uint8_t a,
+MC_NOINLINE static int64_t mu_raw(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t k, uint8_t a,
                       uint8_t b, uint8_t c)
 {
     uint8_t d = (uint8_t)(a + b + c);
@@ -374,12 +507,14 @@ static int64_t hermite(uint8_t a, uint8_t p)
 }
 
 /*
- * Noise-corrected moment: the average of H_a(x) H_b(y) H_c(z), an unbiased estimate of the
- * noise-free moment for Gaussian noise of variance s per axis (adjusted least squares).
- * mu holds the raw moments of degree < a+b+c on entry (they are read, not written).
+ * Noise part of the noise-corrected moment: the average of H_a(x) H_b(y) H_c(z) (an unbiased
+ * estimate of the noise-free moment for Gaussian noise of variance s per axis: adjusted least
+ * squares) is the raw moment plus this sum of the Hermite terms with at least one factor s.
+ * It reads moments of lower degree from mu: raw ones (lower_corrected = 0), or corrected ones
+ * (lower_corrected = 1; the raw degree-2 values are then rebuilt exactly).
  */
-static int64_t mu_corrected(const int64_t *mu, const int64_t s[3], uint8_t a, uint8_t b,
-                            uint8_t c)
+static MC_NOINLINE int64_t noise_terms(const int64_t *mu, const int64_t s[3], uint8_t a, uint8_t b,
+                                       uint8_t c, uint8_t lower_corrected)
 {
     int64_t acc = 0;
     uint8_t px, py, pz;
@@ -388,15 +523,17 @@ static int64_t mu_corrected(const int64_t *mu, const int64_t s[3], uint8_t a, ui
             for (pz = 0; 2u * pz <= c; pz++) {
                 int64_t coef = hermite(a, px) * hermite(b, py) * hermite(c, pz);
                 uint8_t p = (uint8_t)(px + py + pz);
-                int64_t m = mu[mono_idx((uint8_t)(a - 2u * px), (uint8_t)(b - 2u * py),
-                                        (uint8_t)(c - 2u * pz))];
-                int64_t term;
-                if (coef == 0) {
+                uint8_t la = (uint8_t)(a - 2u * px), lb = (uint8_t)(b - 2u * py);
+                uint8_t lc = (uint8_t)(c - 2u * pz);
+                int64_t m, term;
+                if (coef == 0 || p == 0u) {
                     continue;
                 }
-                if (p == 0u) {
-                    term = m;
-                } else if (p == 1u) {
+                m = mu[mono_idx(la, lb, lc)];
+                if (lower_corrected && la + lb + lc == 2u) {
+                    m -= noise_terms(mu, s, la, lb, lc, 0u);
+                }
+                if (p == 1u) {
                     int64_t sv = px ? s[0] : (py ? s[1] : s[2]);
                     term = ((sv >> 16) * (m >> 24)) >> 16;
                 } else {
@@ -428,45 +565,51 @@ static uint8_t lidx(uint8_t i, uint8_t j)
 
 /* ---------------------------------------------------------------- 3x3 symmetric eigen */
 
+/* (x, y) <- (c x - s y, s x + c y), c and s in Q30 */
+static MC_NOINLINE void rot2(int32_t *x, int32_t *y, int32_t c, int32_t s)
+{
+    int64_t a = *x, b = *y;
+    *x = sat32(rshr((int64_t)c * a - (int64_t)s * b, 30));
+    *y = sat32(rshr((int64_t)s * a + (int64_t)c * b, 30));
+}
+
 /* Cyclic Jacobi: m (Q24, symmetric, |m| < 2^29) becomes diagonal, v (Q30) its eigenvectors. */
-static void jacobi3(int32_t m[3][3], int32_t v[3][3])
+static MC_NOINLINE void jacobi3(int32_t m[3][3], int32_t v[3][3])
 {
     uint8_t sweep, r, i;
-    for (i = 0; i < 3u; i++) {
-        for (r = 0; r < 3u; r++) {
-            v[i][r] = (i == r) ? QAHRS_Q30_ONE : 0;
-        }
+    for (i = 0; i < 9u; i++) {
+        v[i / 3u][i % 3u] = (i % 4u == 0u) ? QAHRS_Q30_ONE : 0;
     }
     for (sweep = 0; sweep < 8u; sweep++) {
         uint8_t changed = 0u;
         for (r = 0; r < 3u; r++) {
             uint8_t p = (uint8_t)(r >> 1), q = (uint8_t)(r == 0u ? 1u : 2u);
             uint8_t o = (uint8_t)(3u - p - q);
-            int64_t apq = m[p][q];
-            int64_t alpha, beta, rr, t, c, s, sq;
-            int64_t mop, moq;
+            int32_t apq = m[p][q];
+            int64_t alpha, beta;
+            int32_t t, c, s, tapq;
             if (apq == 0) {
                 continue;
             }
             changed = 1u;
             alpha = (int64_t)m[q][q] - m[p][p];
-            beta = 2 * apq;
-            rr = (int64_t)isqrt64((uint64_t)(alpha * alpha) + (uint64_t)(beta * beta));
-            t = div_q(alpha >= 0 ? beta : -beta, (alpha >= 0 ? alpha : -alpha) + rr, 30);
-            sq = (int64_t)isqrt64(((uint64_t)1 << 60) + (uint64_t)(t * t));
-            c = div_q((int64_t)1 << 30, sq, 30);
-            s = rshr(t * c, 30);
-            m[p][p] = sat32((int64_t)m[p][p] - rshr(t * apq, 30));
-            m[q][q] = sat32((int64_t)m[q][q] + rshr(t * apq, 30));
+            beta = 2 * (int64_t)apq;
+            t = dq32(alpha >= 0 ? beta : -beta,
+                     (int64_t)abs64(alpha) +
+                         (int64_t)isqrt64((uint64_t)(alpha * alpha) + (uint64_t)(beta * beta)),
+                     30);
+            c = dq32((int64_t)1 << 30,
+                     (int64_t)isqrt64(((uint64_t)1 << 60) + (uint64_t)((int64_t)t * t)), 30);
+            s = mulsh(t, c, 30);
+            tapq = mulsh(t, apq, 30);
+            m[p][p] -= tapq;
+            m[q][q] += tapq;
             m[p][q] = m[q][p] = 0;
-            mop = m[o][p];
-            moq = m[o][q];
-            m[o][p] = m[p][o] = sat32(rshr(c * mop - s * moq, 30));
-            m[o][q] = m[q][o] = sat32(rshr(s * mop + c * moq, 30));
+            rot2(&m[o][p], &m[o][q], c, s);
+            m[p][o] = m[o][p];
+            m[q][o] = m[o][q];
             for (i = 0; i < 3u; i++) {
-                int64_t vip = v[i][p], viq = v[i][q];
-                v[i][p] = sat32(rshr(c * vip - s * viq, 30));
-                v[i][q] = sat32(rshr(s * vip + c * viq, 30));
+                rot2(&v[i][p], &v[i][q], c, s);
             }
         }
         if (!changed) {
@@ -477,160 +620,59 @@ static void jacobi3(int32_t m[3][3], int32_t v[3][3])
 
 /* ---------------------------------------------------------------- solve */
 
-/* Forward substitution L z = g over the leading 9x9 block; returns sum z^2 (Q40), g, z in Q20. */
-static int64_t fwd_norm2(const int32_t *l, const int64_t g[9])
+/* Everything the stages of the solve pass on (on the stack of qahrs_magcal_solve). */
+typedef struct {
+    int16_t cen[3];  /* integer mean of u */
+    uint8_t k;       /* v = (u - cen) / 2^k */
+    int64_t s_v[3];  /* noise variance per axis in v units, Q56 */
+    int64_t e2;      /* measured mean squared algebraic residual, Q54 */
+    int32_t tw[10];  /* quadric in w = 4 v coordinates, Q20 */
+    int32_t a[9];    /* A (row-major), Q20 */
+    int32_t adj[9];  /* adjugate of A, Q20 */
+    int64_t det;     /* det A, Q40 */
+    int32_t h[3];    /* centre in w, Q20 */
+    int32_t kk;      /* k = h'Ah - 1, Q20 */
+    int32_t mm[3][3]; /* M = A / k, then its eigenvalues, Q24 */
+    int32_t v[3][3]; /* eigenvectors, Q30 */
+    int32_t cb;      /* cube root of det M, Q24 */
+    int32_t rw;      /* radius in w: cb^-1/2, Q24 */
+} mc_geo_t;
+
+static int64_t pack_mu(const qahrs_magcal_work_t *w, uint8_t i, uint8_t j)
 {
-    int64_t z[9];
-    int64_t n2 = 0;
-    uint8_t i, j;
-    const int64_t zmax = (int64_t)1 << 29;
-    for (i = 0; i < 9u; i++) {
-        int64_t acc = g[i];
-        for (j = 0; j < i; j++) {
-            acc -= rshr((int64_t)l[lidx(i, j)] * z[j], 30);
-        }
-        z[i] = div_q(acc, l[lidx(i, i)], 30);
-        if (z[i] > zmax) {
-            z[i] = zmax;
-        } else if (z[i] < -zmax) {
-            z[i] = -zmax;
-        }
-        n2 += z[i] * z[i];
-    }
-    return n2;
+    return w->mu[mono_idx((uint8_t)(phi_e(i, 0) + phi_e(j, 0)), (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
+                          (uint8_t)(phi_e(i, 2) + phi_e(j, 2)))];
 }
 
-/* sigma (Q20) of g . theta_w per unit of sqrt(e2 / n); g over the 9 free parameters, Q20. */
-static int64_t unc_sigma(const qahrs_magcal_work_t *w, int64_t g[9])
+/* 1. centre, scale, raw moments (Q56), noise correction (adjusted least squares). */
+static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                                  qahrs_magcal_work_t *w, mc_geo_t *g)
 {
-    uint8_t m;
-    for (m = 0; m < 9u; m++) {
-        g[m] = div_q(g[m], (int64_t)w->d[m] << (2u * phi_deg(m)), 28);
-    }
-    return (int64_t)isqrt64((uint64_t)fwd_norm2(w->l, g));
-}
-
-/* normalise a Q30 3-vector in place; 0 if it is (near) zero */
-static uint8_t unit30(int64_t v[3])
-{
-    uint64_t n2 = 0;
-    int64_t len;
-    uint8_t i;
-    int64_t mx = 0;
-    for (i = 0; i < 3u; i++) {
-        int64_t a = v[i] < 0 ? -v[i] : v[i];
-        if (a > mx) {
-            mx = a;
-        }
-    }
-    if (mx == 0) {
-        return 0u;
-    }
-    for (i = 0; i < 3u; i++) {
-        int64_t a = div_q(v[i], mx, 30); /* |a| <= 2^30 */
-        v[i] = a;
-        n2 += (uint64_t)(a * a);
-    }
-    len = (int64_t)isqrt64(n2);
-    for (i = 0; i < 3u; i++) {
-        v[i] = div_q(v[i], len, 30);
-    }
-    return 1u;
-}
-
-/* Frame rows p1, p2, c (Q30): c = -h / |h| (centre -> mean of the samples), z when h ~ 0. */
-static void make_frame(const int32_t h[3], int64_t hlen2, int64_t rw, int32_t fr[3][3])
-{
-    int64_t c[3], p1[3], p2[3];
-    uint8_t i, kmin = 0;
-    /* |h| below 1/64 of the radius: the mean is at the centre, any frame does */
-    if (hlen2 < ((rw * rw) >> 20)) { /* |h|^2 (Q40) < (R / 64)^2 */
-        c[0] = 0, c[1] = 0, c[2] = (int64_t)1 << 30;
-    } else {
-        for (i = 0; i < 3u; i++) {
-            c[i] = -(int64_t)h[i];
-        }
-        unit30(c);
-    }
-    for (i = 1; i < 3u; i++) {
-        if ((c[i] < 0 ? -c[i] : c[i]) < (c[kmin] < 0 ? -c[kmin] : c[kmin])) {
-            kmin = i;
-        }
-    }
-    /* p1 = e_kmin x c, p2 = c x p1 */
-    {
-        int64_t e[3] = {0, 0, 0};
-        e[kmin] = (int64_t)1 << 30;
-        p1[0] = rshr(e[1] * c[2] - e[2] * c[1], 30);
-        p1[1] = rshr(e[2] * c[0] - e[0] * c[2], 30);
-        p1[2] = rshr(e[0] * c[1] - e[1] * c[0], 30);
-        unit30(p1);
-        p2[0] = rshr(c[1] * p1[2] - c[2] * p1[1], 30);
-        p2[1] = rshr(c[2] * p1[0] - c[0] * p1[2], 30);
-        p2[2] = rshr(c[0] * p1[1] - c[1] * p1[0], 30);
-        unit30(p2);
-    }
-    for (i = 0; i < 3u; i++) {
-        fr[0][i] = sat32(p1[i]);
-        fr[1][i] = sat32(p2[i]);
-        fr[2][i] = sat32(c[i]);
-    }
-}
-
-int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                       qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
-{
-    int16_t cen[3];
-    int64_t s_v[3];
-    int64_t r2, e2 = 0;
-    uint8_t k, i, j, m;
-    int32_t tw[10]; /* quadric in w = u / 2^(k-2) coordinates, Q20 */
-    int32_t a[3][3], b[3], h[3], mm[3][3], v[3][3], ainv[3][3];
-    int64_t adj[3][3], det, kk, lam_min, lam_max, prod, cb, rw, fq16, sqn;
-    int32_t g[3];
-    int rc = QAHRS_OK;
-
-    if (mc == 0 || cfg == 0 || w == 0 || res == 0 || cfg->lsb_ugauss == 0u) {
-        return QAHRS_ERR_INVAL;
-    }
-    {
-        uint8_t *p = (uint8_t *)res;
-        uint16_t z;
-        for (z = 0; z < sizeof(*res); z++) {
-            p[z] = 0u;
-        }
-    }
-    res->n = mc->n;
-    if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES) {
-        return QAHRS_ERR_DEGENERATE;
-    }
-    /* 1. Centre on the rounded mean and pick the scale 2^k. */
+    int64_t r2 = 0;
+    int64_t *s_v = g->s_v;
+    uint8_t i, aa, bb, cc;
+    int8_t deg;
     for (i = 0; i < 3u; i++) {
         int32_t s = mc->s1[i];
         int32_t hn = (int32_t)(mc->n / 2u);
-        cen[i] = (int16_t)(s >= 0 ? (s + hn) / (int32_t)mc->n : -((-s + hn) / (int32_t)mc->n));
+        g->cen[i] = (int16_t)(s >= 0 ? (s + hn) / (int32_t)mc->n : -((-s + hn) / (int32_t)mc->n));
     }
-    r2 = (centred_sum(mc, cen, 2, 0, 0) + centred_sum(mc, cen, 0, 2, 0) +
-          centred_sum(mc, cen, 0, 0, 2)) /
-         (int64_t)mc->n;
+    for (i = 0; i < 3u; i++) {
+        r2 += centred_sum(mc, g->cen, (uint8_t)(i == 0u ? 2u : 0u), (uint8_t)(i == 1u ? 2u : 0u),
+                          (uint8_t)(i == 2u ? 2u : 0u));
+    }
+    r2 /= (int64_t)mc->n;
     if (r2 <= 0) {
         return QAHRS_ERR_DEGENERATE;
     }
-    k = 6u;
-    while (((int64_t)1 << (2u * k)) < 16 * r2) {
-        k++;
+    g->k = 6u;
+    while (((int64_t)1 << (2u * g->k)) < 16 * r2) {
+        g->k++;
     }
-    /* 2. Raw moments (Q56), then noise-corrected in place from the top degree down. */
-    for (i = 0; i < 35u; i++) {
-        w->mu[i] = 0;
-    }
-    {
-        uint8_t aa, bb, cc;
-        for (aa = 0; aa <= 4u; aa++) {
-            for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
-                for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
-                    w->mu[mono_idx(aa, bb, cc)] = mu_raw(mc, cen, k, aa, bb, cc);
-                }
+    for (aa = 0; aa <= 4u; aa++) {
+        for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
+            for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
+                w->mu[mono_idx(aa, bb, cc)] = mu_raw(mc, g->cen, g->k, aa, bb, cc);
             }
         }
     }
@@ -640,25 +682,27 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
         for (i = 0; i < 3u; i++) {
             uint64_t n2 = (uint64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i];
             int64_t su = (int64_t)((n2 << 24) / lsb2) + (int64_t)(((uint64_t)1 << 32) / 12u);
-            s_v[i] = (2u * k <= 24u) ? su << (24u - 2u * k) : su >> (2u * k - 24u);
+            s_v[i] = (2u * g->k <= 24u) ? su << (24u - 2u * g->k) : su >> (2u * g->k - 24u);
         }
     }
-    {
-        int8_t deg;
-        for (deg = 4; deg >= 2; deg--) {
-            uint8_t aa, bb, cc;
-            for (aa = 0; aa <= (uint8_t)deg; aa++) {
-                for (bb = 0; (uint8_t)(aa + bb) <= (uint8_t)deg; bb++) {
-                    cc = (uint8_t)(deg - aa - bb);
-                    w->mu[mono_idx(aa, bb, cc)] = mu_corrected(w->mu, s_v, aa, bb, cc);
-                }
+    /* in place, top degree first: a corrected moment reads raw moments of lower degree only */
+    for (deg = 4; deg >= 2; deg--) {
+        for (aa = 0; aa <= (uint8_t)deg; aa++) {
+            for (bb = 0; (uint8_t)(aa + bb) <= (uint8_t)deg; bb++) {
+                cc = (uint8_t)(deg - aa - bb);
+                w->mu[mono_idx(aa, bb, cc)] += noise_terms(w->mu, g->s_v, aa, bb, cc, 0u);
             }
         }
     }
-    /* 3. Equilibrate and factor: L L^T = D^-1 Psi D^-1 (unit diagonal). */
+    return QAHRS_OK;
+}
+
+/* 2. equilibrate (unit diagonal) and Cholesky-factor the 10x10 moment matrix (Q30). */
+static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, int64_t *e2corr)
+{
+    uint8_t i, j, m;
     for (i = 0; i < 10u; i++) {
-        int64_t dd = w->mu[mono_idx((uint8_t)(2u * phi_e(i, 0)), (uint8_t)(2u * phi_e(i, 1)),
-                                    (uint8_t)(2u * phi_e(i, 2)))];
+        int64_t dd = pack_mu(w, i, i);
         if (dd <= 0) {
             return QAHRS_ERR_DEGENERATE;
         }
@@ -669,10 +713,7 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     }
     for (j = 0; j < 10u; j++) {
         for (i = j; i < 10u; i++) {
-            int64_t mu_ij = w->mu[mono_idx((uint8_t)(phi_e(i, 0) + phi_e(j, 0)),
-                                           (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
-                                           (uint8_t)(phi_e(i, 2) + phi_e(j, 2)))];
-            int64_t psi = div_q(mu_ij, (int64_t)w->d[i] * w->d[j], 30);
+            int64_t psi = div_q(pack_mu(w, i, j), (int64_t)w->d[i] * w->d[j], 30);
             int64_t acc;
             if (psi > 2 * (int64_t)QAHRS_Q30_ONE || psi < -2 * (int64_t)QAHRS_Q30_ONE) {
                 return QAHRS_ERR_DEGENERATE;
@@ -691,14 +732,20 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
                     w->l[lidx(j, j)] = (int32_t)isqrt64((uint64_t)acc);
                 } else {
                     w->l[lidx(j, j)] = 0; /* not needed: the constant is fixed */
-                    e2 = acc;             /* corrected algebraic residual, Q60 */
+                    *e2corr = acc;        /* noise-corrected algebraic residual, Q60 */
                 }
             } else {
-                w->l[lidx(i, j)] = sat32(div_q(acc, w->l[lidx(j, j)], 0));
+                w->l[lidx(i, j)] = dq32(acc, w->l[lidx(j, j)], 0);
             }
         }
     }
-    /* 4. Quadric with the constant fixed to 1: back substitution of L^T theta = (0.., l99). */
+    return QAHRS_OK;
+}
+
+/* 3. quadric with the constant fixed to 1: back substitution in L^T theta = (0, .., l99). */
+static MC_NOINLINE int st_quadric(qahrs_magcal_work_t *w)
+{
+    uint8_t i, j;
     w->theta[9] = (int32_t)1 << 24;
     for (i = 9u; i-- > 0u;) {
         int64_t acc = 0;
@@ -712,241 +759,394 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
         }
         w->theta[i] = (int32_t)t;
     }
-    /* 5. Measured residual = corrected residual + noise part (raw - corrected moments). */
-    e2 >>= 6; /* Q54 */
+    return QAHRS_OK;
+}
+
+/* 4. measured residual = corrected residual + noise part (raw minus corrected moments). */
+static MC_NOINLINE void st_residual(const qahrs_magcal_work_t *w, mc_geo_t *g)
+{
+    uint8_t i, j;
     for (i = 0; i < 10u; i++) {
         int64_t ti = 0;
         for (j = 0; j < 10u; j++) {
             uint8_t ea = (uint8_t)(phi_e(i, 0) + phi_e(j, 0));
             uint8_t eb = (uint8_t)(phi_e(i, 1) + phi_e(j, 1));
             uint8_t ec = (uint8_t)(phi_e(i, 2) + phi_e(j, 2));
-            int64_t dmu = mu_raw(mc, cen, k, ea, eb, ec) - w->mu[mono_idx(ea, eb, ec)];
-            int64_t dpsi = div_q(dmu, (int64_t)w->d[i] * w->d[j], 30);
-            ti += dpsi * w->theta[j]; /* Q54, |dpsi| << 1 */
+            int64_t dmu = -noise_terms(w->mu, g->s_v, ea, eb, ec, 1u); /* raw - corrected */
+            ti += (int64_t)dq32(dmu, (int64_t)w->d[i] * w->d[j], 30) * w->theta[j]; /* Q54 */
         }
-        e2 += rshr(ti, 24) * w->theta[i];
+        g->e2 += rshr(ti, 24) * w->theta[i];
     }
-    if (e2 < 0) {
-        e2 = 0;
+    if (g->e2 < 0) {
+        g->e2 = 0;
     }
-    /* 6. Quadric in w coordinates (|w| ~ 1): theta_w = theta / (d * 4^deg). */
+}
+
+/* 5. centre, shape, eigen-decomposition. */
+static const uint8_t adj_t[6][5] QAHRS_PROGMEM = {
+    /* target, a*b - c*d over the row-major A */
+    {0, 4, 8, 5, 5}, {1, 2, 5, 1, 8}, {2, 1, 5, 2, 4},
+    {4, 0, 8, 2, 2}, {5, 1, 2, 0, 5}, {8, 0, 4, 1, 1}};
+
+static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
+{
+    uint8_t i, j, m;
+    int64_t kk = 0;
     for (i = 0; i < 10u; i++) {
         int64_t t = div_q(w->theta[i], (int64_t)w->d[i] << (2u * phi_deg(i)), 24);
         if (t >= ((int64_t)1 << 30) || t <= -((int64_t)1 << 30)) {
             return QAHRS_ERR_MAGCAL_COVERAGE;
         }
-        tw[i] = (int32_t)t;
+        g->tw[i] = (int32_t)t;
     }
-    for (i = 0; i < 3u; i++) {
-        if (tw[i] >= ((int32_t)1 << 25) || tw[i] <= -((int32_t)1 << 25) ||
-            tw[3 + i] >= ((int32_t)1 << 26) || tw[3 + i] <= -((int32_t)1 << 26) ||
-            tw[6 + i] >= ((int32_t)1 << 28) || tw[6 + i] <= -((int32_t)1 << 28)) {
-            return QAHRS_ERR_MAGCAL_COVERAGE; /* |A| >= 32 or |b| >= 256: far from a sphere */
+    for (m = 0; m < 9u; m++) {
+        /* |A| < 32, |b| < 256 (Q20), else far from a sphere: rotate more */
+        if (abs32(g->tw[m]) >= ((int32_t)1 << (m < 6u ? 25 : 28))) {
+            return QAHRS_ERR_MAGCAL_COVERAGE;
         }
     }
-    a[0][0] = tw[0];
-    a[1][1] = tw[1];
-    a[2][2] = tw[2];
-    a[0][1] = a[1][0] = tw[3] / 2;
-    a[0][2] = a[2][0] = tw[4] / 2;
-    a[1][2] = a[2][1] = tw[5] / 2;
-    b[0] = tw[6];
-    b[1] = tw[7];
-    b[2] = tw[8];
-    /* centre h = -A^-1 b / 2 (adjugate, Q20) */
-    adj[0][0] = rshr((int64_t)a[1][1] * a[2][2] - (int64_t)a[1][2] * a[1][2], 20);
-    adj[0][1] = rshr((int64_t)a[0][2] * a[1][2] - (int64_t)a[0][1] * a[2][2], 20);
-    adj[0][2] = rshr((int64_t)a[0][1] * a[1][2] - (int64_t)a[0][2] * a[1][1], 20);
-    adj[1][1] = rshr((int64_t)a[0][0] * a[2][2] - (int64_t)a[0][2] * a[0][2], 20);
-    adj[1][2] = rshr((int64_t)a[0][1] * a[0][2] - (int64_t)a[0][0] * a[1][2], 20);
-    adj[2][2] = rshr((int64_t)a[0][0] * a[1][1] - (int64_t)a[0][1] * a[0][1], 20);
-    adj[1][0] = adj[0][1];
-    adj[2][0] = adj[0][2];
-    adj[2][1] = adj[1][2];
-    det = a[0][0] * adj[0][0] + a[0][1] * adj[1][0] + a[0][2] * adj[2][0]; /* Q40 */
-    if (det == 0) {
+    for (m = 0; m < 6u; m++) {
+        uint8_t p, q;
+        mono_axes(m, &p, &q);
+        g->a[p * 3u + q] = g->a[q * 3u + p] = (p == q) ? g->tw[m] : g->tw[m] / 2;
+    }
+    for (m = 0; m < 6u; m++) {
+        uint8_t tg = QAHRS_PGM_READ_U8(&adj_t[m][0]);
+        int64_t x = (int64_t)g->a[QAHRS_PGM_READ_U8(&adj_t[m][1])] *
+                        g->a[QAHRS_PGM_READ_U8(&adj_t[m][2])] -
+                    (int64_t)g->a[QAHRS_PGM_READ_U8(&adj_t[m][3])] *
+                        g->a[QAHRS_PGM_READ_U8(&adj_t[m][4])];
+        g->adj[tg] = g->adj[(tg % 3u) * 3u + tg / 3u] = sat32(rshr(x, 20));
+    }
+    g->det = 0;
+    for (j = 0; j < 3u; j++) {
+        g->det += (int64_t)g->a[j] * g->adj[j * 3u]; /* Q40 */
+    }
+    if (g->det == 0) {
         return QAHRS_ERR_MAGCAL_COVERAGE;
     }
     for (i = 0; i < 3u; i++) {
-        int64_t num = adj[i][0] * b[0] + adj[i][1] * b[1] + adj[i][2] * b[2]; /* Q40 */
-        int64_t hv = div_q(-num, 2 * det, 20);
-        if (hv >= ((int64_t)1 << 28) || hv <= -((int64_t)1 << 28)) {
+        int64_t num = 0;
+        for (j = 0; j < 3u; j++) {
+            num += (int64_t)g->adj[i * 3u + j] * g->tw[6 + j]; /* Q40 */
+        }
+        g->h[i] = dq32(-num, 2 * g->det, 20); /* h = -A^-1 b / 2 */
+        if (abs32(g->h[i]) >= ((int32_t)1 << 28)) {
             return QAHRS_ERR_MAGCAL_COVERAGE;
         }
-        h[i] = (int32_t)hv;
-        for (j = 0; j < 3u; j++) {
-            ainv[i][j] = sat32(div_q(adj[i][j], det, 40));
-        }
     }
-    /* k = h'Ah - c; M = A / k */
-    kk = 0;
     for (i = 0; i < 3u; i++) {
         int64_t ah = 0;
         for (j = 0; j < 3u; j++) {
-            ah += (int64_t)a[i][j] * h[j];
+            ah += (int64_t)g->a[i * 3u + j] * g->h[j];
         }
-        kk += rshr(ah, 20) * h[i];
+        kk += rshr(ah, 20) * g->h[i];
     }
-    kk = rshr(kk, 20) - ((int64_t)1 << 20);
-    if (kk == 0) {
+    kk = rshr(kk, 20) - ((int64_t)1 << 20); /* k = h'Ah - c */
+    if (kk == 0 || kk >= ((int64_t)1 << 31) || kk <= -((int64_t)1 << 31)) {
         return QAHRS_ERR_MAGCAL_COVERAGE;
     }
+    g->kk = (int32_t)kk;
+    for (i = 0; i < 9u; i++) {
+        int32_t t = dq32(g->a[i], kk, 24);
+        if (abs32(t) >= ((int32_t)1 << 29)) {
+            return QAHRS_ERR_MAGCAL_COVERAGE;
+        }
+        g->mm[i / 3u][i % 3u] = t;
+    }
+    jacobi3(g->mm, g->v);
     for (i = 0; i < 3u; i++) {
-        for (j = 0; j < 3u; j++) {
-            int64_t t = div_q(a[i][j], kk, 24);
-            if (t >= ((int64_t)1 << 29) || t <= -((int64_t)1 << 29)) {
-                return QAHRS_ERR_MAGCAL_COVERAGE;
+        if (g->mm[i][i] <= 0) {
+            return QAHRS_ERR_MAGCAL_COVERAGE; /* not an ellipsoid */
+        }
+    }
+    return QAHRS_OK;
+}
+
+/* Forward substitution L z = g over the leading 9x9 block; returns sum z^2 (Q40), g, z Q20. */
+static MC_NOINLINE int64_t fwd_norm2(const int32_t *l, const int64_t gv[9])
+{
+    int64_t z[9];
+    int64_t n2 = 0;
+    uint8_t i, j;
+    const int64_t zmax = (int64_t)1 << 29;
+    for (i = 0; i < 9u; i++) {
+        int64_t acc = gv[i];
+        for (j = 0; j < i; j++) {
+            acc -= rshr((int64_t)l[lidx(i, j)] * z[j], 30);
+        }
+        z[i] = div_q(acc, l[lidx(i, i)], 30);
+        if (z[i] > zmax) {
+            z[i] = zmax;
+        } else if (z[i] < -zmax) {
+            z[i] = -zmax;
+        }
+        n2 += z[i] * z[i];
+    }
+    return n2;
+}
+
+/* sigma (Q20) of gv . theta_w per unit of sqrt(e2 / n); gv over the 9 free parameters, Q20. */
+static MC_NOINLINE int32_t unc_sigma(const qahrs_magcal_work_t *w, int64_t gv[9])
+{
+    uint8_t m;
+    for (m = 0; m < 9u; m++) {
+        gv[m] = div_q(gv[m], (int64_t)w->d[m] << (2u * phi_deg(m)), 28);
+    }
+    return (int32_t)isqrt64((uint64_t)fwd_norm2(w->l, gv));
+}
+
+/* normalise a Q30 3-vector in place (a zero vector stays zero) */
+static MC_NOINLINE void unit30(int32_t v[3])
+{
+    uint64_t n2 = 0;
+    int32_t mx = 0, len;
+    uint8_t i;
+    for (i = 0; i < 3u; i++) {
+        if (abs32(v[i]) > mx) {
+            mx = abs32(v[i]);
+        }
+    }
+    if (mx == 0) {
+        return;
+    }
+    for (i = 0; i < 3u; i++) {
+        v[i] = dq32(v[i], mx, 30); /* |v| <= 2^30 */
+        n2 += (uint64_t)((int64_t)v[i] * v[i]);
+    }
+    len = (int32_t)isqrt64(n2);
+    for (i = 0; i < 3u; i++) {
+        v[i] = dq32(v[i], len, 30);
+    }
+}
+
+/* c = unit(a x b), Q30 */
+static MC_NOINLINE void cross_unit(const int32_t a[3], const int32_t b[3], int32_t c[3])
+{
+    uint8_t i;
+    for (i = 0; i < 3u; i++) {
+        uint8_t j = (uint8_t)((i + 1u) % 3u), k = (uint8_t)((i + 2u) % 3u);
+        c[i] = sat32(rshr((int64_t)a[j] * b[k] - (int64_t)a[k] * b[j], 30));
+    }
+    unit30(c);
+}
+
+/*
+ * 6. Predicted uncertainty: cov(theta_eq) = e2/n * (L L^T)^-1, propagated linearly to the centre
+ * and to the shape matrix, in a frame (p1, p2, c) where c points from the ellipsoid centre to the
+ * mean of the samples. With partial coverage (a cap of directions, as in a by-hand session) the
+ * offset along c and the scale along c are the poorly determined ones, and they matter least for
+ * heading (c is close to the field direction in the attitudes that were covered). The gate uses
+ * the across-c figures; the along-c ones are reported.
+ */
+static const uint8_t soft_t[6][2] QAHRS_PROGMEM = {{0, 0}, {1, 1}, {0, 1}, {0, 2}, {1, 2}, {2, 2}};
+
+static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, const qahrs_magcal_work_t *w,
+                                       const mc_geo_t *g, qahrs_magcal_result_t *res)
+{
+    int32_t gh[3][9];
+    int32_t fr[3][3]; /* rows p1, p2, c, Q30 */
+    int64_t gv[9];
+    int64_t hlen2 = 0;
+    int32_t sig[2][3] = {{0, 0, 0}, {0, 0, 0}}; /* [hard|soft][max across, along] */
+    uint8_t i, j, m, p, q;
+    int64_t se = (int64_t)isqrt64((uint64_t)g->e2);         /* RMS algebraic residual, Q27 */
+    int64_t sqn = (int64_t)isqrt64((uint64_t)mc->n << 32); /* sqrt(n), Q16 */
+    int32_t ainv[9];
+    for (i = 0; i < 9u; i++) {
+        ainv[i] = dq32(g->adj[i], g->det, 40);
+    }
+    for (j = 0; j < 3u; j++) {
+        /* dh_j/dtheta_w = -A^-1 (dA h + db / 2) */
+        for (m = 0; m < 9u; m++) {
+            mono_axes(m, &p, &q);
+            if (m < 6u) {
+                gh[j][m] = -sat32(rshr((int64_t)ainv[j * 3u + p] * g->h[q] +
+                                           (int64_t)ainv[j * 3u + q] * g->h[p],
+                                       21));
+            } else {
+                gh[j][m] = -ainv[j * 3u + p] / 2;
             }
-            mm[i][j] = (int32_t)t;
+        }
+        hlen2 += (int64_t)g->h[j] * g->h[j];
+    }
+    /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
+    for (i = 0; i < 3u; i++) {
+        fr[2][i] = (hlen2 < (((int64_t)g->rw * g->rw) >> 20)) ? (i == 2u ? QAHRS_Q30_ONE : 0)
+                                                                : -g->h[i];
+    }
+    unit30(fr[2]);
+    {
+        int32_t e[3] = {0, 0, 0};
+        uint8_t kmin = 0;
+        for (i = 1; i < 3u; i++) {
+            if (abs32(fr[2][i]) < abs32(fr[2][kmin])) {
+                kmin = i;
+            }
+        }
+        e[kmin] = QAHRS_Q30_ONE;
+        cross_unit(e, fr[2], fr[0]);
+        cross_unit(fr[2], fr[0], fr[1]);
+    }
+    for (j = 0; j < 3u; j++) {
+        int32_t s;
+        for (m = 0; m < 9u; m++) {
+            gv[m] = rshr((int64_t)fr[j][0] * gh[0][m] + (int64_t)fr[j][1] * gh[1][m] +
+                             (int64_t)fr[j][2] * gh[2][m],
+                         30);
+        }
+        s = unc_sigma(w, gv);
+        if (j == 2u) {
+            sig[0][1] = s;
+        } else if (s > sig[0][0]) {
+            sig[0][0] = s;
         }
     }
-    /* 7. Eigen-decomposition, gate on the shape. */
-    jacobi3(mm, v);
-    lam_min = mm[0][0];
-    lam_max = mm[0][0];
+    for (j = 0; j < 6u; j++) {
+        const int32_t *pa = fr[QAHRS_PGM_READ_U8(&soft_t[j][0])];
+        const int32_t *pb = fr[QAHRS_PGM_READ_U8(&soft_t[j][1])];
+        int32_t s;
+        for (m = 0; m < 9u; m++) {
+            mono_axes(m, &p, &q);
+            gv[m] = (m < 6u) ? rshr((int64_t)pa[p] * pb[q] + (int64_t)pa[q] * pb[p], 41) : 0;
+        }
+        s = unc_sigma(w, gv);
+        if (j == 5u) {
+            sig[1][1] = s;
+        } else if (s > sig[1][0]) {
+            sig[1][0] = s;
+        }
+    }
+    {
+        /* pct (Q16) = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft] */
+        int64_t lam_a = rshr((int64_t)abs32(g->kk) * g->cb, 24); /* Q20 */
+        int64_t den[2];
+        fix16_t out[2][2];
+        den[0] = rshr(sqn * g->rw, 24);        /* Q16 */
+        den[1] = rshr(sqn * 2 * lam_a, 20);    /* Q16 */
+        for (i = 0; i < 2u; i++) {
+            for (j = 0; j < 2u; j++) {
+                out[i][j] = sat32(100 * div_q(se * sig[i][j], den[i], -15)); /* Q27 Q20 / Q16 */
+            }
+        }
+        res->hard_unc_pct = out[0][0];
+        res->hard_unc_axial_pct = out[0][1];
+        res->soft_unc_pct = out[1][0];
+        res->soft_unc_axial_pct = out[1][1];
+    }
+}
+
+int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                       qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
+{
+    mc_geo_t g;
+    int32_t lam_min, lam_max, gi[3];
+    int64_t prod, fq16;
+    uint8_t i, j, m;
+    int rc;
+
+    if (mc == 0 || cfg == 0 || w == 0 || res == 0 || cfg->lsb_ugauss == 0u) {
+        return QAHRS_ERR_INVAL;
+    }
+    {
+        uint8_t *p = (uint8_t *)res;
+        uint8_t *pg = (uint8_t *)&g;
+        uint16_t z;
+        for (z = 0; z < sizeof(*res); z++) {
+            p[z] = 0u;
+        }
+        for (z = 0; z < sizeof(g); z++) {
+            pg[z] = 0u;
+        }
+    }
+    res->n = mc->n;
+    if (mc->pending) {
+        return QAHRS_ERR_STATE; /* qahrs_magcal_finish() first */
+    }
+    if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES) {
+        return QAHRS_ERR_DEGENERATE;
+    }
+    rc = st_moments(mc, cfg, w, &g);
+    if (rc == QAHRS_OK) {
+        rc = st_factor(w, &g.e2);
+    }
+    if (rc == QAHRS_OK) {
+        rc = st_quadric(w);
+    }
+    if (rc != QAHRS_OK) {
+        return rc;
+    }
+    g.e2 >>= 6; /* Q60 -> Q54 */
+    st_residual(w, &g);
+    rc = st_geometry(w, &g);
+    if (rc != QAHRS_OK) {
+        return rc;
+    }
+    /* 7. shape: axis ratio, det-1 square root S, radius */
+    lam_min = lam_max = g.mm[0][0];
     for (i = 1; i < 3u; i++) {
-        if (mm[i][i] < lam_min) {
-            lam_min = mm[i][i];
+        if (g.mm[i][i] < lam_min) {
+            lam_min = g.mm[i][i];
         }
-        if (mm[i][i] > lam_max) {
-            lam_max = mm[i][i];
+        if (g.mm[i][i] > lam_max) {
+            lam_max = g.mm[i][i];
         }
-    }
-    if (lam_min <= 0) {
-        return QAHRS_ERR_MAGCAL_COVERAGE; /* not an ellipsoid */
     }
     res->axis_ratio = (fix16_t)isqrt64((uint64_t)div_q(lam_max, lam_min, 32));
-    /* geometric mean: cb = cbrt(l0 l1 l2) (Q24), Newton from above */
-    prod = rshr(rshr((int64_t)mm[0][0] * mm[1][1], 24) * mm[2][2], 24);
+    prod = rshr(rshr((int64_t)g.mm[0][0] * g.mm[1][1], 24) * g.mm[2][2], 24);
     if (prod <= 0) {
         return QAHRS_ERR_MAGCAL_COVERAGE;
     }
-    cb = lam_max;
+    /* cube root by Newton from above */
+    g.cb = lam_max;
     for (i = 0; i < 60u; i++) {
-        int64_t y2 = rshr(cb * cb, 24);
-        int64_t nx = (2 * cb + div_q(prod, y2, 24)) / 3;
-        if (nx >= cb) {
+        int32_t nx = (int32_t)((2 * (int64_t)g.cb + div_q(prod, rshr((int64_t)g.cb * g.cb, 24), 24)) / 3);
+        if (nx >= g.cb) {
             break;
         }
-        cb = nx;
+        g.cb = nx;
     }
     for (i = 0; i < 3u; i++) {
-        int64_t ratio = div_q(mm[i][i], cb, 30);
+        int64_t ratio = div_q(g.mm[i][i], g.cb, 30);
         if (ratio >= ((int64_t)1 << 32)) {
             ratio = ((int64_t)1 << 32) - 1;
         }
-        g[i] = sat32((int64_t)isqrt64((uint64_t)ratio << 30));
+        gi[i] = sat32((int64_t)isqrt64((uint64_t)ratio << 30));
     }
-    for (i = 0; i < 3u; i++) {
-        for (j = 0; j < 3u; j++) {
-            int64_t acc = 0;
-            for (m = 0; m < 3u; m++) {
-                acc += rshr((int64_t)v[i][m] * g[m], 30) * v[j][m];
-            }
-            res->s[i][j] = sat32(rshr(acc, 30));
+    for (i = 0; i < 9u; i++) {
+        int64_t acc = 0;
+        for (m = 0; m < 3u; m++) {
+            acc += (int64_t)mulsh(g.v[i / 3u][m], gi[m], 30) * g.v[i % 3u][m];
         }
+        res->s[i / 3u][i % 3u] = sat32(rshr(acc, 30));
     }
-    /* 8. Field, offset in counts, residual and noise in mgauss. */
-    rw = div_q((int64_t)1 << 24, (int64_t)isqrt64((uint64_t)cb << 24), 24); /* R in w, Q24 */
-    fq16 = (((rw * cfg->lsb_ugauss) << (k + 2u)) >> 8) / 1000000;
+    g.rw = dq32((int64_t)1 << 24, (int64_t)isqrt64((uint64_t)g.cb << 24), 24); /* Q24 */
+    /* 8. field, offset in counts, residual and noise in mgauss */
+    fq16 = ((((int64_t)g.rw * cfg->lsb_ugauss) << (g.k + 2u)) >> 8) / 1000000;
     res->field_gauss = sat32(fq16);
     for (i = 0; i < 3u; i++) {
-        int64_t hc = ((int64_t)mc->r0[i] + 16 * (int64_t)cen[i]) * 65536 +
-                     (int64_t)h[i] * ((int64_t)1 << (k - 2u));
-        res->h[i] = sat32(hc);
+        res->h[i] = sat32(((int64_t)mc->r0[i] + 16 * (int64_t)g.cen[i]) * 65536 +
+                          (int64_t)g.h[i] * ((int64_t)1 << (g.k - 2u)));
     }
     {
-        int64_t se = (int64_t)isqrt64((uint64_t)e2); /* RMS algebraic residual, Q27 */
-        int64_t kabs = kk < 0 ? -kk : kk;
-        int64_t rel = div_q(se, 2 * kabs, 17);                 /* radial / radius, Q24 */
+        int64_t se = (int64_t)isqrt64((uint64_t)g.e2);                    /* Q27 */
+        int64_t rel = div_q(se, 2 * (int64_t)abs32(g.kk), 17);            /* radial / R, Q24 */
         uint64_t nsum = 0;
-        int64_t qstep = 16 * (int64_t)cfg->lsb_ugauss;
-        int64_t noise_ug;
-        int64_t hmax = 0, smax = 0, hax = 0, sax = 0, sig;
-        int64_t gvec[9];
-        int64_t lam_a;
+        uint64_t qstep = 16u * (uint64_t)cfg->lsb_ugauss;
         res->rms_mgauss = sat32(rshr(fq16 * rel, 24) * 1000);
-        for (i = 0; i < 3u; i++) {
-            nsum += (uint64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i];
-        }
-        noise_ug = (int64_t)isqrt64(nsum / 3u + (uint64_t)(qstep * qstep) / 12u);
-        res->noise_mgauss = sat32((noise_ug << 16) / 1000);
-        /*
-         * Predicted uncertainty: cov(theta_eq) = e2/n * (L L^T)^-1, propagated linearly to the
-         * centre and to the shape matrix. Reported in a frame (p1, p2, c) where c points from the
-         * ellipsoid centre to the mean of the samples: with partial coverage (a cap of directions,
-         * as in a by-hand session) the offset along c and the scale along c are the poorly
-         * determined ones, and they matter least for heading (c is close to the field direction
-         * in the attitudes that were covered). The gate uses the across-c figures; the along-c
-         * ones are reported.
-         */
-        int64_t gh[3][9];
-        int32_t fr[3][3]; /* rows p1, p2, c, Q30 */
-        int64_t hlen2 = 0;
-        sqn = (int64_t)isqrt64((uint64_t)mc->n << 32); /* sqrt(n), Q16 */
         for (j = 0; j < 3u; j++) {
-            /* dh_j/dtheta_w: -A^-1 (dA h + db / 2) */
-            gh[j][0] = -rshr((int64_t)ainv[j][0] * h[0], 20);
-            gh[j][1] = -rshr((int64_t)ainv[j][1] * h[1], 20);
-            gh[j][2] = -rshr((int64_t)ainv[j][2] * h[2], 20);
-            gh[j][3] = -rshr((int64_t)ainv[j][0] * h[1] + (int64_t)ainv[j][1] * h[0], 21);
-            gh[j][4] = -rshr((int64_t)ainv[j][0] * h[2] + (int64_t)ainv[j][2] * h[0], 21);
-            gh[j][5] = -rshr((int64_t)ainv[j][1] * h[2] + (int64_t)ainv[j][2] * h[1], 21);
-            for (m = 0; m < 3u; m++) {
-                gh[j][6 + m] = -(int64_t)ainv[j][m] / 2;
-            }
-            hlen2 += (int64_t)h[j] * h[j];
+            nsum += (uint64_t)cfg->noise_ugauss[j] * cfg->noise_ugauss[j];
         }
-        make_frame(h, hlen2, rw, fr);
-        for (j = 0; j < 3u; j++) {
-            for (m = 0; m < 9u; m++) {
-                gvec[m] = rshr(fr[j][0] * gh[0][m] + fr[j][1] * gh[1][m] + fr[j][2] * gh[2][m],
-                               30);
-            }
-            sig = unc_sigma(w, gvec);
-            if (j == 2u) {
-                hax = sig;
-            } else if (sig > hmax) {
-                hmax = sig;
-            }
-        }
-        /* soft iron: entries of dA in the frame / (2 * geometric mean eigenvalue of A) */
-        lam_a = rshr((kk < 0 ? -kk : kk) * cb, 24); /* Q20 */
-        for (j = 0; j < 6u; j++) {
-            static const uint8_t ea[6] = {0, 1, 0, 0, 1, 2};
-            static const uint8_t eb[6] = {0, 1, 1, 2, 2, 2};
-            const int32_t *pa = fr[ea[j]], *pb = fr[eb[j]];
-            gvec[0] = rshr((int64_t)pa[0] * pb[0], 40);
-            gvec[1] = rshr((int64_t)pa[1] * pb[1], 40);
-            gvec[2] = rshr((int64_t)pa[2] * pb[2], 40);
-            gvec[3] = rshr((int64_t)pa[0] * pb[1] + (int64_t)pa[1] * pb[0], 41);
-            gvec[4] = rshr((int64_t)pa[0] * pb[2] + (int64_t)pa[2] * pb[0], 41);
-            gvec[5] = rshr((int64_t)pa[1] * pb[2] + (int64_t)pa[2] * pb[1], 41);
-            gvec[6] = gvec[7] = gvec[8] = 0;
-            sig = unc_sigma(w, gvec);
-            if (j == 5u) {
-                sax = sig;
-            } else if (sig > smax) {
-                smax = sig;
-            }
-        }
-        /* pct (Q16) = 100 se sig / (sqrt(n) R)  [hard] ; 100 se sig / (sqrt(n) 2 lam) [soft] */
-        {
-            int64_t dh = rshr(sqn * rw, 24);        /* Q16 */
-            int64_t ds = rshr(sqn * 2 * lam_a, 20); /* Q16 */
-            res->hard_unc_pct = sat32(100 * div_q(se * hmax, dh, -15)); /* Q27*Q20/Q16 -> Q16 */
-            res->hard_unc_axial_pct = sat32(100 * div_q(se * hax, dh, -15));
-            res->soft_unc_pct = sat32(100 * div_q(se * smax, ds, -15));
-            res->soft_unc_axial_pct = sat32(100 * div_q(se * sax, ds, -15));
-        }
+        res->noise_mgauss =
+            sat32(((int64_t)isqrt64(nsum / 3u + qstep * qstep / 12u) * 65536) / 1000);
     }
-    /* 9. Gate. */
-    if (res->rms_mgauss > 2 * res->noise_mgauss ||
-        res->field_gauss < (fix16_t)9830 /* 0.15 */ ||
+    st_uncertainty(mc, w, &g, res);
+    /* 9. gate */
+    if (res->rms_mgauss > 2 * res->noise_mgauss || res->field_gauss < (fix16_t)9830 /* 0.15 */ ||
         res->field_gauss > (fix16_t)52429 /* 0.80 */) {
         rc = QAHRS_ERR_MAGCAL_QUALITY;
-    } else if (res->axis_ratio > ((fix16_t)2 << 16) ||
-               res->hard_unc_pct > ((fix16_t)1 << 16) || res->soft_unc_pct > ((fix16_t)1 << 16)) {
+    } else if (res->axis_ratio > ((fix16_t)2 << 16) || res->hard_unc_pct > ((fix16_t)1 << 16) ||
+               res->soft_unc_pct > ((fix16_t)1 << 16)) {
         rc = QAHRS_ERR_MAGCAL_COVERAGE;
     }
     res->valid = (uint8_t)(rc == QAHRS_OK);

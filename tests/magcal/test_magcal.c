@@ -256,8 +256,8 @@ static void test_sums_exact_and_order_independent(void **state)
     assert_int_equal(a.n, 500);
     for (i = 0; i < 3; i++) assert_true(ref[1 + i] == a.s1[i]);
     for (i = 0; i < 6; i++) assert_true(ref[4 + i] == a.s2[i]);
-    for (i = 0; i < 10; i++) assert_true(ref[10 + i] == a.s3[i]);
-    for (i = 0; i < 15; i++) assert_true(ref[20 + i] == a.s4[i]);
+    for (i = 0; i < 10; i++) assert_true(ref[10 + i] == (int64_t)a.s3[i].hi * 4294967296LL + a.s3[i].lo);
+    for (i = 0; i < 15; i++) assert_true(ref[20 + i] == (int64_t)a.s4[i].hi * 4294967296LL + a.s4[i].lo);
     printf("[magcal] state size %zu bytes on this host\n", sizeof(qahrs_magcal_t));
 }
 

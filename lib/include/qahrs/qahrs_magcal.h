@@ -54,10 +54,17 @@ extern "C" {
 #define QAHRS_MAGCAL_U_MAX       1023  /**< |r - r0| must stay below 16 * 1023.5 counts */
 #define QAHRS_MAGCAL_BINS        26u   /**< coverage directions (cube faces, edges, corners) */
 
-/** @brief Streaming state (persistent; 262 bytes on AVR). Fill with qahrs_magcal_start(). */
+/** @brief A 64-bit sum kept as two 32-bit words (value = hi * 2^32 + lo): 8-bit targets add to it
+ * with 32-bit operations only. */
 typedef struct {
-    int64_t s4[15];   /**< sums of degree 4 (graded order, see qahrs_magcal.c) */
-    int64_t s3[10];   /**< sums of degree 3 */
+    uint32_t lo;
+    int32_t hi;
+} qahrs_magcal_sum64_t;
+
+/** @brief Streaming state (persistent; 264 bytes on AVR). Fill with qahrs_magcal_start(). */
+typedef struct {
+    qahrs_magcal_sum64_t s4[15]; /**< sums of degree 4 (graded order, see qahrs_magcal.c) */
+    qahrs_magcal_sum64_t s3[10]; /**< sums of degree 3 */
     int32_t s2[6];    /**< sums of degree 2: xx, xy, xz, yy, yz, zz */
     int32_t s1[3];    /**< sums of degree 1: x, y, z */
     int16_t r0[3];    /**< first accepted raw reading (centre of u) */
@@ -66,6 +73,8 @@ typedef struct {
     uint16_t n;       /**< accepted samples */
     uint16_t min_step; /**< acceptance step, counts */
     uint8_t rejected; /**< samples refused as out of range (saturating) */
+    int16_t pend[3];  /**< accepted by qahrs_magcal_offer(), degree 4 not summed yet */
+    uint8_t pending;  /**< 1 while pend[] waits for qahrs_magcal_finish() */
 } qahrs_magcal_t;
 
 /** @brief Sensor description used by the solve. */
@@ -128,6 +137,19 @@ int qahrs_magcal_start(qahrs_magcal_t *mc, uint16_t min_step);
  *         QAHRS_ERR_INVAL on NULL.
  */
 int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3]);
+
+/**
+ * @brief The same work as qahrs_magcal_add() in two halves, for loops with a tight budget (a
+ * 952 Hz loop has 16,807 cycles at 16 MHz): offer() applies the acceptance rule and sums degrees
+ * 1..3; finish() sums degree 4 of the sample offer() accepted. Call finish() in a later loop
+ * iteration (the magnetometer delivers at most 80 Hz in normal modes, so there are many). While a
+ * sample waits, offer() skips new readings (returns 0) and solve() returns QAHRS_ERR_STATE.
+ * Sums are identical to qahrs_magcal_add()'s.
+ * @return offer: as qahrs_magcal_add(); finish: 1 if it summed a sample, 0 if none was waiting.
+ */
+int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3]);
+/** @copydoc qahrs_magcal_offer */
+int qahrs_magcal_finish(qahrs_magcal_t *mc);
 
 /** @brief Accepted count and coverage. */
 int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p);
