@@ -363,6 +363,36 @@ static void test_overrun_reported_when_loop_cannot_keep_up(void **state)
         const char *eol = strchr(last, '\r');
         printf("  last report: %.*s\n", eol ? (int)(eol - last) : 60, last);
     }
+}
+
+/* Continues the run: every ODR the sensor has, selected at run time, programs the Timer1 period
+ * F_CPU / ODR (to the prescaler's resolution) and the sensor's CTRL_REG1_G rate field. */
+static void test_loop_period_follows_every_odr(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *cmd;
+        double hz;
+        unsigned code;
+    } odrs[] = {{"odr 14.9\n", 14.9, 1}, {"odr 59.5\n", 59.5, 2}, {"odr 119\n", 119.0, 3},
+                {"odr 238\n", 238.0, 4}, {"odr 476\n", 476.0, 5}, {"odr 952\n", 952.0, 6}};
+    assert_non_null(g_run);
+    for (size_t i = 0; i < sizeof odrs / sizeof odrs[0]; i++) {
+        size_t from;
+        vlsm9ds1_uart(g_run, &from);
+        vlsm9ds1_send(g_run, odrs[i].cmd);
+        const char *m =
+            run_until_line(g_run, " Hz, loop period ", from, vlsm9ds1_time(g_run) + 1.0);
+        assert_non_null(m);
+        long cycles = strtol(m + strlen(" Hz, loop period "), NULL, 10);
+        double want = 16e6 / odrs[i].hz;
+        printf("  %-9.1f Hz: loop period %ld cycles (F_CPU / ODR = %.1f, error %.1e), CTRL_REG1_G "
+               "0x%02X\n",
+               odrs[i].hz, cycles, want, fabs((double)cycles - want) / want,
+               vlsm9ds1_reg(g_run, 0, 0x10));
+        assert_true(fabs((double)cycles - want) / want < 1e-4);
+        assert_int_equal(vlsm9ds1_reg(g_run, 0, 0x10) >> 5, odrs[i].code);
+    }
     vlsm9ds1_close(g_run);
     g_run = NULL;
     free(g_traj);
@@ -482,6 +512,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sensor_lost_while_running_is_reported_and_recovered),
         cmocka_unit_test(test_attitude_within_2deg_of_truth_on_multi_axis_motion),
         cmocka_unit_test(test_overrun_reported_when_loop_cannot_keep_up),
+        cmocka_unit_test(test_loop_period_follows_every_odr),
     };
     return cmocka_run_group_tests_name("firmware_sim", tests, NULL, NULL);
 }

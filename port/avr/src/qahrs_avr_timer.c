@@ -59,15 +59,15 @@ int qahrs_avr_loop_start(uint16_t rate_tenths_hz)
 {
     static const uint16_t presc[5] = {1u, 8u, 64u, 256u, 1024u};
     static const uint8_t cs[5] = {1u, 2u, 3u, 4u, 5u}; /* CS12:CS10 */
-    uint32_t cycles, counts;
+    uint32_t counts = 0;
     uint8_t i;
     if (rate_tenths_hz == 0u) {
         return -1;
     }
-    /* period in cycles = F_CPU * 10 / rate_tenths, rounded */
-    cycles = (uint32_t)((F_CPU * 10u + rate_tenths_hz / 2u) / rate_tenths_hz);
+    /* counts = F_CPU * 10 / (rate_tenths * prescaler), rounded once (F_CPU * 10 < 2^32) */
     for (i = 0; i < 5u; i++) {
-        counts = (cycles + presc[i] / 2u) / presc[i];
+        uint32_t den = (uint32_t)rate_tenths_hz * presc[i];
+        counts = (uint32_t)((F_CPU * 10u + den / 2u) / den);
         if (counts >= 2u && counts <= 65536u) {
             break;
         }
