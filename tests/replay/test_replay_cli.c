@@ -266,6 +266,39 @@ static void test_fixed_rejects_values_outside_q16_16(void **state)
     assert_int_equal(run("$R --impl fixed --accel-scale 0.001 --mag-scale 0.01 big.csv"), 0);
 }
 
+static void test_broad_trial_through_a_pipe(void **state)
+{
+    (void)state;
+    const char *broad = getenv("QAHRS_BROAD_DIR");
+    char path[600];
+    snprintf(path, sizeof path, "%s/02_undisturbed_slow_rotation_B.csv.gz", broad ? broad : "");
+    FILE *f = broad ? fopen(path, "rb") : NULL;
+    if (!f) {
+        print_message("  SKIPPED: BROAD trial not found (%s)\n", path);
+        skip();
+    }
+    fclose(f);
+    /* BROAD has extra columns (truth with 'nan', movement): ignored. 2000 rows, period from t. */
+    assert_int_equal(run("gzip -dc '%s' | head -2001 | $R --impl ref --beta 0.12 | tail -1", path), 0);
+    assert_true(strncmp(out_text, "6.9965,", 7) == 0); /* row 2000: t = 1999 * 0.0035 s */
+    static const char *const impls[] = {"fixed", "double"};
+    for (size_t k = 0; k < 2; k++) {
+        if (!have_impl(impls[k]))
+            continue;
+        assert_int_equal(run("gzip -dc '%s' | head -2001 | $R --impl %s --beta 0.12 | wc -l", path,
+                             impls[k]),
+                         0);
+        assert_int_equal(atoi(out_text), 2001);
+        int rc = run("gzip -dc '%s' | head -2001 | $R --impl %s --filter thf --accel-one-g 9.80665 "
+                     "| tail -1",
+                     path, impls[k]);
+        if (rc == 2 && strstr(err_text, "not built"))
+            continue;
+        assert_int_equal(rc, 0);
+        print_message("  %s thf, last row: %s", impls[k], out_text);
+    }
+}
+
 /* ------------------------------------------------------------------ end to end on the simulator */
 
 typedef struct {
@@ -436,6 +469,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_bad_input_names_the_line),
         cmocka_unit_test(test_thf_needs_constant_rate_and_is_not_in_ref),
         cmocka_unit_test(test_fixed_rejects_values_outside_q16_16),
+        cmocka_unit_test(test_broad_trial_through_a_pipe),
         cmocka_unit_test(test_end_to_end_simulated_trajectories),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
