@@ -97,24 +97,6 @@ THF_NOINLINE static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
     return (int32_t)((uint32_t)x << s);
 }
 
-/*
- * 1/sqrt(x) for x = X / 2^28 (Q4.28, X > 0). With M = X * 4^j in [2^30, 2^32) and
- * Y = qahrs_rsqrt_mant(M) = 2^30 / sqrt(M / 2^32), 1/sqrt(x) = Y / 2^30 * 2^(j - 2).
- * Returns Y and sets *sh = j - 1, so that for an operand P in any format F
- *   P / sqrt(x) in format F   = mul_q30(P, Y) * 2^(sh - 1)
- *   P / sqrt(x) in format F+1 = mul_q30(P, Y) * 2^sh       (e.g. Q3.29 in, Q2.30 out).
- */
-static int32_t rsqrt_q28(int32_t x, int8_t *sh)
-{
-    uint32_t m = (uint32_t)x;
-    int8_t j = 0;
-    while (m < 0x40000000UL) {
-        m <<= 2;
-        j++;
-    }
-    *sh = (int8_t)(j - 1);
-    return qahrs_rsqrt_mant(m);
-}
 
 static int32_t shift_signed(int32_t x, int8_t s)
 {
@@ -124,97 +106,9 @@ static int32_t shift_signed(int32_t x, int8_t s)
 
 
 
-/* q * (3 - |q|^2) / 2: one Newton step towards |q| = 1 (q is always close to unit here) */
-static void renorm(qahrs_quat_t *q)
-{
-    int32_t n = qahrs_mul_q30(q->w, q->w) + qahrs_mul_q30(q->x, q->x) +
-                qahrs_mul_q30(q->y, q->y) + qahrs_mul_q30(q->z, q->z);
-    int32_t c = ONE + ((ONE - n) >> 1);
-    q->w = qahrs_mul_q30(q->w, c);
-    q->x = qahrs_mul_q30(q->x, c);
-    q->y = qahrs_mul_q30(q->y, c);
-    q->z = qahrs_mul_q30(q->z, c);
-}
 
-/* full normalisation of a quaternion of any length (start-up only) */
-THF_NOINLINE static void normalize_full(qahrs_quat_t *q)
-{
-    /* bring the largest component near 1/2 first so that the squares cannot overflow */
-    int32_t a[4] = {q->w, q->x, q->y, q->z}, mx = 0, n, y;
-    int8_t sh;
-    int i;
-    for (i = 0; i < 4; i++) {
-        int32_t v = a[i] < 0 ? -a[i] : a[i];
-        mx = v > mx ? v : mx;
-    }
-    if (mx == 0) {
-        return;
-    }
-    while (mx < (ONE >> 2)) {
-        for (i = 0; i < 4; i++) {
-            a[i] *= 2;
-        }
-        mx *= 2;
-    }
-    while (mx >= ONE) {
-        for (i = 0; i < 4; i++) {
-            a[i] >>= 1;
-        }
-        mx >>= 1;
-    }
-    /* n = |a|^2 in Q4.28 (|a| <= 2) */
-    n = 0;
-    for (i = 0; i < 4; i++) {
-        n += qahrs_mul_q30(a[i], a[i]) >> 2;
-    }
-    y = rsqrt_q28(n, &sh);
-    /* P * (1 / sqrt(n)) in P's format is mul_q30(P, y) * 2^(sh - 1) (see rsqrt_q28) */
-    q->w = shift_signed(qahrs_mul_q30(a[0], y), (int8_t)(sh - 1));
-    q->x = shift_signed(qahrs_mul_q30(a[1], y), (int8_t)(sh - 1));
-    q->y = shift_signed(qahrs_mul_q30(a[2], y), (int8_t)(sh - 1));
-    q->z = shift_signed(qahrs_mul_q30(a[3], y), (int8_t)(sh - 1));
-    renorm(q);
-}
 
-/* out = q v q* with full-precision products (start-up only); v, out Q3.29 */
-THF_NOINLINE static void rotate30(const qahrs_quat_t *q, const int32_t v[3], int32_t o[3])
-{
-    int32_t xx = qahrs_mul_q30(q->x, q->x), yy = qahrs_mul_q30(q->y, q->y);
-    int32_t zz = qahrs_mul_q30(q->z, q->z), xy = qahrs_mul_q30(q->x, q->y);
-    int32_t xz = qahrs_mul_q30(q->x, q->z), yz = qahrs_mul_q30(q->y, q->z);
-    int32_t wx = qahrs_mul_q30(q->w, q->x), wy = qahrs_mul_q30(q->w, q->y);
-    int32_t wz = qahrs_mul_q30(q->w, q->z);
-    int32_t r[9];
-    uint8_t i;
-    r[0] = ONE - (yy + zz) - (yy + zz);
-    r[1] = (xy - wz) * 2;
-    r[2] = (xz + wy) * 2;
-    r[3] = (xy + wz) * 2;
-    r[4] = ONE - (xx + zz) - (xx + zz);
-    r[5] = (yz - wx) * 2;
-    r[6] = (xz - wy) * 2;
-    r[7] = (yz + wx) * 2;
-    r[8] = ONE - (xx + yy) - (xx + yy);
-    for (i = 0; i < 3; i++) {
-        o[i] = qahrs_mul_q30(r[3 * i], v[0]) + qahrs_mul_q30(r[3 * i + 1], v[1]) +
-               qahrs_mul_q30(r[3 * i + 2], v[2]);
-    }
-}
 
-/* product a (x) b into out (start-up only) */
-THF_NOINLINE static void qmul(const qahrs_quat_t *a, const qahrs_quat_t *b, qahrs_quat_t *o)
-{
-    qahrs_quat_t r;
-    r.w = qahrs_mul_q30(a->w, b->w) - qahrs_mul_q30(a->x, b->x) - qahrs_mul_q30(a->y, b->y) -
-          qahrs_mul_q30(a->z, b->z);
-    r.x = qahrs_mul_q30(a->w, b->x) + qahrs_mul_q30(a->x, b->w) + qahrs_mul_q30(a->y, b->z) -
-          qahrs_mul_q30(a->z, b->y);
-    r.y = qahrs_mul_q30(a->w, b->y) - qahrs_mul_q30(a->x, b->z) + qahrs_mul_q30(a->y, b->w) +
-          qahrs_mul_q30(a->z, b->x);
-    r.z = qahrs_mul_q30(a->w, b->z) + qahrs_mul_q30(a->x, b->y) - qahrs_mul_q30(a->y, b->x) +
-          qahrs_mul_q30(a->z, b->w);
-    *o = r;
-}
 
 /* norm and dip of (h, v) agree with (hr, vr): all Q2.14, products Q4.28 */
 THF_NOINLINE static int consistent(int16_t h, int16_t v, int16_t hr, int16_t vr)
@@ -303,7 +197,8 @@ int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
     f->s1[0] = f->s1[1] = f->s2[0] = f->s2[1] = 0;
     f->ref_h = f->ref_v = 0;
     f->cand_h = f->cand_v = 0;
-    f->k_rest = (gain(rate, (fix16_t)(1L << 15)) + (1L << 14)) >> 15; /* 0.5 s, Q1.15 */
+    f->k_rest = (int16_t)((gain(rate, (fix16_t)(1L << 15)) + (1L << 14)) >> 15); /* 0.5 s */
+    f->k_cur = (int16_t)((gain(rate, (fix16_t)3277) + (1L << 14)) >> 15);        /* 0.05 s */
     f->k_acc = gain(rate, s->tau_acc_s);
     f->k_mag = gain(rate, s->tau_mag_s);
     f->k_ref = gain(rate, (fix16_t)(20L << 16));
@@ -325,7 +220,6 @@ int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
     f->acc_r = (int32_t)(((uint64_t)1 << 56) / g);
     /* sample counts */
     f->rest_n = (uint16_t)(((uint32_t)rate * 3 + (1UL << 16)) >> 17);     /* 1.5 s */
-    f->reject_n = (uint16_t)(((uint32_t)(rate >> 4) * 60 + (1UL << 11)) >> 12); /* 60 s */
     f->new_n = (uint16_t)(((uint32_t)(rate >> 4) * 20 + (1UL << 11)) >> 12);    /* 20 s */
     /* block: the power of two nearest (in log) to 1.8 s: 2^b with 1.8 rate in [2^(b-.5), 2^(b+.5)) */
     rn = (uint32_t)(((uint64_t)(uint32_t)rate * 18 / 10) >> 16); /* samples in 1.8 s */
@@ -351,36 +245,25 @@ int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
 
 /* ---------------------------------------------------------------- start-up */
 
-THF_NOINLINE static void start_tilt(qahrs_thf_t *f, const int32_t a[3])
+THF_NOINLINE static void start_tilt(qahrs_thf_t *f, const qahrs_vec3_t *accel, const int32_t a[3])
 {
-    /* q = normalise([|a| + a_z, a_y, -a_x, 0]) rotates a onto +z; |a| via rsqrt */
-    int32_t n2, y, an;
-    int8_t sh;
-    int32_t b[3];
-    int i;
-    for (i = 0; i < 3; i++) {
-        b[i] = a[i] >> 2; /* <= 2^28: small enough to square as Q2.30 numbers */
-    }
-    /* treat b as Q2.30 numbers (scale irrelevant): |b|^2 in Q4.28 */
-    n2 = (qahrs_mul_q30(b[0], b[0]) >> 2) + (qahrs_mul_q30(b[1], b[1]) >> 2) +
-         (qahrs_mul_q30(b[2], b[2]) >> 2);
-    if (n2 <= 0) {
+    /* q = normalise([1 + u_z, u_y, -u_x, 0]) (halved) rotates the unit accelerometer u onto +z */
+    qahrs_q30_t u[3];
+    uint8_t i;
+    if (qahrs_vec3_unit_q30(accel, u) != QAHRS_OK) {
         return;
     }
-    y = rsqrt_q28(n2, &sh);
-    an = shift_signed(qahrs_mul_q30(n2, y), sh); /* |b| in Q3.29 */
-    an *= 2;                                      /* Q2.30 */
-    if (an + b[2] < (an >> 20)) {
+    if (u[2] < -(ONE - (ONE >> 20))) {
         /* upside down: 180 deg about x */
         f->q.w = 0;
         f->q.x = ONE;
         f->q.y = f->q.z = 0;
     } else {
-        f->q.w = an + b[2];
-        f->q.x = b[1];
-        f->q.y = -b[0];
+        f->q.w = (ONE >> 1) + (u[2] >> 1);
+        f->q.x = u[1] >> 1;
+        f->q.y = -(u[0] >> 1);
         f->q.z = 0;
-        normalize_full(&f->q);
+        qahrs_quat_normalize(&f->q);
     }
     for (i = 0; i < 3; i++) {
         f->alp[i] = a[i];
@@ -395,7 +278,7 @@ THF_NOINLINE static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag
 {
     int32_t c[3] = {mag->x, mag->y, mag->z}, mx = 0;
     int8_t l = 0;
-    int i;
+    uint8_t i;
     for (i = 0; i < 3; i++) {
         int32_t v = c[i] < 0 ? -(c[i] + 1) : c[i];
         mx = v > mx ? v : mx;
@@ -406,9 +289,53 @@ THF_NOINLINE static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag
     f->mag_shift = (int8_t)(27 - l);
 }
 
-/* ---------------------------------------------------------------- update */
+/* Q3.29 -> Q2.14, saturated at +-2 */
+static int16_t q14_of(int32_t v)
+{
+    return v >= ONE - (1L << 15) ? 32767 : (v <= -ONE ? -32768 : SHR16(v, 15));
+}
 
-/* q to Q1.15 (floor; |q_i| <= 1 so only +1.0 itself saturates) */
+/* first magnetometer sample: heading (horizontal field along +x) and reference field */
+THF_NOINLINE static void start_heading(qahrs_thf_t *f, const qahrs_vec3_t *mag)
+{
+    qahrs_vec3_t e;
+    qahrs_q30_t u[3];
+    qahrs_quat_t qh;
+    int32_t hx, hy, hq, v;
+    qahrs_quat_rotate(&f->q, mag, &e); /* earth-frame field in the input's precision */
+    v = shl_sat(e.z, f->mag_shift, ONE);
+    e.z = 0;
+    if (qahrs_vec3_unit_q30(&e, u) != QAHRS_OK) {
+        return; /* field vertical: no heading information yet */
+    }
+    hx = shl_sat(e.x, f->mag_shift, ONE);
+    hy = shl_sat(e.y, f->mag_shift, ONE);
+    hq = qahrs_mul_q30(hx, u[0]) + qahrs_mul_q30(hy, u[1]); /* |horizontal field|, Q3.29 */
+    /* rotate by -psi about z: q_h = [cos psi/2, 0, 0, -sin psi/2], i.e. normalise
+     * [1 + cos, 0, 0, -sin] (cos >= 0) or [sin, 0, 0, cos - 1] (halved: 1 + cos may reach 2) */
+    qh.x = qh.y = 0;
+    if (u[0] >= 0) {
+        qh.w = (ONE >> 1) + (u[0] >> 1);
+        qh.z = -(u[1] >> 1);
+    } else {
+        qh.w = u[1] >> 1;
+        qh.z = (u[0] >> 1) - (ONE >> 1);
+    }
+    qahrs_quat_normalize(&qh);
+    qahrs_quat_mul(&qh, &f->q, &f->q);
+    f->flags |= F_MAG;
+    f->ref_h = hq;
+    f->ref_v = v;
+    f->cand_h = f->cur_h = q14_of(hq);
+    f->cand_v = f->cur_v = q14_of(v);
+    f->cand_count = 1;
+    if (!(f->flags & F_LEARN)) {
+        f->flags |= F_HAS_REF;
+    }
+}
+
+/* ---------------------------------------------------------------- update helpers */
+
 /* Q16.16 rad/s -> Q8.24, saturated at +-(2^30 - 2^22) (+-63.75 rad/s: 2 g24 - bias fits) */
 static int32_t g24_of(int32_t g)
 {
@@ -427,15 +354,64 @@ static int16_t dev16(int32_t d)
     return d >= (16383L << 8) ? 16383 : (d <= -(16383L << 8) ? -16383 : (int16_t)(d >> 8));
 }
 
-/* Q3.29 -> Q2.14, saturated at +-2 */
-static int16_t q14_of(int32_t v)
+/* q (Q2.30, |q_i| <= 1) -> Q1.15, floor; +1.0 saturates to 32767 */
+THF_NOINLINE static void quat15(const int32_t q[4], int16_t o[4])
 {
-    return v >= ONE - (1L << 15) ? 32767 : (v <= -ONE ? -32768 : SHR16(v, 15));
+    uint8_t i;
+    for (i = 0; i < 4; i++) {
+        o[i] = q[i] >= ONE ? 32767 : SHR16(q[i], 15);
+    }
 }
 
-static int16_t q15_of(int32_t v)
+/*
+ * q += [0, p] (x) q (earth-frame small rotation by 2p, body = 0) or q += q (x) [0, p]
+ * (body-frame, body = 1), with q in Q1.15 for the products (relative error < 3e-5 of the
+ * increment). Zero components of p cost nothing.
+ */
+THF_NOINLINE static void qinc(int32_t q[4], const int16_t q15[4], const int32_t p[3], uint8_t body)
 {
-    return v >= ONE ? 32767 : SHR16(v, 15);
+    int32_t m[3][4], c[3];
+    uint8_t j, k;
+    for (j = 0; j < 3; j++) {
+        for (k = 0; k < 4; k++) {
+            m[j][k] = p[j] ? qahrs_mul_q15x32(p[j], q15[k]) : 0;
+        }
+    }
+    /* p x q_v */
+    c[0] = m[1][3] - m[2][2];
+    c[1] = m[2][1] - m[0][3];
+    c[2] = m[0][2] - m[1][1];
+    q[0] -= m[0][1] + m[1][2] + m[2][3];
+    for (j = 0; j < 3; j++) {
+        q[j + 1] += body ? m[j][0] - c[j] : m[j][0] + c[j];
+    }
+}
+
+/* q * (3 - |q|^2) / 2: one Newton step towards |q| = 1 (q is always close to unit here).
+ * |q|^2 from 16-bit halves: q = hi 2^16 + lo, q^2 / 2^30 = 4 hi^2 + hi (lo/2) / 2^12 (+ < 4 LSB) */
+THF_NOINLINE static void renorm(int32_t q[4])
+{
+    int32_t sq = 0, cross = 0, e;
+    int16_t q15[4];
+    uint8_t i;
+    for (i = 0; i < 4; i++) {
+        int16_t hi = (int16_t)(q[i] >> 16);
+        int16_t lo = (int16_t)((uint16_t)q[i] >> 1);
+        sq += qahrs_mul16(hi, hi);
+        cross += qahrs_mul16(hi, lo);
+    }
+    e = (ONE - (sq * 4 + (cross >> 12))) >> 1; /* (1 - |q|^2) / 2, Q2.30 */
+    if (e > -(1L << 14) && e < (1L << 14)) {
+        /* q_i * e / 2^30 ~= (q_i in Q1.15) * e / 2^15 */
+        quat15(q, q15);
+        for (i = 0; i < 4; i++) {
+            q[i] += SHR16(qahrs_mul16(q15[i], (int16_t)e), 15);
+        }
+    } else {
+        for (i = 0; i < 4; i++) {
+            q[i] += qahrs_mul_q30(q[i], e);
+        }
+    }
 }
 
 static int16_t diag15(int32_t v)
@@ -469,286 +445,264 @@ THF_NOINLINE static void rot_matrix15(const int16_t q[4], int16_t r[9])
     r[8] = diag15(ONE - (xx + yy) - (xx + yy));
 }
 
-/* row . v, v in any 32-bit format (result in the same format) */
-static int32_t dot15(const int16_t *r, const int32_t v[3])
+/* o = R v for n rows (v, o in any 32-bit format) */
+THF_NOINLINE static void rotate15(const int16_t *r, const int32_t v[3], int32_t *o, uint8_t n)
 {
-    return qahrs_mul_q15x32(v[0], r[0]) + qahrs_mul_q15x32(v[1], r[1]) +
-           qahrs_mul_q15x32(v[2], r[2]);
+    uint8_t i;
+    for (i = 0; i < n; i++, r += 3) {
+        o[i] = qahrs_mul_q15x32(v[0], r[0]) + qahrs_mul_q15x32(v[1], r[1]) +
+               qahrs_mul_q15x32(v[2], r[2]);
+    }
 }
 
-/* first magnetometer sample: heading (field along +x) and reference field, precise */
-THF_NOINLINE static void start_heading(qahrs_thf_t *f, const int32_t m[3])
+/* 1. rest detection and gyro bias; returns nothing, updates f; w = bias-corrected rate Q7.25 */
+THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro,
+                                       const int32_t a[3], int32_t w[3])
 {
-    int32_t me[3], hq, sn, yp, cs, h2p;
-    qahrs_quat_t qh;
-    int8_t s2;
-    /* initial heading: rotate by -psi about z, q_h = [cos psi/2, 0, 0, -sin psi/2]
-     * = normalise([1 + cos, 0, 0, -sin]) (cos >= 0) or ([sin, 0, 0, cos - 1]), the
-     * form that stays well conditioned (halved: 1 + cos may reach 2) */
-    rotate30(&f->q, m, me); /* precise earth-frame field, once */
-    h2p = qahrs_mul_q30(me[0], me[0]) + qahrs_mul_q30(me[1], me[1]);
-    yp = rsqrt_q28(h2p > 0 ? h2p : 1, &s2); /* precise, once */
-    hq = shift_signed(qahrs_mul_q30(h2p, yp), s2); /* |horizontal field|, Q3.29 */
-    cs = sat32(shift_signed(qahrs_mul_q30(me[0], yp), s2), ONE);
-    sn = sat32(shift_signed(qahrs_mul_q30(me[1], yp), s2), ONE);
-    qh.x = qh.y = 0;
-    if (cs >= 0) {
-        qh.w = (ONE >> 1) + (cs >> 1);
-        qh.z = -(sn >> 1);
-    } else {
-        qh.w = sn >> 1;
-        qh.z = (cs >> 1) - (ONE >> 1);
+    const int32_t gr[3] = {gyro->x, gyro->y, gyro->z};
+    int16_t kr = f->k_rest; /* Q1.15 */
+    int32_t dg = 0, da = 0;
+    uint8_t still = (f->flags & F_BIAS) != 0, i;
+    for (i = 0; i < 3; i++) {
+        int32_t g24 = g24_of(gr[i]);
+        int16_t d;
+        f->glp[i] += qahrs_mul_q15x32(g24 - f->glp[i], kr);
+        f->alp[i] += qahrs_mul_q15x32(a[i] - f->alp[i], kr);
+        d = dev16(g24 - f->glp[i]); /* Q.16 rad/s, +-0.25 */
+        dg += qahrs_mul16(d, d);
+        d = dev16(a[i] - f->alp[i]); /* Q.18 g, +-0.0625 */
+        da += qahrs_mul16(d, d);
+        if (gr[i] > REST_MAX_RATE || gr[i] < -REST_MAX_RATE) {
+            still = 0;
+        }
+        /* Q7.25: 2 * (Q8.24, saturated at +-64 rad/s) - bias * 2^8 */
+        w[i] = 2 * g24 - (int32_t)((uint32_t)(int32_t)f->bias[i] << 8);
     }
-    normalize_full(&qh);
-    qmul(&qh, &f->q, &f->q);
-    f->flags |= F_MAG;
-    f->ref_h = hq;
-    f->ref_v = me[2];
-    f->cand_h = q14_of(hq);
-    f->cand_v = q14_of(me[2]);
-    f->cand_count = 1;
-    if (!(f->flags & F_LEARN)) {
-        f->flags |= F_HAS_REF;
+    if (dg >= REST_TH_GYRO2 || da >= REST_TH_ACC2) {
+        still = 0;
+    }
+    if (!still) {
+        f->rest_count = 0;
+        f->bsum[0] = f->bsum[1] = f->bsum[2] = 0;
+        f->flags &= (uint8_t)~F_REST;
+    } else if (++f->rest_count >= f->rest_n) {
+        uint16_t nb = (uint16_t)(1U << f->block_shift);
+        f->flags |= F_REST;
+        for (i = 0; i < 3; i++) {
+            f->bsum[i] += gr[i];
+        }
+        if ((uint16_t)(f->rest_count - f->rest_n + 1) == nb) {
+            /* block mean, Q16.16 -> rad/s * 2^17, rounded */
+            uint8_t sh = (uint8_t)(f->block_shift - 1); /* block_shift >= 4 */
+            for (i = 0; i < 3; i++) {
+                int32_t b = (f->bsum[i] + ((int32_t)1 << (sh - 1))) >> sh;
+                f->bias[i] = (int16_t)sat32(b, BIAS_CLIP);
+                f->bsum[i] = 0;
+            }
+            f->rest_count = (uint16_t)(f->rest_count - nb);
+        }
     }
 }
+
+/* y + k (x - y), Q1.15 gain, rounded, saturated */
+static int16_t smooth16(int16_t y, int16_t x, int16_t k)
+{
+    int16_t d = sat16((int32_t)x - y);
+    return sat16((int32_t)y + SHR16(qahrs_mul16(d, k) + (1L << 14), 15));
+}
+
+/* 4. magnetic disturbance test; returns the heading gain to use (0 = no correction) */
+THF_NOINLINE static int32_t mag_gain(qahrs_thf_t *f, int32_t hq, int32_t v, const int32_t w[3])
+{
+    int32_t k = f->k_mag;
+    int16_t h16, v16;
+    uint8_t i;
+    if (!(f->flags & F_REJECT)) {
+        return k;
+    }
+    /* the tests use the field smoothed with tau 0.05 s (Q2.14) */
+    f->cur_h = smooth16(f->cur_h, q14_of(hq), f->k_cur);
+    f->cur_v = smooth16(f->cur_v, q14_of(v), f->k_cur);
+    h16 = f->cur_h;
+    v16 = f->cur_v;
+    hq = (int32_t)((uint32_t)(int32_t)h16 << 15); /* smoothed, back in Q3.29 */
+    v = (int32_t)((uint32_t)(int32_t)v16 << 15);
+    if ((f->flags & F_HAS_REF) && consistent(h16, v16, q14_of(f->ref_h), q14_of(f->ref_v))) {
+        f->flags &= (uint8_t)~F_DIST;
+        f->reject_count = f->reject_count > 2 ? (uint16_t)(f->reject_count - 2) : 0;
+        f->ref_h += qahrs_mul_q30(f->k_ref, hq - f->ref_h);
+        f->ref_v += qahrs_mul_q30(f->k_ref, v - f->ref_v);
+        f->cand_count = 0;
+        return k;
+    }
+    f->flags |= F_DIST;
+    if (!(f->flags & F_HAS_REF)) {
+        k = 0;
+    } else if (f->reject_count < (uint16_t)(f->new_n * 3)) { /* 60 s */
+        f->reject_count++;
+        k = 0;
+    } else {
+        k >>= 1;
+    }
+    if (f->cand_count > 0 && consistent(h16, v16, f->cand_h, f->cand_v)) {
+        int32_t wn = 0;
+        for (i = 0; i < 3; i++) {
+            int16_t wi = sat16(w[i] >> 16); /* Q.9 */
+            wn += qahrs_mul16(wi, wi);
+        }
+        if ((!(f->flags & F_HAS_REF) || wn > NEW_MIN_GYRO2) && f->cand_count < 0xFFFFu) {
+            f->cand_count++;
+        }
+    } else {
+        f->cand_h = h16;
+        f->cand_v = v16;
+        f->cand_count = 1;
+    }
+    if (f->cand_count >= ((f->flags & F_HAS_REF) ? f->new_n : (uint16_t)(f->new_n >> 2))) {
+        f->ref_h = hq;
+        f->ref_v = v;
+        f->flags = (uint8_t)((f->flags | F_HAS_REF) & ~F_DIST);
+        f->reject_count = 0;
+        f->cand_count = 0;
+        k = f->k_mag;
+    }
+    return k;
+}
+
+/* ---------------------------------------------------------------- update */
 
 void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3_t *accel,
                       const qahrs_vec3_t *mag)
 {
-    int32_t a[3], w[3], me[3] = {0, 0, 0}, m[3];
+    const int32_t ain[3] = {accel->x, accel->y, accel->z};
+    int32_t a[3], w[3], m[3], me[3] = {0, 0, 0}, q[4], p[3];
     int16_t q15[4], r[9];
-    uint8_t have_acc = accel->x != 0 || accel->y != 0 || accel->z != 0;
+    uint8_t have_acc = ain[0] != 0 || ain[1] != 0 || ain[2] != 0;
     uint8_t have_mag = mag && (mag->x != 0 || mag->y != 0 || mag->z != 0);
     uint8_t i;
 
     /* accelerometer in Q6.26 g, saturated at +-16 g */
-    a[0] = sat32(qahrs_mul_q30(shl_sat(accel->x, f->acc_shift, 0x3FFFFFFFL), f->acc_r), ONE);
-    a[1] = sat32(qahrs_mul_q30(shl_sat(accel->y, f->acc_shift, 0x3FFFFFFFL), f->acc_r), ONE);
-    a[2] = sat32(qahrs_mul_q30(shl_sat(accel->z, f->acc_shift, 0x3FFFFFFFL), f->acc_r), ONE);
+    for (i = 0; i < 3; i++) {
+        a[i] = sat32(qahrs_mul_q30(shl_sat(ain[i], f->acc_shift, 0x3FFFFFFFL), f->acc_r), ONE);
+    }
     if (!(f->flags & F_STARTED)) {
         if (!have_acc) {
             return;
         }
-        start_tilt(f, a);
+        start_tilt(f, accel, a);
         f->glp[0] = g24_of(gyro->x);
         f->glp[1] = g24_of(gyro->y);
         f->glp[2] = g24_of(gyro->z);
     }
-
-    /* 1. rest detection and gyro bias */
-    {
-        const int32_t gr[3] = {gyro->x, gyro->y, gyro->z};
-        int16_t kr = (int16_t)f->k_rest; /* Q1.15 */
-        int32_t dg = 0, da = 0;
-        uint8_t still = (f->flags & F_BIAS) != 0;
-        for (i = 0; i < 3; i++) {
-            int32_t g24 = g24_of(gr[i]);
-            int16_t d;
-            f->glp[i] += qahrs_mul_q15x32(g24 - f->glp[i], kr);
-            f->alp[i] += qahrs_mul_q15x32(a[i] - f->alp[i], kr);
-            d = dev16(g24 - f->glp[i]); /* Q.16 rad/s, +-0.25 */
-            dg += qahrs_mul16(d, d);
-            d = dev16(a[i] - f->alp[i]); /* Q.18 g, +-0.0625 */
-            da += qahrs_mul16(d, d);
-            if (gr[i] > REST_MAX_RATE || gr[i] < -REST_MAX_RATE) {
-                still = 0;
-            }
-        }
-        if (dg >= REST_TH_GYRO2 || da >= REST_TH_ACC2) {
-            still = 0;
-        }
-        if (!still) {
-            f->rest_count = 0;
-            f->bsum[0] = f->bsum[1] = f->bsum[2] = 0;
-            f->flags &= (uint8_t)~F_REST;
-        } else if (++f->rest_count >= f->rest_n) {
-            f->flags |= F_REST;
-            f->bsum[0] += gr[0];
-            f->bsum[1] += gr[1];
-            f->bsum[2] += gr[2];
-            if ((uint16_t)(f->rest_count - f->rest_n + 1) == (uint16_t)(1U << f->block_shift)) {
-                /* block mean, Q16.16 -> rad/s * 2^17, rounded */
-                uint8_t sh = (uint8_t)(f->block_shift - 1); /* block_shift >= 4 */
-                for (i = 0; i < 3; i++) {
-                    int32_t b = (f->bsum[i] + ((int32_t)1 << (sh - 1))) >> sh;
-                    f->bias[i] = (int16_t)sat32(b, BIAS_CLIP);
-                    f->bsum[i] = 0;
-                }
-                f->rest_count = (uint16_t)(f->rest_count - (1U << f->block_shift));
-            }
-        }
-        /* Q7.25: 2 * (Q8.24, saturated at +-64 rad/s) - bias * 2^8 */
-        for (i = 0; i < 3; i++) {
-            w[i] = 2 * g24_of(gr[i]) - (int32_t)((uint32_t)(int32_t)f->bias[i] << 8);
-        }
+    if (have_mag && !(f->flags & F_MAG)) {
+        start_mag_scale(f, mag);
+        start_heading(f, mag);
     }
 
-    /* 2. strapdown integration: q = q (x) [1 - |h|^2/2, h (1 - |h|^2/6)], h = omega dt / 2.
-     * The increments use q in Q1.15 (a relative error below 3e-5 of each increment). */
-    q15[0] = q15_of(f->q.w);
-    q15[1] = q15_of(f->q.x);
-    q15[2] = q15_of(f->q.y);
-    q15[3] = q15_of(f->q.z);
+    /* 1. rest detection and gyro bias */
+    rest_and_bias(f, gyro, a, w);
+
+    q[0] = f->q.w;
+    q[1] = f->q.x;
+    q[2] = f->q.y;
+    q[3] = f->q.z;
+
+    /* 2. strapdown integration: q = q (x) [1 - |h|^2/2, h (1 - |h|^2/6)], h = omega dt / 2 */
+    quat15(q, q15);
     {
-        int32_t h[3], h2;
         int16_t h16[3], t;
+        int32_t h2 = 0;
         for (i = 0; i < 3; i++) {
-            h[i] = qahrs_mul_q30(w[i], f->half_dt); /* Q2.30 rad, |h| < 0.4 */
-            h16[i] = SHR16(h[i], 15);
+            p[i] = qahrs_mul_q30(w[i], f->half_dt); /* h, Q2.30 rad, |h| < 0.4 */
+            h16[i] = SHR16(p[i], 15);
+            h2 += qahrs_mul16(h16[i], h16[i]); /* |h|^2 Q2.30 */
         }
-        h2 = qahrs_mul16(h16[0], h16[0]) + qahrs_mul16(h16[1], h16[1]) +
-             qahrs_mul16(h16[2], h16[2]); /* |h|^2 Q2.30 */
         t = SHR16(h2 + (1L << 14), 15); /* |h|^2 in Q1.15 (< 0.5) */
         if (t != 0) {
             int16_t t6 = SHR16(qahrs_mul16(t, 5461), 15); /* |h|^2 / 6 */
-            int16_t t2 = (int16_t)(t >> 1);                    /* |h|^2 / 2 */
+            int16_t t2 = (int16_t)(t >> 1);                /* |h|^2 / 2 */
             for (i = 0; i < 3; i++) {
-                h[i] -= qahrs_mul_q15x32(h[i], t6);
+                p[i] -= qahrs_mul_q15x32(p[i], t6);
             }
-            f->q.w -= qahrs_mul_q15x32(f->q.w, t2);
-            f->q.x -= qahrs_mul_q15x32(f->q.x, t2);
-            f->q.y -= qahrs_mul_q15x32(f->q.y, t2);
-            f->q.z -= qahrs_mul_q15x32(f->q.z, t2);
+            for (i = 0; i < 4; i++) {
+                q[i] -= qahrs_mul_q15x32(q[i], t2);
+            }
         }
-        f->q.w += -qahrs_mul_q15x32(h[0], q15[1]) - qahrs_mul_q15x32(h[1], q15[2]) -
-                  qahrs_mul_q15x32(h[2], q15[3]);
-        f->q.x += qahrs_mul_q15x32(h[0], q15[0]) + qahrs_mul_q15x32(h[2], q15[2]) -
-                  qahrs_mul_q15x32(h[1], q15[3]);
-        f->q.y += qahrs_mul_q15x32(h[1], q15[0]) - qahrs_mul_q15x32(h[2], q15[1]) +
-                  qahrs_mul_q15x32(h[0], q15[3]);
-        f->q.z += qahrs_mul_q15x32(h[2], q15[0]) + qahrs_mul_q15x32(h[1], q15[1]) -
-                  qahrs_mul_q15x32(h[0], q15[2]);
+        qinc(q, q15, p, 1);
     }
-    /* rotation with the integrated q (in Q1.15: errors below 1e-4 rad in the rotated vectors) */
-    q15[0] = q15_of(f->q.w);
-    q15[1] = q15_of(f->q.x);
-    q15[2] = q15_of(f->q.y);
-    q15[3] = q15_of(f->q.z);
+    /* rotations with the integrated q (Q1.15: errors below 1e-4 rad in the rotated vectors) */
+    quat15(q, q15);
     rot_matrix15(q15, r);
-
-    /* field: scaled Q3.29, saturated at +-1; first sample sets scale, heading and reference */
     if (have_mag) {
-        if (!(f->flags & F_MAG)) {
-            start_mag_scale(f, mag);
-        }
+        /* scaled Q3.29, saturated at +-2 */
         m[0] = shl_sat(mag->x, f->mag_shift, ONE);
         m[1] = shl_sat(mag->y, f->mag_shift, ONE);
         m[2] = shl_sat(mag->z, f->mag_shift, ONE);
-        me[0] = dot15(&r[0], m);
-        me[1] = dot15(&r[3], m);
-        me[2] = dot15(&r[6], m);
+        rotate15(r, m, me, 3);
     }
 
     /* 3. inclination */
     if (f->k_acc > 0 && have_acc) {
-        int32_t ax = dot15(&r[0], a), ay = dot15(&r[3], a);
-        int32_t k = f->k_acc, c0, c1, px, py;
-        f->s1[0] += qahrs_mul_q30(k, ax - f->s1[0]);
-        f->s1[1] += qahrs_mul_q30(k, ay - f->s1[1]);
-        f->s2[0] += qahrs_mul_q30(k, f->s1[0] - f->s2[0]);
-        f->s2[1] += qahrs_mul_q30(k, f->s1[1] - f->s2[1]);
+        int32_t ah[2], c0, c1, k = f->k_acc;
+        rotate15(r, a, ah, 2);
+        for (i = 0; i < 2; i++) {
+            f->s1[i] += qahrs_mul_q30(k, ah[i] - f->s1[i]);
+            f->s2[i] += qahrs_mul_q30(k, f->s1[i] - f->s2[i]);
+        }
         c0 = qahrs_mul_q30(k, f->s2[0]); /* Q6.26 */
         c1 = qahrs_mul_q30(k, f->s2[1]);
-        /* rotation vector phi = (c1, -c0, 0) rad; half of it in Q2.30 is (c1, -c0) * 8.
-         * q += [0, px, py, 0] (x) q */
-        px = c1 * 8;
-        py = -c0 * 8;
-        f->q.w += -qahrs_mul_q15x32(px, q15[1]) - qahrs_mul_q15x32(py, q15[2]);
-        f->q.x += qahrs_mul_q15x32(px, q15[0]) + qahrs_mul_q15x32(py, q15[3]);
-        f->q.y += -qahrs_mul_q15x32(px, q15[3]) + qahrs_mul_q15x32(py, q15[0]);
-        f->q.z += qahrs_mul_q15x32(px, q15[2]) - qahrs_mul_q15x32(py, q15[1]);
+        /* rotation vector phi = (c1, -c0, 0) rad; half of it in Q2.30 is (c1, -c0) * 8 */
+        p[0] = c1 * 8;
+        p[1] = -c0 * 8;
+        p[2] = 0;
+        qinc(q, q15, p, 0);
+        /* the filter state lives in the earth frame: rotate it with the correction */
         f->s1[0] -= c0;
         f->s1[1] -= c1;
         f->s2[0] -= c0;
         f->s2[1] -= c1;
         if (have_mag) { /* me += phi x me, phi = 2 (px, py, 0); me in Q2.14 for the product */
             int16_t x = q14_of(me[0]), y = q14_of(me[1]), z = q14_of(me[2]);
-            me[0] += 2 * qahrs_mul_q15x32(py, z);
-            me[1] -= 2 * qahrs_mul_q15x32(px, z);
-            me[2] += 2 * (qahrs_mul_q15x32(px, y) - qahrs_mul_q15x32(py, x));
+            me[0] += 2 * qahrs_mul_q15x32(p[1], z);
+            me[1] -= 2 * qahrs_mul_q15x32(p[0], z);
+            me[2] += 2 * (qahrs_mul_q15x32(p[0], y) - qahrs_mul_q15x32(p[1], x));
         }
     }
 
     /* 4. heading */
-    if (have_mag) {
+    if (have_mag && f->k_mag > 0) {
         int16_t mx16 = q14_of(me[0]), my16 = q14_of(me[1]); /* Q2.14 */
         int32_t h2 = qahrs_mul16(mx16, mx16) + qahrs_mul16(my16, my16);     /* Q4.28 */
         if (h2 > 0) {
             /* 1/h: M = h2 * 4^j in [2^30, 2^32); y = 2^15 / sqrt(M / 2^32) (3e-5) */
             uint32_t mm = (uint32_t)h2;
-            int8_t sh = -1;
+            int8_t sh = 0;
             int16_t y;
-            int32_t hq, sn, k = f->k_mag;
+            int32_t hq, sn, k;
             while (mm < 0x40000000UL) {
                 mm <<= 2;
                 sh++;
             }
             y = (int16_t)(qahrs_rsqrt_mant_fast(mm) >> 1);
-            /* P / h in P's format = mul_q15x32(P, y) * 2^sh; h in Q3.29, sin in Q2.30 */
-            hq = shift_signed(qahrs_mul_q15x32(h2, y), (int8_t)(sh + 1));
-            sn = sat32(shift_signed(qahrs_mul_q15x32(me[1], y), (int8_t)(sh + 1)), ONE);
-            if (!(f->flags & F_MAG)) {
-                start_heading(f, m);
-                k = 0;
-            } else if (f->flags & F_REJECT) {
-                int16_t h16 = q14_of(hq), v16 = q14_of(me[2]);
-                if ((f->flags & F_HAS_REF) &&
-                    consistent(h16, v16, q14_of(f->ref_h), q14_of(f->ref_v))) {
-                    f->flags &= (uint8_t)~F_DIST;
-                    f->reject_count = f->reject_count > 2 ? (uint16_t)(f->reject_count - 2) : 0;
-                    f->ref_h += qahrs_mul_q30(f->k_ref, hq - f->ref_h);
-                    f->ref_v += qahrs_mul_q30(f->k_ref, me[2] - f->ref_v);
-                    f->cand_count = 0;
-                } else {
-                    f->flags |= F_DIST;
-                    if (!(f->flags & F_HAS_REF)) {
-                        k = 0;
-                    } else if (f->reject_count < f->reject_n) {
-                        f->reject_count++;
-                        k = 0;
-                    } else {
-                        k >>= 1;
-                    }
-                    if (f->cand_count > 0 && consistent(h16, v16, f->cand_h, f->cand_v)) {
-                        int32_t wn = 0;
-                        for (i = 0; i < 3; i++) {
-                            int16_t wi = sat16(w[i] >> 16); /* Q.9 */
-                            wn += qahrs_mul16(wi, wi);
-                        }
-                        if (!(f->flags & F_HAS_REF) || wn > NEW_MIN_GYRO2) {
-                            if (f->cand_count < 0xFFFFu) {
-                                f->cand_count++;
-                            }
-                        }
-                    } else {
-                        f->cand_h = h16;
-                        f->cand_v = v16;
-                        f->cand_count = 1;
-                    }
-                    if (f->cand_count >=
-                        ((f->flags & F_HAS_REF) ? f->new_n : (uint16_t)(f->new_n >> 2))) {
-                        f->ref_h = hq;
-                        f->ref_v = me[2];
-                        f->flags = (uint8_t)((f->flags | F_HAS_REF) & ~F_DIST);
-                        f->reject_count = 0;
-                        f->cand_count = 0;
-                        k = f->k_mag;
-                    }
-                }
-            }
+            /* P / h in P's format = mul_q15x32(P, y) * 2^(j - 1); h in Q3.29, sin in Q2.30 */
+            hq = shift_signed(qahrs_mul_q15x32(h2, y), sh);
+            sn = sat32(shift_signed(qahrs_mul_q15x32(me[1], y), sh), ONE);
+            k = mag_gain(f, hq, me[2], w);
             if (k > 0) {
                 /* q += [0, 0, 0, pz] (x) q, pz = -k sin / 2 */
-                int32_t pz = -(qahrs_mul_q30(k, sn) >> 1);
-                f->q.w -= qahrs_mul_q15x32(pz, q15[3]);
-                f->q.x -= qahrs_mul_q15x32(pz, q15[2]);
-                f->q.y += qahrs_mul_q15x32(pz, q15[1]);
-                f->q.z += qahrs_mul_q15x32(pz, q15[0]);
+                p[0] = p[1] = 0;
+                p[2] = -(qahrs_mul_q30(k, sn) >> 1);
+                qinc(q, q15, p, 0);
             }
         }
     }
 
     /* 5. normalise */
-    renorm(&f->q);
+    renorm(q);
+    f->q.w = q[0];
+    f->q.x = q[1];
+    f->q.y = q[2];
+    f->q.z = q[3];
 }
 
 /* ---------------------------------------------------------------- accessors */

@@ -19,7 +19,7 @@
  *     error. While the field's norm (10 %) or dip (10 deg) disagrees with the reference field the
  *     correction stops (at most 60 s, then half gain). The reference tracks an undisturbed field
  *     (tau 20 s) and is replaced by a new consistent field seen for 20 s of rotation faster than
- *     20 deg/s.
+ *     20 deg/s. The tests use the field smoothed with tau 0.05 s.
  *  5. Normalisation of q.
  * k(tau) = 1 - exp(-dt/tau) is computed once by qahrs_thf_init. The thresholds are VQF's
  * published values (D. Laidig, T. Seel, "VQF: Highly accurate IMU orientation estimation with
@@ -71,7 +71,7 @@ typedef struct {
  * rejection on, first-sample reference. */
 extern const qahrs_thf_settings_t qahrs_thf_default_settings;
 
-/** @brief Filter state, 126 bytes on AVR (caller-allocated; treat the members as private). */
+/** @brief Filter state, 128 bytes on AVR (caller-allocated; treat the members as private). */
 typedef struct {
     qahrs_quat_t q;       /**< attitude, Q2.30 */
     int32_t glp[3];       /**< gyro low-pass (rest detection), Q8.24 rad/s */
@@ -79,15 +79,17 @@ typedef struct {
     int32_t bsum[3];      /**< rest block sum of the gyro, Q16.16 rad/s */
     int32_t s1[2], s2[2]; /**< earth-frame horizontal accelerometer low-pass sections, Q6.26 g */
     int32_t ref_h, ref_v; /**< reference field: horizontal and vertical (up) part, scaled Q3.29 */
-    int32_t k_rest, k_acc, k_mag, k_ref; /**< gains k(tau), Q2.30 */
+    int32_t k_acc, k_mag, k_ref; /**< gains k(tau), Q2.30 */
     int32_t half_dt;      /**< dt/2, scaled 2^35 */
     int32_t acc_r;        /**< accelerometer to Q6.26 g: (a << acc_shift) * acc_r / 2^30 */
     int16_t bias[3];      /**< gyro bias, rad/s * 2^17 */
     int16_t cand_h, cand_v; /**< candidate new reference field, scaled Q2.14 */
+    int16_t cur_h, cur_v; /**< field smoothed for the tests (tau 0.05 s), scaled Q2.14 */
+    int16_t k_rest, k_cur; /**< gains k(0.5 s), k(0.05 s), Q1.15 */
     uint16_t rest_count;  /**< still samples (minus completed blocks) */
     uint16_t reject_count; /**< samples of heading rejection */
     uint16_t cand_count;  /**< samples the candidate field has been seen */
-    uint16_t rest_n, reject_n, new_n; /**< 1.5 s, 60 s, 20 s in samples */
+    uint16_t rest_n, new_n; /**< 1.5 s, 20 s in samples (60 s is 3 new_n) */
     uint8_t block_shift;  /**< log2 of the rest block length */
     int8_t acc_shift;     /**< see acc_r */
     int8_t mag_shift;     /**< Q16.16 field << mag_shift (>> if negative) = scaled Q3.29 */

@@ -38,6 +38,7 @@ typedef THF_REAL real;
 #define MAG_NEW_TIME    R(20.0)
 #define MAG_NEW_FIRST   R(5.0)
 #define MAG_NEW_MIN_GYR (R(20.0) * DEG)
+#define MAG_CURRENT_TAU R(0.05)          /* s, smoothing of the field for the tests */
 
 static real gain(real tau, real dt)
 {
@@ -63,6 +64,7 @@ void THF_N(init)(THF_N(t) *f, const THF_N(settings_t) *s)
     f->k_acc = gain(s->tau_acc, f->dt);
     f->k_mag = gain(s->tau_mag, f->dt);
     f->k_ref = gain(MAG_REF_TAU, f->dt);
+    f->k_cur = gain(MAG_CURRENT_TAU, f->dt);
     f->rest_n = lround((double)(REST_TIME * s->rate_hz));
     f->block_n = 1L << lround(log2((double)(BLOCK_TIME * s->rate_hz)));
     f->reject_n = lround((double)(MAG_REJECT_TIME * s->rate_hz));
@@ -142,6 +144,7 @@ static void start(THF_N(t) *f, const real a[3], const real *m)
             qmul(qh, f->q, f->q);
             f->ref_h = h, f->ref_v = me[2];
             f->cand_h = h, f->cand_v = me[2];
+            f->cur_h = h, f->cur_v = me[2];
             f->has_ref = !f->s.learn_ref;
             f->cand_count = 1;
         }
@@ -240,9 +243,14 @@ void THF_N(update)(THF_N(t) *f, const real g[3], const real a[3], const real *m)
     }
     /* 4. heading: rotate about the earth vertical only; disturbance rejection */
     if (m && f->k_mag > 0) {
-        real h = SQRT(me[0] * me[0] + me[1] * me[1]);
-        real v = me[2], k = f->k_mag;
-        if (h > 0) {
+        real hi = SQRT(me[0] * me[0] + me[1] * me[1]);
+        real k = f->k_mag, h, v;
+        /* the tests use the field smoothed with tau 0.05 s */
+        f->cur_h += f->k_cur * (hi - f->cur_h);
+        f->cur_v += f->k_cur * (me[2] - f->cur_v);
+        h = f->cur_h;
+        v = f->cur_v;
+        if (hi > 0) {
             if (f->s.mag_rejection) {
                 if (f->has_ref && consistent(h, v, f->ref_h, f->ref_v)) {
                     f->disturbed = 0;
@@ -279,7 +287,7 @@ void THF_N(update)(THF_N(t) *f, const real g[3], const real a[3], const real *m)
                     }
                 }
             }
-            dq[0] = 1, dq[1] = 0, dq[2] = 0, dq[3] = -k * me[1] / h / 2;
+            dq[0] = 1, dq[1] = 0, dq[2] = 0, dq[3] = -k * me[1] / hi / 2;
             qmul(dq, f->q, f->q);
         }
     }

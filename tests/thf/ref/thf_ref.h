@@ -31,7 +31,7 @@ typedef struct {
 /** @brief State. */
 typedef struct {
     THF_N(settings_t) s;
-    THF_REAL dt, k_rest, k_acc, k_mag, k_ref;
+    THF_REAL dt, k_rest, k_acc, k_mag, k_ref, k_cur;
     long rest_n, block_n, reject_n, new_n, first_n;
     int started;
     THF_REAL q[4];
@@ -41,7 +41,7 @@ typedef struct {
     long bcount;
     int rest;
     THF_REAL s1[2], s2[2];
-    THF_REAL ref_h, ref_v, cand_h, cand_v;
+    THF_REAL ref_h, ref_v, cand_h, cand_v, cur_h, cur_v; /* cur: smoothed field (tau 0.05 s) */
     int has_ref, disturbed;
     long reject_count, cand_count;
 } THF_N(t);
