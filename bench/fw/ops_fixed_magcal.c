@@ -1,0 +1,60 @@
+/* Bench operations of the magnetometer calibration (qahrs_magcal): the per-sample costs that run
+ * inside the sensor loop. The one-off solve (~3 M cycles) is measured by tests/magcal
+ * (test_magcal_avr) instead: it runs outside the loop and would fail the per-call ODR gates. */
+#include "bench.h"
+#include "qahrs/qahrs_magcal.h"
+
+static qahrs_magcal_t mc;
+static int16_t raw[3];
+static int rc;
+
+/* min_step 1: every trajectory reading that moved is accepted (the worst case per call) */
+static void magcal_setup(void)
+{
+    qahrs_magcal_start(&mc, 1);
+}
+
+static void load(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    raw[0] = s->m[0];
+    raw[1] = s->m[1];
+    raw[2] = s->m[2];
+}
+
+static void add_run(uint16_t i)
+{
+    load(i);
+    QAHRS_AVRSIM_START();
+    rc = qahrs_magcal_add(&mc, raw);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&rc, sizeof rc);
+}
+
+static void offer_run(uint16_t i)
+{
+    load(i);
+    QAHRS_AVRSIM_START();
+    rc = qahrs_magcal_offer(&mc, raw);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&rc, sizeof rc);
+    (void)qahrs_magcal_finish(&mc); /* untimed: measured by the next op */
+}
+
+static void finish_run(uint16_t i)
+{
+    load(i);
+    (void)qahrs_magcal_offer(&mc, raw); /* untimed */
+    QAHRS_AVRSIM_START();
+    rc = qahrs_magcal_finish(&mc);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&rc, sizeof rc);
+}
+
+void bench_group_fixed_magcal(void);
+void bench_group_fixed_magcal(void)
+{
+    bench_run_op(PSTR("magcal_add|fixed|qahrs_magcal,@libgcc"), magcal_setup, add_run);
+    bench_run_op(PSTR("magcal_offer|fixed|qahrs_magcal,@libgcc"), magcal_setup, offer_run);
+    bench_run_op(PSTR("magcal_finish|fixed|qahrs_magcal,@libgcc"), magcal_setup, finish_run);
+}
