@@ -9,3 +9,20 @@ if(NOT QAHRS_AVR)
   qahrs_add_host_test(test_madgwick_gyro_precision SOURCES test_madgwick_gyro_precision.c
                       LIBS qahrs PkgConfig::CMOCKA m LABELS core)
 endif()
+
+# On target: the same code in simavr at the shipping optimisation level, bit-exact with the host
+# build, with exact cycle counts (firmware built by the nested AVR build).
+if(QAHRS_AVR)
+  add_executable(fw_core fw_core.c)
+  target_include_directories(fw_core PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
+  target_link_libraries(fw_core PRIVATE qahrs qahrs_warnings)
+  set_target_properties(fw_core PROPERTIES SUFFIX ".elf")
+elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR)
+  qahrs_add_host_test(test_core_avr SOURCES test_core_avr.c
+                      LIBS qahrs qahrs_sim qahrs_avrsim PkgConfig::CMOCKA m
+                      ARGS "${QAHRS_AVR_BINARY_DIR}/tests/core/fw_core.elf" LABELS "core;avr"
+                      TIMEOUT 300)
+  # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer is off for
+  # this simavr runner only.
+  set_property(TEST test_core_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endif()
