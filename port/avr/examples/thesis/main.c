@@ -412,15 +412,15 @@ static void print_outputs(void)
     }
     if (out_sel & OUT_QUAT) {
         print_n('Q');
-        /* Q2.30 -> Q16.16 for printing (drops 14 fraction bits, keeps 4 decimals honest) */
+        /* Q2.30 -> Q16.16 for printing, rounded (4 decimals are honest at 2^-16) */
         sp();
-        qahrs_avr_uart_put_q16(q->w >> 14, 4);
+        qahrs_avr_uart_put_q16((q->w + 8192) >> 14, 4);
         sp();
-        qahrs_avr_uart_put_q16(q->x >> 14, 4);
+        qahrs_avr_uart_put_q16((q->x + 8192) >> 14, 4);
         sp();
-        qahrs_avr_uart_put_q16(q->y >> 14, 4);
+        qahrs_avr_uart_put_q16((q->y + 8192) >> 14, 4);
         sp();
-        qahrs_avr_uart_put_q16(q->z >> 14, 4);
+        qahrs_avr_uart_put_q16((q->z + 8192) >> 14, 4);
         nl();
     }
 #endif
