@@ -1191,3 +1191,21 @@ int qahrs_magcal_to_matlab(const qahrs_magcal_result_t *res, const qahrs_magcal_
     }
     return QAHRS_OK;
 }
+
+int qahrs_magcal_to_model(const qahrs_magcal_result_t *res, const qahrs_magcal_config_t *cfg,
+                          qahrs_magmodel_t *mm)
+{
+    fix16_t a[3][3], sm[9], b[3];
+    qahrs_vec3_t h;
+    uint8_t i;
+    if (mm == 0 || qahrs_magcal_to_matlab(res, cfg, a, b) != QAHRS_OK) {
+        return QAHRS_ERR_INVAL;
+    }
+    h.x = b[0];
+    h.y = b[1];
+    h.z = b[2];
+    for (i = 0; i < 9u; i++) {
+        sm[i] = (fix16_t)rshr(res->s[i / 3u][i % 3u], 14);
+    }
+    return qahrs_magmodel_init(mm, sm, &h);
+}

@@ -16,6 +16,8 @@
 
 #include "magcal_session.h"
 #include "qahrs/qahrs_magcal.h"
+#include "qahrs/qahrs_magmodel.h"
+#include "qahrs/qahrs_units.h"
 
 #define SESSIONS 100
 #define MAXOFF 4800
@@ -53,6 +55,8 @@ static void result_to_double(const qahrs_magcal_result_t *r, double S[3][3], dou
     }
 }
 
+static int g_varied; /* 1: random field 0.25..0.65 G and dip 0..75 deg instead of 0.5 G / 65 */
+
 static outcome_t run_session(uint64_t seed, const ms_session_t *ses, double eval_tilt)
 {
     ms_rng_t rng;
@@ -64,6 +68,15 @@ static outcome_t run_session(uint64_t seed, const ms_session_t *ses, double eval
     memset(&o, 0, sizeof(o));
     ms_seed(&rng, seed);
     ms_random_sensor(&rng, &sen);
+    if (g_varied) {
+        double f = 0.25 + 0.4 * ms_uniform(&rng);
+        int i;
+        for (i = 0; i < 3; i++) {
+            sen.h[i] *= f / sen.field;
+        }
+        sen.field = f;
+        sen.dip_deg = 75.0 * ms_uniform(&rng);
+    }
     ms_generate(&rng, &sen, ses, g_raw);
     qahrs_magcal_start(&mc, 0);
     for (k = 0; k < ses->offered; k++) {
@@ -196,6 +209,17 @@ static void test_gate_rejects_disturbed(void **state)
     scenario_t sc = {"magnet 80 mG mid-session", {MS_FULL, 0, 80, 2047, 0.08}, 30, -1, -1, 1};
     (void)state;
     run_scenario(&sc, 6000);
+}
+
+static void test_varied_field_and_dip(void **state)
+{
+    scenario_t full = {"full, 0.25-0.65 G, dip 0-75", {MS_FULL, 0, 80, 2047, 0}, 30, 0.15, 0.30, 0};
+    scenario_t hand = {"hand, 0.25-0.65 G, dip 0-75", {MS_HAND, 30, 80, 4800, 0}, 30, -1, -1, 0};
+    (void)state;
+    g_varied = 1;
+    run_scenario(&full, 7000);
+    run_scenario(&hand, 8000);
+    g_varied = 0;
 }
 
 static void test_gate_worst_accepted(void **state)
@@ -355,6 +379,21 @@ static void test_apply_and_matlab_form(void **state)
         assert_true(fabs(mat - ref) < 2e-4);
     }
     {
+        /* the core's model built from the result, fed with qahrs_units_mag() gauss */
+        qahrs_magmodel_t mm;
+        qahrs_vec3_t u, out;
+        assert_int_equal(qahrs_magcal_to_model(&o.res, &g_cfg, &mm), QAHRS_OK);
+        qahrs_units_mag(QAHRS_MAG_FS_4GS, raw, &u);
+        assert_int_equal(qahrs_magmodel_apply(&mm, &u, &out), QAHRS_OK);
+        for (i = 0; i < 3; i++) {
+            double ref = 0;
+            for (j = 0; j < 3; j++) {
+                ref += S[i][j] * (raw[j] - h[j]) * 0.14e-3;
+            }
+            assert_true(fabs((&out.x)[i] / 65536.0 - ref) < 1e-4);
+        }
+    }
+    {
         double det = S[0][0] * (S[1][1] * S[2][2] - S[1][2] * S[2][1]) -
                      S[0][1] * (S[1][0] * S[2][2] - S[1][2] * S[2][0]) +
                      S[0][2] * (S[1][0] * S[2][1] - S[1][1] * S[2][0]);
@@ -380,6 +419,7 @@ int main(void)
         cmocka_unit_test(test_gate_rejects_flat),
         cmocka_unit_test(test_gate_rejects_band10),
         cmocka_unit_test(test_gate_rejects_disturbed),
+        cmocka_unit_test(test_varied_field_and_dip),
         cmocka_unit_test(test_gate_worst_accepted),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

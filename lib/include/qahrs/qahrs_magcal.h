@@ -13,27 +13,42 @@
  * qahrs_magcal_to_matlab().
  *
  * How it works (everything integer, no float/double, bit-exact on every target):
- *  1. Sampling, qahrs_magcal_add(): a reading is accepted when it moved at least `min_step`
- *     counts on some axis since the last accepted one (dwelling in one orientation would weight
- *     it). It is centred on the first accepted reading and reduced to u = (r - r0 + 8) >> 4
- *     (|u| <= 1023). The 35 exact sums of x^a y^b z^c (a+b+c <= 4) are accumulated: degree 1..2
- *     in int32, degree 3..4 in int64. The sums are exact and independent of sample order.
+ *  1. Sampling, qahrs_magcal_add() (or its two halves qahrs_magcal_offer() + _finish()): a
+ *     reading is accepted when it moved at least `min_step` counts on some axis since the last
+ *     accepted one (dwelling in one orientation would weight it). It is centred on the first
+ *     accepted reading and reduced to u = (r - r0 + 8) >> 4 (|u| <= 1023). The 35 exact sums of
+ *     x^a y^b z^c (a+b+c <= 4) are accumulated: degree 1..2 in int32, degree 3..4 as 64-bit sums
+ *     kept in two 32-bit words. The sums are exact and independent of sample order.
  *  2. Solve, qahrs_magcal_solve() (once, outside the sample loop): the sums are re-centred
  *     exactly on their mean and scaled; the noise bias of every moment is removed (adjusted
- *     least squares: Hermite-polynomial correction with the configured sensor noise, without it
- *     partial coverage biases the hard iron in proportion to noise^2); the 10-parameter quadric
- *     is fitted by least squares with the constant term fixed (the mean lies inside the
- *     ellipsoid), through a Cholesky factorisation of the equilibrated 10x10 moment matrix in
- *     Q2.30. Centre h, shape M = A/k, and the symmetric square root S of M (3x3 cyclic Jacobi
- *     eigen-decomposition, normalised to det 1) follow in Q8.24 / Q2.30.
- *  3. Quality gate, from the solve itself: an ellipsoid (all eigenvalues > 0), axis ratio <= 2,
- *     predicted (1-sigma) hard-iron and soft-iron uncertainty <= 1 % (from the least-squares
- *     covariance: Cholesky factor and measured residual), RMS radial residual <= 2x the expected
- *     noise (sensor noise + the 16-count reduction step), field 0.15 .. 0.80 gauss.
+ *     least squares: Hermite-polynomial correction with the configured sensor noise; without it
+ *     partial coverage biases the hard iron in proportion to noise^2: by-hand sessions gave
+ *     2.7 deg median heading RMS instead of 0.35 deg in simulation); the 10-parameter quadric is
+ *     fitted by least squares with the constant term fixed (the mean lies inside the ellipsoid),
+ *     through a Cholesky factorisation of the equilibrated 10x10 moment matrix in Q2.30. Centre
+ *     h, shape M = A/k, and the symmetric square root S of M (3x3 cyclic Jacobi
+ *     eigen-decomposition, normalised to det 1) follow in Q12.20 / Q8.24 / Q2.30.
+ *  3. Quality gate, from the solve itself:
+ *     - QAHRS_ERR_MAGCAL_QUALITY ("disturbed"): RMS radial residual > 2x the expected noise
+ *       (sensor noise and the 16-count reduction step), or field outside 0.15 .. 0.80 gauss;
+ *     - QAHRS_ERR_MAGCAL_COVERAGE ("rotate more"): not an ellipsoid (an eigenvalue <= 0), axis
+ *       ratio > 2, or predicted 1-sigma hard-iron or soft-iron uncertainty > 1 %. The
+ *       uncertainty is the least-squares covariance (Cholesky factor and measured residual)
+ *       propagated to h and S, evaluated across the mean field direction of the session (the
+ *       direction from the centre to the mean of the samples). Along that direction a by-hand
+ *       session (+-30 deg tilt) determines offset and scale only to ~2 % (reported in
+ *       hard_unc_axial_pct / soft_unc_axial_pct); it matters for heading only at large tilts.
  *
- * Cost (ATmega328P, avr-gcc -O2, measured by the bench, see bench/README.md): see the figures
- * printed by bench target `magcal`. The solve needs a caller-provided work area
- * (qahrs_magcal_work_t, transient; it may overlay any other buffer).
+ * Accuracy (tests/magcal, 100 simulated sessions each, LSM9DS1 noise 3.2/3.2/4.1 mgauss and
+ * 0.14 mgauss/LSB, soft iron 10-20 % with +-10 % coupling, hard iron up to 3x the field): heading
+ * RMS median / 90th percentile 0.054 / 0.075 deg (full coverage, 2047 samples), 0.17 / 0.28 deg
+ * (200 samples), 0.43 / 0.78 deg (by hand, +-30 deg tilt, 60 s).
+ *
+ * Cost (ATmega328P, avr-gcc 5.4 -O2, simavr, tests/magcal/test_magcal_avr and the bench):
+ * state 264 bytes; add ~9.5 k cycles per accepted sample (offer <= 3.7 k + finish <= 5.9 k),
+ * ~0.3 k for a skipped one; solve ~3.3 M cycles (0.2 s), ~0.9 KB of stack plus the 580-byte
+ * work area (transient, caller-provided: it may overlay any other buffer). Flash: the sampling
+ * half ~5.5 KB, the whole module ~31 KB (64-bit integer code; not yet within 8 KB).
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
@@ -44,6 +59,7 @@
 
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_fixed.h"
+#include "qahrs/qahrs_magmodel.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -178,6 +194,14 @@ int qahrs_magcal_apply(const qahrs_magcal_result_t *res, const qahrs_magcal_conf
  */
 int qahrs_magcal_to_matlab(const qahrs_magcal_result_t *res, const qahrs_magcal_config_t *cfg,
                            fix16_t a[3][3], fix16_t b[3]);
+
+/**
+ * @brief Build the core's magnetometer model (qahrs_magmodel.h: m = S (u - h), u in gauss from
+ * qahrs_units_mag()) from a result: S as is, h converted from counts to gauss.
+ * @return as qahrs_magmodel_init(); QAHRS_ERR_INVAL for NULL pointers
+ */
+int qahrs_magcal_to_model(const qahrs_magcal_result_t *res, const qahrs_magcal_config_t *cfg,
+                          qahrs_magmodel_t *mm);
 
 #ifdef __cplusplus
 }
