@@ -111,24 +111,6 @@ int qahrs_madgwick_set_quat(qahrs_madgwick_t *f, const qahrs_quat_t *q)
     return QAHRS_OK;
 }
 
-/* Block scale n int32 values by a common power of two so that the largest |value| lies in
- * [2^26, 2^27) (exact for a left shift, floor for a right shift). Returns 0 when all are zero. */
-static uint8_t block27(const int32_t *in, int32_t *out, uint8_t n)
-{
-    uint32_t m = 0;
-    for (uint8_t i = 0; i < n; i++) {
-        m |= qahrs_abs32(in[i]);
-    }
-    if (m == 0u) {
-        return 0u;
-    }
-    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 27);
-    for (uint8_t i = 0; i < n; i++) {
-        out[i] = qahrs_scale_pow2(in[i], s);
-    }
-    return 1u;
-}
-
 /* step = beta dt g / |g| in Q2.30 (g: any int32 4-vector, not all zero). g comes from 16-bit
  * Jacobian products (about 13 significant bits), so a 15-bit mantissa keeps its direction; the
  * length factor comes from the fast rsqrt (relative error < 3.2e-5 of beta dt). */
@@ -186,17 +168,17 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
                         int32_t *step)
 {
     const qahrs_quat_t *q = &f->q;
-    int32_t fg[3], u32[3], g[4];
+    int32_t fg[3], g[4];
     int16_t u[3];
     /* f_g = r3 - a in Q3.29: a Q2.30 product equals twice the value in Q3.29 */
     fg[0] = qahrs_mul_q30(q->x, q->z) - qahrs_mul_q30(q->w, q->y) - (a[0] >> 1);
     fg[1] = qahrs_mul_q30(q->y, q->z) + qahrs_mul_q30(q->w, q->x) - (a[1] >> 1);
     fg[2] = (int32_t)0x20000000L - qahrs_mul_q30(q->x, q->x) - qahrs_mul_q30(q->y, q->y) -
             (a[2] >> 1);
-    if (!block27(fg, u32, 3)) {
+    if ((fg[0] | fg[1] | fg[2]) == 0) {
         return 0u;
     }
-    block13(u32, u, 3);
+    block13(fg, u, 3);
     jz_t(qs, u, g);
     if ((g[0] | g[1] | g[2] | g[3]) == 0) {
         return 0u;
@@ -224,16 +206,16 @@ static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs, const int
     const int32_t bz = qahrs_mul_q30(r3[0], m[0]) + qahrs_mul_q30(r3[1], m[1]) +
                        qahrs_mul_q30(r3[2], m[2]);
     const int32_t bx = qahrs_sqrt_q30(QAHRS_Q30_ONE - qahrs_mul_q30(bz, bz));
-    /* f_g = r3 - a, f_b = bx r1 + bz r3 - m, both Q3.29 */
-    int32_t fv[6]; /* reused in place: f, then block-scaled f, then u and v */
+    /* f_g = r3 - a, f_b = bx r1 + bz r3 - m, both Q4.28 (headroom for u = f_g + bz f_b) */
+    int32_t fv[6]; /* f_g, f_b; then u, v in place */
     for (uint8_t i = 0; i < 3u; i++) {
-        fv[i] = (r3[i] >> 1) - (a[i] >> 1);
-        fv[3u + i] = ((qahrs_mul_q30(bx, r1[i]) + qahrs_mul_q30(bz, r3[i])) >> 1) - (m[i] >> 1);
+        fv[i] = (r3[i] >> 2) - (a[i] >> 2);
+        fv[3u + i] = ((qahrs_mul_q30(bx, r1[i]) + qahrs_mul_q30(bz, r3[i])) >> 2) - (m[i] >> 2);
     }
-    if (!block27(fv, fv, 6)) {
+    if ((fv[0] | fv[1] | fv[2] | fv[3] | fv[4] | fv[5]) == 0) {
         return 0u;
     }
-    /* u = f_g + bz f_b (|u| < 2^28), v = bx f_b (|v| < 2^27), same block scale */
+    /* u = f_g + bz f_b (|u| < 4), v = bx f_b (|v| < 2), Q4.28, then one block scale */
     const int16_t bx15 = qahrs_q30_to_q15(bx), bz15 = qahrs_q30_to_q15(bz);
     int32_t g[4];
     int16_t uv[6];
