@@ -128,7 +128,8 @@ static inline int32_t qahrs_mul16_avr(int16_t a, int16_t b)
             : "r0");
     return r;
 }
-#define QAHRS_MUL16_KERNEL(a, b) qahrs_mul16_avr((a), (b)) /* used by qahrs_mul16 below */
+#define QAHRS_MUL16_KERNEL(a, b) \
+    (__builtin_constant_p(b) ? (int32_t)(a) * (int16_t)(b) : qahrs_mul16_avr((a), (b)))
 #define qahrs_mul16su(a, b) qahrs_mul16su_avr((a), (b))
 #define qahrs_mul16u(a, b)  qahrs_mul16u_avr((a), (b))
 #else
