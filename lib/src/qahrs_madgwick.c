@@ -14,17 +14,28 @@
  *   grad = J_z^T (f_g + bz f_b) + J_x^T (bx f_b)
  * which needs 20 products instead of the 36 of the expanded report form.
  *
- * Precision split (see qahrs_formats.h):
- *  - The gradient only sets a direction (it is normalised and scaled by beta dt), so it is formed
- *    from Q1.15 copies of q, a and m with exact 16 x 16 -> 32 products. The objective values
- *    are block-scaled (common power of two) to 12-bit mantissas before the Jacobian products, so
- *    that their direction keeps ~12 significant bits however small they are near convergence.
- *  - The attitude is Q2.30. The gyro increment theta = w dt/2 is Q2.30 (dt/2 is kept in Q2.30:
- *    563,940 LSB at 952 Hz, versus 34 LSB in Q16.16), the product q (x) theta uses 32 x 16
- *    products, the state is renormalised every step with a precise rsqrt (error < 1e-8).
+ * b: since |h| = |m| = 1, sqrt(hx^2 + hy^2) = sqrt(1 - hz^2), so only hz = r3 . m is formed.
+ *
+ * Precision split (see qahrs_formats.h), chosen by measurement against the double reference
+ * (tests/core/test_madgwick_precision.c):
+ *  - The objective values f_g, f_b are formed in full Q2.30 precision (32-bit products of the
+ *    Q2.30 attitude and the precisely normalised Q2.30 a, m). This is not optional: near
+ *    convergence |f| is at the noise level and the normalised gradient direction is extremely
+ *    sensitive to absolute errors in f (16-bit f gave 0.3 deg differences from double at
+ *    beta 0.1; even rounding-sized noise on a double filter gives > 1 deg at beta 0.5, 59.5 Hz).
+ *    Likewise |a|, |m| must be 1 to ~1e-8 (a length error leaves a radial residual that
+ *    changes the normalised step).
+ *  - The Jacobian products only shape a direction: u = f_g + bz f_b and v = bx f_b are block
+ *    scaled (one power of two, rounded 13-bit mantissas) and multiplied with the Q1.15 copy of q
+ *    in exact 16 x 16 products. The gradient step beta dt g/|g| uses rounded 14-bit mantissas and
+ *    the fast rsqrt for the common length factor. Rounding, not floor: a floor bias points in a
+ *    fixed direction and integrates into a yaw drift (measured: 0.07 deg in 120 s).
+ *  - The attitude is Q2.30. theta = w dt/2 is Q2.30 (dt/2 is kept in Q2.30: 563,940 LSB at
+ *    952 Hz, versus 34 LSB in Q16.16), q (x) theta uses 32 x 16 products with the Q1.15 q, and the
+ *    state is renormalised every step (series or precise rsqrt, error < 12 LSB).
  *  - Nothing in the per-sample path divides or uses 64-bit arithmetic in C; products go through
- *    the qahrs_fixed.h primitives.
- */
+ *    the qahrs_fixed.h primitives (AVR kernels from port/avr/kernels/).
+  */
 #include "qahrs/qahrs_madgwick.h"
 
 #include <stddef.h>

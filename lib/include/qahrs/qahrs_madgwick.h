@@ -5,6 +5,16 @@
  * Derived from S. Madgwick, "An efficient orientation filter for inertial and inertial/magnetic
  * sensor arrays", 2010 (report equations), not from the widely copied MadgwickAHRS.c.
  * State is caller-allocated; gain and sample rate are runtime settings.
+ *
+ * Limits: beta <= rate / 4 (beta dt <= 1/4), rate >= 1 Hz; gyro components are clamped to
+ * +-1.5 * rate rad/s (0.75 rad per half sample, where first-order integration has long stopped
+ * being meaningful) so that no intermediate overflows. Accelerometer and magnetometer vectors may
+ * use the whole Q16.16 range (block-scaled before squaring).
+ * Accuracy (tests/core): against a double-precision implementation of the report with the same
+ * inputs, max 0.015 deg at beta 0.033 and 0.1 (59.5..952 Hz, IMU and MARG, noisy simulated
+ * motion up to 500 deg/s); pure gyro integration loses no slow rotation (0.05 deg/s for 600 s:
+ * within 0.1 % of exact integration of the Q16.16 input, which itself is 0.34 % off).
+ * Cost on ATmega328P @ 16 MHz (simavr, tests/core/test_core_avr): see the bench report.
  */
 #ifndef QAHRS_MADGWICK_H
 #define QAHRS_MADGWICK_H
