@@ -148,10 +148,16 @@ MC_NOINLINE static int64_t rshr(int64_t v, uint8_t s)
 }
 
 
+/* (int64) a * b, out of line (a 64-bit product inline costs ~60 bytes per use on 8-bit targets) */
+static MC_NOINLINE int64_t m64(int32_t a, int32_t b)
+{
+    return (int64_t)a * b;
+}
+
 /* sat32(round(a * b / 2^s)) */
 static MC_NOINLINE int32_t mulsh(int32_t a, int32_t b, uint8_t s)
 {
-    return sat32(rshr((int64_t)a * b, s));
+    return sat32(rshr(m64(a, b), s));
 }
 
 /* sat32(div_q(num, den, q)) */
@@ -569,8 +575,8 @@ static uint8_t lidx(uint8_t i, uint8_t j)
 static MC_NOINLINE void rot2(int32_t *x, int32_t *y, int32_t c, int32_t s)
 {
     int64_t a = *x, b = *y;
-    *x = sat32(rshr((int64_t)c * a - (int64_t)s * b, 30));
-    *y = sat32(rshr((int64_t)s * a + (int64_t)c * b, 30));
+    *x = sat32(rshr(m64(c, (int32_t)a) - m64(s, (int32_t)b), 30));
+    *y = sat32(rshr(m64(s, (int32_t)a) + m64(c, (int32_t)b), 30));
 }
 
 /* Cyclic Jacobi: m (Q24, symmetric, |m| < 2^29) becomes diagonal, v (Q30) its eigenvectors. */
@@ -599,7 +605,7 @@ static MC_NOINLINE void jacobi3(int32_t m[3][3], int32_t v[3][3])
                          (int64_t)isqrt64((uint64_t)(alpha * alpha) + (uint64_t)(beta * beta)),
                      30);
             c = dq32((int64_t)1 << 30,
-                     (int64_t)isqrt64(((uint64_t)1 << 60) + (uint64_t)((int64_t)t * t)), 30);
+                     (int64_t)isqrt64(((uint64_t)1 << 60) + (uint64_t)m64(t, t)), 30);
             s = mulsh(t, c, 30);
             tapq = mulsh(t, apq, 30);
             m[p][p] -= tapq;
@@ -620,23 +626,7 @@ static MC_NOINLINE void jacobi3(int32_t m[3][3], int32_t v[3][3])
 
 /* ---------------------------------------------------------------- solve */
 
-/* Everything the stages of the solve pass on (on the stack of qahrs_magcal_solve). */
-typedef struct {
-    int16_t cen[3];  /* integer mean of u */
-    uint8_t k;       /* v = (u - cen) / 2^k */
-    int64_t s_v[3];  /* noise variance per axis in v units, Q56 */
-    int64_t e2;      /* measured mean squared algebraic residual, Q54 */
-    int32_t tw[10];  /* quadric in w = 4 v coordinates, Q20 */
-    int32_t a[9];    /* A (row-major), Q20 */
-    int32_t adj[9];  /* adjugate of A, Q20 */
-    int64_t det;     /* det A, Q40 */
-    int32_t h[3];    /* centre in w, Q20 */
-    int32_t kk;      /* k = h'Ah - 1, Q20 */
-    int32_t mm[3][3]; /* M = A / k, then its eigenvalues, Q24 */
-    int32_t v[3][3]; /* eigenvectors, Q30 */
-    int32_t cb;      /* cube root of det M, Q24 */
-    int32_t rw;      /* radius in w: cb^-1/2, Q24 */
-} mc_geo_t;
+typedef qahrs_magcal_geo_t mc_geo_t; /* what the stages of the solve pass on */
 
 static int64_t pack_mu(const qahrs_magcal_work_t *w, uint8_t i, uint8_t j)
 {
@@ -713,14 +703,14 @@ static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, int64_t *e2corr)
     }
     for (j = 0; j < 10u; j++) {
         for (i = j; i < 10u; i++) {
-            int64_t psi = div_q(pack_mu(w, i, j), (int64_t)w->d[i] * w->d[j], 30);
+            int64_t psi = div_q(pack_mu(w, i, j), m64(w->d[i], w->d[j]), 30);
             int64_t acc;
             if (psi > 2 * (int64_t)QAHRS_Q30_ONE || psi < -2 * (int64_t)QAHRS_Q30_ONE) {
                 return QAHRS_ERR_DEGENERATE;
             }
             acc = psi * ((int64_t)1 << 30);
             for (m = 0; m < j; m++) {
-                acc -= (int64_t)w->l[lidx(i, m)] * w->l[lidx(j, m)];
+                acc -= m64(w->l[lidx(i, m)], w->l[lidx(j, m)]);
             }
             if (i == j) {
                 if (j < 9u) {
@@ -773,7 +763,7 @@ static MC_NOINLINE void st_residual(const qahrs_magcal_work_t *w, mc_geo_t *g)
             uint8_t eb = (uint8_t)(phi_e(i, 1) + phi_e(j, 1));
             uint8_t ec = (uint8_t)(phi_e(i, 2) + phi_e(j, 2));
             int64_t dmu = -noise_terms(w->mu, g->s_v, ea, eb, ec, 1u); /* raw - corrected */
-            ti += (int64_t)dq32(dmu, (int64_t)w->d[i] * w->d[j], 30) * w->theta[j]; /* Q54 */
+            ti += (int64_t)dq32(dmu, m64(w->d[i], w->d[j]), 30) * w->theta[j]; /* Q54 */
         }
         g->e2 += rshr(ti, 24) * w->theta[i];
     }
@@ -812,15 +802,13 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     }
     for (m = 0; m < 6u; m++) {
         uint8_t tg = QAHRS_PGM_READ_U8(&adj_t[m][0]);
-        int64_t x = (int64_t)g->a[QAHRS_PGM_READ_U8(&adj_t[m][1])] *
-                        g->a[QAHRS_PGM_READ_U8(&adj_t[m][2])] -
-                    (int64_t)g->a[QAHRS_PGM_READ_U8(&adj_t[m][3])] *
-                        g->a[QAHRS_PGM_READ_U8(&adj_t[m][4])];
+        int64_t x = m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][1])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][2])]) -
+                    m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][3])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][4])]);
         g->adj[tg] = g->adj[(tg % 3u) * 3u + tg / 3u] = sat32(rshr(x, 20));
     }
     g->det = 0;
     for (j = 0; j < 3u; j++) {
-        g->det += (int64_t)g->a[j] * g->adj[j * 3u]; /* Q40 */
+        g->det += m64(g->a[j], g->adj[j * 3u]); /* Q40 */
     }
     if (g->det == 0) {
         return QAHRS_ERR_MAGCAL_COVERAGE;
@@ -828,7 +816,7 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     for (i = 0; i < 3u; i++) {
         int64_t num = 0;
         for (j = 0; j < 3u; j++) {
-            num += (int64_t)g->adj[i * 3u + j] * g->tw[6 + j]; /* Q40 */
+            num += m64(g->adj[i * 3u + j], g->tw[6 + j]); /* Q40 */
         }
         g->h[i] = dq32(-num, 2 * g->det, 20); /* h = -A^-1 b / 2 */
         if (abs32(g->h[i]) >= ((int32_t)1 << 28)) {
@@ -838,7 +826,7 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     for (i = 0; i < 3u; i++) {
         int64_t ah = 0;
         for (j = 0; j < 3u; j++) {
-            ah += (int64_t)g->a[i * 3u + j] * g->h[j];
+            ah += m64(g->a[i * 3u + j], g->h[j]);
         }
         kk += rshr(ah, 20) * g->h[i];
     }
@@ -864,9 +852,8 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 }
 
 /* Forward substitution L z = g over the leading 9x9 block; returns sum z^2 (Q40), g, z Q20. */
-static MC_NOINLINE int64_t fwd_norm2(const int32_t *l, const int64_t gv[9])
+static MC_NOINLINE int64_t fwd_norm2(const int32_t *l, const int64_t gv[9], int64_t z[9])
 {
-    int64_t z[9];
     int64_t n2 = 0;
     uint8_t i, j;
     const int64_t zmax = (int64_t)1 << 29;
@@ -887,13 +874,14 @@ static MC_NOINLINE int64_t fwd_norm2(const int32_t *l, const int64_t gv[9])
 }
 
 /* sigma (Q20) of gv . theta_w per unit of sqrt(e2 / n); gv over the 9 free parameters, Q20. */
-static MC_NOINLINE int32_t unc_sigma(const qahrs_magcal_work_t *w, int64_t gv[9])
+static MC_NOINLINE int32_t unc_sigma(qahrs_magcal_work_t *w)
 {
     uint8_t m;
+    int64_t *gv = w->unc.gv;
     for (m = 0; m < 9u; m++) {
         gv[m] = div_q(gv[m], (int64_t)w->d[m] << (2u * phi_deg(m)), 28);
     }
-    return (int32_t)isqrt64((uint64_t)fwd_norm2(w->l, gv));
+    return (int32_t)isqrt64((uint64_t)fwd_norm2(w->l, gv, w->unc.z));
 }
 
 /* normalise a Q30 3-vector in place (a zero vector stays zero) */
@@ -912,7 +900,7 @@ static MC_NOINLINE void unit30(int32_t v[3])
     }
     for (i = 0; i < 3u; i++) {
         v[i] = dq32(v[i], mx, 30); /* |v| <= 2^30 */
-        n2 += (uint64_t)((int64_t)v[i] * v[i]);
+        n2 += (uint64_t)m64(v[i], v[i]);
     }
     len = (int32_t)isqrt64(n2);
     for (i = 0; i < 3u; i++) {
@@ -926,7 +914,7 @@ static MC_NOINLINE void cross_unit(const int32_t a[3], const int32_t b[3], int32
     uint8_t i;
     for (i = 0; i < 3u; i++) {
         uint8_t j = (uint8_t)((i + 1u) % 3u), k = (uint8_t)((i + 2u) % 3u);
-        c[i] = sat32(rshr((int64_t)a[j] * b[k] - (int64_t)a[k] * b[j], 30));
+        c[i] = sat32(rshr(m64(a[j], b[k]) - m64(a[k], b[j]), 30));
     }
     unit30(c);
 }
@@ -941,18 +929,19 @@ static MC_NOINLINE void cross_unit(const int32_t a[3], const int32_t b[3], int32
  */
 static const uint8_t soft_t[6][2] QAHRS_PROGMEM = {{0, 0}, {1, 1}, {0, 1}, {0, 2}, {1, 2}, {2, 2}};
 
-static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, const qahrs_magcal_work_t *w,
-                                       const mc_geo_t *g, qahrs_magcal_result_t *res)
+static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_work_t *w,
+                                       qahrs_magcal_result_t *res)
 {
-    int32_t gh[3][9];
-    int32_t fr[3][3]; /* rows p1, p2, c, Q30 */
-    int64_t gv[9];
+    const mc_geo_t *g = &w->geo;
+    int32_t(*gh)[9] = w->unc.gh;
+    int32_t(*fr)[3] = w->unc.fr; /* rows p1, p2, c, Q30 */
+    int64_t *gv = w->unc.gv;
+    int32_t *ainv = w->unc.ainv;
     int64_t hlen2 = 0;
     int32_t sig[2][3] = {{0, 0, 0}, {0, 0, 0}}; /* [hard|soft][max across, along] */
     uint8_t i, j, m, p, q;
     int64_t se = (int64_t)isqrt64((uint64_t)g->e2);         /* RMS algebraic residual, Q27 */
     int64_t sqn = (int64_t)isqrt64((uint64_t)mc->n << 32); /* sqrt(n), Q16 */
-    int32_t ainv[9];
     for (i = 0; i < 9u; i++) {
         ainv[i] = dq32(g->adj[i], g->det, 40);
     }
@@ -961,18 +950,17 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, const qahrs_mag
         for (m = 0; m < 9u; m++) {
             mono_axes(m, &p, &q);
             if (m < 6u) {
-                gh[j][m] = -sat32(rshr((int64_t)ainv[j * 3u + p] * g->h[q] +
-                                           (int64_t)ainv[j * 3u + q] * g->h[p],
+                gh[j][m] = -sat32(rshr(m64(ainv[j * 3u + p], g->h[q]) + m64(ainv[j * 3u + q], g->h[p]),
                                        21));
             } else {
                 gh[j][m] = -ainv[j * 3u + p] / 2;
             }
         }
-        hlen2 += (int64_t)g->h[j] * g->h[j];
+        hlen2 += m64(g->h[j], g->h[j]);
     }
     /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
     for (i = 0; i < 3u; i++) {
-        fr[2][i] = (hlen2 < (((int64_t)g->rw * g->rw) >> 20)) ? (i == 2u ? QAHRS_Q30_ONE : 0)
+        fr[2][i] = (hlen2 < (m64(g->rw, g->rw) >> 20)) ? (i == 2u ? QAHRS_Q30_ONE : 0)
                                                                 : -g->h[i];
     }
     unit30(fr[2]);
@@ -991,11 +979,10 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, const qahrs_mag
     for (j = 0; j < 3u; j++) {
         int32_t s;
         for (m = 0; m < 9u; m++) {
-            gv[m] = rshr((int64_t)fr[j][0] * gh[0][m] + (int64_t)fr[j][1] * gh[1][m] +
-                             (int64_t)fr[j][2] * gh[2][m],
+            gv[m] = rshr(m64(fr[j][0], gh[0][m]) + m64(fr[j][1], gh[1][m]) + m64(fr[j][2], gh[2][m]),
                          30);
         }
-        s = unc_sigma(w, gv);
+        s = unc_sigma(w);
         if (j == 2u) {
             sig[0][1] = s;
         } else if (s > sig[0][0]) {
@@ -1008,9 +995,9 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, const qahrs_mag
         int32_t s;
         for (m = 0; m < 9u; m++) {
             mono_axes(m, &p, &q);
-            gv[m] = (m < 6u) ? rshr((int64_t)pa[p] * pb[q] + (int64_t)pa[q] * pb[p], 41) : 0;
+            gv[m] = (m < 6u) ? rshr(m64(pa[p], pb[q]) + m64(pa[q], pb[p]), 41) : 0;
         }
-        s = unc_sigma(w, gv);
+        s = unc_sigma(w);
         if (j == 5u) {
             sig[1][1] = s;
         } else if (s > sig[1][0]) {
@@ -1019,7 +1006,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, const qahrs_mag
     }
     {
         /* pct (Q16) = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft] */
-        int64_t lam_a = rshr((int64_t)abs32(g->kk) * g->cb, 24); /* Q20 */
+        int64_t lam_a = rshr(m64(abs32(g->kk), g->cb), 24); /* Q20 */
         int64_t den[2];
         fix16_t out[2][2];
         den[0] = rshr(sqn * g->rw, 24);        /* Q16 */
@@ -1039,7 +1026,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, const qahrs_mag
 int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                        qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
-    mc_geo_t g;
+    mc_geo_t *g;
     int32_t lam_min, lam_max, gi[3];
     int64_t prod, fq16;
     uint8_t i, j, m;
@@ -1050,15 +1037,16 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     }
     {
         uint8_t *p = (uint8_t *)res;
-        uint8_t *pg = (uint8_t *)&g;
+        uint8_t *pg = (uint8_t *)&w->geo;
         uint16_t z;
         for (z = 0; z < sizeof(*res); z++) {
             p[z] = 0u;
         }
-        for (z = 0; z < sizeof(g); z++) {
+        for (z = 0; z < sizeof(w->geo); z++) {
             pg[z] = 0u;
         }
     }
+    g = &w->geo;
     res->n = mc->n;
     if (mc->pending) {
         return QAHRS_ERR_STATE; /* qahrs_magcal_finish() first */
@@ -1066,9 +1054,9 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES) {
         return QAHRS_ERR_DEGENERATE;
     }
-    rc = st_moments(mc, cfg, w, &g);
+    rc = st_moments(mc, cfg, w, g);
     if (rc == QAHRS_OK) {
-        rc = st_factor(w, &g.e2);
+        rc = st_factor(w, &g->e2);
     }
     if (rc == QAHRS_OK) {
         rc = st_quadric(w);
@@ -1076,38 +1064,38 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (rc != QAHRS_OK) {
         return rc;
     }
-    g.e2 >>= 6; /* Q60 -> Q54 */
-    st_residual(w, &g);
-    rc = st_geometry(w, &g);
+    g->e2 >>= 6; /* Q60 -> Q54 */
+    st_residual(w, g);
+    rc = st_geometry(w, g);
     if (rc != QAHRS_OK) {
         return rc;
     }
     /* 7. shape: axis ratio, det-1 square root S, radius */
-    lam_min = lam_max = g.mm[0][0];
+    lam_min = lam_max = g->mm[0][0];
     for (i = 1; i < 3u; i++) {
-        if (g.mm[i][i] < lam_min) {
-            lam_min = g.mm[i][i];
+        if (g->mm[i][i] < lam_min) {
+            lam_min = g->mm[i][i];
         }
-        if (g.mm[i][i] > lam_max) {
-            lam_max = g.mm[i][i];
+        if (g->mm[i][i] > lam_max) {
+            lam_max = g->mm[i][i];
         }
     }
     res->axis_ratio = (fix16_t)isqrt64((uint64_t)div_q(lam_max, lam_min, 32));
-    prod = rshr(rshr((int64_t)g.mm[0][0] * g.mm[1][1], 24) * g.mm[2][2], 24);
+    prod = rshr(rshr(m64(g->mm[0][0], g->mm[1][1]), 24) * g->mm[2][2], 24);
     if (prod <= 0) {
         return QAHRS_ERR_MAGCAL_COVERAGE;
     }
     /* cube root by Newton from above */
-    g.cb = lam_max;
+    g->cb = lam_max;
     for (i = 0; i < 60u; i++) {
-        int32_t nx = (int32_t)((2 * (int64_t)g.cb + div_q(prod, rshr((int64_t)g.cb * g.cb, 24), 24)) / 3);
-        if (nx >= g.cb) {
+        int32_t nx = (int32_t)((2 * (int64_t)g->cb + div_q(prod, rshr(m64(g->cb, g->cb), 24), 24)) / 3);
+        if (nx >= g->cb) {
             break;
         }
-        g.cb = nx;
+        g->cb = nx;
     }
     for (i = 0; i < 3u; i++) {
-        int64_t ratio = div_q(g.mm[i][i], g.cb, 30);
+        int64_t ratio = div_q(g->mm[i][i], g->cb, 30);
         if (ratio >= ((int64_t)1 << 32)) {
             ratio = ((int64_t)1 << 32) - 1;
         }
@@ -1116,21 +1104,21 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     for (i = 0; i < 9u; i++) {
         int64_t acc = 0;
         for (m = 0; m < 3u; m++) {
-            acc += (int64_t)mulsh(g.v[i / 3u][m], gi[m], 30) * g.v[i % 3u][m];
+            acc += (int64_t)mulsh(g->v[i / 3u][m], gi[m], 30) * g->v[i % 3u][m];
         }
         res->s[i / 3u][i % 3u] = sat32(rshr(acc, 30));
     }
-    g.rw = dq32((int64_t)1 << 24, (int64_t)isqrt64((uint64_t)g.cb << 24), 24); /* Q24 */
+    g->rw = dq32((int64_t)1 << 24, (int64_t)isqrt64((uint64_t)g->cb << 24), 24); /* Q24 */
     /* 8. field, offset in counts, residual and noise in mgauss */
-    fq16 = ((((int64_t)g.rw * cfg->lsb_ugauss) << (g.k + 2u)) >> 8) / 1000000;
+    fq16 = ((((int64_t)g->rw * cfg->lsb_ugauss) << (g->k + 2u)) >> 8) / 1000000;
     res->field_gauss = sat32(fq16);
     for (i = 0; i < 3u; i++) {
-        res->h[i] = sat32(((int64_t)mc->r0[i] + 16 * (int64_t)g.cen[i]) * 65536 +
-                          (int64_t)g.h[i] * ((int64_t)1 << (g.k - 2u)));
+        res->h[i] = sat32(((int64_t)mc->r0[i] + 16 * (int64_t)g->cen[i]) * 65536 +
+                          (int64_t)g->h[i] * ((int64_t)1 << (g->k - 2u)));
     }
     {
-        int64_t se = (int64_t)isqrt64((uint64_t)g.e2);                    /* Q27 */
-        int64_t rel = div_q(se, 2 * (int64_t)abs32(g.kk), 17);            /* radial / R, Q24 */
+        int64_t se = (int64_t)isqrt64((uint64_t)g->e2);                    /* Q27 */
+        int64_t rel = div_q(se, 2 * (int64_t)abs32(g->kk), 17);            /* radial / R, Q24 */
         uint64_t nsum = 0;
         uint64_t qstep = 16u * (uint64_t)cfg->lsb_ugauss;
         res->rms_mgauss = sat32(rshr(fq16 * rel, 24) * 1000);
@@ -1140,7 +1128,7 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
         res->noise_mgauss =
             sat32(((int64_t)isqrt64(nsum / 3u + qstep * qstep / 12u) * 65536) / 1000);
     }
-    st_uncertainty(mc, w, &g, res);
+    st_uncertainty(mc, w, res);
     /* 9. gate */
     if (res->rms_mgauss > 2 * res->noise_mgauss || res->field_gauss < (fix16_t)9830 /* 0.15 */ ||
         res->field_gauss > (fix16_t)52429 /* 0.80 */) {

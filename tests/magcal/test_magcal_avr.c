@@ -27,7 +27,7 @@ static int16_t g_raw[4800][3];
 
 typedef struct {
     uint64_t add_acc_max, add_skip_max, add_acc_sum, solve, offer_max, finish_max;
-    uint32_t n_acc, solve_stack;
+    uint32_t n_acc, solve_stack, work_bytes;
     int rc;
 } avr_figs_t;
 
@@ -70,6 +70,8 @@ static void run_session(const ms_session_t *ses, uint64_t seed, int split, avr_f
     ms_generate(&rng, &sen, ses, g_raw);
     assert_int_equal(qahrs_avrsim_symbol(s, "g_mc", &addr, &size, NULL), 0);
     assert_int_equal(size, AVR_STATE_BYTES);
+    assert_int_equal(qahrs_avrsim_symbol(s, "g_work", &addr, &size, NULL), 0);
+    f->work_bytes = size;
     assert_int_equal(qahrs_avrsim_expect(s, 1000000ull, 1), 0);
     sim_op(s, 3);
     if (getenv("MAGCAL_PROFILE")) {
@@ -140,10 +142,11 @@ static void print_figs(const char *name, const avr_figs_t *f)
                name, (unsigned long long)f->offer_max, (unsigned long long)f->finish_max);
     }
     printf("[magcal-avr] %-22s accepted %4u | add: accepted max %llu mean %.0f cycles, skipped max "
-           "%llu | solve %llu cycles (%.3f s at 16 MHz), stack %u B, rc %d | bit-exact with host\n",
+           "%llu | solve %llu cycles (%.3f s at 16 MHz), stack %u B + work area %u B, rc %d | "
+           "bit-exact with host\n",
            name, f->n_acc, (unsigned long long)f->add_acc_max,
            f->n_acc ? (double)f->add_acc_sum / f->n_acc : 0.0, (unsigned long long)f->add_skip_max,
-           (unsigned long long)f->solve, (double)f->solve / 16e6, f->solve_stack, f->rc);
+           (unsigned long long)f->solve, (double)f->solve / 16e6, f->solve_stack, f->work_bytes, f->rc);
     fflush(stdout);
 }
 
@@ -215,9 +218,8 @@ static void test_module_size(void **state)
     }
     fclose(m);
     printf("[magcal-avr] module flash %lu B (qahrs_magcal.c; libgcc 64-bit helpers not included), "
-           "static RAM %lu B, persistent state %u B (qahrs_magcal_t), solve work area %zu B "
-           "(host size; transient)\n",
-           flash, ram, AVR_STATE_BYTES, sizeof(qahrs_magcal_work_t));
+           "static RAM %lu B, persistent state %u B (qahrs_magcal_t)\n",
+           flash, ram, AVR_STATE_BYTES);
     assert_true(flash > 1000);
     assert_int_equal(ram, 0);
     assert_true(AVR_STATE_BYTES + ram <= 270);

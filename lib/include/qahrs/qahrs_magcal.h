@@ -45,10 +45,10 @@
  * (200 samples), 0.43 / 0.78 deg (by hand, +-30 deg tilt, 60 s).
  *
  * Cost (ATmega328P, avr-gcc 5.4 -O2, simavr, tests/magcal/test_magcal_avr and the bench):
- * state 264 bytes; add ~9.5 k cycles per accepted sample (offer <= 3.7 k + finish <= 5.9 k),
- * ~0.3 k for a skipped one; solve ~3.3 M cycles (0.2 s), ~0.9 KB of stack plus the 580-byte
- * work area (transient, caller-provided: it may overlay any other buffer). Flash: the sampling
- * half ~5.5 KB, the whole module ~31 KB (64-bit integer code; not yet within 8 KB).
+ * state 264 bytes; add ~9.6 k cycles per accepted sample (offer <= 3.7 k + finish <= 5.9 k),
+ * ~0.35 k for a skipped one; solve ~3.2 M cycles (0.2 s), 357 bytes of stack plus the
+ * 1159-byte work area (transient, caller-provided: it may overlay any other buffer). Flash:
+ * the sampling half ~5.5 KB, the whole module ~28 KB (64-bit integer code; not within 8 KB).
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
@@ -114,12 +114,45 @@ typedef struct {
     uint32_t bins;        /**< visited bins (bit mask) */
 } qahrs_magcal_progress_t;
 
-/** @brief Transient work area of qahrs_magcal_solve() (caller-allocated, ~620 bytes on AVR). */
+/** @brief Internal: geometry of the fit (part of qahrs_magcal_work_t; fields not API). */
+typedef struct {
+    int32_t tw[10];   /* quadric in w coordinates, Q20 */
+    int32_t a[9];     /* A, Q20 */
+    int32_t adj[9];   /* adjugate of A, Q20 */
+    int32_t h[3];     /* centre in w, Q20 */
+    int32_t mm[3][3]; /* M = A / k, then its eigenvalues, Q24 */
+    int32_t v[3][3];  /* eigenvectors, Q30 */
+    int64_t s_v[3];   /* noise variance per axis, Q56 */
+    int64_t e2;       /* measured mean squared algebraic residual, Q54 */
+    int64_t det;      /* det A, Q40 */
+    int32_t kk;       /* k = h'Ah - 1, Q20 */
+    int32_t cb;       /* cube root of det M, Q24 */
+    int32_t rw;       /* radius in w, Q24 */
+    int16_t cen[3];   /* integer mean of u */
+    uint8_t k;        /* v = (u - cen) / 2^k */
+} qahrs_magcal_geo_t;
+
+/** @brief Internal: scratch of the uncertainty stage (part of qahrs_magcal_work_t). */
+typedef struct {
+    int64_t gv[9];    /* gradient, Q20 */
+    int64_t z[9];     /* forward substitution, Q20 */
+    int32_t gh[3][9]; /* d h / d theta, Q20 */
+    int32_t fr[3][3]; /* frame p1, p2, c, Q30 */
+    int32_t ainv[9];  /* A^-1, Q20 */
+} qahrs_magcal_unc_t;
+
+/**
+ * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, 1.1 KB on AVR: it may
+ * overlay any buffer not in use while the solve runs; big arrays live here, not on the stack,
+ * which also keeps the 8-bit code small).
+ */
 typedef struct {
     int64_t mu[35];    /**< centred, scaled, noise-corrected moments, Q8.56 */
     int32_t l[55];     /**< Cholesky factor, packed lower triangle, Q2.30 */
     int32_t d[10];     /**< equilibration: sqrt of the diagonal moments, Q36.28 */
     int32_t theta[10]; /**< quadric in equilibrated coordinates, Q8.24 */
+    qahrs_magcal_geo_t geo; /**< internal */
+    qahrs_magcal_unc_t unc; /**< internal */
 } qahrs_magcal_work_t;
 
 /** @brief Result of a solve; every field is finite and filled whenever the fit got that far. */
