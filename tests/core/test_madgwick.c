@@ -111,6 +111,35 @@ static void test_zero_accel_is_gyro_only_and_zero_mag_is_imu(void **state)
     assert_true(quat_angle_deg(qd, r.q) < 0.001);
 }
 
+static void test_extreme_inputs_keep_a_unit_quaternion(void **state)
+{
+    (void)state;
+    /* full-range Q16.16 sensor values (sanitizers catch any overflow), at the lowest and a
+     * high rate and the largest allowed gain: the state must stay a unit quaternion */
+    const int32_t ext[] = {INT32_MIN, INT32_MAX, -1, 1, 0, 65536, -32767 * 65536};
+    const double rates[] = {1.0, 14.9, 952.0};
+    for (int r = 0; r < 3; r++) {
+        qahrs_madgwick_settings_t s = {0, dbl_to_fix16(rates[r])};
+        s.beta = s.sample_rate_hz / 4; /* the largest gain allowed */
+        qahrs_madgwick_t f;
+        assert_int_equal(qahrs_madgwick_init(&f, &s), QAHRS_OK);
+        for (int i = 0; i < 7 * 7 * 7 * 3; i++) {
+            const qahrs_vec3_t g = {ext[i % 7], ext[(i / 7) % 7], ext[(i / 49) % 7]};
+            const qahrs_vec3_t a = {ext[(i / 3) % 7], ext[(i / 5) % 7], ext[(i / 11) % 7]};
+            const qahrs_vec3_t m = {ext[(i / 13) % 7], ext[(i / 2) % 7], ext[(i / 17) % 7]};
+            if (i % 2) {
+                qahrs_madgwick_update_marg(&f, &g, &a, &m);
+            } else {
+                qahrs_madgwick_update_imu(&f, &g, &a);
+            }
+            double q[4];
+            quat_fix_to_dbl(qahrs_madgwick_quat(&f), q);
+            double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+            assert_true(fabs(n - 1.0) < 1e-7);
+        }
+    }
+}
+
 static double run_marg(qahrs_sim_scenario_t sc, double rate, double beta, int which,
                        const qahrs_sim_sample_t *s, size_t n, double *max_vs_truth)
 {
@@ -190,6 +219,7 @@ int main(void)
         cmocka_unit_test(test_settings_are_validated),
         cmocka_unit_test(test_rate_is_a_runtime_setting),
         cmocka_unit_test(test_zero_accel_is_gyro_only_and_zero_mag_is_imu),
+        cmocka_unit_test(test_extreme_inputs_keep_a_unit_quaternion),
         cmocka_unit_test(test_copied_code_bx_bz_error_differs_from_report_qahrs_does_not),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
