@@ -2,6 +2,7 @@
  * AVR, fed batches of Q16.16 samples by the host; it returns every output quaternion. */
 #include <stdint.h>
 
+#include "qahrs/qahrs_euler.h"
 #include "qahrs/qahrs_madgwick.h"
 #include "qahrs_avrsim_fw.h"
 
@@ -13,6 +14,7 @@ volatile int8_t g_rc;
 volatile int32_t g_beta, g_rate;
 volatile qahrs_vec3_t g_g[RB], g_a[RB], g_m[RB];
 volatile qahrs_quat_t g_q[RB];
+volatile qahrs_euler_t g_e[RB]; /* Euler angles (degrees) of every output quaternion */
 
 static qahrs_madgwick_t filt;
 
@@ -48,6 +50,11 @@ int main(void)
             g_q[i].x = q->x;
             g_q[i].y = q->y;
             g_q[i].z = q->z;
+            qahrs_euler_t e;
+            qahrs_quat_to_euler_deg(q, &e);
+            g_e[i].roll = e.roll;
+            g_e[i].pitch = e.pitch;
+            g_e[i].yaw = e.yaw;
         }
     }
     QAHRS_AVRSIM_DONE();

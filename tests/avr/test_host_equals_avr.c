@@ -1,6 +1,7 @@
 /* Host == AVR, bit for bit: the fixed Madgwick filter (IMU and MARG) built for the AVR at the
  * shipping -O2 (with the assembly kernels) runs in simavr on the same Q16.16 inputs and settings as
- * the host build of the same sources; every output quaternion must be identical.
+ * the host build of the same sources; every output quaternion (and its Euler angles from
+ * qahrs_quat_to_euler_deg) must be identical.
  * Inputs: the first 30 s of a BROAD trial and 20 s of a disturbed one (real IMU data, 285.714 Hz,
  * gyro rad/s, accel m/s^2, mag uT; skipped with a message when QAHRS_BROAD_DIR is absent) and
  * simulated trajectories (qahrs_sim: vigorous, multi-axis, constant rate, 952 Hz slow rotation). */
@@ -17,6 +18,7 @@
 
 #include <cmocka.h>
 
+#include "qahrs/qahrs_euler.h"
 #include "qahrs/qahrs_madgwick.h"
 #include "qahrs_avrsim.h"
 #include "qahrs_sim.h"
@@ -170,7 +172,9 @@ static long compare(const char *label, const series_t *s, int marg, fix16_t beta
         qahrs_avrsim_write_sym(sim, "g_cmd", 0, &cmd, 1);
         assert_int_equal(qahrs_avrsim_expect(sim, 100000000, 1), 0);
         qahrs_quat_t q[RB];
+        qahrs_euler_t eu[RB];
         assert_int_equal(qahrs_avrsim_read_sym(sim, "g_q", 0, q, n * sizeof(qahrs_quat_t)), 0);
+        assert_int_equal(qahrs_avrsim_read_sym(sim, "g_e", 0, eu, n * sizeof(qahrs_euler_t)), 0);
         for (uint8_t k = 0; k < n; k++) {
             size_t i = i0 + k;
             if (marg) {
@@ -179,6 +183,16 @@ static long compare(const char *label, const series_t *s, int marg, fix16_t beta
                 qahrs_madgwick_update_imu(&host, &s->g[i], &s->a[i]);
             }
             const qahrs_quat_t *h = qahrs_madgwick_quat(&host);
+            qahrs_euler_t he;
+            qahrs_quat_to_euler_deg(h, &he);
+            if (memcmp(&he, &eu[k], sizeof he) != 0) {
+                if (mism < 3) {
+                    printf("  MISMATCH %s sample %zu: Euler host [%d %d %d] avr [%d %d %d]\n", label,
+                           i, (int)he.roll, (int)he.pitch, (int)he.yaw, (int)eu[k].roll,
+                           (int)eu[k].pitch, (int)eu[k].yaw);
+                }
+                mism++;
+            }
             if (memcmp(h, &q[k], sizeof *h) != 0) {
                 if (mism < 3) {
                     printf("  MISMATCH %s sample %zu: host [%d %d %d %d] avr [%d %d %d %d]\n",
@@ -192,7 +206,7 @@ static long compare(const char *label, const series_t *s, int marg, fix16_t beta
     qahrs_avrsim_stats_t stt;
     qahrs_avrsim_stats(sim, &stt);
     const qahrs_quat_t *h = qahrs_madgwick_quat(&host);
-    printf("%-44s %-4s %6zu samples: %ld differ; final q [%.6f %.6f %.6f %.6f]; AVR cycles "
+    printf("%-44s %-4s %6zu samples: %ld differ (q and Euler); final q [%.6f %.6f %.6f %.6f]; AVR cycles "
            "min %llu mean %.0f max %llu\n",
            label, marg ? "MARG" : "IMU", s->n, mism, h->w / 1073741824.0, h->x / 1073741824.0,
            h->y / 1073741824.0, h->z / 1073741824.0, (unsigned long long)stt.min,
