@@ -1,7 +1,9 @@
 /* Bench operations of the tilt-heading filter (qahrs_thf.h): the 9-axis and 6-axis update on the
  * bench trajectory, the update on the paths a plain trajectory does not reach (magnetic
- * disturbance with its candidate test; rest detection with bias block completion), and the whole
- * per-sample pipeline (scale raw counts, update, Euler). */
+ * disturbance with its candidate test; rest detection with bias block completion), the whole
+ * per-sample pipeline (scale raw counts, update, Euler), and the first update after init, which
+ * also computes the initial attitude (once per start; timed separately as thf_first_update, the
+ * other ops run it untimed in their setup). */
 #include <string.h>
 
 #include "bench.h"
@@ -30,6 +32,8 @@ static void setup_rate(fix16_t rate)
     qahrs_thf_settings_t st = qahrs_thf_default_settings;
     st.sample_rate_hz = rate;
     qahrs_thf_init(&thf, &st);
+    load(0);
+    qahrs_thf_update(&thf, &tg, &ta, &tm); /* start-up (initial attitude), untimed */
 }
 
 static void setup(void)
@@ -90,6 +94,19 @@ static void rest_run(uint16_t i)
     bench_sink(&thf.q, sizeof thf.q);
 }
 
+/* the first update after init: initial attitude from the accelerometer and field, then one step */
+static void first_run(uint16_t i)
+{
+    qahrs_thf_settings_t st = qahrs_thf_default_settings;
+    st.sample_rate_hz = fix16_from_int(BENCH_RATE_HZ);
+    qahrs_thf_init(&thf, &st);
+    load(i);
+    QAHRS_AVRSIM_START();
+    qahrs_thf_update(&thf, &tg, &ta, &tm);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&thf.q, sizeof thf.q);
+}
+
 /* raw counts -> rad/s, g, gauss; update; Euler angles (the magnetometer calibration step is not
  * included until the calibration module has an apply function in the bench) */
 static void pipeline_run(uint16_t i)
@@ -112,6 +129,7 @@ void bench_group_fixed_thf(void)
     bench_run_op(PSTR("thf_imu|fixed|" THF_COMPONENTS), setup, imu_run);
     bench_run_op(PSTR("thf_marg_disturbed|fixed|" THF_COMPONENTS), setup, disturbed_run);
     bench_run_op(PSTR("thf_marg_rest|fixed|" THF_COMPONENTS), rest_setup, rest_run);
+    bench_run_op(PSTR("thf_first_update|fixed|" THF_COMPONENTS), NULL, first_run);
     bench_run_op(PSTR("thf_pipeline|fixed|qahrs_units,qahrs_thf,qahrs_euler,qahrs_vec,qahrs_mul_avr,"
                       "@libfixmath,@libgcc"),
                  setup, pipeline_run);

@@ -83,24 +83,45 @@ static int16_t sat16(int32_t x)
 }
 
 /* x << s with saturation at +-lim (s >= 0), or arithmetic x >> -s */
+/* 32-bit shift by a variable count, whole bytes first (8-bit targets shift one bit per step) */
+static uint32_t shl_var(uint32_t x, uint8_t s)
+{
+    while (s >= 8) {
+        x <<= 8;
+        s = (uint8_t)(s - 8);
+    }
+    return x << s;
+}
+
+static int32_t sar_var(int32_t x, uint8_t s)
+{
+    while (s >= 8) {
+        x >>= 8;
+        s = (uint8_t)(s - 8);
+    }
+    return x >> s;
+}
+
 THF_NOINLINE static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
 {
+    int32_t l;
     if (s < 0) {
-        return sat32(x >> (-s), lim);
+        return sat32(sar_var(x, (uint8_t)-s), lim);
     }
-    if (x > (lim >> s)) {
+    l = sar_var(lim, (uint8_t)s);
+    if (x > l) {
         return lim;
     }
-    if (x < -(lim >> s)) {
+    if (x < -l) {
         return -lim;
     }
-    return (int32_t)((uint32_t)x << s);
+    return (int32_t)shl_var((uint32_t)x, (uint8_t)s);
 }
 
 
 static int32_t shift_signed(int32_t x, int8_t s)
 {
-    return s >= 0 ? (int32_t)((uint32_t)x << s) : x >> (-s);
+    return s >= 0 ? (int32_t)shl_var((uint32_t)x, (uint8_t)s) : sar_var(x, (uint8_t)-s);
 }
 
 
@@ -583,7 +604,10 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
 
     /* accelerometer in Q6.26 g, saturated at +-16 g */
     for (i = 0; i < 3; i++) {
-        a[i] = sat32(qahrs_mul_q30(shl_sat(ain[i], f->acc_shift, 0x3FFFFFFFL), f->acc_r), ONE);
+        a[i] = shl_sat(ain[i], f->acc_shift, 0x3FFFFFFFL);
+        if (f->acc_r != ONE) { /* accel_one_g a power of two (1 g, counts at +-2 g...): no product */
+            a[i] = sat32(qahrs_mul_q30(a[i], f->acc_r), ONE);
+        }
     }
     if (!(f->flags & F_STARTED)) {
         if (!have_acc) {

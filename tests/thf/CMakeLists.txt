@@ -26,3 +26,20 @@ if(NOT QAHRS_AVR AND EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h
   qahrs_add_host_test(test_thf SOURCES test_thf.c LIBS qahrs_thf_eval qahrs PkgConfig::CMOCKA m
                       TIMEOUT 300)
 endif()
+
+# On target: the same filter in simavr at the shipping optimisation level must leave a state
+# identical byte for byte to the host build's after every update (firmware from the nested AVR
+# build); also prints the update's cycles and per-function profile.
+if(QAHRS_AVR)
+  add_executable(fw_thf fw_thf.c)
+  target_include_directories(fw_thf PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
+  target_link_libraries(fw_thf PRIVATE qahrs qahrs_warnings)
+  set_target_properties(fw_thf PROPERTIES SUFFIX ".elf")
+elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR AND EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
+  qahrs_add_host_test(test_thf_avr SOURCES test_thf_avr.c
+                      LIBS qahrs_thf_eval qahrs qahrs_avrsim PkgConfig::CMOCKA m
+                      ARGS "${QAHRS_AVR_BINARY_DIR}/tests/thf/fw_thf.elf" LABELS "thf;avr" TIMEOUT 600)
+  # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer is off for
+  # this simavr runner only.
+  set_property(TEST test_thf_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endif()
