@@ -82,7 +82,7 @@ static void print_help(void)
           "  --trace LIST       comma-separated trial prefixes whose trace is written\n"
           "                     (default 02_,29_: slow rotation, stationary magnet)\n"
           "  --decimate LIST    also score the trials decimated by these integer factors\n"
-          "                     (block means of gyro, accel and mag; truth at the block end),\n"
+          "                     (gyro: block mean; accel, mag, truth: the block's last sample),\n"
           "                     e.g. 2,5 for 142.9 and 57.1 Hz (default: none)\n"
           "  --check-ref TOL    fail unless the ref Madgwick MARG total RMSE is within TOL deg\n"
           "                     of the issue's sanity figures on every trial\n"
@@ -303,7 +303,10 @@ static int load_trial(const char *path, data_t *d)
     return 0;
 }
 
-/* Block means of N rows (gyro, accel, mag); time, truth and movement of the block's last row. */
+/* N rows -> one: the gyro is the block mean (the mean rate over the new, longer interval, which
+ * is what the integration needs); accelerometer, magnetometer, time, truth and movement are the
+ * block's last row (no added delay; averaging them too lags them by (N-1)/2 samples, which costs
+ * the tilt-heading filter ~0.5 deg at 57 Hz on BROAD). Same scheme as tests/thf. */
 static int decimate(const data_t *d, int n, data_t *out)
 {
     out->n = d->n / n;
@@ -314,7 +317,7 @@ static int decimate(const data_t *d, int n, data_t *out)
         double *o = out->v + k * C_COUNT;
         const double *last = d->v + ((k + 1) * n - 1) * C_COUNT;
         memcpy(o, last, C_COUNT * sizeof(double));
-        for (int c = C_GX; c <= C_MZ; c++) {
+        for (int c = C_GX; c <= C_GZ; c++) {
             double sum = 0.0;
             for (int j = 0; j < n; j++)
                 sum += d->v[(k * n + j) * C_COUNT + c];
@@ -654,8 +657,8 @@ int main(int argc, char **argv)
             fprintf(md, "\n# %s: %.1f Hz\n", j == 0 ? "native rate" : "decimated",
                     trials[j][0].rate_hz);
         if (j > 0)
-            fprintf(md, "\nDecimated by %d: block means of gyro, accelerometer and magnetometer, "
-                        "truth at the block end.\n",
+            fprintf(md, "\nDecimated by %d: gyro = block mean; accelerometer, magnetometer and "
+                        "truth = the block's last sample.\n",
                     o.decim[j]);
         write_tables(md, &o, trials[j], nt, 1);
     }
