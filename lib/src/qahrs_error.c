@@ -18,6 +18,7 @@ const char *qahrs_strerror(int err)
     case QAHRS_ERR_VERIFY: return "sensor register did not read back";
     case QAHRS_ERR_MAGCAL_COVERAGE: return "magnetometer calibration: rotate more";
     case QAHRS_ERR_MAGCAL_QUALITY: return "magnetometer calibration: fit rejected (disturbed?)";
+    case QAHRS_ERR_MAGCAL_RECORD: return "stored magnetometer calibration invalid (CRC/version)";
     default: return "unknown error";
     }
 }

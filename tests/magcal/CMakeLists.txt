@@ -6,6 +6,12 @@ if(QAHRS_AVR)
   target_link_libraries(magcal_fw PRIVATE qahrs qahrs_warnings)
   target_link_options(magcal_fw PRIVATE "-Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/magcal_fw.map")
   set_target_properties(magcal_fw PROPERTIES SUFFIX ".elf")
+  # EEPROM store of the example firmware (port/avr/magcal_store.c), on target
+  add_executable(magcal_store_fw magcal_store_fw.c "${PROJECT_SOURCE_DIR}/port/avr/magcal_store.c")
+  target_include_directories(magcal_store_fw PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness"
+                             "${PROJECT_SOURCE_DIR}/port/avr")
+  target_link_libraries(magcal_store_fw PRIVATE qahrs qahrs_warnings)
+  set_target_properties(magcal_store_fw PROPERTIES SUFFIX ".elf")
 else()
   add_library(qahrs_magcal_session STATIC magcal_session.c)
   target_include_directories(qahrs_magcal_session PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -25,7 +31,8 @@ else()
     set(_fw "${QAHRS_AVR_BINARY_DIR}/tests/magcal")
     qahrs_add_host_test(test_magcal_avr SOURCES test_magcal_avr.c
                         LIBS qahrs_avrsim qahrs qahrs_magcal_session PkgConfig::CMOCKA m
-                        ARGS "${_fw}/magcal_fw.elf" "${_fw}/magcal_fw.map" LABELS avr TIMEOUT 300)
+                        ARGS "${_fw}/magcal_fw.elf" "${_fw}/magcal_fw.map" "${_fw}/magcal_store_fw.elf"
+                        LABELS avr TIMEOUT 300)
     # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer off here.
     set_property(TEST test_magcal_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   endif()

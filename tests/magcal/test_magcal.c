@@ -406,6 +406,44 @@ static void test_apply_and_matlab_form(void **state)
            o.res.hard_unc_pct / 65536.0, o.res.soft_unc_pct / 65536.0, o.res.axis_ratio / 65536.0);
 }
 
+/* CRC against the published check value; record round trip; every single corrupted byte and a
+ * wrong version are refused. */
+static void test_record_roundtrip_and_crc(void **state)
+{
+    static const uint8_t check[] = "123456789";
+    ms_session_t ses = {MS_FULL, 0, 80, 500, 0};
+    outcome_t o = run_session(43, &ses, 30);
+    uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES], bad[QAHRS_MAGCAL_RECORD_BYTES];
+    qahrs_magcal_result_t back;
+    uint16_t lsb = 0;
+    unsigned k;
+    (void)state;
+    assert_int_equal(qahrs_magcal_crc16(check, 9), 0x29B1); /* CRC-16/CCITT-FALSE check */
+    assert_int_equal(o.rc, QAHRS_OK);
+    assert_int_equal(qahrs_magcal_record_pack(&o.res, 140, rec), QAHRS_OK);
+    assert_int_equal(qahrs_magcal_record_unpack(rec, &back, &lsb), QAHRS_OK);
+    assert_int_equal(lsb, 140);
+    assert_memory_equal(back.s, o.res.s, sizeof back.s);
+    assert_memory_equal(back.h, o.res.h, sizeof back.h);
+    assert_int_equal(back.field_gauss, o.res.field_gauss);
+    assert_int_equal(back.valid, 1);
+    for (k = 0; k < QAHRS_MAGCAL_RECORD_BYTES; k++) {
+        memcpy(bad, rec, sizeof bad);
+        bad[k] ^= 0x01;
+        assert_int_equal(qahrs_magcal_record_unpack(bad, &back, &lsb), QAHRS_ERR_MAGCAL_RECORD);
+    }
+    memcpy(bad, rec, sizeof bad);
+    bad[2] = QAHRS_MAGCAL_RECORD_VERSION + 1;
+    {
+        uint16_t crc = qahrs_magcal_crc16(bad, QAHRS_MAGCAL_RECORD_BYTES - 2);
+        bad[58] = (uint8_t)crc;
+        bad[59] = (uint8_t)(crc >> 8);
+    }
+    assert_int_equal(qahrs_magcal_record_unpack(bad, &back, &lsb), QAHRS_ERR_MAGCAL_RECORD);
+    memset(bad, 0xFF, sizeof bad); /* blank EEPROM */
+    assert_int_equal(qahrs_magcal_record_unpack(bad, &back, &lsb), QAHRS_ERR_MAGCAL_RECORD);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -413,6 +451,7 @@ int main(void)
         cmocka_unit_test(test_acceptance_rule),
         cmocka_unit_test(test_degenerate_input),
         cmocka_unit_test(test_apply_and_matlab_form),
+        cmocka_unit_test(test_record_roundtrip_and_crc),
         cmocka_unit_test(test_full_coverage_heading),
         cmocka_unit_test(test_full_coverage_200_samples),
         cmocka_unit_test(test_hand_style_heading),

@@ -22,7 +22,7 @@
 #define AVR_STATE_BYTES  264u /* qahrs_magcal_t without host padding */
 #define AVR_RESULT_BYTES 83u  /* qahrs_magcal_result_t without host padding */
 
-static const char *g_elf, *g_map;
+static const char *g_elf, *g_map, *g_store_elf;
 static int16_t g_raw[4800][3];
 
 typedef struct {
@@ -229,18 +229,85 @@ static void test_module_size(void **state)
     }
 }
 
+/* EEPROM store: blank EEPROM -> no calibration; save + load round trip; one corrupt byte ->
+ * no calibration (and the loaded result untouched). */
+static void test_eeprom_store_on_target(void **state)
+{
+    qahrs_avrsim_t *s = qahrs_avrsim_open(g_store_elf, NULL, 0);
+    qahrs_magcal_result_t res, boot;
+    uint8_t op;
+    int16_t rc;
+    uint16_t lsb = 140, arg, got_lsb;
+    int i, j, rejected = 0;
+    (void)state;
+    assert_non_null(s);
+    assert_int_equal(qahrs_avrsim_expect(s, 1000000ull, 1), 0);
+    op = 1; /* boot */
+    assert_int_equal(qahrs_avrsim_write_sym(s, "g_op", 0, &op, 1), 0);
+    assert_int_equal(qahrs_avrsim_expect(s, 5000000ull, 1), 0);
+    assert_int_equal(qahrs_avrsim_read_sym(s, "g_rc", 0, &rc, 2), 0);
+    assert_int_equal(rc, QAHRS_ERR_MAGCAL_RECORD);
+    memset(&res, 0, sizeof res);
+    for (i = 0; i < 3; i++) {
+        for (j = 0; j < 3; j++) {
+            res.s[i][j] = (i == j ? 1 << 30 : 0) + 12345 * (i + 1) - 777 * j;
+        }
+        res.h[i] = -123456789 + 1000003 * i;
+    }
+    res.field_gauss = 31000;
+    res.valid = 1;
+    assert_int_equal(qahrs_avrsim_write_sym(s, "g_res", 0, &res, AVR_RESULT_BYTES), 0);
+    assert_int_equal(qahrs_avrsim_write_sym(s, "g_lsb", 0, &lsb, 2), 0);
+    op = 2; /* save */
+    assert_int_equal(qahrs_avrsim_write_sym(s, "g_op", 0, &op, 1), 0);
+    assert_int_equal(qahrs_avrsim_expect(s, 50000000ull, 1), 0);
+    op = 1;
+    assert_int_equal(qahrs_avrsim_write_sym(s, "g_op", 0, &op, 1), 0);
+    assert_int_equal(qahrs_avrsim_expect(s, 5000000ull, 1), 0);
+    assert_int_equal(qahrs_avrsim_read_sym(s, "g_rc", 0, &rc, 2), 0);
+    assert_int_equal(rc, QAHRS_OK);
+    assert_int_equal(qahrs_avrsim_read_sym(s, "g_boot", 0, &boot, AVR_RESULT_BYTES), 0);
+    assert_int_equal(qahrs_avrsim_read_sym(s, "g_lsb", 0, &got_lsb, 2), 0);
+    assert_int_equal(got_lsb, 140);
+    assert_memory_equal(boot.s, res.s, sizeof res.s);
+    assert_memory_equal(boot.h, res.h, sizeof res.h);
+    assert_int_equal(boot.field_gauss, res.field_gauss);
+    assert_int_equal(boot.valid, 1);
+    for (arg = 0; arg < QAHRS_MAGCAL_RECORD_BYTES; arg += 7) {
+        op = 3; /* flip a bit of byte arg */
+        assert_int_equal(qahrs_avrsim_write_sym(s, "g_arg", 0, &arg, 2), 0);
+        assert_int_equal(qahrs_avrsim_write_sym(s, "g_op", 0, &op, 1), 0);
+        assert_int_equal(qahrs_avrsim_expect(s, 50000000ull, 1), 0);
+        op = 1;
+        assert_int_equal(qahrs_avrsim_write_sym(s, "g_op", 0, &op, 1), 0);
+        assert_int_equal(qahrs_avrsim_expect(s, 5000000ull, 1), 0);
+        assert_int_equal(qahrs_avrsim_read_sym(s, "g_rc", 0, &rc, 2), 0);
+        assert_int_equal(rc, QAHRS_ERR_MAGCAL_RECORD);
+        rejected++;
+        op = 3; /* flip it back */
+        assert_int_equal(qahrs_avrsim_write_sym(s, "g_op", 0, &op, 1), 0);
+        assert_int_equal(qahrs_avrsim_expect(s, 50000000ull, 1), 0);
+    }
+    printf("[magcal-avr] EEPROM store: blank -> no calibration, round trip exact, %d corrupted "
+           "records rejected\n",
+           rejected);
+    qahrs_avrsim_close(s);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_module_size),
         cmocka_unit_test(test_hand_session_on_target),
         cmocka_unit_test(test_full_session_on_target),
+        cmocka_unit_test(test_eeprom_store_on_target),
     };
-    if (argc < 3) {
-        fprintf(stderr, "usage: %s magcal_fw.elf magcal_fw.map\n", argv[0]);
+    if (argc < 4) {
+        fprintf(stderr, "usage: %s magcal_fw.elf magcal_fw.map magcal_store_fw.elf\n", argv[0]);
         return 1;
     }
     g_elf = argv[1];
     g_map = argv[2];
+    g_store_elf = argv[3];
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -34,6 +34,7 @@ enum qahrs_error {
     /* -32 .. -47: magnetometer calibration */
     QAHRS_ERR_MAGCAL_COVERAGE = -32, /**< rotate more: the samples do not determine the ellipsoid */
     QAHRS_ERR_MAGCAL_QUALITY = -33,  /**< fit rejected by the quality gate (disturbed field, noise) */
+    QAHRS_ERR_MAGCAL_RECORD = -34,   /**< stored calibration record invalid (magic, version, CRC) */
 };
 
 /** @brief A short constant English description of an error code (never NULL). */

@@ -236,6 +236,33 @@ int qahrs_magcal_to_matlab(const qahrs_magcal_result_t *res, const qahrs_magcal_
 int qahrs_magcal_to_model(const qahrs_magcal_result_t *res, const qahrs_magcal_config_t *cfg,
                           qahrs_magmodel_t *mm);
 
+/**
+ * @name Storage record (EEPROM, flash, file): 60 bytes, little-endian, version and CRC.
+ * Layout: 'Q' 'M', version, flags (bit 0: the gate passed), lsb_ugauss (u16), S (9 x i32, Q2.30,
+ * row-major), h (3 x i32, counts Q16.16), field (i32, gauss Q16.16), CRC-16/CCITT-FALSE
+ * (poly 0x1021, init 0xFFFF) of the 58 bytes before it (u16).
+ * @{
+ */
+#define QAHRS_MAGCAL_RECORD_BYTES   60u
+#define QAHRS_MAGCAL_RECORD_VERSION 1u
+
+/** @brief Serialise a result (and the sensitivity it belongs to) into a record. */
+int qahrs_magcal_record_pack(const qahrs_magcal_result_t *res, uint16_t lsb_ugauss,
+                             uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES]);
+
+/**
+ * @brief Check and read a record. res->valid is the stored gate flag; the figures not stored
+ * (residual, uncertainties) read as 0.
+ * @return QAHRS_OK, or QAHRS_ERR_MAGCAL_RECORD for a wrong magic/version or CRC (res untouched:
+ * run without calibration and say so)
+ */
+int qahrs_magcal_record_unpack(const uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES],
+                               qahrs_magcal_result_t *res, uint16_t *lsb_ugauss);
+
+/** @brief CRC-16/CCITT-FALSE of n bytes (the record's checksum). */
+uint16_t qahrs_magcal_crc16(const uint8_t *p, uint16_t n);
+/** @} */
+
 #ifdef __cplusplus
 }
 #endif
