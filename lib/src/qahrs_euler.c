@@ -21,8 +21,8 @@
  * --------------------
  * Octant reduction to t = min/max in [0, 1] (Q0.16), with 1/max linearly interpolated in a
  * 257-entry reciprocal table (one 16 x 16 product and one 16-bit product, no division), then
- * atan(t) from 32 quadratic segments (two 16 x 16 products). Angles are kept in binary units (2^23 per turn:
- * 2^20 = 45 deg), so wrapping is an integer add and degrees are an exact multiply by 45/16.
+ * atan(t) from 32 quadratic segments (two 16 x 16 products). Angles are kept in Q11.21
+ * radians, so radians out are a shift and degrees one 32 x 16 product.
  * The tables come from tests/conv/gen_euler_tables.py.
  */
 #include "qahrs/qahrs_euler.h"
@@ -32,18 +32,22 @@
 
 #if defined(__GNUC__)
 #define QAHRS_NOINLINE __attribute__((noinline))
+#define QAHRS_INLINE   inline __attribute__((always_inline))
 #else
 #define QAHRS_NOINLINE
+#define QAHRS_INLINE inline
 #endif
 
-/* Angle unit: 2^23 per turn. */
-#define ANG_EIGHTH  ((int32_t)1 << 20)
-#define ANG_QUARTER ((int32_t)1 << 21)
-#define ANG_HALF    ((int32_t)1 << 22)
-#define ANG_TURN    ((int32_t)1 << 23)
+/* Angle unit: 2^-21 rad (Q11.21): radians out are one shift, the constants are rounded
+ * (pi/4 = 1647099.4: 2e-7 rad). pi/2 is 2 * (pi/4), so that pitch = 2 atan(<= 1) never
+ * exceeds it, and it converts to exactly 90 deg and round(pi/2 2^16) rad. */
+#define ANG_EIGHTH  ((int32_t)1647099L) /* pi/4 */
+#define ANG_QUARTER ((int32_t)3294198L) /* pi/2 */
+#define ANG_HALF    ((int32_t)6588397L) /* pi */
+#define ANG_TURN    ((int32_t)13176795L) /* 2 pi */
 
 struct atan_seg {
-    uint32_t c0; /* atan at the segment start, angle units */
+    uint32_t c0; /* atan at the segment start, angle units (2^-21 rad) */
     uint16_t c1; /* slope, angle units per d-LSB, x 2^16 (d = offset in the segment x 32) */
     int16_t c2;  /* curvature, angle units per d-LSB^2, x 2^32 */
 };
@@ -90,38 +94,38 @@ static const uint16_t QAHRS_PROGMEM recip_tab[257] = {
     0u,
 };
 static const struct atan_seg QAHRS_PROGMEM atan_tab[32] = {
-    {0UL, 41729u, -20},
-    {41708UL, 41688u, -61},
-    {83334UL, 41567u, -101},
-    {124799UL, 41365u, -139},
-    {166025UL, 41086u, -176},
-    {206934UL, 40734u, -211},
-    {247456UL, 40311u, -244},
-    {287521UL, 39822u, -275},
-    {327068UL, 39272u, -302},
-    {366038UL, 38668u, -327},
-    {404378UL, 38014u, -349},
-    {442042UL, 37316u, -367},
-    {478990UL, 36581u, -383},
-    {515187UL, 35814u, -396},
-    {550604UL, 35020u, -407},
-    {585218UL, 34207u, -414},
-    {619011UL, 33378u, -419},
-    {651969UL, 32539u, -422},
-    {684085UL, 31694u, -423},
-    {715355UL, 30847u, -422},
-    {745780UL, 30001u, -420},
-    {775361UL, 29161u, -416},
-    {804107UL, 28330u, -410},
-    {832026UL, 27509u, -404},
-    {859131UL, 26700u, -397},
-    {885435UL, 25907u, -389},
-    {910953UL, 25129u, -380},
-    {935703UL, 24370u, -371},
-    {959702UL, 23628u, -361},
-    {982969UL, 22906u, -351},
-    {1005524UL, 22203u, -341},
-    {1027386UL, 21521u, -331},
+    {0UL, 65535u, -32},
+    {65514UL, 65484u, -96},
+    {130901UL, 65293u, -158},
+    {196034UL, 64976u, -219},
+    {260791UL, 64538u, -277},
+    {325051UL, 63984u, -332},
+    {388702UL, 63320u, -384},
+    {451637UL, 62552u, -431},
+    {513757UL, 61689u, -475},
+    {574970UL, 60739u, -513},
+    {635195UL, 59711u, -548},
+    {694359UL, 58616u, -577},
+    {752396UL, 57461u, -602},
+    {809254UL, 56256u, -623},
+    {864887UL, 55010u, -639},
+    {919258UL, 53732u, -651},
+    {972339UL, 52430u, -659},
+    {1024110UL, 51112u, -664},
+    {1074559UL, 49784u, -665},
+    {1123678UL, 48454u, -664},
+    {1171468UL, 47126u, -660},
+    {1217934UL, 45807u, -653},
+    {1263088UL, 44500u, -645},
+    {1306944UL, 43210u, -635},
+    {1349520UL, 41941u, -623},
+    {1390838UL, 40694u, -610},
+    {1430922UL, 39473u, -597},
+    {1469798UL, 38280u, -582},
+    {1507496UL, 37115u, -567},
+    {1544044UL, 35980u, -552},
+    {1579473UL, 34877u, -536},
+    {1613814UL, 33805u, -520},
 };
 static const struct hyp_seg QAHRS_PROGMEM hyp_tab[32] = {
     {0u, 0u, 64},
@@ -169,7 +173,7 @@ static inline uint16_t hi16(uint32_t v)
 
 /* t = mn / mx in Q0.16 (saturated at 0xFFFF), for 0 <= mn <= mx and mx >= 0x8000:
  * t 2^16 = mn (2^16 + r) / 2^16 with r = 2^32 / mx - 2^16 interpolated from the table. */
-static uint16_t ratio_q16(uint16_t mn, uint16_t mx)
+static QAHRS_INLINE uint16_t ratio_q16(uint16_t mn, uint16_t mx)
 {
     const uint16_t *e = &recip_tab[(uint8_t)(mx >> 7)];
     uint16_t r0 = QAHRS_PGM_READ_U16(e);
@@ -184,8 +188,8 @@ static uint16_t ratio_q16(uint16_t mn, uint16_t mx)
 #define SEG(t) ((uint8_t)((t) >> 11))
 #define SEG_D(t) ((uint16_t)((t) << 5))
 
-/* atan(t / 2^16) in angle units, [0, 2^20]. */
-static int32_t atan_q16(uint16_t t)
+/* atan(t / 2^16) in angle units, [0, ANG_EIGHTH]. */
+static QAHRS_INLINE int32_t atan_q16(uint16_t t)
 {
     const struct atan_seg *s = &atan_tab[SEG(t)];
     uint16_t d = SEG_D(t);
@@ -196,7 +200,7 @@ static int32_t atan_q16(uint16_t t)
 }
 
 /* sqrt(1 + (t / 2^16)^2) - 1 in Q0.17. */
-static uint16_t hypm1_q17(uint16_t t)
+static QAHRS_INLINE uint16_t hypm1_q17(uint16_t t)
 {
     const struct hyp_seg *s = &hyp_tab[SEG(t)];
     uint16_t d = SEG_D(t);
@@ -235,13 +239,13 @@ static uint16_t round_hi16(uint32_t v)
 
 /* One quaternion pair (x, y): angle atan2(y, x), length (16 bits + exponent). */
 struct pair {
-    int32_t ang;  /* angle units, (-2^22, 2^22] */
+    int32_t ang;  /* angle units, [-pi, pi] */
     uint32_t len; /* length * 2^(k - 1), in [2^30, 2^31.5]; 0 for a zero pair */
     uint8_t k;    /* normalisation shift */
 };
 
 /* 16-bit half of pair_eval: m16 >= 0x8000 (or 0), n16 <= m16, octant bits 1 swap, 2 x<0, 4 y<0. */
-static QAHRS_NOINLINE void pair_finish(uint16_t m16, uint16_t n16, uint8_t oct, struct pair *p)
+static QAHRS_INLINE void pair_finish(uint16_t m16, uint16_t n16, uint8_t oct, struct pair *p)
 {
     uint16_t t;
     int32_t a;
@@ -266,7 +270,7 @@ static QAHRS_NOINLINE void pair_finish(uint16_t m16, uint16_t n16, uint8_t oct, 
     p->len = (((uint32_t)m16 << 16) >> 1) + (qahrs_mul16u(m16, hypm1_q17(t)) >> 2);
 }
 
-static void pair_eval(int32_t y, int32_t x, struct pair *p)
+static QAHRS_NOINLINE void pair_eval(int32_t y, int32_t x, struct pair *p)
 {
     uint32_t mx, mn;
     uint8_t oct = 0, k = 0;
@@ -308,20 +312,19 @@ static void pair_eval(int32_t y, int32_t x, struct pair *p)
     pair_finish(round_hi16(mx), round_hi16(mn), oct, p);
 }
 
-/* Wrap an angle in (-2 turns, 2 turns) to [-half, half). */
+/* Wrap an angle in [-2 pi, 2 pi] to [-pi, pi). */
 static int32_t wrap(int32_t a)
 {
-    while (a >= ANG_HALF) {
+    if (a >= ANG_HALF) {
         a -= ANG_TURN;
-    }
-    while (a < -ANG_HALF) {
+    } else if (a < -ANG_HALF) {
         a += ANG_TURN;
     }
     return a;
 }
 
-/* Roll, pitch, yaw in angle units (2^23 per turn); roll, yaw in [-2^22, 2^22), pitch in
- * [-2^21, 2^21]. */
+/* Roll, pitch, yaw in angle units (2^-21 rad); roll, yaw in [-pi, pi), pitch in
+ * [-pi/2, pi/2] (ANG_QUARTER). */
 static void euler_units(const qahrs_quat_t *q, int32_t ang[3])
 {
     struct pair d, s;
@@ -373,25 +376,26 @@ static void euler_units(const qahrs_quat_t *q, int32_t ang[3])
     }
 }
 
+/* angle units -> Q16.16 radians: round(a / 2^5); pitch at +-ANG_QUARTER gives exactly
+ * +-102944 = round(pi/2 2^16). */
+static QAHRS_INLINE fix16_t units_to_rad(int32_t a)
+{
+    return (fix16_t)((a + 16) >> 5);
+}
+
 /*
- * angle units -> Q16.16 radians: round(a 2 pi 2^16 / 2^23) with 2 pi 2^16 / 2^23 ~ 3217 / 2^16
- * (relative error 2.8e-6: at most 0.6 LSB at +-pi), split a = ah 2^16 + al so that both
- * products are 16 x 16 bits: round(a K / 2^16) = ah K + floor((al K + 2^15) / 2^16).
+ * angle units -> Q16.16 degrees: a 180/pi 2^16 / 2^21 = a (1 + K / 2^24), K = 13262274
+ * = 202 2^16 + 24002 (relative error 3e-8), split a = ah 2^16 + al (|ah| < 2^7):
+ *   a K / 2^24 = ah 202 2^8 + (ah 24002 + al 202 + al 24002 / 2^16) / 2^8,
+ * rounded once (at most 0.64 LSB from the exact value over [-pi, pi]).
  */
-#define RAD_K 3217u
-static fix16_t units_to_rad(int32_t a)
+static QAHRS_INLINE fix16_t units_to_deg(int32_t a)
 {
     int16_t ah = (int16_t)(a >> 16);
     uint16_t al = (uint16_t)a;
-    return (fix16_t)(qahrs_mul16(ah, (int16_t)RAD_K) + (int32_t)hi16(qahrs_mul16u(al, RAD_K) + 0x8000u));
-}
-
-/* angle units -> Q16.16 degrees: round(a 360 2^16 / 2^23) = floor((45 a + 8) / 16), exactly
- * 3 a - floor((3 a + 7) / 16) (since 45 a = 48 a - 3 a): no product at all. */
-static fix16_t units_to_deg(int32_t a)
-{
-    int32_t a3 = a + a + a; /* |a| <= 2^22 */
-    return (fix16_t)(a3 - ((a3 + 7) >> 4));
+    int32_t x = qahrs_mul16su(ah, 24002u) + (int32_t)qahrs_mul16u(al, 202u) +
+                (int32_t)hi16(qahrs_mul16u(al, 24002u));
+    return (fix16_t)(a + (int32_t)((uint32_t)(int32_t)(int16_t)(ah * 202) << 8) + ((x + 128) >> 8));
 }
 
 void qahrs_quat_to_euler(const qahrs_quat_t *q, qahrs_euler_t *out)
@@ -408,7 +412,9 @@ void qahrs_quat_to_euler_deg(const qahrs_quat_t *q, qahrs_euler_t *out)
     int32_t a[3];
     euler_units(q, a);
     out->roll = units_to_deg(a[0]);
-    out->pitch = units_to_deg(a[1]);
+    /* +-pi/2 in Q11.21 is 0.6 LSB short of 90 deg: the lock value is set exactly */
+    out->pitch = a[1] == ANG_QUARTER ? (fix16_t)(90L * 65536L)
+                 : a[1] == -ANG_QUARTER ? (fix16_t)(-90L * 65536L) : units_to_deg(a[1]);
     out->yaw = units_to_deg(a[2]);
 }
 

@@ -4,7 +4,7 @@
 Formats (see qahrs_euler.c):
   reciprocal: r[i] = 2^32 / (32768 + 128 i) - 2^16 (257 x uint16, r[0] clamped to 65535),
               linearly interpolated: 2^32 / m - 2^16 within 1.5 units (3.8e-6 relative)
-  atan:       t in Q0.16, 32 segments of 2048; a(t) = atan(t) * 2^20 / (pi/4)
+  atan:       t in Q0.16, 32 segments of 2048; a(t) = atan(t) * 2^21 (radians, Q11.21)
               a = c0 + ((d * (c1 + ((c2 * d) >> 16))) >> 16),  d = (t & 2047) << 5
   hypot:      g(t) = (sqrt(1 + t^2) - 1) * 2^17 (Q0.17), same segments
               g = h0 + ((d * (h1 + ((h2 * d) >> 16))) >> 16)
@@ -34,14 +34,14 @@ def main():
         out.append("    " + ", ".join("%du" % v for v in rec[i:i + 8]) + ",")
     out.append("};")
 
-    A = lambda t: math.atan(t / 65536.0) * 2 ** 20 / (math.pi / 4)
+    A = lambda t: math.atan(t / 65536.0) * 2 ** 21
     H = lambda t: (math.sqrt(1 + (t / 65536.0) ** 2) - 1) * 2 ** 17
     at, hy = [], []
     for j in range(32):
         lo = 2048 * j
         c = cheb_quad(lambda d: A(lo + d / 32.0), 0, 65536)
-        c0 = round(c[0]); c1 = round(c[1] * 2 ** 16); c2 = round(c[2] * 2 ** 32)
-        assert 0 <= c0 <= 2 ** 20 and 0 < c1 < 65536 and -32768 <= c2 <= 0, (c0, c1, c2)
+        c0 = max(0, round(c[0])); c1 = min(65535, round(c[1] * 2 ** 16)); c2 = round(c[2] * 2 ** 32)
+        assert 0 <= c0 <= round(math.pi / 4 * 2 ** 21) and 0 < c1 < 65536 and -32768 <= c2 <= 0, (c0, c1, c2)
         at.append((c0, c1, c2))
         h = cheb_quad(lambda d: H(lo + d / 32.0), 0, 65536)
         h0 = round(h[0]); h1 = round(h[1] * 2 ** 16); h2 = round(h[2] * 2 ** 32)
