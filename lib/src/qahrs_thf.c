@@ -102,6 +102,23 @@ static int32_t sar_var(int32_t x, uint8_t s)
     return x >> s;
 }
 
+/* out[i] = in[i] << s (>> -s), saturated at +-lim, for three values */
+THF_NOINLINE static void shl_sat3(const int32_t in[3], int8_t s, int32_t lim, int32_t out[3])
+{
+    uint8_t i;
+    if (s < 0) {
+        for (i = 0; i < 3; i++) {
+            out[i] = sat32(sar_var(in[i], (uint8_t)-s), lim);
+        }
+    } else {
+        int32_t l = sar_var(lim, (uint8_t)s);
+        for (i = 0; i < 3; i++) {
+            int32_t x = in[i];
+            out[i] = x > l ? lim : (x < -l ? -lim : (int32_t)shl_var((uint32_t)x, (uint8_t)s));
+        }
+    }
+}
+
 THF_NOINLINE static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
 {
     int32_t l;
@@ -391,20 +408,35 @@ THF_NOINLINE static void quat15(const int32_t q[4], int16_t o[4])
  */
 THF_NOINLINE static void qinc(int32_t q[4], const int16_t q15[4], const int32_t p[3], uint8_t body)
 {
-    int32_t m[3][4], c[3];
-    uint8_t j, k;
-    for (j = 0; j < 3; j++) {
-        for (k = 0; k < 4; k++) {
-            m[j][k] = p[j] ? qahrs_mul_q15x32(p[j], q15[k]) : 0;
-        }
+    int32_t dw = 0, dx = 0, dy = 0, dz = 0, cx = 0, cy = 0, cz = 0, t;
+    /* [-p.q_v, p q_w], and c = p x q_v */
+    if ((t = p[0]) != 0) {
+        dw -= qahrs_mul_q15x32(t, q15[1]);
+        dx += qahrs_mul_q15x32(t, q15[0]);
+        cz += qahrs_mul_q15x32(t, q15[2]);
+        cy -= qahrs_mul_q15x32(t, q15[3]);
     }
-    /* p x q_v */
-    c[0] = m[1][3] - m[2][2];
-    c[1] = m[2][1] - m[0][3];
-    c[2] = m[0][2] - m[1][1];
-    q[0] -= m[0][1] + m[1][2] + m[2][3];
-    for (j = 0; j < 3; j++) {
-        q[j + 1] += body ? m[j][0] - c[j] : m[j][0] + c[j];
+    if ((t = p[1]) != 0) {
+        dw -= qahrs_mul_q15x32(t, q15[2]);
+        dy += qahrs_mul_q15x32(t, q15[0]);
+        cx += qahrs_mul_q15x32(t, q15[3]);
+        cz -= qahrs_mul_q15x32(t, q15[1]);
+    }
+    if ((t = p[2]) != 0) {
+        dw -= qahrs_mul_q15x32(t, q15[3]);
+        dz += qahrs_mul_q15x32(t, q15[0]);
+        cy += qahrs_mul_q15x32(t, q15[1]);
+        cx -= qahrs_mul_q15x32(t, q15[2]);
+    }
+    q[0] += dw;
+    if (body) {
+        q[1] += dx - cx;
+        q[2] += dy - cy;
+        q[3] += dz - cz;
+    } else {
+        q[1] += dx + cx;
+        q[2] += dy + cy;
+        q[3] += dz + cz;
     }
 }
 
@@ -603,9 +635,9 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
     uint8_t i;
 
     /* accelerometer in Q6.26 g, saturated at +-16 g */
-    for (i = 0; i < 3; i++) {
-        a[i] = shl_sat(ain[i], f->acc_shift, 0x3FFFFFFFL);
-        if (f->acc_r != ONE) { /* accel_one_g a power of two (1 g, counts at +-2 g...): no product */
+    shl_sat3(ain, f->acc_shift, 0x3FFFFFFFL, a);
+    if (f->acc_r != ONE) { /* accel_one_g a power of two (1 g, counts at +-2 g...): no product */
+        for (i = 0; i < 3; i++) {
             a[i] = sat32(qahrs_mul_q30(a[i], f->acc_r), ONE);
         }
     }
@@ -659,9 +691,8 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
     rot_matrix15(q15, r);
     if (have_mag) {
         /* scaled Q3.29, saturated at +-2 */
-        m[0] = shl_sat(mag->x, f->mag_shift, ONE);
-        m[1] = shl_sat(mag->y, f->mag_shift, ONE);
-        m[2] = shl_sat(mag->z, f->mag_shift, ONE);
+        const int32_t min[3] = {mag->x, mag->y, mag->z};
+        shl_sat3(min, f->mag_shift, ONE, m);
         rotate15(r, m, me, 3);
     }
 
