@@ -15,6 +15,9 @@
 #include <cmocka.h>
 
 #include "magcal_session.h"
+#if MAGCAL_HAVE_SIM
+#include "qahrs_sim.h"
+#endif
 #include "qahrs/qahrs_magcal.h"
 #include "qahrs/qahrs_magmodel.h"
 #include "qahrs/qahrs_units.h"
@@ -221,6 +224,81 @@ static void test_varied_field_and_dip(void **state)
     run_scenario(&hand, 8000);
     g_varied = 0;
 }
+
+#if MAGCAL_HAVE_SIM
+/* The project simulator's by-hand session (qahrs_sim HAND_ROTATION, its own motion model and
+ * 2 mgauss noise), with this test's random soft and hard iron and 0.14 mgauss/LSB quantisation. */
+static void test_hand_rotation_project_simulator(void **state)
+{
+    static qahrs_sim_sample_t smp[9601];
+    const qahrs_magcal_config_t cfg = {140u, {2000u, 2000u, 2000u}};
+    double hr[SESSIONS], worst_acc = 0.0, nsum = 0.0;
+    int i, n_acc = 0;
+    (void)state;
+    for (i = 0; i < SESSIONS; i++) {
+        ms_rng_t rng;
+        ms_sensor_t sen;
+        qahrs_sim_config_t c;
+        qahrs_magcal_t mc;
+        qahrs_magcal_work_t work;
+        qahrs_magcal_result_t res;
+        long n, k;
+        int rc, a, b;
+        ms_seed(&rng, 9000 + (uint64_t)i);
+        ms_random_sensor(&rng, &sen);
+        qahrs_sim_default_config(&c, QAHRS_SIM_HAND_ROTATION, 80.0, 120.0);
+        c.seed = 100u + (uint32_t)i;
+        c.tilt_deg = 30.0;
+        c.noise = 1;
+        for (a = 0; a < 3; a++) {
+            c.hard_iron_gauss[a] = sen.h[a];
+            for (b = 0; b < 3; b++) {
+                c.soft_iron[a][b] = sen.w[a][b];
+            }
+        }
+        sen.field = c.field_gauss;
+        sen.dip_deg = c.dip_deg;
+        n = qahrs_sim_generate(&c, smp, sizeof smp / sizeof smp[0]);
+        assert_true(n > 9000);
+        qahrs_magcal_start(&mc, 0);
+        for (k = 0; k < n; k++) {
+            int16_t raw[3];
+            for (a = 0; a < 3; a++) {
+                raw[a] = (int16_t)floor(smp[k].mag[a] / sen.lsb + 0.5);
+            }
+            assert_true(qahrs_magcal_add(&mc, raw) >= 0);
+        }
+        nsum += mc.n;
+        rc = qahrs_magcal_solve(&mc, &cfg, &work, &res);
+        assert_true(rc == QAHRS_OK || rc == QAHRS_ERR_MAGCAL_COVERAGE ||
+                    rc == QAHRS_ERR_MAGCAL_QUALITY);
+        {
+            double S[3][3], h[3];
+            result_to_double(&res, S, h);
+            hr[i] = ms_heading_rms(&sen, S, h, 30);
+        }
+        if (rc == QAHRS_OK) {
+            n_acc++;
+            if (hr[i] > worst_acc) {
+                worst_acc = hr[i];
+            }
+        }
+    }
+    {
+        double med = pct(hr, SESSIONS, 0.5), p90 = pct(hr, SESSIONS, 0.9);
+        printf("[magcal] %-26s n=%6.0f heading RMS median %.3f p90 %.3f max %.3f deg | gate: ok "
+               "%3d, worst accepted %.3f deg\n",
+               "qahrs_sim HAND_ROTATION 120s", nsum / SESSIONS, med, p90, hr[SESSIONS - 1], n_acc,
+               worst_acc);
+        if (worst_acc > g_worst_accepted) {
+            g_worst_accepted = worst_acc;
+        }
+        assert_true(med <= 0.6);
+        assert_true(p90 <= 1.0);
+        assert_true(worst_acc <= 2.0);
+    }
+}
+#endif
 
 static void test_gate_worst_accepted(void **state)
 {
@@ -459,6 +537,9 @@ int main(void)
         cmocka_unit_test(test_gate_rejects_band10),
         cmocka_unit_test(test_gate_rejects_disturbed),
         cmocka_unit_test(test_varied_field_and_dip),
+#if MAGCAL_HAVE_SIM
+        cmocka_unit_test(test_hand_rotation_project_simulator),
+#endif
         cmocka_unit_test(test_gate_worst_accepted),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -42,7 +42,10 @@
  * Accuracy (tests/magcal, 100 simulated sessions each, LSM9DS1 noise 3.2/3.2/4.1 mgauss and
  * 0.14 mgauss/LSB, soft iron 10-20 % with +-10 % coupling, hard iron up to 3x the field): heading
  * RMS median / 90th percentile 0.054 / 0.075 deg (full coverage, 2047 samples), 0.17 / 0.28 deg
- * (200 samples), 0.43 / 0.78 deg (by hand, +-30 deg tilt, 60 s).
+ * (200 samples), 0.43 / 0.78 deg (by hand, +-30 deg tilt, 60 s, ~1000 samples); with the
+ * project simulator's slower by-hand motion (qahrs_sim HAND_ROTATION, one turn per 8-12 s) 120 s
+ * (~1100 samples) give 0.38 / 0.84 deg, 60 s (~570 samples) only 0.54 / 1.26 deg: rotate until
+ * about 1000 samples are accepted.
  *
  * Cost (ATmega328P, avr-gcc 5.4 -O2, simavr, tests/magcal/test_magcal_avr and the bench):
  * state 264 bytes; add ~9.6 k cycles per accepted sample (offer <= 3.7 k + finish <= 5.9 k),
