@@ -48,7 +48,7 @@ int qahrs_bias_add(qahrs_bias_acc_t *acc, const int16_t raw[3])
         int16_t r = raw[i];
         int32_t d = (int32_t)r - (int32_t)acc->ref[i];
         uint16_t ad = (uint16_t)(d < 0 ? -d : d); /* |d| <= 65535 */
-        uint32_t sq = qahrs_mul16u(ad, ad);        /* exact, < 2^32 */
+        uint32_t sq = qahrs_mul16u(ad, ad);       /* exact, < 2^32 */
         uint32_t lo = acc->sq_lo[i] + sq;
         if (lo < sq) {
             acc->sq_hi[i]++;

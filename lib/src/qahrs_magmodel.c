@@ -8,12 +8,13 @@
 #include "qahrs/qahrs_fixed.h"
 
 #if defined(__GNUC__)
-#define QAHRS_NOINLINE __attribute__((noinline)) /* keeps avr-gcc from spilling the inlined rows */
+#define QAHRS_NOINLINE __attribute__((noinline)) /* keeps avr-gcc from spilling the inlined rows   \
+                                                  */
 #else
 #define QAHRS_NOINLINE
 #endif
 
-#define D_LIMIT ((int32_t)1 << 27) /* |u - h| < 2^11 units, Q16.16 */
+#define D_LIMIT ((int32_t)1 << 27)  /* |u - h| < 2^11 units, Q16.16 */
 #define D_OFF   ((uint32_t)1 << 28) /* makes every (doubled) difference non-negative */
 
 int qahrs_magmodel_init(qahrs_magmodel_t *mm, const fix16_t s[9], const qahrs_vec3_t *h)
@@ -110,14 +111,14 @@ static QAHRS_NOINLINE fix16_t scale_exp(int32_t x, int8_t e, uint8_t *bad)
 /*
  * One row: round(sum_j M_j d_j / 2^15) with both factors made unsigned, so that every product is
  * the unsigned 16 x 16 primitive: D_j = d_j + D_OFF >= 0 and M'_j = M_j + 2^15 >= 0, hence
- *   sum M_j d_j / 2^15 = sum M'_j D_j / 2^15 - c - sum_j D_j,   c = D_OFF sum M'_j / 2^15 - 3 D_OFF.
- * With D = Dh 2^16 + Dl:  sum M'_j D_j / 2^15 = 2 hi + lo_full / 2^15, hi = sum M'_j Dh_j (exact,
- * < 3 2^29), the low products summed at 2^-8 (floor; error < 3 2^8 / 2^15 = 0.023 output LSB):
- *   round(.) = 2 hi + floor((lo + 2^6) / 2^7) - c - sum_j D_j.
- * The sum is formed in modular 32-bit arithmetic; the true result fits int32.
+ *   sum M_j d_j / 2^15 = sum M'_j D_j / 2^15 - c - sum_j D_j,   c = D_OFF sum M'_j / 2^15 - 3
+ * D_OFF. With D = Dh 2^16 + Dl:  sum M'_j D_j / 2^15 = 2 hi + lo_full / 2^15, hi = sum M'_j Dh_j
+ * (exact, < 3 2^29), the low products summed at 2^-8 (floor; error < 3 2^8 / 2^15 = 0.023 output
+ * LSB): round(.) = 2 hi + floor((lo + 2^6) / 2^7) - c - sum_j D_j. The sum is formed in modular
+ * 32-bit arithmetic; the true result fits int32.
  */
-static QAHRS_NOINLINE int32_t row(const qahrs_q15_t *m, uint32_t c_plus_sd,
-                                  const uint16_t dh[3], const uint16_t dl[3])
+static QAHRS_NOINLINE int32_t row(const qahrs_q15_t *m, uint32_t c_plus_sd, const uint16_t dh[3],
+                                  const uint16_t dl[3])
 {
     uint32_t hi = 0, lo = 0;
     uint8_t j;

@@ -39,8 +39,8 @@ static const uint32_t QAHRS_PROGMEM accel_one_g[4] = {
 
 /*
  * floor((raw * K + 2^23) / 2^24) with K = hi * 2^16 + lo, from two 16 x 16 -> 32 products:
- * raw*K = P*2^16 + L, and floor((P*2^16 + L + 2^23) / 2^24) = floor((P + floor(L/2^16) + 2^7) / 2^8)
- * because P and 2^7 are integers. |P| <= 32768 * 20497 < 2^30, so the sum cannot overflow.
+ * raw*K = P*2^16 + L, and floor((P*2^16 + L + 2^23) / 2^24) = floor((P + floor(L/2^16) + 2^7) /
+ * 2^8) because P and 2^7 are integers. |P| <= 32768 * 20497 < 2^30, so the sum cannot overflow.
  */
 static inline fix16_t scale_s16(int16_t raw, uint16_t hi, uint16_t lo)
 {

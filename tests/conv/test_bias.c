@@ -46,11 +46,14 @@ static void ref_finish(const int16_t (*s)[3], long n, struct ref *r)
         r->hi[j] = -32768;
         for (long i = 0; i < n; i++) {
             m += s[i][j];
-            if (s[i][j] < r->lo[j]) r->lo[j] = s[i][j];
-            if (s[i][j] > r->hi[j]) r->hi[j] = s[i][j];
+            if (s[i][j] < r->lo[j])
+                r->lo[j] = s[i][j];
+            if (s[i][j] > r->hi[j])
+                r->hi[j] = s[i][j];
         }
         m /= (double)n;
-        for (long i = 0; i < n; i++) v += (s[i][j] - m) * (s[i][j] - m);
+        for (long i = 0; i < n; i++)
+            v += (s[i][j] - m) * (s[i][j] - m);
         r->mean[j] = m;
         r->std[j] = sqrt(v / (double)(n - 1));
     }
@@ -66,7 +69,8 @@ static void run_case(long n, double worst[2], fix16_t max_std, int expect_rc)
     qahrs_bias_t out;
     struct ref r;
     qahrs_bias_reset(&acc);
-    for (long i = 0; i < n; i++) assert_int_equal(qahrs_bias_add(&acc, samples[i]), QAHRS_OK);
+    for (long i = 0; i < n; i++)
+        assert_int_equal(qahrs_bias_add(&acc, samples[i]), QAHRS_OK);
     ref_finish(samples, n, &r);
     assert_int_equal(qahrs_bias_finish(&acc, max_std, &out), expect_rc);
     assert_int_equal(out.n, n);
@@ -74,8 +78,10 @@ static void run_case(long n, double worst[2], fix16_t max_std, int expect_rc)
     for (int j = 0; j < 3; j++) {
         double em = fabs(m[j] / 65536.0 - r.mean[j]);
         double es = fabs(s[j] / 65536.0 - r.std[j]);
-        if (em > worst[0]) worst[0] = em;
-        if (es > worst[1]) worst[1] = es;
+        if (em > worst[0])
+            worst[0] = em;
+        if (es > worst[1])
+            worst[1] = es;
         assert_int_equal(out.range[j], (int32_t)r.hi[j] - r.lo[j]);
     }
 }
@@ -115,10 +121,18 @@ static void test_extreme_values_at_max_samples_do_not_overflow(void **state)
         for (long i = 0; i < n; i++) {
             int16_t v;
             switch (pat) {
-            case 0: v = (i & 1) ? 32767 : -32768; break;
-            case 1: v = -32768; break;
-            case 2: v = 32767; break;
-            default: v = i == 0 ? -32768 : 32767; break;
+            case 0:
+                v = (i & 1) ? 32767 : -32768;
+                break;
+            case 1:
+                v = -32768;
+                break;
+            case 2:
+                v = 32767;
+                break;
+            default:
+                v = i == 0 ? -32768 : 32767;
+                break;
             }
             samples[i][0] = v;
             samples[i][1] = (int16_t)(-1 - v);
@@ -133,7 +147,8 @@ static void test_extreme_values_at_max_samples_do_not_overflow(void **state)
     /* one more sample is refused, not wrapped */
     qahrs_bias_acc_t acc;
     qahrs_bias_reset(&acc);
-    for (long i = 0; i < n; i++) assert_int_equal(qahrs_bias_add(&acc, samples[i]), QAHRS_OK);
+    for (long i = 0; i < n; i++)
+        assert_int_equal(qahrs_bias_add(&acc, samples[i]), QAHRS_OK);
     assert_int_equal(qahrs_bias_add(&acc, samples[0]), QAHRS_ERR_RANGE);
 }
 
@@ -143,16 +158,20 @@ static void test_motion_is_rejected_by_std_limit(void **state)
     double worst[2] = {0, 0};
     const fix16_t limit = 10 * 65536; /* 10 counts */
     for (long i = 0; i < 1000; i++) {
-        for (int j = 0; j < 3; j++) samples[i][j] = (int16_t)floor(12.0 + 2.0 * nrand() + 0.5);
+        for (int j = 0; j < 3; j++)
+            samples[i][j] = (int16_t)floor(12.0 + 2.0 * nrand() + 0.5);
     }
     run_case(1000, worst, limit, QAHRS_OK);
     /* a rotation in the middle of the calibration: a 300-sample bump of 2000 counts on y */
-    for (long i = 350; i < 650; i++) samples[i][1] = (int16_t)(samples[i][1] + 2000);
+    for (long i = 350; i < 650; i++)
+        samples[i][1] = (int16_t)(samples[i][1] + 2000);
     run_case(1000, worst, limit, QAHRS_ERR_MOTION);
     /* a std just below / above the limit */
-    for (long i = 0; i < 1000; i++) samples[i][1] = (int16_t)((i & 1) ? 9 : -9); /* std ~9.0045 */
+    for (long i = 0; i < 1000; i++)
+        samples[i][1] = (int16_t)((i & 1) ? 9 : -9); /* std ~9.0045 */
     run_case(1000, worst, limit, QAHRS_OK);
-    for (long i = 0; i < 1000; i++) samples[i][1] = (int16_t)((i & 1) ? 11 : -11);
+    for (long i = 0; i < 1000; i++)
+        samples[i][1] = (int16_t)((i & 1) ? 11 : -11);
     run_case(1000, worst, limit, QAHRS_ERR_MOTION);
     printf("motion cases: max mean error %.3g, std error %.3g counts\n", worst[0], worst[1]);
 }
@@ -194,9 +213,11 @@ static void test_accel_removes_one_g_from_the_up_axis_any_face(void **state)
     qahrs_bias_t out;
     qahrs_bias_reset(&acc);
     int16_t r[3] = {100, -200, 300};
-    for (int i = 0; i < 10; i++) qahrs_bias_add(&acc, r);
-    assert_int_equal(qahrs_bias_accel_finish(&acc, 0, qahrs_units_accel_one_g_counts(QAHRS_ACCEL_FS_2G), &out),
-                     QAHRS_ERR_DEGENERATE);
+    for (int i = 0; i < 10; i++)
+        qahrs_bias_add(&acc, r);
+    assert_int_equal(
+        qahrs_bias_accel_finish(&acc, 0, qahrs_units_accel_one_g_counts(QAHRS_ACCEL_FS_2G), &out),
+        QAHRS_ERR_DEGENERATE);
     assert_int_equal(qahrs_bias_accel_finish(&acc, 0, 0, &out), QAHRS_ERR_INVAL);
 }
 

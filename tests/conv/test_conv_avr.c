@@ -56,7 +56,8 @@ static int teardown(void **state)
 
 /* The firmware is parked at COMMAND(1) between calls; call() writes and resumes once. */
 static int ready;
-static void request(uint8_t op, uint8_t fs, const int32_t *in, size_t nin, int32_t *out, size_t nout)
+static void request(uint8_t op, uint8_t fs, const int32_t *in, size_t nin, int32_t *out,
+                    size_t nout)
 {
     int32_t buf[12] = {0};
     memcpy(buf, in, nin * sizeof *in);
@@ -115,7 +116,8 @@ static qahrs_quat_t euler_input(int i)
         qahrs_quat_t q = quat_from_euler((urand() * 2 - 1) * M_PI, (urand() * 2 - 1) * M_PI / 2,
                                          (urand() * 2 - 1) * M_PI);
         double s = 0.7 + 0.65 * urand();
-        q.w = (int32_t)(q.w * s), q.x = (int32_t)(q.x * s), q.y = (int32_t)(q.y * s), q.z = (int32_t)(q.z * s);
+        q.w = (int32_t)(q.w * s), q.x = (int32_t)(q.x * s), q.y = (int32_t)(q.y * s),
+        q.z = (int32_t)(q.z * s);
         return q;
     }
     if (i < 3920) {
@@ -127,7 +129,8 @@ static qahrs_quat_t euler_input(int i)
         int j = i - 3920, bits = 1 + j % 30, sgn = (j / 30) & 1 ? 1 : -1;
         double len = 1.3 * ldexp(1.0, bits - 30); /* |short pair| ~ sqrt(2) sin(off / 2) */
         double off = 2.0 * asin(len / sqrt(2.0));
-        return quat_from_euler(0.3 + 0.7 * (j / 60), sgn * (M_PI / 2 - off), -1.1 + 0.45 * (j / 60));
+        return quat_from_euler(0.3 + 0.7 * (j / 60), sgn * (M_PI / 2 - off),
+                               -1.1 + 0.45 * (j / 60));
     }
 }
 #define EULER_N (3920 + 480)
@@ -149,11 +152,14 @@ static void test_euler_on_target_bit_exact_and_cycles(void **state)
             request(op, 0, in, 4, out, op == 3 ? 9 : 3);
             if (op == 3) {
                 qahrs_quat_to_matrix(&q, want);
-                for (int j = 0; j < 9; j++) assert_int_equal(out[j], want[j]);
+                for (int j = 0; j < 9; j++)
+                    assert_int_equal(out[j], want[j]);
             } else {
                 qahrs_euler_t e;
-                if (op == 1) qahrs_quat_to_euler(&q, &e);
-                else qahrs_quat_to_euler_deg(&q, &e);
+                if (op == 1)
+                    qahrs_quat_to_euler(&q, &e);
+                else
+                    qahrs_quat_to_euler_deg(&q, &e);
                 assert_int_equal(out[0], e.roll);
                 assert_int_equal(out[1], e.pitch);
                 assert_int_equal(out[2], e.yaw);
@@ -161,12 +167,14 @@ static void test_euler_on_target_bit_exact_and_cycles(void **state)
             qahrs_avrsim_stats_t st;
             qahrs_avrsim_stats(sim, &st);
             for (int k = 0; k < 5; k++) {
-                if (i >= cut[k] && i < cut[k + 1] && st.last > pmax[k]) pmax[k] = st.last;
+                if (i >= cut[k] && i < cut[k + 1] && st.last > pmax[k])
+                    pmax[k] = st.last;
             }
         }
         print_stats(names[op - 1]);
         printf("    max by input class:");
-        for (int k = 0; k < 5; k++) printf(" %s %llu%s", part[k], (unsigned long long)pmax[k], k < 4 ? "," : "\n");
+        for (int k = 0; k < 5; k++)
+            printf(" %s %llu%s", part[k], (unsigned long long)pmax[k], k < 4 ? "," : "\n");
     }
 }
 
@@ -181,15 +189,19 @@ static void test_units_on_target_bit_exact_and_cycles(void **state)
             for (int i = 0; i < 100; i++) {
                 int16_t r[3];
                 for (int j = 0; j < 3; j++) {
-                    r[j] = (int16_t)(i < 4 ? (j + i) % 3 == 0 ? -32768 : 32767 : urand() * 65536 - 32768);
+                    r[j] = (int16_t)(i < 4 ? (j + i) % 3 == 0 ? -32768 : 32767
+                                           : urand() * 65536 - 32768);
                 }
                 int32_t in[3] = {r[0], r[1], r[2]}, out[4];
                 qahrs_vec3_t v;
                 int rc;
                 request(op, fs, in, 3, out, 4);
-                if (op == 4) rc = qahrs_units_gyro((qahrs_gyro_fs_t)fs, r, &v);
-                else if (op == 5) rc = qahrs_units_accel((qahrs_accel_fs_t)fs, r, &v);
-                else rc = qahrs_units_mag((qahrs_mag_fs_t)fs, r, &v);
+                if (op == 4)
+                    rc = qahrs_units_gyro((qahrs_gyro_fs_t)fs, r, &v);
+                else if (op == 5)
+                    rc = qahrs_units_accel((qahrs_accel_fs_t)fs, r, &v);
+                else
+                    rc = qahrs_units_mag((qahrs_mag_fs_t)fs, r, &v);
                 assert_int_equal(out[3], rc);
                 assert_int_equal(out[0], v.x);
                 assert_int_equal(out[1], v.y);
@@ -212,8 +224,10 @@ static void test_magmodel_on_target_bit_exact_and_cycles(void **state)
     for (int m = 0; m < 6; m++) {
         double scale = m == 0 ? 0.02 : m == 1 ? 3.0 : 0.6 + urand();
         int32_t in[12], out[4];
-        for (int i = 0; i < 9; i++) in[i] = f16(scale * ((i % 4 == 0) + 0.3 * (urand() - 0.5)));
-        for (int j = 0; j < 3; j++) in[9 + j] = f16(urand() - 0.5);
+        for (int i = 0; i < 9; i++)
+            in[i] = f16(scale * ((i % 4 == 0) + 0.3 * (urand() - 0.5)));
+        for (int j = 0; j < 3; j++)
+            in[9 + j] = f16(urand() - 0.5);
         qahrs_magmodel_t mm;
         qahrs_vec3_t b = {in[9], in[10], in[11]};
         int rc = qahrs_magmodel_from_magcal(&mm, in, &b);

@@ -19,7 +19,7 @@
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
-#define DEG (180.0 / M_PI)
+#define DEG      (180.0 / M_PI)
 #define GOAL_DEG 0.01
 
 static uint64_t rng_s = 0x9E3779B97F4A7C15ull;
@@ -77,8 +77,10 @@ static void ref_euler(const qahrs_quat_t *q, double e[3])
 static double wrap_deg(double a)
 {
     a = fmod(a, 360.0);
-    if (a > 180.0) a -= 360.0;
-    if (a <= -180.0) a += 360.0;
+    if (a > 180.0)
+        a -= 360.0;
+    if (a <= -180.0)
+        a += 360.0;
     return a;
 }
 
@@ -101,9 +103,11 @@ static void check_one(const qahrs_quat_t *q, struct err *e)
         double er = fabs(wrap_deg((rv[i] / 65536.0 - ref[i]) * DEG));
         if (ed > e->max_deg[i]) {
             e->max_deg[i] = ed;
-            for (int j = 0; j < 3; j++) e->worst_at[i][j] = ref[j] * DEG;
+            for (int j = 0; j < 3; j++)
+                e->worst_at[i][j] = ref[j] * DEG;
         }
-        if (er > e->max_rad_deg[i]) e->max_rad_deg[i] = er;
+        if (er > e->max_rad_deg[i])
+            e->max_rad_deg[i] = er;
     }
     e->n++;
 }
@@ -164,7 +168,8 @@ static void test_euler_random_orientations_within_0p01_deg(void **state)
         qahrs_quat_t q = {to_q30(v[0] / n), to_q30(v[1] / n), to_q30(v[2] / n), to_q30(v[3] / n)};
         double ref[3];
         ref_euler(&q, ref);
-        if (fabs(ref[1] * DEG) > 89.9) continue;
+        if (fabs(ref[1] * DEG) > 89.9)
+            continue;
         check_one(&q, &e);
     }
     report("random unit quaternions", &e);
@@ -210,7 +215,8 @@ static void test_euler_gimbal_lock_pitch_exactly_90_and_rotation_kept(void **sta
                 double got = d.yaw / 65536.0 - sgn * d.roll / 65536.0;
                 double want = iy - sgn * ir;
                 double err = fabs(wrap_deg(got - want));
-                if (err > worst) worst = err;
+                if (err > worst)
+                    worst = err;
                 /* radian output agrees with the degree output */
                 assert_true(fabs(wrap_deg(r.yaw / 65536.0 * DEG - d.yaw / 65536.0)) < 0.002);
                 assert_true(fabs(wrap_deg(r.roll / 65536.0 * DEG - d.roll / 65536.0)) < 0.002);
@@ -229,7 +235,8 @@ static void test_euler_gimbal_lock_pitch_exactly_90_and_rotation_kept(void **sta
             qahrs_euler_t d;
             qahrs_quat_to_euler_deg(&q, &d);
             assert_true(d.pitch <= p90_deg && d.pitch >= -p90_deg);
-            if (i > 0) assert_true(sgn > 0 ? d.pitch >= prev : d.pitch <= prev);
+            if (i > 0)
+                assert_true(sgn > 0 ? d.pitch >= prev : d.pitch <= prev);
             prev = d.pitch;
         }
         assert_int_equal(prev, sgn * p90_deg);
@@ -241,10 +248,9 @@ static void test_euler_special_orientations(void **state)
 {
     (void)state;
     static const double cases[][3] = {
-        {0, 0, 0},     {90, 0, 0},    {-90, 0, 0},   {0, 45, 0},   {0, -45, 0},
-        {0, 0, 90},    {0, 0, -90},   {0, 0, 45},    {0, 0, 135},  {0, 0, -135},
-        {45, 45, 45},  {-45, -45, -45}, {179.99, 0, 0}, {0, 0, 179.99}, {30, 60, -150},
-        {180, 0, 0},   {0, 0, 180},
+        {0, 0, 0},      {90, 0, 0},     {-90, 0, 0},    {0, 45, 0},   {0, -45, 0},  {0, 0, 90},
+        {0, 0, -90},    {0, 0, 45},     {0, 0, 135},    {0, 0, -135}, {45, 45, 45}, {-45, -45, -45},
+        {179.99, 0, 0}, {0, 0, 179.99}, {30, 60, -150}, {180, 0, 0},  {0, 0, 180},
     };
     struct err e = {0};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
@@ -287,11 +293,13 @@ static void test_matrix_and_gravity_match_double(void **state)
         qahrs_quat_gravity(&q, g);
         for (int j = 0; j < 9; j++) {
             double e = fabs(r[j] / 1073741824.0 - m[j]);
-            if (e > worst) worst = e;
+            if (e > worst)
+                worst = e;
         }
         for (int j = 0; j < 3; j++) {
             double e = fabs(g[j] / 1073741824.0 - m[6 + j]);
-            if (e > worst_g) worst_g = e;
+            if (e > worst_g)
+                worst_g = e;
         }
     }
     printf("rotation matrix max element error %.3g (%.2f Q2.30 LSB); gravity %.3g\n", worst,

@@ -54,9 +54,11 @@ static void test_magcal_form_matches_row_vector_double_reference(void **state)
             double v = scale * ((i % 4 == 0 ? 1.0 : 0.0) + 0.3 * (urand() - 0.5));
             Aq[i] = f16(v);
             A[i] = Aq[i] / 65536.0; /* the reference uses exactly what the code gets */
-            if (fabs(A[i]) > amax) amax = fabs(A[i]);
+            if (fabs(A[i]) > amax)
+                amax = fabs(A[i]);
         }
-        for (int j = 0; j < 3; j++) b[j] = (urand() - 0.5) * 2.0;
+        for (int j = 0; j < 3; j++)
+            b[j] = (urand() - 0.5) * 2.0;
         bq.x = f16(b[0]), bq.y = f16(b[1]), bq.z = f16(b[2]);
         b[0] = bq.x / 65536.0, b[1] = bq.y / 65536.0, b[2] = bq.z / 65536.0;
 
@@ -65,21 +67,25 @@ static void test_magcal_form_matches_row_vector_double_reference(void **state)
         /* the same model built from S = A^T, h = b^T gives identical bits */
         fix16_t S[9];
         for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 3; c++) S[3 * r + c] = Aq[3 * c + r];
+            for (int c = 0; c < 3; c++)
+                S[3 * r + c] = Aq[3 * c + r];
         assert_int_equal(qahrs_magmodel_init(&mm2, S, &bq), QAHRS_OK);
 
         for (int k = 0; k < 200; k++) {
             double u[3];
             qahrs_vec3_t uq, o, o2;
-            for (int j = 0; j < 3; j++) u[j] = (urand() - 0.5) * 8.0; /* +-4 gauss */
+            for (int j = 0; j < 3; j++)
+                u[j] = (urand() - 0.5) * 8.0; /* +-4 gauss */
             uq.x = f16(u[0]), uq.y = f16(u[1]), uq.z = f16(u[2]);
             u[0] = uq.x / 65536.0, u[1] = uq.y / 65536.0, u[2] = uq.z / 65536.0;
             double d[3] = {u[0] - b[0], u[1] - b[1], u[2] - b[2]};
             /* MATLAB: corrected = (u - b) * A, row vector times matrix */
             double want[3];
-            for (int c = 0; c < 3; c++) want[c] = d[0] * A[0 * 3 + c] + d[1] * A[1 * 3 + c] + d[2] * A[2 * 3 + c];
+            for (int c = 0; c < 3; c++)
+                want[c] = d[0] * A[0 * 3 + c] + d[1] * A[1 * 3 + c] + d[2] * A[2 * 3 + c];
             int rc = qahrs_magmodel_apply(&mm, &uq, &o);
-            if (fabs(want[0]) >= 32767 || fabs(want[1]) >= 32767 || fabs(want[2]) >= 32767) continue;
+            if (fabs(want[0]) >= 32767 || fabs(want[1]) >= 32767 || fabs(want[2]) >= 32767)
+                continue;
             assert_int_equal(rc, QAHRS_OK);
             assert_int_equal(qahrs_magmodel_apply(&mm2, &uq, &o2), QAHRS_OK);
             assert_int_equal(o.x, o2.x);
@@ -91,13 +97,16 @@ static void test_magcal_form_matches_row_vector_double_reference(void **state)
             for (int c = 0; c < 3; c++) {
                 double e = fabs(got[c] - want[c]);
                 assert_true(e <= bnd);
-                if (e > worst_abs) worst_abs = e;
-                if (nrm > 0.05 && e / nrm > worst_rel) worst_rel = e / nrm;
+                if (e > worst_abs)
+                    worst_abs = e;
+                if (nrm > 0.05 && e / nrm > worst_rel)
+                    worst_rel = e / nrm;
             }
         }
     }
     printf("magcal form vs double (u - b) * A: max error %.3g units, %.3g of |m| "
-           "(A scales 0.02 .. 3, |u| <= 4)\n", worst_abs, worst_rel);
+           "(A scales 0.02 .. 3, |u| <= 4)\n",
+           worst_abs, worst_rel);
 }
 
 static void test_identity_and_pure_offset_are_exact(void **state)

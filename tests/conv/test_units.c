@@ -52,7 +52,8 @@ static double sweep(conv_fn f, int fs, double per_lsb)
         for (int j = 0; j < 3; j++) {
             double want = raw[j] * per_lsb * 65536.0;
             double err = fabs(got[j] - want);
-            if (err > worst) worst = err;
+            if (err > worst)
+                worst = err;
         }
     }
     return worst;
@@ -64,7 +65,8 @@ static void test_gyro_every_count_every_full_scale(void **state)
     static const int dps[3] = {245, 500, 2000};
     for (int fs = 0; fs < 3; fs++) {
         double e = sweep(gyro, fs, gyro_mdps[fs] * 1e-3 * M_PI / 180.0);
-        printf("gyro  +-%4d dps: max error %.4f Q16.16 LSB (%.3g rad/s)\n", dps[fs], e, e / 65536.0);
+        printf("gyro  +-%4d dps: max error %.4f Q16.16 LSB (%.3g rad/s)\n", dps[fs], e,
+               e / 65536.0);
         assert_true(e <= BOUND);
     }
 }
@@ -86,7 +88,8 @@ static void test_mag_every_count_every_full_scale(void **state)
     static const int gs[4] = {4, 8, 12, 16};
     for (int fs = 0; fs < 4; fs++) {
         double e = sweep(mag, fs, mag_mgauss[fs] * 1e-3);
-        printf("mag   +-%2d gauss: max error %.4f Q16.16 LSB (%.3g gauss)\n", gs[fs], e, e / 65536.0);
+        printf("mag   +-%2d gauss: max error %.4f Q16.16 LSB (%.3g gauss)\n", gs[fs], e,
+               e / 65536.0);
         assert_true(e <= BOUND);
     }
 }
@@ -133,7 +136,8 @@ static void test_q16_input_matches_integer_input(void **state)
             qahrs_vec3_t cnt = {k, k / 3, -k}, o;
             assert_int_equal(qahrs_units_accel_q16((qahrs_accel_fs_t)fs, &cnt, &o), QAHRS_OK);
             double e = fabs(o.x - k * accel_mg[fs] * 1e-3);
-            if (e > worst) worst = e;
+            if (e > worst)
+                worst = e;
         }
     }
     printf("Q16.16-count input: max error %.4f LSB\n", worst);

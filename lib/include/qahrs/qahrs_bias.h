@@ -33,22 +33,22 @@ extern "C" {
 
 /** @brief Accumulator state (caller-allocated; treat as opaque). */
 typedef struct {
-    int16_t ref[3];     /**< first sample: the centre of the deviations */
-    int16_t min[3];     /**< smallest sample per axis */
-    int16_t max[3];     /**< largest sample per axis */
-    int32_t sum[3];     /**< sum of (sample - ref) */
-    uint32_t sq_lo[3];  /**< sum of (sample - ref)^2, low 32 bits */
-    uint16_t sq_hi[3];  /**< ... and bits 32..47 */
-    uint16_t n;         /**< samples so far */
+    int16_t ref[3];    /**< first sample: the centre of the deviations */
+    int16_t min[3];    /**< smallest sample per axis */
+    int16_t max[3];    /**< largest sample per axis */
+    int32_t sum[3];    /**< sum of (sample - ref) */
+    uint32_t sq_lo[3]; /**< sum of (sample - ref)^2, low 32 bits */
+    uint16_t sq_hi[3]; /**< ... and bits 32..47 */
+    uint16_t n;        /**< samples so far */
 } qahrs_bias_acc_t;
 
 /** @brief Result of a calibration, all in Q16.16 raw counts. */
 typedef struct {
-    qahrs_vec3_t mean;  /**< mean per axis (for the accelerometer variant: with 1 g removed) */
-    qahrs_vec3_t std;   /**< sample standard deviation per axis */
-    uint16_t range[3];  /**< max - min per axis, counts (exact; up to 65535) */
-    uint16_t n;         /**< number of samples */
-    int8_t up_axis;     /**< accelerometer variant: +1/+2/+3 = +x/+y/+z faces up, -1.. = -x..; else 0 */
+    qahrs_vec3_t mean; /**< mean per axis (for the accelerometer variant: with 1 g removed) */
+    qahrs_vec3_t std;  /**< sample standard deviation per axis */
+    uint16_t range[3]; /**< max - min per axis, counts (exact; up to 65535) */
+    uint16_t n;        /**< number of samples */
+    int8_t up_axis; /**< accelerometer variant: +1/+2/+3 = +x/+y/+z faces up, -1.. = -x..; else 0 */
 } qahrs_bias_t;
 
 /** @brief Start a new accumulation. */

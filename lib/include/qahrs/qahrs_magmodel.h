@@ -7,8 +7,8 @@
  * 16-bit mantissas M (Q1.15) with one shared power-of-two exponent e, S = M 2^e, chosen when the
  * model is built so that the largest |S_ij| uses the full mantissa: each element is within
  * 2^-16 of the largest one (tests/conv measures at most 7.1e-4 gauss of error for |u| <= 4 gauss
- * and S up to 3.5, i.e. about 0.01 deg of heading: well below LSM9DS1 noise). An application costs nine 32 x 16 products
- * (qahrs_mul_q15x32 primitive) and no division.
+ * and S up to 3.5, i.e. about 0.01 deg of heading: well below LSM9DS1 noise). An application costs
+ * nine 32 x 16 products (qahrs_mul_q15x32 primitive) and no division.
  *
  * MATLAB: [A, b] = magcal(D) gives corrected = (u - b) * A with row vectors u, b. In column
  * form that is m = A^T (u - b^T): qahrs_magmodel_from_magcal() takes A and b exactly as MATLAB
