@@ -147,7 +147,6 @@ MC_NOINLINE static int64_t rshr(int64_t v, uint8_t s)
     return (v + ((int64_t)1 << (s - 1u))) >> s;
 }
 
-
 /* (int64) a * b, out of line (a 64-bit product inline costs ~60 bytes per use on 8-bit targets) */
 static MC_NOINLINE int64_t m64(int32_t a, int32_t b)
 {
@@ -215,7 +214,6 @@ static uint8_t axis_class(int32_t d, int32_t half)
     return 1u;
 }
 
-
 /* sum += v, 32-bit operations only */
 static inline void sum_add32(qahrs_magcal_sum64_t *sm, int32_t v)
 {
@@ -229,7 +227,8 @@ static inline void sum_add64(qahrs_magcal_sum64_t *sm, int64_t v)
 {
     uint32_t vl = (uint32_t)((uint64_t)v & 0xFFFFFFFFu);
     uint32_t lo = sm->lo + vl;
-    sm->hi += (int32_t)(v >> 32) + (int32_t)(lo < vl); /* arithmetic shift (GCC, see qahrs_fixed.h) */
+    sm->hi +=
+        (int32_t)(v >> 32) + (int32_t)(lo < vl); /* arithmetic shift (GCC, see qahrs_fixed.h) */
     sm->lo = lo;
 }
 
@@ -462,8 +461,8 @@ static int64_t ipow(int64_t b, uint8_t e)
 }
 
 /* Exact sum of (x-cx)^a (y-cy)^b (z-cz)^c over the accepted samples (binomial re-centring). */
-MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t a, uint8_t b,
-                           uint8_t c)
+MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t a,
+                                       uint8_t b, uint8_t c)
 {
     int64_t acc = 0;
     uint8_t i, j, l;
@@ -493,8 +492,8 @@ MC_NOINLINE static int64_t to_q56(int64_t s, uint16_t n, uint8_t shift_bits)
     return q * ((int64_t)1 << sh) + (r * ((int64_t)1 << sh)) / (int64_t)n;
 }
 
-MC_NOINLINE static int64_t mu_raw(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t k, uint8_t a,
-                      uint8_t b, uint8_t c)
+MC_NOINLINE static int64_t mu_raw(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t k,
+                                  uint8_t a, uint8_t b, uint8_t c)
 {
     uint8_t d = (uint8_t)(a + b + c);
     if (d == 0u) {
@@ -604,8 +603,8 @@ static MC_NOINLINE void jacobi3(int32_t m[3][3], int32_t v[3][3])
                      (int64_t)abs64(alpha) +
                          (int64_t)isqrt64((uint64_t)(alpha * alpha) + (uint64_t)(beta * beta)),
                      30);
-            c = dq32((int64_t)1 << 30,
-                     (int64_t)isqrt64(((uint64_t)1 << 60) + (uint64_t)m64(t, t)), 30);
+            c = dq32((int64_t)1 << 30, (int64_t)isqrt64(((uint64_t)1 << 60) + (uint64_t)m64(t, t)),
+                     30);
             s = mulsh(t, c, 30);
             tapq = mulsh(t, apq, 30);
             m[p][p] -= tapq;
@@ -630,8 +629,9 @@ typedef qahrs_magcal_geo_t mc_geo_t; /* what the stages of the solve pass on */
 
 static int64_t pack_mu(const qahrs_magcal_work_t *w, uint8_t i, uint8_t j)
 {
-    return w->mu[mono_idx((uint8_t)(phi_e(i, 0) + phi_e(j, 0)), (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
-                          (uint8_t)(phi_e(i, 2) + phi_e(j, 2)))];
+    return w
+        ->mu[mono_idx((uint8_t)(phi_e(i, 0) + phi_e(j, 0)), (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
+                      (uint8_t)(phi_e(i, 2) + phi_e(j, 2)))];
 }
 
 /* 1. centre, scale, raw moments (Q56), noise correction (adjusted least squares). */
@@ -762,7 +762,7 @@ static MC_NOINLINE void st_residual(const qahrs_magcal_work_t *w, mc_geo_t *g)
             uint8_t ea = (uint8_t)(phi_e(i, 0) + phi_e(j, 0));
             uint8_t eb = (uint8_t)(phi_e(i, 1) + phi_e(j, 1));
             uint8_t ec = (uint8_t)(phi_e(i, 2) + phi_e(j, 2));
-            int64_t dmu = -noise_terms(w->mu, g->s_v, ea, eb, ec, 1u); /* raw - corrected */
+            int64_t dmu = -noise_terms(w->mu, g->s_v, ea, eb, ec, 1u);         /* raw - corrected */
             ti += (int64_t)dq32(dmu, m64(w->d[i], w->d[j]), 30) * w->theta[j]; /* Q54 */
         }
         g->e2 += rshr(ti, 24) * w->theta[i];
@@ -802,8 +802,9 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     }
     for (m = 0; m < 6u; m++) {
         uint8_t tg = QAHRS_PGM_READ_U8(&adj_t[m][0]);
-        int64_t x = m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][1])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][2])]) -
-                    m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][3])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][4])]);
+        int64_t x =
+            m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][1])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][2])]) -
+            m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][3])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][4])]);
         g->adj[tg] = g->adj[(tg % 3u) * 3u + tg / 3u] = sat32(rshr(x, 20));
     }
     g->det = 0;
@@ -940,7 +941,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
     int64_t hlen2 = 0;
     int32_t sig[2][3] = {{0, 0, 0}, {0, 0, 0}}; /* [hard|soft][max across, along] */
     uint8_t i, j, m, p, q;
-    int64_t se = (int64_t)isqrt64((uint64_t)g->e2);         /* RMS algebraic residual, Q27 */
+    int64_t se = (int64_t)isqrt64((uint64_t)g->e2);        /* RMS algebraic residual, Q27 */
     int64_t sqn = (int64_t)isqrt64((uint64_t)mc->n << 32); /* sqrt(n), Q16 */
     for (i = 0; i < 9u; i++) {
         ainv[i] = dq32(g->adj[i], g->det, 40);
@@ -950,8 +951,8 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
         for (m = 0; m < 9u; m++) {
             mono_axes(m, &p, &q);
             if (m < 6u) {
-                gh[j][m] = -sat32(rshr(m64(ainv[j * 3u + p], g->h[q]) + m64(ainv[j * 3u + q], g->h[p]),
-                                       21));
+                gh[j][m] = -sat32(
+                    rshr(m64(ainv[j * 3u + p], g->h[q]) + m64(ainv[j * 3u + q], g->h[p]), 21));
             } else {
                 gh[j][m] = -ainv[j * 3u + p] / 2;
             }
@@ -960,8 +961,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
     }
     /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
     for (i = 0; i < 3u; i++) {
-        fr[2][i] = (hlen2 < (m64(g->rw, g->rw) >> 20)) ? (i == 2u ? QAHRS_Q30_ONE : 0)
-                                                                : -g->h[i];
+        fr[2][i] = (hlen2 < (m64(g->rw, g->rw) >> 20)) ? (i == 2u ? QAHRS_Q30_ONE : 0) : -g->h[i];
     }
     unit30(fr[2]);
     {
@@ -979,8 +979,8 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
     for (j = 0; j < 3u; j++) {
         int32_t s;
         for (m = 0; m < 9u; m++) {
-            gv[m] = rshr(m64(fr[j][0], gh[0][m]) + m64(fr[j][1], gh[1][m]) + m64(fr[j][2], gh[2][m]),
-                         30);
+            gv[m] = rshr(
+                m64(fr[j][0], gh[0][m]) + m64(fr[j][1], gh[1][m]) + m64(fr[j][2], gh[2][m]), 30);
         }
         s = unc_sigma(w);
         if (j == 2u) {
@@ -1009,8 +1009,8 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
         int64_t lam_a = rshr(m64(abs32(g->kk), g->cb), 24); /* Q20 */
         int64_t den[2];
         fix16_t out[2][2];
-        den[0] = rshr(sqn * g->rw, 24);        /* Q16 */
-        den[1] = rshr(sqn * 2 * lam_a, 20);    /* Q16 */
+        den[0] = rshr(sqn * g->rw, 24);     /* Q16 */
+        den[1] = rshr(sqn * 2 * lam_a, 20); /* Q16 */
         for (i = 0; i < 2u; i++) {
             for (j = 0; j < 2u; j++) {
                 out[i][j] = sat32(100 * div_q(se * sig[i][j], den[i], -15)); /* Q27 Q20 / Q16 */
@@ -1088,7 +1088,8 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     /* cube root by Newton from above */
     g->cb = lam_max;
     for (i = 0; i < 60u; i++) {
-        int32_t nx = (int32_t)((2 * (int64_t)g->cb + div_q(prod, rshr(m64(g->cb, g->cb), 24), 24)) / 3);
+        int32_t nx =
+            (int32_t)((2 * (int64_t)g->cb + div_q(prod, rshr(m64(g->cb, g->cb), 24), 24)) / 3);
         if (nx >= g->cb) {
             break;
         }
@@ -1117,8 +1118,8 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
                           (int64_t)g->h[i] * ((int64_t)1 << (g->k - 2u)));
     }
     {
-        int64_t se = (int64_t)isqrt64((uint64_t)g->e2);                    /* Q27 */
-        int64_t rel = div_q(se, 2 * (int64_t)abs32(g->kk), 17);            /* radial / R, Q24 */
+        int64_t se = (int64_t)isqrt64((uint64_t)g->e2);         /* Q27 */
+        int64_t rel = div_q(se, 2 * (int64_t)abs32(g->kk), 17); /* radial / R, Q24 */
         uint64_t nsum = 0;
         uint64_t qstep = 16u * (uint64_t)cfg->lsb_ugauss;
         res->rms_mgauss = sat32(rshr(fq16 * rel, 24) * 1000);

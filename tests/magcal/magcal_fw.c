@@ -5,10 +5,10 @@
 #include "qahrs/qahrs_magcal.h"
 #include "qahrs_avrsim_fw.h"
 
-#define OP_ADD   1u
-#define OP_SOLVE 2u
-#define OP_START 3u
-#define OP_OFFER 4u
+#define OP_ADD    1u
+#define OP_SOLVE  2u
+#define OP_START  3u
+#define OP_OFFER  4u
 #define OP_FINISH 5u
 
 volatile int16_t g_in[3];

@@ -32,8 +32,8 @@ int main(int argc, char **argv)
     printf("t,my,mz,mx\n");
     for (k = 0; k < ses.offered; k++) {
         if (gauss) {
-            printf("%.4f,%.6f,%.6f,%.6f\n", (double)k / 80.0, raw[k][1] * s.lsb,
-                   raw[k][2] * s.lsb, raw[k][0] * s.lsb);
+            printf("%.4f,%.6f,%.6f,%.6f\n", (double)k / 80.0, raw[k][1] * s.lsb, raw[k][2] * s.lsb,
+                   raw[k][0] * s.lsb);
         } else {
             printf("%.4f,%d,%d,%d\n", (double)k / 80.0, raw[k][1], raw[k][2], raw[k][0]);
         }

@@ -208,7 +208,8 @@ void ms_generate(ms_rng_t *r, const ms_sensor_t *s, const ms_session_t *ses, int
 double ms_heading_rms(const ms_sensor_t *s, const double S[3][3], const double h_counts[3],
                       double max_tilt_deg)
 {
-    static const double tilts[][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}, {0.7, 0.7}, {-0.7, 0.7}};
+    static const double tilts[][2] = {{0, 0},  {1, 0},     {-1, 0},    {0, 1},
+                                      {0, -1}, {0.7, 0.7}, {-0.7, 0.7}};
     double sum = 0.0;
     int cnt = 0;
     size_t t;

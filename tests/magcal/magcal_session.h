@@ -4,7 +4,8 @@
  * and tools: a distorted LSM9DS1 magnetometer (symmetric soft iron, hard iron, noise, 0.14
  * mgauss/LSB quantisation at +-4 gauss) seen in a sequence of attitudes.
  *
- * Frames as in the project: earth NWU, R maps sensor to earth, field m_E = F [cos dip, 0, -sin dip].
+ * Frames as in the project: earth NWU, R maps sensor to earth, field m_E = F [cos dip, 0, -sin
+ * dip].
  */
 #ifndef MAGCAL_SESSION_H
 #define MAGCAL_SESSION_H
@@ -24,12 +25,12 @@ typedef enum {
 } ms_kind_t;
 
 typedef struct {
-    double w[3][3];     /**< soft iron (symmetric): raw = W B + h */
-    double h[3];        /**< hard iron, gauss */
-    double field;       /**< gauss */
-    double dip_deg;     /**< inclination, positive down */
-    double noise[3];    /**< RMS noise per axis, gauss */
-    double lsb;         /**< gauss per count */
+    double w[3][3];  /**< soft iron (symmetric): raw = W B + h */
+    double h[3];     /**< hard iron, gauss */
+    double field;    /**< gauss */
+    double dip_deg;  /**< inclination, positive down */
+    double noise[3]; /**< RMS noise per axis, gauss */
+    double lsb;      /**< gauss per count */
 } ms_sensor_t;
 
 typedef struct {

@@ -15,7 +15,7 @@
 #include <cmocka.h>
 
 #include "magcal_session.h"
-#if MAGCAL_HAVE_SIM
+#if defined(MAGCAL_HAVE_SIM) && MAGCAL_HAVE_SIM
 #include "qahrs_sim.h"
 #endif
 #include "qahrs/qahrs_magcal.h"
@@ -23,7 +23,7 @@
 #include "qahrs/qahrs_units.h"
 
 #define SESSIONS 100
-#define MAXOFF 4800
+#define MAXOFF   4800
 
 static int16_t g_raw[MAXOFF][3];
 static const qahrs_magcal_config_t g_cfg = QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS;
@@ -136,18 +136,18 @@ static void run_scenario(const scenario_t *sc, uint64_t seed0)
         unc_ha += o.res.hard_unc_axial_pct / 65536.0;
         unc_sa += o.res.soft_unc_axial_pct / 65536.0;
         if (getenv("MAGCAL_VERBOSE")) {
-            printf("  %3d rc %3d n %4u head %.3f unc h %.2f s %.2f ax h %.2f s %.2f rms %.2f F %.3f "
-                   "ratio %.2f\n",
-                   i, o.rc, o.n, o.heading_rms, o.res.hard_unc_pct / 65536.0,
-                   o.res.soft_unc_pct / 65536.0, o.res.hard_unc_axial_pct / 65536.0,
-                   o.res.soft_unc_axial_pct / 65536.0, o.res.rms_mgauss / 65536.0,
-                   o.res.field_gauss / 65536.0, o.res.axis_ratio / 65536.0);
+            printf(
+                "  %3d rc %3d n %4u head %.3f unc h %.2f s %.2f ax h %.2f s %.2f rms %.2f F %.3f "
+                "ratio %.2f\n",
+                i, o.rc, o.n, o.heading_rms, o.res.hard_unc_pct / 65536.0,
+                o.res.soft_unc_pct / 65536.0, o.res.hard_unc_axial_pct / 65536.0,
+                o.res.soft_unc_axial_pct / 65536.0, o.res.rms_mgauss / 65536.0,
+                o.res.field_gauss / 65536.0, o.res.axis_ratio / 65536.0);
         }
         rms += o.res.rms_mgauss / 65536.0;
     }
     {
-        double med = pct(hr, SESSIONS, 0.5), p90 = pct(hr, SESSIONS, 0.9),
-               mx = hr[SESSIONS - 1];
+        double med = pct(hr, SESSIONS, 0.5), p90 = pct(hr, SESSIONS, 0.9), mx = hr[SESSIONS - 1];
         double worst_acc = 0;
         for (i = 0; i < n_acc; i++) {
             if (hr_acc[i] > worst_acc) {
@@ -225,7 +225,7 @@ static void test_varied_field_and_dip(void **state)
     g_varied = 0;
 }
 
-#if MAGCAL_HAVE_SIM
+#if defined(MAGCAL_HAVE_SIM) && MAGCAL_HAVE_SIM
 /* The project simulator's by-hand session (qahrs_sim HAND_ROTATION, its own motion model and
  * 2 mgauss noise), with this test's random soft and hard iron and 0.14 mgauss/LSB quantisation. */
 static void test_hand_rotation_project_simulator(void **state)
@@ -347,19 +347,26 @@ static void test_sums_exact_and_order_independent(void **state)
                 for (eb = d - ea; eb >= 0; eb--) {
                     int ec = d - ea - eb;
                     int64_t p = 1;
-                    for (i = 0; i < ea; i++) p *= u[0];
-                    for (i = 0; i < eb; i++) p *= u[1];
-                    for (i = 0; i < ec; i++) p *= u[2];
+                    for (i = 0; i < ea; i++)
+                        p *= u[0];
+                    for (i = 0; i < eb; i++)
+                        p *= u[1];
+                    for (i = 0; i < ec; i++)
+                        p *= u[2];
                     ref[idx++] += p;
                 }
             }
         }
     }
     assert_int_equal(a.n, 500);
-    for (i = 0; i < 3; i++) assert_true(ref[1 + i] == a.s1[i]);
-    for (i = 0; i < 6; i++) assert_true(ref[4 + i] == a.s2[i]);
-    for (i = 0; i < 10; i++) assert_true(ref[10 + i] == (int64_t)a.s3[i].hi * 4294967296LL + a.s3[i].lo);
-    for (i = 0; i < 15; i++) assert_true(ref[20 + i] == (int64_t)a.s4[i].hi * 4294967296LL + a.s4[i].lo);
+    for (i = 0; i < 3; i++)
+        assert_true(ref[1 + i] == a.s1[i]);
+    for (i = 0; i < 6; i++)
+        assert_true(ref[4 + i] == a.s2[i]);
+    for (i = 0; i < 10; i++)
+        assert_true(ref[10 + i] == (int64_t)a.s3[i].hi * 4294967296LL + a.s3[i].lo);
+    for (i = 0; i < 15; i++)
+        assert_true(ref[20 + i] == (int64_t)a.s4[i].hi * 4294967296LL + a.s4[i].lo);
     printf("[magcal] state size %zu bytes on this host\n", sizeof(qahrs_magcal_t));
 }
 
@@ -537,7 +544,7 @@ int main(void)
         cmocka_unit_test(test_gate_rejects_band10),
         cmocka_unit_test(test_gate_rejects_disturbed),
         cmocka_unit_test(test_varied_field_and_dip),
-#if MAGCAL_HAVE_SIM
+#if defined(MAGCAL_HAVE_SIM) && MAGCAL_HAVE_SIM
         cmocka_unit_test(test_hand_rotation_project_simulator),
 #endif
         cmocka_unit_test(test_gate_worst_accepted),

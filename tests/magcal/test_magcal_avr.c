@@ -146,7 +146,8 @@ static void print_figs(const char *name, const avr_figs_t *f)
            "bit-exact with host\n",
            name, f->n_acc, (unsigned long long)f->add_acc_max,
            f->n_acc ? (double)f->add_acc_sum / f->n_acc : 0.0, (unsigned long long)f->add_skip_max,
-           (unsigned long long)f->solve, (double)f->solve / 16e6, f->solve_stack, f->work_bytes, f->rc);
+           (unsigned long long)f->solve, (double)f->solve / 16e6, f->solve_stack, f->work_bytes,
+           f->rc);
     fflush(stdout);
 }
 

@@ -84,21 +84,21 @@ typedef struct {
 typedef struct {
     qahrs_magcal_sum64_t s4[15]; /**< sums of degree 4 (graded order, see qahrs_magcal.c) */
     qahrs_magcal_sum64_t s3[10]; /**< sums of degree 3 */
-    int32_t s2[6];    /**< sums of degree 2: xx, xy, xz, yy, yz, zz */
-    int32_t s1[3];    /**< sums of degree 1: x, y, z */
-    int16_t r0[3];    /**< first accepted raw reading (centre of u) */
-    int16_t last[3];  /**< last accepted raw reading */
-    uint32_t bins;    /**< coverage: bit i set when a sample fell in direction bin i */
-    uint16_t n;       /**< accepted samples */
-    uint16_t min_step; /**< acceptance step, counts */
-    uint8_t rejected; /**< samples refused as out of range (saturating) */
-    int16_t pend[3];  /**< accepted by qahrs_magcal_offer(), degree 4 not summed yet */
-    uint8_t pending;  /**< 1 while pend[] waits for qahrs_magcal_finish() */
+    int32_t s2[6];               /**< sums of degree 2: xx, xy, xz, yy, yz, zz */
+    int32_t s1[3];               /**< sums of degree 1: x, y, z */
+    int16_t r0[3];               /**< first accepted raw reading (centre of u) */
+    int16_t last[3];             /**< last accepted raw reading */
+    uint32_t bins;               /**< coverage: bit i set when a sample fell in direction bin i */
+    uint16_t n;                  /**< accepted samples */
+    uint16_t min_step;           /**< acceptance step, counts */
+    uint8_t rejected;            /**< samples refused as out of range (saturating) */
+    int16_t pend[3];             /**< accepted by qahrs_magcal_offer(), degree 4 not summed yet */
+    uint8_t pending;             /**< 1 while pend[] waits for qahrs_magcal_finish() */
 } qahrs_magcal_t;
 
 /** @brief Sensor description used by the solve. */
 typedef struct {
-    uint16_t lsb_ugauss;     /**< sensitivity, micro-gauss per LSB (LSM9DS1 +-4 gauss: 140) */
+    uint16_t lsb_ugauss;      /**< sensitivity, micro-gauss per LSB (LSM9DS1 +-4 gauss: 140) */
     uint16_t noise_ugauss[3]; /**< RMS sensor noise per axis, micro-gauss (the 16-count reduction
                                    step is added by the solve) */
 } qahrs_magcal_config_t;
@@ -107,7 +107,13 @@ typedef struct {
  * @brief Default config: LSM9DS1 at +-4 gauss (0.14 mgauss/LSB) and the RMS noise of its
  * magnetometer die in ultra-high-performance mode (3.2 / 3.2 / 4.1 mgauss; LIS3MDL datasheet).
  */
-#define QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS {140u, {3200u, 3200u, 4100u}}
+#define QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS                                                            \
+    {                                                                                              \
+        140u,                                                                                      \
+        {                                                                                          \
+            3200u, 3200u, 4100u                                                                    \
+        }                                                                                          \
+    }
 
 /** @brief Progress during sampling. */
 typedef struct {
@@ -150,20 +156,20 @@ typedef struct {
  * which also keeps the 8-bit code small).
  */
 typedef struct {
-    int64_t mu[35];    /**< centred, scaled, noise-corrected moments, Q8.56 */
-    int32_t l[55];     /**< Cholesky factor, packed lower triangle, Q2.30 */
-    int32_t d[10];     /**< equilibration: sqrt of the diagonal moments, Q36.28 */
-    int32_t theta[10]; /**< quadric in equilibrated coordinates, Q8.24 */
+    int64_t mu[35];         /**< centred, scaled, noise-corrected moments, Q8.56 */
+    int32_t l[55];          /**< Cholesky factor, packed lower triangle, Q2.30 */
+    int32_t d[10];          /**< equilibration: sqrt of the diagonal moments, Q36.28 */
+    int32_t theta[10];      /**< quadric in equilibrated coordinates, Q8.24 */
     qahrs_magcal_geo_t geo; /**< internal */
     qahrs_magcal_unc_t unc; /**< internal */
 } qahrs_magcal_work_t;
 
 /** @brief Result of a solve; every field is finite and filled whenever the fit got that far. */
 typedef struct {
-    qahrs_q30_t s[3][3]; /**< soft-iron correction S (symmetric, det 1), Q2.30 */
-    fix16_t h[3];        /**< hard-iron offset, raw counts, Q16.16 */
-    fix16_t field_gauss; /**< radius of the corrected sphere, gauss */
-    fix16_t rms_mgauss;  /**< RMS radial residual, mgauss */
+    qahrs_q30_t s[3][3];  /**< soft-iron correction S (symmetric, det 1), Q2.30 */
+    fix16_t h[3];         /**< hard-iron offset, raw counts, Q16.16 */
+    fix16_t field_gauss;  /**< radius of the corrected sphere, gauss */
+    fix16_t rms_mgauss;   /**< RMS radial residual, mgauss */
     fix16_t noise_mgauss; /**< the expected radial noise it is compared with, mgauss */
     fix16_t hard_unc_pct; /**< predicted 1-sigma hard-iron uncertainty across the mean field
                                direction of the session, % of the field (gated) */
@@ -171,9 +177,9 @@ typedef struct {
                                across directions, % (gated) */
     fix16_t hard_unc_axial_pct; /**< the same along the mean field direction (reported) */
     fix16_t soft_unc_axial_pct; /**< soft iron, along-along entry (reported) */
-    fix16_t axis_ratio;  /**< longest / shortest ellipsoid axis (>= 1) */
-    uint16_t n;          /**< samples used */
-    uint8_t valid;       /**< 1 when the solve returned QAHRS_OK (the gate passed) */
+    fix16_t axis_ratio;         /**< longest / shortest ellipsoid axis (>= 1) */
+    uint16_t n;                 /**< samples used */
+    uint8_t valid;              /**< 1 when the solve returned QAHRS_OK (the gate passed) */
 } qahrs_magcal_result_t;
 
 /**
