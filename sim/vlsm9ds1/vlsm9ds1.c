@@ -239,7 +239,11 @@ static void latch(vlsm9ds1_t *v, int die, uint8_t addr)
         if (k < 0) {
             return;
         }
-        s = sample_at(v, (double)k / mag_odr_hz(v), &idx);
+        if (v->opt.mag_sync && v->k_gyro >= 0 && v->odr > 0) {
+            s = sample_at(v, v->t_on + (double)v->k_gyro / v->odr - v->t_first_on, &idx);
+        } else {
+            s = sample_at(v, (double)k / mag_odr_hz(v), &idx);
+        }
         v->k_mag = k;
         if (s) {
             /* accel/gyro frame -> magnetometer die frame: X reversed (datasheet figure 1) */

@@ -19,15 +19,21 @@ if(NOT QAHRS_AVR)
     target_link_libraries(vlsm9ds1 PRIVATE qahrs_vlsm9ds1 qahrs_warnings)
 
     if(QAHRS_BUILD_AVR)
-      set(_elf "${QAHRS_AVR_BINARY_DIR}/port/avr/examples/thesis/thesis.elf")
+      set(_fwdir "${QAHRS_AVR_BINARY_DIR}/port/avr/examples/thesis")
+      set(_elf "${_fwdir}/thesis.elf")
       qahrs_add_host_test(test_firmware_sim SOURCES test_firmware_sim.c
                           LIBS qahrs_vlsm9ds1 qahrs PkgConfig::CMOCKA m
-                          ARGS "${_elf}" TIMEOUT 600 LABELS "avr;firmware")
+                          ARGS "${_elf}" "${_fwdir}/thesis_small.elf" TIMEOUT 600
+                          LABELS "avr;firmware")
       target_include_directories(test_firmware_sim PRIVATE
                                  "${PROJECT_SOURCE_DIR}/port/avr/examples/thesis")
+      # The same tests on the build with lib/ compiled for size.
+      add_test(NAME test_firmware_sim_small COMMAND test_firmware_sim "${_fwdir}/thesis_small.elf")
+      set_tests_properties(test_firmware_sim_small PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware")
       # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer would
-      # fail every simavr runner, so leak detection is off for this test only.
+      # fail every simavr runner, so leak detection is off for these tests only.
       set_property(TEST test_firmware_sim APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+      set_property(TEST test_firmware_sim_small PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 
       # The command-line front end on a trajectory file written by qahrs-sim (the file path the
       # library tests skip), and with no sensor on the bus.
@@ -53,10 +59,13 @@ if(NOT QAHRS_AVR)
   # measured stack peak is checked in test_firmware_sim).
   find_program(QAHRS_HOST_AVR_SIZE avr-size)
   if(QAHRS_BUILD_AVR AND QAHRS_HOST_AVR_SIZE)
-    add_test(NAME test_firmware_size
-             COMMAND ${CMAKE_COMMAND} -DELF=${QAHRS_AVR_BINARY_DIR}/port/avr/examples/thesis/thesis.elf
-                     -DAVR_SIZE=${QAHRS_HOST_AVR_SIZE} -DFLASH_LIMIT=32256 -DRAM_LIMIT=1024
-                     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
-    set_tests_properties(test_firmware_size PROPERTIES LABELS "avr;firmware" TIMEOUT 30)
+    foreach(fw thesis thesis_small)
+      add_test(NAME test_firmware_size_${fw}
+               COMMAND ${CMAKE_COMMAND}
+                       -DELF=${QAHRS_AVR_BINARY_DIR}/port/avr/examples/thesis/${fw}.elf
+                       -DAVR_SIZE=${QAHRS_HOST_AVR_SIZE} -DFLASH_LIMIT=32256 -DRAM_LIMIT=1024
+                       -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
+      set_tests_properties(test_firmware_size_${fw} PROPERTIES LABELS "avr;firmware" TIMEOUT 30)
+    endforeach()
   endif()
 endif()

@@ -30,6 +30,7 @@ static double g_rate = 59.5;
 #define DEG  (3.14159265358979323846 / 180.0)
 
 static const char *g_elf;
+static const char *g_elf_other; /* optional: the same firmware built at another -O level */
 
 /* ---- trajectories ---- */
 
@@ -491,13 +492,85 @@ static void test_motion_during_calibration_detected(void **state)
     expect_motion_detected(0.0, 0.0, 1.0, 5.0, "constant-rate turn about the vertical");
 }
 
+/* Run `elf` on `traj` with quaternion and Euler output; return the UART text (malloc'ed). */
+static char *run_capture(const char *elf, const qahrs_sim_sample_t *traj, size_t n, double t_end)
+{
+    vlsm9ds1_options_t o;
+    vlsm9ds1_default_options(&o);
+    o.mag_sync = 1; /* inputs must not depend on the builds' different timing */
+    vlsm9ds1_t *v = vlsm9ds1_open(elf, &o);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    vlsm9ds1_send(v, "out aq\n");
+    assert_int_equal(vlsm9ds1_run(v, t_end), 0);
+    size_t len;
+    const char *u = vlsm9ds1_uart(v, &len);
+    char *copy = malloc(len + 1);
+    assert_non_null(copy);
+    memcpy(copy, u, len + 1);
+    vlsm9ds1_close(v);
+    return copy;
+}
+
+/* Fixed-point code must give the same bits whatever the optimisation level: the -O2 and -Os
+ * builds (known avr-gcc 5.4 trouble spot) must print identical A/Q lines for every sample both
+ * printed. The two builds print at slightly different samples (different speed), hence "both". */
+static void test_o2_and_os_builds_print_identical_attitudes(void **state)
+{
+    (void)state;
+    if (!g_elf_other) {
+        skip();
+    }
+    g_rate = 59.5;
+    size_t n;
+    qahrs_sim_sample_t *traj = make_traj(QAHRS_SIM_MULTI_AXIS, 22.0, 12.0, &n);
+    char *a = run_capture(g_elf, traj, n, 33.5);
+    char *b = run_capture(g_elf_other, traj, n, 33.5);
+    long common = 0, differ = 0;
+    /* every "A n ..." / "Q n ..." line of build a, looked up by its first two fields in b */
+    for (const char *p = a; (p = strchr(p, '\n')) != NULL;) {
+        p++;
+        if ((p[0] != 'A' && p[0] != 'Q') || p[1] != ' ') {
+            continue;
+        }
+        const char *eol = strchr(p, '\r');
+        const char *sp2 = strchr(p + 2, ' ');
+        if (!eol || !sp2 || sp2 > eol) {
+            continue;
+        }
+        char key[40];
+        snprintf(key, sizeof key, "\n%.*s ", (int)(sp2 - p), p); /* "\nA 1016 " */
+        const char *q = strstr(b, key);
+        if (!q) {
+            continue;
+        }
+        q++;
+        const char *qe = strchr(q, '\r');
+        common++;
+        if (!qe || qe - q != eol - p || memcmp(p, q, (size_t)(eol - p)) != 0) {
+            if (differ++ < 3) {
+                printf("  differs: '%.*s' vs '%.*s'\n", (int)(eol - p), p, qe ? (int)(qe - q) : 0,
+                       q);
+            }
+        }
+    }
+    printf("  %ld A/Q lines printed by both builds for the same sample, %ld differ\n", common,
+           differ);
+    assert_true(common >= 50);
+    assert_int_equal(differ, 0);
+    free(a);
+    free(b);
+    free(traj);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s thesis.elf\n", argv[0]);
+        fprintf(stderr, "usage: %s thesis.elf [thesis_small.elf]\n", argv[0]);
         return 2;
     }
     g_elf = argv[1];
+    g_elf_other = argc > 2 ? argv[2] : NULL;
     FILE *f = fopen(g_elf, "rb");
     if (!f) {
         fprintf(stderr, "firmware ELF '%s' not found (nested AVR build missing?)\n", g_elf);
@@ -513,6 +586,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_attitude_within_2deg_of_truth_on_multi_axis_motion),
         cmocka_unit_test(test_overrun_reported_when_loop_cannot_keep_up),
         cmocka_unit_test(test_loop_period_follows_every_odr),
+        cmocka_unit_test(test_o2_and_os_builds_print_identical_attitudes),
     };
     return cmocka_run_group_tests_name("firmware_sim", tests, NULL, NULL);
 }

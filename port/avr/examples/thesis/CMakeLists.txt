@@ -1,17 +1,39 @@
-# The thesis example firmware (AVR build). Output: thesis.elf / thesis.hex and a size report.
-add_executable(thesis main.c app_cmd.c)
-target_include_directories(thesis PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(thesis PRIVATE qahrs_avr qahrs qahrs_warnings)
-# The application glue (start-up, calibration, printing, commands) runs once or at the print rate:
-# it is compiled for size. The per-sample path (driver reads, units, filter, Euler) is lib/ code
-# at the shipping level QAHRS_AVR_OPT.
-target_compile_options(thesis PRIVATE -Os -mcall-prologues)
-# The Madgwick filter is another module of lib/; until it exists the firmware still builds (and
-# says so on the UART) so that the port can be tested on its own.
-if(EXISTS "${PROJECT_SOURCE_DIR}/lib/src/qahrs_madgwick.c")
-  target_compile_definitions(thesis PRIVATE APP_HAVE_MADGWICK=1)
-else()
-  target_compile_definitions(thesis PRIVATE APP_HAVE_MADGWICK=0)
-endif()
-set_target_properties(thesis PROPERTIES SUFFIX ".elf")
-qahrs_avr_postbuild(thesis)
+# The thesis example firmware (AVR build), from one source in two builds:
+#  - thesis.elf: lib/ at the shipping level QAHRS_AVR_OPT (-O2), the level the cycle benchmarks
+#    and bit-exactness checks use;
+#  - thesis_small.elf: the same firmware with lib/ compiled for size (-Os), for when flash is
+#    tight (adding the magnetometer calibration mode, say). Both run the same simulation tests.
+# Each build prints its size (avr-size); tests/firmware gates both against the Uno's flash.
+
+# lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
+get_target_property(_qahrs_src qahrs SOURCES)
+get_target_property(_qahrs_defs qahrs INTERFACE_COMPILE_DEFINITIONS)
+get_target_property(_qahrs_inc qahrs INTERFACE_INCLUDE_DIRECTORIES)
+add_library(qahrs_small STATIC ${_qahrs_src})
+target_include_directories(qahrs_small PUBLIC ${_qahrs_inc})
+target_compile_definitions(qahrs_small PUBLIC ${_qahrs_defs})
+target_link_libraries(qahrs_small PUBLIC fixmath PRIVATE qahrs_warnings)
+target_compile_options(qahrs_small PRIVATE -Os)
+
+foreach(variant thesis thesis_small)
+  add_executable(${variant} main.c app_cmd.c)
+  target_include_directories(${variant} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  if(variant STREQUAL "thesis")
+    target_link_libraries(${variant} PRIVATE qahrs qahrs_avr qahrs_warnings)
+  else()
+    # qahrs_small first: every lib symbol resolves there, nothing is taken from qahrs
+    target_link_libraries(${variant} PRIVATE qahrs_small qahrs_avr qahrs_warnings)
+  endif()
+  # The application glue (start-up, calibration, printing, commands) runs once or at the print
+  # rate: it is compiled for size in both builds.
+  target_compile_options(${variant} PRIVATE -Os -mcall-prologues)
+  # The Madgwick filter is another module of lib/; without it the firmware still builds (and says
+  # so on the UART) so that the port can be tested on its own.
+  if(EXISTS "${PROJECT_SOURCE_DIR}/lib/src/qahrs_madgwick.c")
+    target_compile_definitions(${variant} PRIVATE APP_HAVE_MADGWICK=1)
+  else()
+    target_compile_definitions(${variant} PRIVATE APP_HAVE_MADGWICK=0)
+  endif()
+  set_target_properties(${variant} PROPERTIES SUFFIX ".elf")
+  qahrs_avr_postbuild(${variant})
+endforeach()

@@ -548,9 +548,10 @@ static void cmd_help(const char *args)
 
 int main(void)
 {
-    uint32_t t_print, t_status, t_ovr_msg, t_start, t_id;
+    uint32_t t_print, t_status, t_ovr_msg, t_id;
     uint16_t ovr_reported = 0;
-    uint8_t warm = 1;
+    /* warm-up length in samples (not ms: the filter's behaviour must not depend on code speed) */
+    uint16_t warm = (uint16_t)((uint32_t)APP_WARMUP_MS * qahrs_lsm9ds1_odr_tenths_hz(odr) / 10000u);
     qahrs_avr_tick_init();
     qahrs_avr_uart_init(APP_BAUD);
     (void)qahrs_avr_spi_init(APP_SPI_DIV);
@@ -574,7 +575,7 @@ int main(void)
     puts_P(PSTR("# running at "));
     qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
     puts_P(PSTR(" Hz\r\n"));
-    t_start = t_print = t_status = t_ovr_msg = t_id = now_ms();
+    t_print = t_status = t_ovr_msg = t_id = now_ms();
     loop_sync();
     for (;;) {
         qahrs_vec3_t g, a, m;
@@ -593,8 +594,7 @@ int main(void)
         qahrs_madgwick_update_marg(&filt, &g, &a, &m);
 #endif
         t = now_ms();
-        if (warm && (uint32_t)(t - t_start) >= APP_WARMUP_MS) {
-            warm = 0;
+        if (warm != 0 && --warm == 0) {
             filter_settings(F16(APP_BETA));
         }
         if ((uint32_t)(t - t_print) >= APP_PRINT_MS) {
