@@ -332,6 +332,18 @@ static int run_elf(const char *elf, const char *map)
     return rc;
 }
 
+/* Highest gyro ODR of the budget table whose budget the op's worst case fits (0: none). */
+static double fits_hz(const op_t *o)
+{
+    double hz = 0;
+    for (int b = 0; b < NBUDGETS; b++) {
+        if (o->max <= budget_cycles[b]) {
+            hz = budget_hz[b];
+        }
+    }
+    return hz;
+}
+
 static const op_t *find_op(const char *key, const char *impl)
 {
     for (int i = 0; i < nops; i++) {
@@ -391,7 +403,7 @@ int main(int argc, char **argv)
         snprintf(hz, sizeof hz, "%gHz", budget_hz[b]);
         printf(" %7s", hz);
     }
-    printf(" | speed-up\n");
+    printf(" | fits up to | speed-up\n");
     for (int i = 0; i < nops; i++) {
         const op_t *o = &ops[i];
         if (strcmp(o->impl, "fixed") != 0 && find_op(o->key, "fixed")) {
@@ -414,6 +426,11 @@ int main(int argc, char **argv)
             for (int b = 0; b < NBUDGETS; b++) {
                 printf(" %6.1f%%", 100.0 * (double)x->max / budget_cycles[b]);
             }
+            char fz[16] = "-";
+            if (fits_hz(x) > 0) {
+                snprintf(fz, sizeof fz, "%g Hz", fits_hz(x));
+            }
+            printf(" | %10s", fz);
             const op_t *fl = p == 0 ? pair[1] : NULL;
             if (fl && !fl->missing && x->max) {
                 printf(" | %.2fx", (double)fl->max / (double)x->max);
@@ -495,7 +512,7 @@ int main(int argc, char **argv)
                         fprintf(f, "%s\"%g\": %.2f", b ? ", " : "", budget_hz[b],
                                 100.0 * (double)o->max / budget_cycles[b]);
                     }
-                    fprintf(f, "}");
+                    fprintf(f, "}, \"fits_up_to_hz\": %g", fits_hz(o));
                     const op_t *fl = strcmp(o->impl, "fixed") == 0 ? find_op(o->key, "float") : NULL;
                     if (fl && !fl->missing && o->max) {
                         fprintf(f, ", \"speedup_vs_float\": %.3f", (double)fl->max / (double)o->max);
@@ -534,11 +551,11 @@ int main(int argc, char **argv)
             for (int b = 0; b < NBUDGETS; b++) {
                 fprintf(f, ",pct_%gHz", budget_hz[b]);
             }
-            fprintf(f, ",speedup_vs_float\n");
+            fprintf(f, ",fits_up_to_hz,speedup_vs_float\n");
             for (int i = 0; i < nops; i++) {
                 const op_t *o = &ops[i];
                 if (o->missing) {
-                    fprintf(f, "%s,%s,missing,,,,,,,,,,,,,\n", o->key, o->impl);
+                    fprintf(f, "%s,%s,missing,,,,,,,,,,,,,,\n", o->key, o->impl);
                     continue;
                 }
                 fprintf(f, "%s,%s,ok,%u,%llu,%.1f,%llu,%u,%lu", o->key, o->impl, o->n,
@@ -547,6 +564,7 @@ int main(int argc, char **argv)
                 for (int b = 0; b < NBUDGETS; b++) {
                     fprintf(f, ",%.2f", 100.0 * (double)o->max / budget_cycles[b]);
                 }
+                fprintf(f, ",%g", fits_hz(o));
                 const op_t *fl = strcmp(o->impl, "fixed") == 0 ? find_op(o->key, "float") : NULL;
                 if (fl && !fl->missing && o->max) {
                     fprintf(f, ",%.3f\n", (double)fl->max / (double)o->max);
