@@ -675,18 +675,21 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
         }
         t = SHR16(h2 + (1L << 14), 15); /* |h|^2 in Q1.15 (< 0.5) */
         if (t != 0) {
+            /* the second- and third-order terms are small: 16-bit factors suffice (errors below
+             * 2^-15 of |h|^2 / 2, i.e. < 1.3e-6 rad per step at 0.29 rad per step) */
             int16_t t6 = SHR16(qahrs_mul16(t, 5461), 15); /* |h|^2 / 6 */
             int16_t t2 = (int16_t)(t >> 1);                /* |h|^2 / 2 */
             for (i = 0; i < 3; i++) {
-                p[i] -= qahrs_mul_q15x32(p[i], t6);
+                p[i] -= qahrs_mul16(h16[i], t6);
             }
             for (i = 0; i < 4; i++) {
-                q[i] -= qahrs_mul_q15x32(q[i], t2);
+                q[i] -= qahrs_mul16(q15[i], t2);
             }
         }
         qinc(q, q15, p, 1);
     }
-    /* rotations with the integrated q (Q1.15: errors below 1e-4 rad in the rotated vectors) */
+    /* both vectors are rotated with the integrated q, before this step's corrections (which are
+     * below 1e-3 rad); Q1.15: errors below 1e-4 rad in the rotated vectors */
     quat15(q, q15);
     rot_matrix15(q15, r);
     if (have_mag) {
@@ -716,12 +719,6 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
         f->s1[1] -= c1;
         f->s2[0] -= c0;
         f->s2[1] -= c1;
-        if (have_mag) { /* me += phi x me, phi = 2 (px, py, 0); me in Q2.14 for the product */
-            int16_t x = q14_of(me[0]), y = q14_of(me[1]), z = q14_of(me[2]);
-            me[0] += 2 * qahrs_mul_q15x32(p[1], z);
-            me[1] -= 2 * qahrs_mul_q15x32(p[0], z);
-            me[2] += 2 * (qahrs_mul_q15x32(p[0], y) - qahrs_mul_q15x32(p[1], x));
-        }
     }
 
     /* 4. heading */

@@ -213,7 +213,8 @@ void THF_N(update)(THF_N(t) *f, const real g[3], const real a[3], const real *m)
         dq[i + 1] = hv[i] * (1 - h2 / 6);
     }
     qmul(f->q, dq, f->q);
-    /* 3. inclination: earth-frame accelerometer low-pass (two sections), linear correction */
+    /* 3. inclination: earth-frame accelerometer low-pass (two sections), linear correction.
+     * Both vectors are rotated with the integrated q, before this step's corrections. */
     rotate(f->q, a, ae);
     if (m) {
         rotate(f->q, m, me);
@@ -233,12 +234,6 @@ void THF_N(update)(THF_N(t) *f, const real g[3], const real a[3], const real *m)
             real c0 = k * f->s2[0], c1 = k * f->s2[1];
             f->s1[0] -= c0, f->s1[1] -= c1;
             f->s2[0] -= c0, f->s2[1] -= c1;
-        }
-        if (m) { /* me += phi x me */
-            real x = me[0], y = me[1], z = me[2];
-            me[0] = x + phi[1] * z;
-            me[1] = y - phi[0] * z;
-            me[2] = z + phi[0] * y - phi[1] * x;
         }
     }
     /* 4. heading: rotate about the earth vertical only; disturbance rejection */
