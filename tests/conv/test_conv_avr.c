@@ -175,6 +175,13 @@ static void test_euler_on_target_bit_exact_and_cycles(void **state)
         printf("    max by input class:");
         for (int k = 0; k < 5; k++)
             printf(" %s %llu%s", part[k], (unsigned long long)pmax[k], k < 4 ? "," : "\n");
+        if (op <= 2) {
+            /* the project's Euler target (bench/budgets.txt: quat_to_euler 2500), here over the
+             * adversarial inputs too, for both output units */
+            qahrs_avrsim_stats_t st;
+            qahrs_avrsim_stats(sim, &st);
+            assert_true(st.max <= 2500);
+        }
     }
 }
 
