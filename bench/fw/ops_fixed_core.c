@@ -109,16 +109,11 @@ static void euler_run(uint16_t i)
 static qahrs_magmodel_t mm;
 static qahrs_vec3_t out_m;
 
-#define Q16C(v) ((fix16_t)((v) * 65536.0 + ((v) < 0 ? -0.5 : 0.5)))
 static void cal_setup(void)
 {
-    static const double sd[9] = BENCH_MAGCAL_S;
-    static const double hd[3] = BENCH_MAGCAL_H;
-    fix16_t sq[9];
-    for (uint8_t k = 0; k < 9; k++) {
-        sq[k] = Q16C(sd[k]);
-    }
-    qahrs_vec3_t h = {Q16C(hd[0]), Q16C(hd[1]), Q16C(hd[2])};
+    static const fix16_t sq[9] = BENCH_MAGCAL_S_Q16;
+    static const fix16_t hq[3] = BENCH_MAGCAL_H_Q16;
+    qahrs_vec3_t h = {hq[0], hq[1], hq[2]};
     qahrs_magmodel_init(&mm, sq, &h);
 }
 

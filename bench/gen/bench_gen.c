@@ -96,8 +96,18 @@ int main(int argc, char **argv)
             fprintf(f, "%.9f%s", sinv[i][j], i == 2 && j == 2 ? "}\n" : ", ");
         }
     }
-    fprintf(f, "#define BENCH_MAGCAL_H {%.9f, %.9f, %.9f}\n\n", c.hard_iron_gauss[0],
+    fprintf(f, "#define BENCH_MAGCAL_H {%.9f, %.9f, %.9f}\n", c.hard_iron_gauss[0],
             c.hard_iron_gauss[1], c.hard_iron_gauss[2]);
+    fprintf(f, "/* the same in Q16.16 (fixed-point firmware: no float code) */\n#define BENCH_MAGCAL_S_Q16 {");
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            fprintf(f, "%ldL%s", (long)floor(sinv[i][j] * 65536.0 + 0.5), i == 2 && j == 2 ? "}\n" : ", ");
+        }
+    }
+    fprintf(f, "#define BENCH_MAGCAL_H_Q16 {%ldL, %ldL, %ldL}\n\n",
+            (long)floor(c.hard_iron_gauss[0] * 65536.0 + 0.5),
+            (long)floor(c.hard_iron_gauss[1] * 65536.0 + 0.5),
+            (long)floor(c.hard_iron_gauss[2] * 65536.0 + 0.5));
     fprintf(f, "typedef struct {\n    int16_t g[3], a[3], m[3]; /* raw counts */\n"
                "} bench_sample_t;\n\n");
     fprintf(f, "#ifdef BENCH_TRAJ_DEFINE\n/* true attitude, Q1.15, w x y z (own array: dropped from firmware that does "

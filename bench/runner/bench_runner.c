@@ -48,6 +48,9 @@ typedef struct {
 } budget_t;
 
 static const char *profile_key;
+static FILE *flash_log; /* flash-by-object lines, printed after the table */
+static char *flash_buf;
+static size_t flash_len;
 static op_t ops[MAX_OPS];
 static int nops;
 static budget_t budgets[MAX_BUDGETS];
@@ -314,19 +317,25 @@ static int run_elf(const char *elf, const char *map)
         fprintf(stderr, "bench_runner: %s: marker overhead %u (expected 1)\n", elf,
                 qahrs_avrsim_overhead(s));
     }
-    /* flash per object, for the report */
-    if (nobj) {
-        printf("Flash by object (%s, bytes kept in the link):\n", elf);
-        unsigned long total = 0;
+    /* flash per object (printed after the table) */
+    if (nobj && flash_log) {
+        const char *base = strrchr(elf, '/') ? strrchr(elf, '/') + 1 : elf;
+        unsigned long total = 0, lib_fm = 0, lib_m = 0, lib_gcc = 0, lib_c = 0;
         for (int i = 0; i < nobj; i++) {
             total += objs[i].size;
+            lib_fm += strcmp(objs[i].archive, "libfixmath.a") == 0 ? objs[i].size : 0;
+            lib_m += strcmp(objs[i].archive, "libm.a") == 0 ? objs[i].size : 0;
+            lib_gcc += strcmp(objs[i].archive, "libgcc.a") == 0 ? objs[i].size : 0;
+            lib_c += strncmp(objs[i].archive, "libc.a", 6) == 0 ? objs[i].size : 0;
         }
+        fprintf(flash_log, "  %s: %lu bytes total; libfixmath %lu, libm %lu, libgcc %lu, libc %lu\n",
+                base, total, lib_fm, lib_m, lib_gcc, lib_c);
         for (int i = 0; i < nobj; i++) {
-            if (objs[i].size >= 64 && (strstr(objs[i].member, "qahrs") || objs[i].size >= 400)) {
-                printf("  %-34s %-14s %6lu\n", objs[i].member, objs[i].archive, objs[i].size);
+            if (strstr(objs[i].member, "qahrs") || strstr(objs[i].member, "bench_main")) {
+                fprintf(flash_log, "    %-32s %6lu%s\n", objs[i].member, objs[i].size,
+                        strstr(objs[i].member, "bench_main") ? "  (bench: trajectory tables)" : "");
             }
         }
-        printf("  %-49s %6lu\n", "total flash", total);
     }
     qahrs_avrsim_close(s);
     return rc;
@@ -385,6 +394,7 @@ int main(int argc, char **argv)
         return 2;
     }
     int rc = 0;
+    flash_log = open_memstream(&flash_buf, &flash_len);
     for (int e = 0; e < nelf; e++) {
         if (run_elf(elfs[e], maps[e]) != 0) {
             rc = 1;
@@ -439,6 +449,15 @@ int main(int argc, char **argv)
             }
             printf("\n");
         }
+    }
+
+    if (flash_log) {
+        fclose(flash_log);
+        flash_log = NULL;
+        if (flash_buf && flash_len) {
+            printf("\nFlash kept in each firmware (link map, after --gc-sections):\n%s", flash_buf);
+        }
+        free(flash_buf);
     }
 
     /* budgets */
