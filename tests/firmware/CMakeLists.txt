@@ -23,17 +23,17 @@ if(NOT QAHRS_AVR)
       set(_elf "${_fwdir}/thesis.elf")
       qahrs_add_host_test(test_firmware_sim SOURCES test_firmware_sim.c
                           LIBS qahrs_vlsm9ds1 qahrs PkgConfig::CMOCKA m
-                          ARGS "${_elf}" "${_fwdir}/thesis_small.elf" TIMEOUT 600
+                          ARGS "${_elf}" "${_fwdir}/thesis_o2.elf" TIMEOUT 600
                           LABELS "avr;firmware")
       target_include_directories(test_firmware_sim PRIVATE
                                  "${PROJECT_SOURCE_DIR}/port/avr/examples/thesis")
-      # The same tests on the build with lib/ compiled for size.
-      add_test(NAME test_firmware_sim_small COMMAND test_firmware_sim "${_fwdir}/thesis_small.elf")
-      set_tests_properties(test_firmware_sim_small PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware")
+      # The same tests on the build with lib/ at the shipping level -O2.
+      add_test(NAME test_firmware_sim_o2 COMMAND test_firmware_sim "${_fwdir}/thesis_o2.elf")
+      set_tests_properties(test_firmware_sim_o2 PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware")
       # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer would
       # fail every simavr runner, so leak detection is off for these tests only.
       set_property(TEST test_firmware_sim APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
-      set_property(TEST test_firmware_sim_small PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+      set_property(TEST test_firmware_sim_o2 PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 
       # The command-line front end on a trajectory file written by qahrs-sim (the file path the
       # library tests skip), and with no sensor on the bus.
@@ -54,16 +54,22 @@ if(NOT QAHRS_AVR)
     message(WARNING "qahrs: simavr/libelf or qahrs_sim missing: no virtual LSM9DS1, no firmware tests")
   endif()
 
-  # Size budget of the example firmware: it must fit an Arduino Uno with its 512-byte optiboot
-  # bootloader (32256 B of flash) and leave at least half of the 2 KB SRAM to the stack (the
-  # measured stack peak is checked in test_firmware_sim).
+  # Size budget of the example firmware: thesis.elf (the one to flash) must fit an Arduino Uno
+  # with its 512-byte optiboot bootloader (32256 B of flash); thesis_o2.elf (lib/ at -O2) must fit
+  # the part (32768 B, flashed by ISP). Both leave at least half of the 2 KB SRAM to the stack
+  # (the measured stack peak is checked in test_firmware_sim).
   find_program(QAHRS_HOST_AVR_SIZE avr-size)
   if(QAHRS_BUILD_AVR AND QAHRS_HOST_AVR_SIZE)
-    foreach(fw thesis thesis_small)
+    foreach(fw thesis thesis_o2)
+      if(fw STREQUAL "thesis")
+        set(_limit 32256)
+      else()
+        set(_limit 32768)
+      endif()
       add_test(NAME test_firmware_size_${fw}
                COMMAND ${CMAKE_COMMAND}
                        -DELF=${QAHRS_AVR_BINARY_DIR}/port/avr/examples/thesis/${fw}.elf
-                       -DAVR_SIZE=${QAHRS_HOST_AVR_SIZE} -DFLASH_LIMIT=32256 -DRAM_LIMIT=1024
+                       -DAVR_SIZE=${QAHRS_HOST_AVR_SIZE} -DFLASH_LIMIT=${_limit} -DRAM_LIMIT=1024
                        -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
       set_tests_properties(test_firmware_size_${fw} PROPERTIES LABELS "avr;firmware" TIMEOUT 30)
     endforeach()

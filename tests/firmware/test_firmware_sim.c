@@ -61,6 +61,10 @@ static void sensor_errors(qahrs_sim_config_t *c)
     c->gyro_bias_dps[0] = 0.8;
     c->gyro_bias_dps[1] = -0.5;
     c->gyro_bias_dps[2] = 0.3;
+    /* a zero-g offset that tilts the estimate by about 2 deg unless it is calibrated */
+    c->accel_bias_g[0] = 0.030;
+    c->accel_bias_g[1] = -0.020;
+    c->accel_bias_g[2] = 0.040;
     c->hard_iron_gauss[0] = APP_MAG_HARD_X;
     c->hard_iron_gauss[1] = APP_MAG_HARD_Y;
     c->hard_iron_gauss[2] = APP_MAG_HARD_Z;
@@ -170,6 +174,13 @@ static void run_attitude(double rate, const char *boot_cmd, double t_still, doub
     double t_run = vlsm9ds1_time(g_run);
     size_t reads_run = vlsm9ds1_gyro_reads(g_run);
     printf("  %.1f Hz: calibration done, filter running at t = %.2f s\n", rate, t_run);
+    {
+        const char *u0 = vlsm9ds1_uart(g_run, NULL);
+        const char *off = strstr(u0, "# accel offset (mg)");
+        assert_non_null(off); /* rests level: the thesis' accel calibration applies */
+        const char *e0 = strchr(off, '\r');
+        printf("  %.*s (trajectory: 30.0 -20.0 40.0)\n", e0 ? (int)(e0 - off) : 60, off);
+    }
     assert_int_equal(vlsm9ds1_run(g_run, t_still + t_move - 0.5), 0);
     double loop_hz =
         (double)(vlsm9ds1_gyro_reads(g_run) - reads_run) / (vlsm9ds1_time(g_run) - t_run);
@@ -450,6 +461,34 @@ static void test_wrong_whoami_reported_no_hang(void **state)
     expect_message(&o, "magnetometer not answering: WHO_AM_I_M reads 0x00", "dead magnetometer");
 }
 
+/* Resting tilted, the thesis' level accelerometer calibration would turn the tilt into an
+ * "offset": the firmware skips it and says so, and still runs. */
+static void test_tilted_rest_skips_accel_offset(void **state)
+{
+    (void)state;
+    qahrs_sim_config_t c;
+    g_rate = 59.5;
+    qahrs_sim_default_config(&c, QAHRS_SIM_STATIC, RATE, 22.0); /* default q0: tilted */
+    sensor_errors(&c);
+    size_t n = qahrs_sim_count(&c);
+    qahrs_sim_sample_t *traj = calloc(n, sizeof *traj);
+    assert_non_null(traj);
+    assert_int_equal(qahrs_sim_generate(&c, traj, n), (long)n);
+    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    const char *line = run_until_line(v, "# accel offset not calibrated", 0, 20.0);
+    if (!line) {
+        dump_tail(v, 1000);
+    }
+    assert_non_null(line);
+    const char *eol = strchr(line, '\r');
+    printf("  %.*s\n", eol ? (int)(eol - line) : 80, line);
+    assert_non_null(run_until_line(v, "# running", 0, 21.0));
+    vlsm9ds1_close(v);
+    free(traj);
+}
+
 /* ---- motion during calibration ---- */
 
 static void expect_motion_detected(double ax, double ay, double az, double dps, const char *what)
@@ -581,6 +620,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_absent_sensor_reported_no_hang),
         cmocka_unit_test(test_wrong_whoami_reported_no_hang),
         cmocka_unit_test(test_motion_during_calibration_detected),
+        cmocka_unit_test(test_tilted_rest_skips_accel_offset),
         cmocka_unit_test(test_attitude_at_119hz_selected_at_boot),
         cmocka_unit_test(test_sensor_lost_while_running_is_reported_and_recovered),
         cmocka_unit_test(test_attitude_within_2deg_of_truth_on_multi_axis_motion),

@@ -1,9 +1,10 @@
 # The thesis example firmware (AVR build), from one source in two builds:
-#  - thesis.elf: lib/ at the shipping level QAHRS_AVR_OPT (-O2), the level the cycle benchmarks
-#    and bit-exactness checks use;
-#  - thesis_small.elf: the same firmware with lib/ compiled for size (-Os), for when flash is
-#    tight (adding the magnetometer calibration mode, say). Both run the same simulation tests.
-# Each build prints its size (avr-size); tests/firmware gates both against the Uno's flash.
+#  - thesis.elf (the one to flash): lib/ compiled for size (-Os); it leaves room for more
+#    features (the magnetometer calibration mode, say) on an Uno with its bootloader;
+#  - thesis_o2.elf: the same firmware with lib/ at the shipping level QAHRS_AVR_OPT (-O2), the
+#    level of the cycle benchmarks and bit-exactness checks.
+# Both run the whole simulation test suite, and a test checks that they print bit-identical
+# attitudes. Each build prints its size (avr-size); tests/firmware gates the sizes.
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
 get_target_property(_qahrs_src qahrs SOURCES)
@@ -15,10 +16,10 @@ target_compile_definitions(qahrs_small PUBLIC ${_qahrs_defs})
 target_link_libraries(qahrs_small PUBLIC fixmath PRIVATE qahrs_warnings)
 target_compile_options(qahrs_small PRIVATE -Os)
 
-foreach(variant thesis thesis_small)
+foreach(variant thesis thesis_o2)
   add_executable(${variant} main.c app_cmd.c)
   target_include_directories(${variant} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-  if(variant STREQUAL "thesis")
+  if(variant STREQUAL "thesis_o2")
     target_link_libraries(${variant} PRIVATE qahrs qahrs_avr qahrs_warnings)
   else()
     # qahrs_small first: every lib symbol resolves there, nothing is taken from qahrs

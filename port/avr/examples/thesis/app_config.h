@@ -49,10 +49,14 @@
 #define APP_CAL_ACCEL_SPREAD 800
 #define APP_CAL_MAG_STD      60
 #define APP_CAL_MAG_SPREAD   300
-/** Accelerometer bias: 1 = the thesis method (the device rests with one axis vertical: bias =
- * mean - 1 g on that axis, qahrs_bias_accel_finish); 0 = gyro bias only (safe when the device
- * may rest tilted: a tilt leaves g (1 - cos a) and g sin a in the "bias"). */
-#define APP_CAL_ACCEL_LEVEL 0
+/** Accelerometer zero-g offset, the thesis method: 1 = when the device rests level (one axis
+ * vertical, the other two within APP_CAL_ACCEL_MAX_LEVEL counts of zero), offset = mean - 1 g on
+ * the vertical axis (qahrs_bias_accel_finish); resting tilted, the offset is not taken (a tilt
+ * cannot be told from an offset) and a message says so. 0 = gyro bias only. */
+#define APP_CAL_ACCEL_LEVEL 1
+/** 2460 counts at +-2 g = 150 mg: beyond the LSM9DS1's zero-g offset (+-90 mg typical), so
+ * more means tilt (about 8.6 deg). */
+#define APP_CAL_ACCEL_MAX_LEVEL 2460
 
 /* ---- magnetometer calibration (offline ellipsoid fit, accel/gyro frame, gauss) ----
  * Model: measured = S_dist * true + h. The firmware writes h to the sensor's hard-iron offset

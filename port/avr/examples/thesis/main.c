@@ -230,12 +230,15 @@ static void report_motion(uint8_t sensor, uint8_t axis, const char *what, fix16_
 static int still(const qahrs_bias_acc_t *acc, uint8_t sensor, fix16_t max_std, uint16_t max_range,
                  qahrs_bias_t *b)
 {
-    const fix16_t *sd = &b->std.x;
+    fix16_t sd[3];
     uint8_t k;
     int err = qahrs_bias_finish(acc, 0, b);
     if (err != QAHRS_OK) {
         return err;
     }
+    sd[0] = b->std.x;
+    sd[1] = b->std.y;
+    sd[2] = b->std.z;
     for (k = 0; k < 3; k++) {
         if (sd[k] > max_std) {
             report_motion(sensor, k, PSTR("std"), sd[k], max_std, (int16_t)b->n);
@@ -263,6 +266,46 @@ static int check_still(const qahrs_bias_acc_t acc[3], qahrs_bias_t b[3])
     return err;
 }
 
+/* The thesis' accelerometer calibration: resting level, the mean minus 1 g on the vertical axis
+ * is the zero-g offset. A tilt cannot be told from an offset, so the offset is only taken when
+ * the two horizontal axes read within APP_CAL_ACCEL_MAX_LEVEL counts of zero (beyond any LSM9DS1
+ * offset: the device must be tilted); otherwise it is skipped with a message. */
+static void accel_level_offset(const qahrs_bias_acc_t *acc, qahrs_bias_t *b)
+{
+    const fix16_t lim = F16(APP_CAL_ACCEL_MAX_LEVEL);
+    fix16_t mean[3];
+    uint8_t k, up;
+    int err = qahrs_bias_accel_finish(acc, 0, qahrs_units_accel_one_g_counts(APP_ACCEL_FS), b);
+    mean[0] = b->mean.x;
+    mean[1] = b->mean.y;
+    mean[2] = b->mean.z;
+    up = (uint8_t)((b->up_axis < 0 ? -b->up_axis : b->up_axis) - 1);
+    for (k = 0; err == QAHRS_OK && k < 3; k++) {
+        if (k != up && (mean[k] > lim || mean[k] < -lim)) {
+            err = QAHRS_ERR_RANGE;
+        }
+    }
+    if (err != QAHRS_OK) {
+        puts_P(PSTR("# accel offset not calibrated: the device does not rest level (counts"));
+        for (k = 0; k < 3; k++) {
+            sp();
+            qahrs_avr_uart_put_q16(mean[k], 0);
+        }
+        puts_P(PSTR(")\r\n"));
+        return;
+    }
+    (void)qahrs_units_accel_q16(APP_ACCEL_FS, &b->mean, &accel_bias);
+    mean[0] = accel_bias.x;
+    mean[1] = accel_bias.y;
+    mean[2] = accel_bias.z;
+    puts_P(PSTR("# accel offset (mg)"));
+    for (k = 0; k < 3; k++) {
+        sp();
+        qahrs_avr_uart_put_q16(qahrs_mul_q16(mean[k], F16(1000)), 1);
+    }
+    nl();
+}
+
 /* Still calibration with qahrs_bias: gyro bias (and optionally the accelerometer zero-g offset);
  * the magnetometer is accumulated only for the motion check (it sees a constant-rate turn about
  * the vertical that leaves gyro and accelerometer constant). Motion is checked every 16
@@ -276,7 +319,7 @@ static int calibrate(void)
     int err;
     puts_P(PSTR("# calibrating gyro"));
     if (APP_CAL_ACCEL_LEVEL) {
-        puts_P(PSTR(" and accel (one axis vertical)"));
+        puts_P(PSTR(" and accel (if level)"));
     }
     puts_P(PSTR(": keep the device still ("));
     qahrs_avr_uart_put_i32(APP_CAL_SAMPLES);
@@ -312,15 +355,7 @@ static int calibrate(void)
     (void)qahrs_units_gyro_q16(APP_GYRO_FS, &b[0].mean, &gyro_bias);
     accel_bias.x = accel_bias.y = accel_bias.z = 0;
     if (APP_CAL_ACCEL_LEVEL) {
-        err = qahrs_bias_accel_finish(&acc[1], 0, qahrs_units_accel_one_g_counts(APP_ACCEL_FS),
-                                      &b[1]);
-        if (err != QAHRS_OK) {
-            puts_P(PSTR("# calibration FAILED: no axis is vertical"));
-            print_err(err);
-            nl();
-            return err;
-        }
-        (void)qahrs_units_accel_q16(APP_ACCEL_FS, &b[1].mean, &accel_bias);
+        accel_level_offset(&acc[1], &b[1]);
     }
     puts_P(PSTR("# calibration done: gyro bias (mrad/s)"));
     sp();
