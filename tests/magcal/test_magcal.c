@@ -439,6 +439,78 @@ static void test_degenerate_input(void **state)
     assert_int_equal(qahrs_magcal_solve(NULL, &g_cfg, &w, &res), QAHRS_ERR_INVAL);
 }
 
+/* Arbitrary input never crashes, overflows (UBSan) or yields an unexplained code: uniform noise
+ * in a cube, a line, two clusters, a sphere plus wild outliers, tiny and huge spheres. */
+static void test_solve_robust_to_arbitrary_input(void **state)
+{
+    ms_rng_t rng;
+    qahrs_magcal_t mc;
+    qahrs_magcal_work_t w;
+    qahrs_magcal_result_t res;
+    int t, k, counts[64] = {0};
+    (void)state;
+    ms_seed(&rng, 555);
+    for (t = 0; t < 600; t++) {
+        int kind = t % 6, n = 30 + (int)(ms_uniform(&rng) * 2100), rc;
+        double scale = 50.0 + ms_uniform(&rng) * 16000.0;
+        double c0[3], d[3];
+        for (k = 0; k < 3; k++) {
+            c0[k] = (ms_uniform(&rng) - 0.5) * 20000.0;
+            d[k] = ms_normal(&rng);
+        }
+        qahrs_magcal_start(&mc, (uint16_t)(1 + (t % 3) * 100));
+        for (k = 0; k < n; k++) {
+            double v[3];
+            int16_t r[3];
+            int a;
+            for (a = 0; a < 3; a++) {
+                double x = ms_normal(&rng), y = ms_uniform(&rng) - 0.5;
+                switch (kind) {
+                case 0:
+                    v[a] = c0[a] + y * 2 * scale;
+                    break; /* cube */
+                case 1:
+                    v[a] = c0[a] + d[a] * y * scale;
+                    break; /* line */
+                case 2:
+                    v[a] = c0[a] + (k & 1 ? scale : -scale) * 0.3 + x * 30;
+                    break; /* clusters */
+                default:
+                    v[a] = x;
+                    break;
+                }
+            }
+            if (kind >= 3) { /* sphere (with outliers for kind 4, tiny for 5) */
+                double nn = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+                double rad = kind == 5 ? 20.0 + 40.0 * ms_uniform(&rng) : scale * 0.45;
+                for (a = 0; a < 3; a++) {
+                    v[a] = c0[a] * 0.3 + v[a] / nn * rad;
+                    if (kind == 4 && ms_uniform(&rng) < 0.05) {
+                        v[a] += (ms_uniform(&rng) - 0.5) * 30000.0;
+                    }
+                }
+            }
+            for (a = 0; a < 3; a++) {
+                double c = floor(v[a] + 0.5);
+                r[a] = (int16_t)(c > 32767 ? 32767 : c < -32768 ? -32768 : c);
+            }
+            rc = qahrs_magcal_add(&mc, r);
+            assert_true(rc == 0 || rc == 1 || rc == QAHRS_ERR_RANGE);
+        }
+        rc = qahrs_magcal_solve(&mc, &g_cfg, &w, &res);
+        assert_true(rc == QAHRS_OK || rc == QAHRS_ERR_DEGENERATE ||
+                    rc == QAHRS_ERR_MAGCAL_COVERAGE || rc == QAHRS_ERR_MAGCAL_QUALITY);
+        assert_int_equal(res.valid, rc == QAHRS_OK);
+        if (kind != 3) {
+            assert_true(rc != QAHRS_OK); /* only the clean spheres may pass the gate */
+        }
+        counts[-rc]++;
+    }
+    printf("[magcal] 600 arbitrary sessions: ok %d, degenerate %d, coverage %d, quality %d\n",
+           counts[0], counts[-QAHRS_ERR_DEGENERATE], counts[-QAHRS_ERR_MAGCAL_COVERAGE],
+           counts[-QAHRS_ERR_MAGCAL_QUALITY]);
+}
+
 /* apply() and the MATLAB form agree with the result read in double precision. */
 static void test_apply_and_matlab_form(void **state)
 {
@@ -537,6 +609,7 @@ int main(void)
         cmocka_unit_test(test_degenerate_input),
         cmocka_unit_test(test_apply_and_matlab_form),
         cmocka_unit_test(test_record_roundtrip_and_crc),
+        cmocka_unit_test(test_solve_robust_to_arbitrary_input),
         cmocka_unit_test(test_full_coverage_heading),
         cmocka_unit_test(test_full_coverage_200_samples),
         cmocka_unit_test(test_hand_style_heading),
