@@ -130,7 +130,8 @@ void bench_group_fixed_thf(void)
     bench_run_op(PSTR("thf_marg_disturbed|fixed|" THF_COMPONENTS), setup, disturbed_run);
     bench_run_op(PSTR("thf_marg_rest|fixed|" THF_COMPONENTS), rest_setup, rest_run);
     bench_run_op(PSTR("thf_first_update|fixed|" THF_COMPONENTS), NULL, first_run);
-    bench_run_op(PSTR("thf_pipeline|fixed|qahrs_units,qahrs_thf,qahrs_euler,qahrs_vec,qahrs_mul_avr,"
-                      "@libfixmath,@libgcc"),
-                 setup, pipeline_run);
+    bench_run_op(
+        PSTR("thf_pipeline|fixed|qahrs_units,qahrs_thf,qahrs_euler,qahrs_vec,qahrs_mul_avr,"
+             "@libfixmath,@libgcc"),
+        setup, pipeline_run);
 }

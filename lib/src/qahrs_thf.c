@@ -26,21 +26,21 @@
 #endif
 
 /* flags */
-#define F_STARTED  0x01u /* attitude initialised from the accelerometer */
-#define F_MAG      0x02u /* field scale and heading initialised */
-#define F_HAS_REF  0x04u /* a reference field exists */
-#define F_REST     0x08u /* rest detected */
-#define F_DIST     0x10u /* magnetic disturbance */
-#define F_LEARN    0x20u /* learn the reference */
-#define F_BIAS     0x40u /* rest bias estimation enabled */
-#define F_REJECT   0x80u /* disturbance rejection enabled */
+#define F_STARTED 0x01u /* attitude initialised from the accelerometer */
+#define F_MAG     0x02u /* field scale and heading initialised */
+#define F_HAS_REF 0x04u /* a reference field exists */
+#define F_REST    0x08u /* rest detected */
+#define F_DIST    0x10u /* magnetic disturbance */
+#define F_LEARN   0x20u /* learn the reference */
+#define F_BIAS    0x40u /* rest bias estimation enabled */
+#define F_REJECT  0x80u /* disturbance rejection enabled */
 
 #define ONE QAHRS_Q30_ONE
 
 /* (int16_t)(x >> n) for a constant n in 9..15 when the result fits 16 bits, written with 16-bit
  * shifts: 8-bit targets shift a 32-bit word one bit per step, 16-bit halves are cheap */
-#define SHR16(x, n)                                                                              \
-    ((int16_t)(uint16_t)((uint16_t)((uint16_t)((uint32_t)(x) >> 16) << (16 - (n))) |            \
+#define SHR16(x, n)                                                                                \
+    ((int16_t)(uint16_t)((uint16_t)((uint16_t)((uint32_t)(x) >> 16) << (16 - (n))) |               \
                          (uint16_t)((uint16_t)(x) >> (n))))
 
 /* VQF's published thresholds in the internal formats (see qahrs_thf.h). */
@@ -135,18 +135,10 @@ THF_NOINLINE static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
     return (int32_t)shl_var((uint32_t)x, (uint8_t)s);
 }
 
-
 static int32_t shift_signed(int32_t x, int8_t s)
 {
     return s >= 0 ? (int32_t)shl_var((uint32_t)x, (uint8_t)s) : sar_var(x, (uint8_t)-s);
 }
-
-
-
-
-
-
-
 
 /* norm and dip of (h, v) agree with (hr, vr): all Q2.14, products Q4.28 */
 THF_NOINLINE static int consistent(int16_t h, int16_t v, int16_t hr, int16_t vr)
@@ -257,11 +249,12 @@ int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
     f->acc_shift = p;
     f->acc_r = (int32_t)(((uint64_t)1 << 56) / g);
     /* sample counts */
-    f->rest_n = (uint16_t)(((uint32_t)rate * 3 + (1UL << 16)) >> 17);     /* 1.5 s */
-    f->new_n = (uint16_t)(((uint32_t)(rate >> 4) * 20 + (1UL << 11)) >> 12);    /* 20 s */
-    /* block: the power of two nearest (in log) to 1.8 s: 2^b with 1.8 rate in [2^(b-.5), 2^(b+.5)) */
+    f->rest_n = (uint16_t)(((uint32_t)rate * 3 + (1UL << 16)) >> 17);        /* 1.5 s */
+    f->new_n = (uint16_t)(((uint32_t)(rate >> 4) * 20 + (1UL << 11)) >> 12); /* 20 s */
+    /* block: the power of two nearest (in log) to 1.8 s: 2^b with 1.8 rate in [2^(b-.5), 2^(b+.5))
+     */
     rn = (uint32_t)(((uint64_t)(uint32_t)rate * 18 / 10) >> 16); /* samples in 1.8 s */
-    f->block_shift = 4; /* >= 16 samples (10 Hz: 18) */
+    f->block_shift = 4;                                          /* >= 16 samples (10 Hz: 18) */
     /* compare rn^2 against 2^(2b+1) to round log2 to the nearest integer */
     while ((uint64_t)rn * rn >= ((uint64_t)1 << (2 * f->block_shift + 1))) {
         f->block_shift++;
@@ -509,8 +502,8 @@ THF_NOINLINE static void rotate15(const int16_t *r, const int32_t v[3], int32_t 
 }
 
 /* 1. rest detection and gyro bias; returns nothing, updates f; w = bias-corrected rate Q7.25 */
-THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro,
-                                       const int32_t a[3], int32_t w[3])
+THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const int32_t a[3],
+                                       int32_t w[3])
 {
     const int32_t gr[3] = {gyro->x, gyro->y, gyro->z};
     int16_t kr = f->k_rest; /* Q1.15 */
@@ -678,7 +671,7 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
             /* the second- and third-order terms are small: 16-bit factors suffice (errors below
              * 2^-15 of |h|^2 / 2, i.e. < 1.3e-6 rad per step at 0.29 rad per step) */
             int16_t t6 = SHR16(qahrs_mul16(t, 5461), 15); /* |h|^2 / 6 */
-            int16_t t2 = (int16_t)(t >> 1);                /* |h|^2 / 2 */
+            int16_t t2 = (int16_t)(t >> 1);               /* |h|^2 / 2 */
             for (i = 0; i < 3; i++) {
                 p[i] -= qahrs_mul16(h16[i], t6);
             }
@@ -723,8 +716,8 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
 
     /* 4. heading */
     if (have_mag && f->k_mag > 0) {
-        int16_t mx16 = q14_of(me[0]), my16 = q14_of(me[1]); /* Q2.14 */
-        int32_t h2 = qahrs_mul16(mx16, mx16) + qahrs_mul16(my16, my16);     /* Q4.28 */
+        int16_t mx16 = q14_of(me[0]), my16 = q14_of(me[1]);             /* Q2.14 */
+        int32_t h2 = qahrs_mul16(mx16, mx16) + qahrs_mul16(my16, my16); /* Q4.28 */
         if (h2 > 0) {
             /* 1/h: M = h2 * 4^j in [2^30, 2^32); y = 2^15 / sqrt(M / 2^32) (3e-5) */
             uint32_t mm = (uint32_t)h2;

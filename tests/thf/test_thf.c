@@ -30,13 +30,13 @@
 /* ------------------------------------------------------------------ simulation */
 
 typedef struct {
-    double q[4];        /* true attitude, sensor -> NWU */
+    double q[4]; /* true attitude, sensor -> NWU */
     double rate_hz;
-    double bias[3];     /* gyro bias rad/s */
-    double gyro_scale;  /* 1 + scale error */
+    double bias[3];                   /* gyro bias rad/s */
+    double gyro_scale;                /* 1 + scale error */
     double noise_g, noise_a, noise_m; /* std: rad/s, g, gauss */
-    double field[3];    /* earth field, gauss (NWU) */
-    double dist_e[3];   /* earth-frame field disturbance, gauss */
+    double field[3];                  /* earth field, gauss (NWU) */
+    double dist_e[3];                 /* earth-frame field disturbance, gauss */
     uint64_t rng;
 } sim_t;
 
@@ -66,9 +66,12 @@ static void qmul(const double a[4], const double b[4], double o[4])
 static void to_sensor(const double q[4], const double v[3], double o[3])
 {
     double w = q[0], x = -q[1], y = -q[2], z = -q[3];
-    o[0] = (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y - w * z) * v[1] + 2 * (x * z + w * y) * v[2];
-    o[1] = 2 * (x * y + w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z - w * x) * v[2];
-    o[2] = 2 * (x * z - w * y) * v[0] + 2 * (y * z + w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2];
+    o[0] =
+        (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y - w * z) * v[1] + 2 * (x * z + w * y) * v[2];
+    o[1] =
+        2 * (x * y + w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z - w * x) * v[2];
+    o[2] =
+        2 * (x * z - w * y) * v[0] + 2 * (y * z + w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2];
 }
 
 static void sim_init(sim_t *s, double rate_hz, int noise)
@@ -93,8 +96,7 @@ static fix16_t fx(double v)
 }
 
 /* one step with body rate w (rad/s): advance the truth, produce the sensor readings */
-static void sim_step(sim_t *s, const double w[3], qahrs_vec3_t *g, qahrs_vec3_t *a,
-                     qahrs_vec3_t *m)
+static void sim_step(sim_t *s, const double w[3], qahrs_vec3_t *g, qahrs_vec3_t *a, qahrs_vec3_t *m)
 {
     double dt = 1.0 / s->rate_hz, n = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     double dq[4] = {1, 0, 0, 0}, up[3] = {0, 0, 1}, va[3], vm[3], fe[3];
@@ -188,8 +190,8 @@ static void test_init_rejects_bad_settings(void **st)
 static void test_initial_attitude_from_first_sample(void **st)
 {
     static const double rates[] = {0, 0, 0};
-    double axes[][4] = {{1, 0, 0, 0}, {0.9, 0.3, -0.2, 0.25}, {0.1, 0.7, 0.6, -0.2},
-                        {0.0, 0.0, 1.0, 0.0}};
+    double axes[][4] = {
+        {1, 0, 0, 0}, {0.9, 0.3, -0.2, 0.25}, {0.1, 0.7, 0.6, -0.2}, {0.0, 0.0, 1.0, 0.0}};
     (void)st;
     for (size_t k = 0; k < sizeof(axes) / sizeof(axes[0]); k++) {
         sim_t s;
@@ -243,11 +245,11 @@ static void test_rest_detects_and_recovers_bias(void **st)
         }
     }
     qahrs_thf_gyro_bias(&f, &b);
-    printf("rest detected %.2f s after the motion stopped; samples flagged at rest while moving: %d\n",
-           rest_at / 119.0, moving_rest);
-    printf("bias true (%.4f %.4f %.4f) est (%.4f %.4f %.4f) deg/s\n", bias[0] / DEG,
-           bias[1] / DEG, bias[2] / DEG, b.x / 65536.0 / DEG, b.y / 65536.0 / DEG,
-           b.z / 65536.0 / DEG);
+    printf(
+        "rest detected %.2f s after the motion stopped; samples flagged at rest while moving: %d\n",
+        rest_at / 119.0, moving_rest);
+    printf("bias true (%.4f %.4f %.4f) est (%.4f %.4f %.4f) deg/s\n", bias[0] / DEG, bias[1] / DEG,
+           bias[2] / DEG, b.x / 65536.0 / DEG, b.y / 65536.0 / DEG, b.z / 65536.0 / DEG);
     assert_int_equal(moving_rest, 0);
     /* 1.5 s of stillness after the low-pass (tau 0.5 s) has forgotten the motion (~1.4 s) */
     assert_true(rest_at >= (int)(1.5 * 119) - 1 && rest_at <= (int)(3.5 * 119));

@@ -131,7 +131,8 @@ static void test_simulated_bit_exact(void **st)
         assert_int_equal(qahrs_thf_init(&host, &s), 0);
         target_init(&s);
         for (long i = 0; i < 59.5 * 40; i++) {
-            double t = i / 59.5, wz = (t > 3 && t < 13) ? 0.9 : 0.0, wx = (t > 5 && t < 8) ? 0.4 : 0;
+            double t = i / 59.5, wz = (t > 3 && t < 13) ? 0.9 : 0.0,
+                   wx = (t > 5 && t < 8) ? 0.4 : 0;
             double ang = t > 3 ? 0.9 * (fmin(t, 13) - 3) : 0;
             double dist = (t > 20 && t < 32) ? 0.3 : 0.0;
             qahrs_vec3_t g = {fx(wx + 0.01), fx(-0.004), fx(wz + 0.006)};
@@ -154,7 +155,8 @@ static void test_broad_bit_exact(void **st)
     static const struct {
         int trial;
         uint8_t mode;
-    } runs[] = {{8, QAHRS_THF_REF_FIRST_SAMPLE}, {5, QAHRS_THF_REF_LEARN}, {1, QAHRS_THF_REF_FIRST_SAMPLE}};
+    } runs[] = {
+        {8, QAHRS_THF_REF_FIRST_SAMPLE}, {5, QAHRS_THF_REF_LEARN}, {1, QAHRS_THF_REF_FIRST_SAMPLE}};
     const char *dir = thf_broad_dir();
     (void)st;
     if (!dir) {

@@ -35,7 +35,15 @@
  * Limits: sample rate 10 .. 1000 Hz; accelerometer within +-16 g (saturated beyond);
  * gyro within +-64 rad/s (saturated); gyro bias estimate +-2 deg/s (calibrate a larger offset
  * first, e.g. with the still-average of the calibration module, or seed it with
- * qahrs_thf_set_gyro_bias up to that range).
+ * qahrs_thf_set_gyro_bias up to that range). By design (as in VQF) a rotation slower than
+ * 2 deg/s that lasts longer than 1.5 s with a still accelerometer is taken for bias, up to the
+ * +-2 deg/s clip; set rest_bias = 0 where that matters (turntables).
+ *
+ * Measured (tests/thf, bench/fw/ops_fixed_thf.c): BROAD, nine trials, mean total RMSE 2.29 deg
+ * at 285.7 Hz (first-sample or learned reference), 2.27 deg at ~119 Hz, 2.38 deg at ~59.5 Hz;
+ * within 0.025 deg of the double-precision reference on every trial; the AVR build leaves a
+ * state identical byte for byte to the host build's. ATmega328P: ~15k cycles per 9-axis update
+ * worst case, ~10k 6-axis, the first update (initial attitude) ~32k; 128-byte state.
  */
 #ifndef QAHRS_THF_H
 #define QAHRS_THF_H
@@ -80,20 +88,20 @@ typedef struct {
     int32_t s1[2], s2[2]; /**< earth-frame horizontal accelerometer low-pass sections, Q6.26 g */
     int32_t ref_h, ref_v; /**< reference field: horizontal and vertical (up) part, scaled Q3.29 */
     int32_t k_acc, k_mag, k_ref; /**< gains k(tau), Q2.30 */
-    int32_t half_dt;      /**< dt/2, scaled 2^35 */
-    int32_t acc_r;        /**< accelerometer to Q6.26 g: (a << acc_shift) * acc_r / 2^30 */
-    int16_t bias[3];      /**< gyro bias, rad/s * 2^17 */
-    int16_t cand_h, cand_v; /**< candidate new reference field, scaled Q2.14 */
-    int16_t cur_h, cur_v; /**< field smoothed for the tests (tau 0.05 s), scaled Q2.14 */
-    int16_t k_rest, k_cur; /**< gains k(0.5 s), k(0.05 s), Q1.15 */
-    uint16_t rest_count;  /**< still samples (minus completed blocks) */
-    uint16_t reject_count; /**< samples of heading rejection */
-    uint16_t cand_count;  /**< samples the candidate field has been seen */
-    uint16_t rest_n, new_n; /**< 1.5 s, 20 s in samples (60 s is 3 new_n) */
-    uint8_t block_shift;  /**< log2 of the rest block length */
-    int8_t acc_shift;     /**< see acc_r */
-    int8_t mag_shift;     /**< Q16.16 field << mag_shift (>> if negative) = scaled Q3.29 */
-    uint8_t flags;        /**< internal flags */
+    int32_t half_dt;             /**< dt/2, scaled 2^35 */
+    int32_t acc_r;               /**< accelerometer to Q6.26 g: (a << acc_shift) * acc_r / 2^30 */
+    int16_t bias[3];             /**< gyro bias, rad/s * 2^17 */
+    int16_t cand_h, cand_v;      /**< candidate new reference field, scaled Q2.14 */
+    int16_t cur_h, cur_v;        /**< field smoothed for the tests (tau 0.05 s), scaled Q2.14 */
+    int16_t k_rest, k_cur;       /**< gains k(0.5 s), k(0.05 s), Q1.15 */
+    uint16_t rest_count;         /**< still samples (minus completed blocks) */
+    uint16_t reject_count;       /**< samples of heading rejection */
+    uint16_t cand_count;         /**< samples the candidate field has been seen */
+    uint16_t rest_n, new_n;      /**< 1.5 s, 20 s in samples (60 s is 3 new_n) */
+    uint8_t block_shift;         /**< log2 of the rest block length */
+    int8_t acc_shift;            /**< see acc_r */
+    int8_t mag_shift;            /**< Q16.16 field << mag_shift (>> if negative) = scaled Q3.29 */
+    uint8_t flags;               /**< internal flags */
 } qahrs_thf_t;
 
 /**

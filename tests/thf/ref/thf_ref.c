@@ -25,27 +25,27 @@ typedef THF_REAL real;
 
 /* VQF's published thresholds (Laidig & Seel 2023), fixed, not tuned. */
 #define DEG             R(0.017453292519943295)
-#define REST_TH_GYRO    (R(2.0) * DEG)     /* rad/s */
+#define REST_TH_GYRO    (R(2.0) * DEG)        /* rad/s */
 #define REST_TH_ACC     (R(0.5) / R(9.80665)) /* g */
-#define REST_TIME       R(1.5)             /* s */
-#define REST_TAU        R(0.5)             /* s */
-#define BIAS_CLIP       (R(2.0) * DEG)     /* rad/s */
-#define BLOCK_TIME      R(1.8)             /* s, rounded to a power-of-two sample count */
-#define MAG_NORM_TH     R(0.1)             /* relative */
+#define REST_TIME       R(1.5)                /* s */
+#define REST_TAU        R(0.5)                /* s */
+#define BIAS_CLIP       (R(2.0) * DEG)        /* rad/s */
+#define BLOCK_TIME      R(1.8)                /* s, rounded to a power-of-two sample count */
+#define MAG_NORM_TH     R(0.1)                /* relative */
 #define MAG_DIP_TH      (R(10.0) * DEG)
 #define MAG_REJECT_TIME R(60.0)
 #define MAG_REF_TAU     R(20.0)
 #define MAG_NEW_TIME    R(20.0)
 #define MAG_NEW_FIRST   R(5.0)
 #define MAG_NEW_MIN_GYR (R(20.0) * DEG)
-#define MAG_CURRENT_TAU R(0.05)          /* s, smoothing of the field for the tests */
+#define MAG_CURRENT_TAU R(0.05) /* s, smoothing of the field for the tests */
 
 static real gain(real tau, real dt)
 {
     return tau > 0 ? -EXPM1(-dt / tau) : 0;
 }
 
-void THF_N(default_settings)(THF_N(settings_t) *s, real rate_hz)
+void THF_N(default_settings)(THF_N(settings_t) * s, real rate_hz)
 {
     s->rate_hz = rate_hz;
     s->tau_acc = R(2.0);
@@ -55,7 +55,7 @@ void THF_N(default_settings)(THF_N(settings_t) *s, real rate_hz)
     s->learn_ref = 0;
 }
 
-void THF_N(init)(THF_N(t) *f, const THF_N(settings_t) *s)
+void THF_N(init)(THF_N(t) * f, const THF_N(settings_t) * s)
 {
     int i;
     f->s = *s;
@@ -104,9 +104,12 @@ static void qnorm(real q[4])
 static void rotate(const real q[4], const real v[3], real o[3])
 {
     real w = q[0], x = q[1], y = q[2], z = q[3];
-    o[0] = (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y - w * z) * v[1] + 2 * (x * z + w * y) * v[2];
-    o[1] = 2 * (x * y + w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z - w * x) * v[2];
-    o[2] = 2 * (x * z - w * y) * v[0] + 2 * (y * z + w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2];
+    o[0] =
+        (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y - w * z) * v[1] + 2 * (x * z + w * y) * v[2];
+    o[1] =
+        2 * (x * y + w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z - w * x) * v[2];
+    o[2] =
+        2 * (x * z - w * y) * v[0] + 2 * (y * z + w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2];
 }
 
 /* same norm (10 %) and dip (10 deg) */
@@ -119,7 +122,7 @@ static int consistent(real h, real v, real hr, real vr)
     return n2 > lo * nr2 && n2 < hi * nr2 && dot > 0 && cross * cross < t * t * dot * dot;
 }
 
-static void start(THF_N(t) *f, const real a[3], const real *m)
+static void start(THF_N(t) * f, const real a[3], const real *m)
 {
     real an = SQRT(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
     real u[3] = {a[0] / an, a[1] / an, a[2] / an};
@@ -157,7 +160,7 @@ static void start(THF_N(t) *f, const real a[3], const real *m)
     }
 }
 
-void THF_N(update)(THF_N(t) *f, const real g[3], const real a[3], const real *m)
+void THF_N(update)(THF_N(t) * f, const real g[3], const real a[3], const real *m)
 {
     int i;
     real w[3], hv[3], h2, dq[4], ae[3], me[3], phi[2];

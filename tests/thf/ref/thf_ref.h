@@ -19,13 +19,13 @@
 
 /** @brief Settings (SI units; thresholds are fixed to VQF's published values in the source). */
 typedef struct {
-    THF_REAL rate_hz;   /**< sample rate */
-    THF_REAL tau_acc;   /**< inclination: time constant of each low-pass section and of the
-                             correction loop, s (0 = no accelerometer correction) */
-    THF_REAL tau_mag;   /**< heading correction time constant, s (0 = no heading correction) */
-    int rest_bias;      /**< 1: estimate the gyro bias at rest */
-    int mag_rejection;  /**< 1: magnetic disturbance rejection */
-    int learn_ref;      /**< 0: the first sample's field is the reference; 1: learn it */
+    THF_REAL rate_hz;  /**< sample rate */
+    THF_REAL tau_acc;  /**< inclination: time constant of each low-pass section and of the
+                            correction loop, s (0 = no accelerometer correction) */
+    THF_REAL tau_mag;  /**< heading correction time constant, s (0 = no heading correction) */
+    int rest_bias;     /**< 1: estimate the gyro bias at rest */
+    int mag_rejection; /**< 1: magnetic disturbance rejection */
+    int learn_ref;     /**< 0: the first sample's field is the reference; 1: learn it */
 } THF_N(settings_t);
 
 /** @brief State. */
@@ -46,8 +46,8 @@ typedef struct {
     long reject_count, cand_count;
 } THF_N(t);
 
-void THF_N(default_settings)(THF_N(settings_t) *s, THF_REAL rate_hz);
-void THF_N(init)(THF_N(t) *f, const THF_N(settings_t) *s);
+void THF_N(default_settings)(THF_N(settings_t) * s, THF_REAL rate_hz);
+void THF_N(init)(THF_N(t) * f, const THF_N(settings_t) * s);
 /** gyro rad/s, accel in g, mag in any unit (NULL = no magnetometer). */
-void THF_N(update)(THF_N(t) *f, const THF_REAL gyro[3], const THF_REAL acc_g[3],
+void THF_N(update)(THF_N(t) * f, const THF_REAL gyro[3], const THF_REAL acc_g[3],
                    const THF_REAL *mag);
