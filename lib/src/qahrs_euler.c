@@ -14,7 +14,7 @@
  * quaternion components is formed: the pair sums are exact, and each atan2 normalises its two
  * inputs to 16 significant bits, so relative precision is kept however small a pair gets. That is
  * what keeps roll and yaw accurate close to gimbal lock (where one pair shrinks like cos(pitch)).
- * Pitch can never leave [-90, 90] deg. In gimbal lock (one pair shorter than 2^-16 of the other)
+ * Pitch can never leave [-90, 90] deg. In gimbal lock (one pair shorter than 2^-17 of the other)
  * pitch is exactly +-90 deg, roll is 0 and yaw carries the whole rotation about the vertical.
  *
  * atan2 on 8-bit parts
@@ -287,37 +287,39 @@ static void euler_units(const qahrs_quat_t *q, int32_t ang[3])
         ang[0] = ang[1] = ang[2] = 0;
         return;
     }
-    if (v == 0) { /* pitch +90: only yaw - roll = 2 d is defined */
-        ang[0] = 0;
-        ang[1] = ANG_QUARTER;
-        ang[2] = wrap(2 * d.ang);
-        return;
-    }
-    if (u == 0) { /* pitch -90: only yaw + roll = 2 s is defined */
-        ang[0] = 0;
-        ang[1] = -ANG_QUARTER;
-        ang[2] = wrap(2 * s.ang);
-        return;
-    }
-    ang[0] = wrap(s.ang - d.ang);
-    ang[2] = wrap(s.ang + d.ang);
     {
         /* pitch = 2 atan((u - v) / (u + v)); the larger of u, v is >= 2^30, so (u + v) / 2 is in
          * [2^29, 2^31.5) and needs at most two left shifts to be normalised. */
         uint32_t sum = (u >> 1) + (v >> 1);
         uint32_t dif = u > v ? (u - v) >> 1 : (v - u) >> 1;
-        int32_t p;
+        uint16_t s16, d16;
         while (!(sum & 0x80000000UL)) {
             sum <<= 1;
             dif <<= 1;
         }
-        {
-            uint16_t s16 = round_hi16(sum), d16 = round_hi16(dif);
-            p = (d16 >= s16) ? ANG_EIGHTH : atan_q16(ratio_q16(d16, s16));
+        s16 = round_hi16(sum);
+        d16 = round_hi16(dif);
+        if (d16 >= s16) {
+            /* Gimbal lock: the short pair is below 2^-17 of the long one (|pitch| within about
+             * 0.001 deg of 90). Pitch is exactly +-90 deg; only yaw - roll = 2 d (pitch +90) or
+             * yaw + roll = 2 s (pitch -90) is defined: roll = 0 and yaw takes all of it. */
+            ang[0] = 0;
+            if (u > v) {
+                ang[1] = ANG_QUARTER;
+                ang[2] = wrap(2 * d.ang);
+            } else {
+                ang[1] = -ANG_QUARTER;
+                ang[2] = wrap(2 * s.ang);
+            }
+            return;
         }
-        p *= 2;
-        ang[1] = u > v ? p : -p;
+        {
+            int32_t p = 2 * atan_q16(ratio_q16(d16, s16));
+            ang[1] = u > v ? p : -p;
+        }
     }
+    ang[0] = wrap(s.ang - d.ang);
+    ang[2] = wrap(s.ang + d.ang);
 }
 
 /* angle units -> Q16.16 radians: round(a / 2^5); pitch at +-ANG_QUARTER gives exactly

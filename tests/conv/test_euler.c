@@ -209,6 +209,8 @@ static void test_euler_gimbal_lock_pitch_exactly_90_and_rotation_kept(void **sta
                 qahrs_quat_to_euler(&q, &r);
                 assert_int_equal(d.pitch, sgn * p90_deg);
                 assert_int_equal(r.pitch, sgn * p90_rad);
+                assert_int_equal(d.roll, 0); /* the documented lock convention */
+                assert_int_equal(r.roll, 0);
                 assert_true(d.roll >= -180 * 65536 && d.roll <= 180 * 65536);
                 assert_true(d.yaw >= -180 * 65536 && d.yaw <= 180 * 65536);
                 /* In lock only yaw - sgn*roll is observable: compare it with the truth. */

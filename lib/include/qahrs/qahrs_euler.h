@@ -10,12 +10,12 @@
  * Accuracy (tests/conv/test_euler.c, against double precision over a 2 x 2 x 1 deg grid, 10^6
  * random orientations and scaled/negated quaternions, |pitch| <= 89.9 deg): max error 0.0043 deg
  * on any angle, degree or radian output (goal 0.01 deg). In gimbal lock (one quaternion pair below
- * 2^-16 of the other, i.e. within about 0.001 deg of +-90) pitch is exactly +-90 deg, roll is 0 and
+ * 2^-17 of the other, i.e. within about 0.001 deg of +-90) pitch is exactly +-90 deg, roll is 0 and
  * yaw carries the rotation about the vertical (yaw -+ roll is what the orientation determines
  * there).
  *
  * Cost on ATmega328P @ 16 MHz (tests/conv/test_conv_avr, simavr, -O2, bit-exact with the host):
- * worst case 2072 cycles (radians) / 2377 (degrees) over random, near-lock, non-unit and
+ * worst case 2058 cycles (radians) / 2363 (degrees) over random, near-lock, non-unit and
  * adversarial inputs; the float conversion with avr-libc takes about 10k.
  */
 #ifndef QAHRS_EULER_H
