@@ -1,11 +1,13 @@
 /*
- * The thesis application, done right: ATmega328P + LSM9DS1 over SPI, still calibration of gyro
- * (and optionally accelerometer) with a motion check, magnetometer hard/soft-iron correction from
- * app_config.h, fixed-point Madgwick MARG at the configured ODR on a Timer1 fixed-rate loop,
- * roll/pitch/yaw (optionally quaternion, raw counts, temperature) on the UART.
+ * The thesis application, done right: ATmega328P + LSM9DS1 over SPI, still calibration of the
+ * gyro and (resting level) the accelerometer with a motion check, magnetometer hard/soft-iron
+ * correction from app_config.h, fixed-point Madgwick MARG at the configured ODR on a Timer1
+ * fixed-rate loop, roll/pitch/yaw (optionally quaternion, raw counts, temperature) on the UART.
  *
- * Nothing hangs: a missing or wrong sensor is reported and retried every second, a missing
- * sample is reported, a late loop is counted and reported as an overrun and the loop goes on.
+ * Nothing hangs: a missing or wrong sensor is reported and retried every second, a sensor lost
+ * while running is reported and re-initialised, a sample that does not arrive in time is counted
+ * (late= in the status line), a late loop is counted and reported as an overrun and the loop
+ * goes on.
  *
  * UART lines (115200 8N1): lines starting with '#' are messages; data lines are
  *   A <n> <roll> <pitch> <yaw>        degrees, ZYX, earth frame NWU
