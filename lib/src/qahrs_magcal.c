@@ -282,11 +282,9 @@ static void products2(const int16_t u[3], int32_t p2[6])
 }
 
 /* Degrees 1..3, the count and the coverage bins. */
-MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3])
+MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3], const int32_t p2[6])
 {
-    int32_t p2[6];
     uint8_t i;
-    products2(u, p2);
     for (i = 0; i < 3u; i++) {
         mc->s1[i] += u[i];
     }
@@ -330,25 +328,24 @@ MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3])
 }
 
 /* Degree 4: every quartic fits 41 bits. */
-MC_NOINLINE static void accumulate_quartic(qahrs_magcal_t *mc, const int16_t u[3])
+MC_NOINLINE static void accumulate_quartic(qahrs_magcal_t *mc, const int32_t p2[6])
 {
-    int32_t p2[6];
-    products2(u, p2);
-    sum_add64(&mc->s4[0], (int64_t)p2[0] * p2[0]);
+    /* products of two squares are unsigned (cheaper on 8-bit targets) */
+    sum_add64(&mc->s4[0], (int64_t)((uint64_t)(uint32_t)p2[0] * (uint32_t)p2[0]));
     sum_add64(&mc->s4[1], (int64_t)p2[0] * p2[1]);
     sum_add64(&mc->s4[2], (int64_t)p2[0] * p2[2]);
-    sum_add64(&mc->s4[3], (int64_t)p2[0] * p2[3]);
+    sum_add64(&mc->s4[3], (int64_t)((uint64_t)(uint32_t)p2[0] * (uint32_t)p2[3]));
     sum_add64(&mc->s4[4], (int64_t)p2[0] * p2[4]);
-    sum_add64(&mc->s4[5], (int64_t)p2[0] * p2[5]);
+    sum_add64(&mc->s4[5], (int64_t)((uint64_t)(uint32_t)p2[0] * (uint32_t)p2[5]));
     sum_add64(&mc->s4[6], (int64_t)p2[1] * p2[3]);
     sum_add64(&mc->s4[7], (int64_t)p2[1] * p2[4]);
     sum_add64(&mc->s4[8], (int64_t)p2[1] * p2[5]);
     sum_add64(&mc->s4[9], (int64_t)p2[2] * p2[5]);
-    sum_add64(&mc->s4[10], (int64_t)p2[3] * p2[3]);
+    sum_add64(&mc->s4[10], (int64_t)((uint64_t)(uint32_t)p2[3] * (uint32_t)p2[3]));
     sum_add64(&mc->s4[11], (int64_t)p2[3] * p2[4]);
-    sum_add64(&mc->s4[12], (int64_t)p2[3] * p2[5]);
+    sum_add64(&mc->s4[12], (int64_t)((uint64_t)(uint32_t)p2[3] * (uint32_t)p2[5]));
     sum_add64(&mc->s4[13], (int64_t)p2[4] * p2[5]);
-    sum_add64(&mc->s4[14], (int64_t)p2[5] * p2[5]);
+    sum_add64(&mc->s4[14], (int64_t)((uint64_t)(uint32_t)p2[5] * (uint32_t)p2[5]));
 }
 
 int qahrs_magcal_finish(qahrs_magcal_t *mc)
@@ -359,7 +356,11 @@ int qahrs_magcal_finish(qahrs_magcal_t *mc)
     if (!mc->pending) {
         return 0;
     }
-    accumulate_quartic(mc, mc->pend);
+    {
+        int32_t p2[6];
+        products2(mc->pend, p2);
+        accumulate_quartic(mc, p2);
+    }
     mc->pending = 0u;
     return 1;
 }
@@ -374,7 +375,9 @@ int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
     }
     rc = accept(mc, raw, u);
     if (rc == 1) {
-        accumulate_low(mc, u);
+        int32_t p2[6];
+        products2(u, p2);
+        accumulate_low(mc, u, p2);
         for (i = 0; i < 3u; i++) {
             mc->pend[i] = u[i];
         }
@@ -393,8 +396,10 @@ int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
     (void)qahrs_magcal_finish(mc);
     rc = accept(mc, raw, u);
     if (rc == 1) {
-        accumulate_low(mc, u);
-        accumulate_quartic(mc, u);
+        int32_t p2[6];
+        products2(u, p2);
+        accumulate_low(mc, u, p2);
+        accumulate_quartic(mc, p2);
     }
     return rc;
 }
