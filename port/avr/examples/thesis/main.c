@@ -587,8 +587,7 @@ int main(void)
 {
     uint32_t t_print, t_status, t_ovr_msg, t_id;
     uint16_t ovr_reported = 0;
-    /* warm-up length in samples (not ms: the filter's behaviour must not depend on code speed) */
-    uint16_t warm = (uint16_t)((uint32_t)APP_WARMUP_MS * qahrs_lsm9ds1_odr_tenths_hz(odr) / 10000u);
+    uint16_t warm;
     qahrs_avr_tick_init();
     qahrs_avr_uart_init(APP_BAUD);
     (void)qahrs_avr_spi_init(APP_SPI_DIV);
@@ -609,6 +608,8 @@ int main(void)
         (void)qahrs_madgwick_init(&filt, &s);
     }
 #endif
+    /* warm-up length in samples (not ms: the filter's behaviour must not depend on code speed) */
+    warm = (uint16_t)((uint32_t)APP_WARMUP_MS * qahrs_lsm9ds1_odr_tenths_hz(odr) / 10000u);
     puts_P(PSTR("# running at "));
     qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
     puts_P(PSTR(" Hz\r\n"));
