@@ -1,5 +1,6 @@
 #!/usr/bin/python3
 """Generate the PROGMEM tables of lib/src/qahrs_euler.c (paste the output there).
+Run with /usr/bin/python3 (Debian numpy).
 
 Formats (see qahrs_euler.c):
   reciprocal: r[i] = 2^32 / (32768 + 128 i) - 2^16 (257 x uint16, r[0] clamped to 65535),
