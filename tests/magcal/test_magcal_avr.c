@@ -116,8 +116,11 @@ static void run_session(const ms_session_t *ses, uint64_t seed, int split, avr_f
     }
     assert_int_equal(qahrs_avrsim_read_sym(s, "g_mc", 0, avr_mc, AVR_STATE_BYTES), 0);
     /* same layout (no padding inside); pend[] is scratch of the split API */
-    assert_memory_equal(avr_mc, &mc, 257); /* up to pend[] (AVR offset; host pads after) */
-    assert_int_equal(avr_mc[AVR_STATE_BYTES - 1], mc.pending);
+    /* same layout on both (no padding); pend[] is scratch of the split API */
+    assert_int_equal(sizeof(qahrs_magcal_t), AVR_STATE_BYTES);
+    assert_memory_equal(avr_mc, &mc, offsetof(qahrs_magcal_t, pend));
+    assert_memory_equal(avr_mc + offsetof(qahrs_magcal_t, n), &mc.n,
+                        AVR_STATE_BYTES - offsetof(qahrs_magcal_t, n));
     f->rc = qahrs_magcal_solve(&mc, &cfg, &work, &res);
     qahrs_avrsim_stats_reset(s);
     qahrs_avrsim_paint_stack(s, 1);

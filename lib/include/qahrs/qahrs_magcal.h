@@ -80,20 +80,24 @@ typedef struct {
     int32_t hi;
 } qahrs_magcal_sum64_t;
 
-/** @brief Streaming state (persistent; 264 bytes on AVR). Fill with qahrs_magcal_start(). */
+/**
+ * @brief Streaming state (persistent; 264 bytes, the same layout on AVR and 32/64-bit hosts).
+ * Fill with qahrs_magcal_start(). The small fields come first (8-bit targets reach the first 64
+ * bytes of a structure with displacement loads).
+ */
 typedef struct {
-    qahrs_magcal_sum64_t s4[15]; /**< sums of degree 4 (graded order, see qahrs_magcal.c) */
-    qahrs_magcal_sum64_t s3[10]; /**< sums of degree 3 */
-    int32_t s2[6];               /**< sums of degree 2: xx, xy, xz, yy, yz, zz */
     int32_t s1[3];               /**< sums of degree 1: x, y, z */
+    int32_t s2[6];               /**< sums of degree 2: xx, xy, xz, yy, yz, zz */
+    uint32_t bins;               /**< coverage: bit i set when a sample fell in direction bin i */
     int16_t r0[3];               /**< first accepted raw reading (centre of u) */
     int16_t last[3];             /**< last accepted raw reading */
-    uint32_t bins;               /**< coverage: bit i set when a sample fell in direction bin i */
+    int16_t pend[3];             /**< accepted by qahrs_magcal_offer(), degree 4 not summed yet */
     uint16_t n;                  /**< accepted samples */
     uint16_t min_step;           /**< acceptance step, counts */
     uint8_t rejected;            /**< samples refused as out of range (saturating) */
-    int16_t pend[3];             /**< accepted by qahrs_magcal_offer(), degree 4 not summed yet */
     uint8_t pending;             /**< 1 while pend[] waits for qahrs_magcal_finish() */
+    qahrs_magcal_sum64_t s3[10]; /**< sums of degree 3 (graded order, see qahrs_magcal.c) */
+    qahrs_magcal_sum64_t s4[15]; /**< sums of degree 4 */
 } qahrs_magcal_t;
 
 /** @brief Sensor description used by the solve. */
