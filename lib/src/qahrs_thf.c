@@ -638,12 +638,19 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
         if (!have_acc) {
             return;
         }
+        /* the first sample sets the attitude and the low-passes; its rate belongs to the
+         * interval before that attitude, so it is not integrated */
         start_tilt(f, accel, a);
         f->glp[0] = g24_of(gyro->x);
         f->glp[1] = g24_of(gyro->y);
         f->glp[2] = g24_of(gyro->z);
+        if (have_mag) {
+            start_mag_scale(f, mag);
+            start_heading(f, mag);
+        }
+        return;
     }
-    if (have_mag && !(f->flags & F_MAG)) {
+    if (have_mag && !(f->flags & F_MAG)) { /* first field after 6-axis updates */
         start_mag_scale(f, mag);
         start_heading(f, mag);
     }

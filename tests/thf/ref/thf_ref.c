@@ -165,11 +165,13 @@ void THF_N(update)(THF_N(t) * f, const real g[3], const real a[3], const real *m
     int i;
     real w[3], hv[3], h2, dq[4], ae[3], me[3], phi[2];
     if (!f->started) {
+        /* the first sample sets the attitude; its rate is not integrated */
         start(f, a, m);
         for (i = 0; i < 3; i++) {
             f->glp[i] = g[i];
         }
         f->started = 1;
+        return;
     }
     /* 1. rest detection and gyro bias (block mean over a power-of-two block) */
     {
