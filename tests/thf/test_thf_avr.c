@@ -65,7 +65,18 @@ static int step(qahrs_thf_t *host, const qahrs_vec3_t *g, const qahrs_vec3_t *a,
     assert_int_equal(qahrs_avrsim_expect(sim, 10000000, 1), 0);
     qahrs_thf_update(host, g, a, m);
     assert_int_equal(qahrs_avrsim_read_sym(sim, "g_state", 0, buf, sizeof buf), 0);
-    return memcmp(buf, host, sizeof buf);
+    if (memcmp(buf, host, sizeof buf) != 0) {
+        static int shown;
+        const uint8_t *h = (const uint8_t *)host;
+        for (size_t k = 0; k < sizeof buf && shown < 8; k++) {
+            if (buf[k] != h[k]) {
+                printf("  state byte %zu: target 0x%02x host 0x%02x\n", k, buf[k], h[k]);
+                shown++;
+            }
+        }
+        return 1;
+    }
+    return 0;
 }
 
 static int setup(void **st)
