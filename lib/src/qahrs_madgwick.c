@@ -198,31 +198,56 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
     return 1u;
 }
 
-/* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */
-static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs, const int32_t *a,
-                         const int32_t *m, int32_t *step)
+/* Rows 1 and 3 of R(q) in Q2.30 into r[0..2] and r[3..5] (row 2 is not needed, see b in
+ * grad_marg). Out of line: a small frame keeps every local within avr-gcc's 64-byte
+ * displacement range (a large frame costs a pointer adjustment per access). */
+__attribute__((noinline)) static void rows13(const qahrs_quat_t *q, int32_t *r)
 {
-    const qahrs_quat_t *qq = &f->q;
-    const int16_t w = qs[0], x = qs[1], y = qs[2], z = qs[3];
-    const int32_t xx = qahrs_mul_q30(qq->x, qq->x), yy = qahrs_mul_q30(qq->y, qq->y);
-    const int32_t zz = qahrs_mul_q30(qq->z, qq->z), xy = qahrs_mul_q30(qq->x, qq->y);
-    const int32_t xz = qahrs_mul_q30(qq->x, qq->z), yz = qahrs_mul_q30(qq->y, qq->z);
-    const int32_t wx = qahrs_mul_q30(qq->w, qq->x), wy = qahrs_mul_q30(qq->w, qq->y);
-    const int32_t wz = qahrs_mul_q30(qq->w, qq->z);
-    /* Rows 1 and 3 of R in Q2.30 (row 2 is not needed, see b below) */
-    const int32_t r1[3] = {QAHRS_Q30_ONE - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)};
-    const int32_t r3[3] = {2 * (xz - wy), 2 * (yz + wx), QAHRS_Q30_ONE - 2 * (xx + yy)};
-    /* h = R m (earth-frame field direction); b = [sqrt(hx^2 + hy^2), 0, hz]. As |h| = |m| = 1,
-     * sqrt(hx^2 + hy^2) = sqrt(1 - hz^2): only hz = r3 . m is formed (saves 11 products). */
+    const int32_t xx = qahrs_mul_q30(q->x, q->x), yy = qahrs_mul_q30(q->y, q->y);
+    const int32_t zz = qahrs_mul_q30(q->z, q->z), xy = qahrs_mul_q30(q->x, q->y);
+    const int32_t xz = qahrs_mul_q30(q->x, q->z), yz = qahrs_mul_q30(q->y, q->z);
+    const int32_t wx = qahrs_mul_q30(q->w, q->x), wy = qahrs_mul_q30(q->w, q->y);
+    const int32_t wz = qahrs_mul_q30(q->w, q->z);
+    r[0] = QAHRS_Q30_ONE - 2 * (yy + zz);
+    r[1] = 2 * (xy - wz);
+    r[2] = 2 * (xz + wy);
+    r[3] = 2 * (xz - wy);
+    r[4] = 2 * (yz + wx);
+    r[5] = QAHRS_Q30_ONE - 2 * (xx + yy);
+}
+
+/* Objective values of the MARG step into fv[0..2] (f_g = r3 - a) and fv[3..5]
+ * (f_b = bx r1 + bz r3 - m), Q4.28 (headroom for u = f_g + bz f_b); b = [bx, 0, bz] in Q2.30
+ * into bxz[0..1]. h = R m (earth-frame field direction), b = [sqrt(hx^2 + hy^2), 0, hz]. As
+ * |h| = |m| = 1, sqrt(hx^2 + hy^2) = sqrt(1 - hz^2): only hz = r3 . m is formed (saves 11
+ * products). */
+__attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, const int32_t *a,
+                                                     const int32_t *m, int32_t *fv, int32_t *bxz)
+{
+    int32_t r[6];
+    rows13(q, r);
+    const int32_t *r1 = &r[0], *r3 = &r[3];
     const int32_t bz = qahrs_mul_q30(r3[0], m[0]) + qahrs_mul_q30(r3[1], m[1]) +
                        qahrs_mul_q30(r3[2], m[2]);
     const int32_t bx = qahrs_sqrt_q30(QAHRS_Q30_ONE - qahrs_mul_q30(bz, bz));
-    /* f_g = r3 - a, f_b = bx r1 + bz r3 - m, both Q4.28 (headroom for u = f_g + bz f_b) */
-    int32_t fv[6]; /* f_g, f_b; then u, v in place */
     for (uint8_t i = 0; i < 3u; i++) {
         fv[i] = (r3[i] >> 2) - (a[i] >> 2);
         fv[3u + i] = ((qahrs_mul_q30(bx, r1[i]) + qahrs_mul_q30(bz, r3[i])) >> 2) - (m[i] >> 2);
     }
+    bxz[0] = bx;
+    bxz[1] = bz;
+}
+
+/* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */
+__attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs,
+                                                   const int32_t *a, const int32_t *m,
+                                                   int32_t *step)
+{
+    const int16_t w = qs[0], x = qs[1], y = qs[2], z = qs[3];
+    int32_t fv[6]; /* f_g, f_b; then u, v in place */
+    int32_t bxz[2];
+    marg_objective(&f->q, a, m, fv, bxz);
+    const int32_t bx = bxz[0], bz = bxz[1];
     if ((fv[0] | fv[1] | fv[2] | fv[3] | fv[4] | fv[5]) == 0) {
         return 0u;
     }
