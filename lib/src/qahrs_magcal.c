@@ -217,9 +217,17 @@ static uint8_t axis_class(int32_t d, int32_t half)
 /* sum += v, 32-bit operations only */
 static inline void sum_add32(qahrs_magcal_sum64_t *sm, int32_t v)
 {
-    uint32_t lo = sm->lo + (uint32_t)v;
-    sm->hi += (int32_t)(lo < sm->lo) - (int32_t)(v < 0);
+    uint32_t old = sm->lo;
+    uint32_t lo = old + (uint32_t)v;
+    int32_t hi = sm->hi;
+    if (v < 0) {
+        hi--; /* sign extension of v */
+    }
+    if (lo < old) {
+        hi++; /* carry */
+    }
     sm->lo = lo;
+    sm->hi = hi;
 }
 
 /* sum += v (|v| < 2^62), the 64-bit addition done as two 32-bit ones */
@@ -227,9 +235,12 @@ static inline void sum_add64(qahrs_magcal_sum64_t *sm, int64_t v)
 {
     uint32_t vl = (uint32_t)((uint64_t)v & 0xFFFFFFFFu);
     uint32_t lo = sm->lo + vl;
-    sm->hi +=
-        (int32_t)(v >> 32) + (int32_t)(lo < vl); /* arithmetic shift (GCC, see qahrs_fixed.h) */
+    int32_t hi = sm->hi + (int32_t)(v >> 32); /* arithmetic shift (GCC, see qahrs_fixed.h) */
+    if (lo < vl) {
+        hi++; /* carry */
+    }
     sm->lo = lo;
+    sm->hi = hi;
 }
 
 /* Acceptance rule and reduction: 1 accepted (u filled), 0 skipped, or an error. */
@@ -322,7 +333,16 @@ MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3], c
             if (bin > 13u) {
                 bin--; /* bin 13 (the centre) cannot occur */
             }
-            mc->bins |= (uint32_t)1 << bin;
+            /* 1 << bin without a 32-bit variable shift (a bit loop on 8-bit targets) */
+            {
+                uint32_t m = (uint32_t)(uint8_t)(1u << (bin & 7u));
+                switch (bin >> 3) {
+                case 0: mc->bins |= m; break;
+                case 1: mc->bins |= m << 8; break;
+                case 2: mc->bins |= m << 16; break;
+                default: mc->bins |= m << 24; break;
+                }
+            }
         }
     }
 }
