@@ -233,9 +233,26 @@ static inline void sum_add32(qahrs_magcal_sum64_t *sm, int32_t v)
 /* sum += v (|v| < 2^62), the 64-bit addition done as two 32-bit ones */
 static inline void sum_add64(qahrs_magcal_sum64_t *sm, int64_t v)
 {
-    uint32_t vl = (uint32_t)((uint64_t)v & 0xFFFFFFFFu);
-    uint32_t lo = sm->lo + vl;
-    int32_t hi = sm->hi + (int32_t)(v >> 32); /* arithmetic shift (GCC, see qahrs_fixed.h) */
+    uint32_t vl;
+    int32_t vh;
+    uint32_t lo;
+    int32_t hi;
+#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
+    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    /* the two words directly (C11 union punning; avoids a 64-bit shift call on 8-bit targets) */
+    union {
+        int64_t v;
+        uint32_t w[2];
+    } pun;
+    pun.v = v;
+    vl = pun.w[0];
+    vh = (int32_t)pun.w[1];
+#else
+    vl = (uint32_t)((uint64_t)v & 0xFFFFFFFFu);
+    vh = (int32_t)(v >> 32); /* arithmetic shift (GCC, see qahrs_fixed.h) */
+#endif
+    lo = sm->lo + vl;
+    hi = sm->hi + vh;
     if (lo < vl) {
         hi++; /* carry */
     }
@@ -337,10 +354,18 @@ MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3], c
             {
                 uint32_t m = (uint32_t)(uint8_t)(1u << (bin & 7u));
                 switch (bin >> 3) {
-                case 0: mc->bins |= m; break;
-                case 1: mc->bins |= m << 8; break;
-                case 2: mc->bins |= m << 16; break;
-                default: mc->bins |= m << 24; break;
+                case 0:
+                    mc->bins |= m;
+                    break;
+                case 1:
+                    mc->bins |= m << 8;
+                    break;
+                case 2:
+                    mc->bins |= m << 16;
+                    break;
+                default:
+                    mc->bins |= m << 24;
+                    break;
                 }
             }
         }
@@ -413,7 +438,9 @@ int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
     if (mc == 0 || raw == 0) {
         return QAHRS_ERR_INVAL;
     }
-    (void)qahrs_magcal_finish(mc);
+    if (mc->pending) {
+        (void)qahrs_magcal_finish(mc);
+    }
     rc = accept(mc, raw, u);
     if (rc == 1) {
         int32_t p2[6];

@@ -154,16 +154,15 @@ static void print_figs(const char *name, const avr_figs_t *f)
     fflush(stdout);
 }
 
-/* Issue targets: accepted sample <= 9,000 cycles, solve <= 4.5 M. Regression guards are 10 %
- * above the measured figures; the target status is printed. */
+/* Issue targets: accepted sample <= 9,000 cycles, solve <= 4.5 M cycles (both gated). */
 static void report_targets(const avr_figs_t *f)
 {
     printf("[magcal-avr] targets: per accepted sample %llu / 9000 cycles %s, solve %llu / 4500000 "
            "cycles %s\n",
            (unsigned long long)f->add_acc_max, f->add_acc_max <= 9000 ? "MET" : "NOT MET",
            (unsigned long long)f->solve, f->solve <= 4500000 ? "MET" : "NOT MET");
-    assert_true(f->add_acc_max <= 10200);
-    assert_true(f->solve <= 5000000);
+    assert_true(f->add_acc_max <= 9000);
+    assert_true(f->solve <= 4500000);
 }
 
 static void test_hand_session_on_target(void **state)

@@ -48,10 +48,10 @@
  * about 1000 samples are accepted.
  *
  * Cost (ATmega328P, avr-gcc 5.4 -O2, simavr, tests/magcal/test_magcal_avr and the bench):
- * state 264 bytes; add ~9.6 k cycles per accepted sample (offer <= 3.7 k + finish <= 5.9 k),
+ * state 264 bytes; add <= 8.0 k cycles per accepted sample (offer <= 3.6 k + finish <= 4.8 k),
  * ~0.35 k for a skipped one; solve ~3.2 M cycles (0.2 s), 357 bytes of stack plus the
  * 1159-byte work area (transient, caller-provided: it may overlay any other buffer). Flash:
- * the sampling half ~5.5 KB, the whole module ~28 KB (64-bit integer code; not within 8 KB).
+ * the sampling half ~5 KB, the whole module ~28 KB (64-bit integer code; not within 8 KB).
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
