@@ -66,11 +66,10 @@ int qahrs_bias_add(qahrs_bias_acc_t *acc, const int16_t raw[3])
     return QAHRS_OK;
 }
 
-/* floor(sqrt(v)) for a 64-bit unsigned value (bitwise, no division). */
-static uint32_t isqrt64(uint64_t v)
+/* floor(sqrt(v)) of a 32-bit value (bitwise, no division). */
+static uint32_t isqrt32(uint32_t v)
 {
-    uint64_t res = 0;
-    uint64_t bit = (uint64_t)1 << 62;
+    uint32_t res = 0, bit = (uint32_t)1 << 30;
     while (bit > v) {
         bit >>= 2;
     }
@@ -83,7 +82,18 @@ static uint32_t isqrt64(uint64_t v)
         }
         bit >>= 2;
     }
-    return (uint32_t)res;
+    return res;
+}
+
+/* sqrt(v) for v < 2^62, from 32 significant bits: exact floor below 2^32, else within 2^-15. */
+static uint32_t sqrt64(uint64_t v)
+{
+    uint8_t k = 0;
+    while (v >> 32) {
+        v >>= 2;
+        k++;
+    }
+    return isqrt32((uint32_t)v) << k;
 }
 
 int qahrs_bias_finish(const qahrs_bias_acc_t *acc, fix16_t max_std, qahrs_bias_t *out)
@@ -100,23 +110,33 @@ int qahrs_bias_finish(const qahrs_bias_acc_t *acc, fix16_t max_std, qahrs_bias_t
     mean = &out->mean.x;
     std = &out->std.x;
     for (i = 0; i < 3; i++) {
-        int64_t n = acc->n;
-        int64_t s = acc->sum[i];
-        uint64_t q = ((uint64_t)acc->sq_hi[i] << 32) | acc->sq_lo[i];
-        /* mean = ref + s / n, rounded half up, Q16.16 */
-        int64_t num = s * 65536 * 2 + n; /* 2 s 2^16 + n: floor(num / 2n) = round(s 2^16 / n) */
-        int64_t den = 2 * n;
-        int64_t m = num >= 0 ? num / den : -((-num + den - 1) / den);
-        /* variance (n q - s^2) / (n (n - 1)) in counts^2; std = sqrt(var), Q16.16 */
-        uint64_t vnum = (uint64_t)n * q - (uint64_t)(s * s);
-        uint64_t vden = (uint64_t)(n * (n - 1));
-        uint64_t vi = vnum / vden, vr = vnum % vden;
-        /* var 2^30 = vi 2^30 + vr 2^30 / vden (vi < 2^32, vr < vden < 2^30) */
-        uint64_t v30 = (vi << 30) + ((vr << 30) / vden);
-        uint32_t sd15 = isqrt64(v30); /* std 2^15, <= 2^30 */
-        /* the mean lies within the int16 range, so it fits Q16.16 */
-        mean[i] = (fix16_t)((int64_t)acc->ref[i] * 65536 + m);
-        std[i] = sd15 >= 0x40000000UL ? (fix16_t)0x7FFFFFFF : (fix16_t)(sd15 * 2u);
+        int32_t n = acc->n;
+        int32_t sm = acc->sum[i];
+        /* mean = ref + sm / n, rounded half up, Q16.16, in 32-bit arithmetic: sm = qt n + r with
+         * 0 <= r < n (floor), mean 2^16 = (ref + qt) 2^16 + round(r 2^16 / n), r 2^17 < 2^32 */
+        int32_t qt = sm / n, r = sm % n;
+        if (r < 0) {
+            r += n;
+            qt--;
+        }
+        {
+            uint32_t frac = ((uint32_t)r * 131072u + (uint32_t)n) / (2u * (uint32_t)n);
+            /* the mean lies within the int16 range, so it fits Q16.16 */
+            mean[i] =
+                (fix16_t)((int32_t)((uint32_t)((int32_t)acc->ref[i] + qt) << 16) + (int32_t)frac);
+        }
+        {
+            /* variance (n q - s^2) / (n (n - 1)) in counts^2 (64-bit: n q < 2^63, s^2 < 2^62) */
+            uint64_t q = ((uint64_t)acc->sq_hi[i] << 32) | acc->sq_lo[i];
+            uint64_t vnum = (uint64_t)n * q - (uint64_t)((int64_t)sm * sm);
+            uint32_t vden = (uint32_t)n * (uint32_t)(n - 1);
+            uint64_t vi = vnum / vden;
+            uint32_t vr = (uint32_t)(vnum - vi * vden);
+            /* var 2^30 = vi 2^30 + vr 2^30 / vden (vi < 2^32, vr < vden < 2^30) */
+            uint64_t v30 = (vi << 30) + (((uint64_t)vr << 30) / vden);
+            uint32_t sd15 = sqrt64(v30); /* std 2^15, <= 2^30 */
+            std[i] = sd15 >= 0x40000000UL ? (fix16_t)0x7FFFFFFF : (fix16_t)(sd15 * 2u);
+        }
         out->range[i] = (uint16_t)((int32_t)acc->max[i] - (int32_t)acc->min[i]);
         if (max_std > 0 && std[i] > max_std) {
             rc = QAHRS_ERR_MOTION;

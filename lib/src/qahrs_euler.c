@@ -330,18 +330,18 @@ static QAHRS_INLINE fix16_t units_to_rad(int32_t a)
 }
 
 /*
- * angle units -> Q16.16 degrees: a 180/pi 2^16 / 2^21 = a (1 + K / 2^24), K = 13262274
- * = 202 2^16 + 24002 (relative error 3e-8), split a = ah 2^16 + al (|ah| < 2^7):
- *   a K / 2^24 = ah 202 2^8 + (ah 24002 + al 202 + al 24002 / 2^16) / 2^8,
- * rounded once (at most 0.64 LSB from the exact value over [-pi, pi]).
+ * angle units -> Q16.16 degrees: a 180/pi 2^16 / 2^21 = a (1 + (51806 - c) / 2^16), c = 0.2436,
+ * with a = ah 2^16 + al (|ah| <= 101):
+ *   a + ah 51806 + round(al 51806 / 2^16) - round(ah c),  ah c ~ (ah 62) / 2^8,
+ * within 1.4 LSB of the exact value over [-pi, pi] (two 16 x 16 products, one 8-bit).
  */
 static QAHRS_INLINE fix16_t units_to_deg(int32_t a)
 {
     int16_t ah = (int16_t)(a >> 16);
     uint16_t al = (uint16_t)a;
-    int32_t x = qahrs_mul16su(ah, 24002u) + (int32_t)qahrs_mul16u(al, 202u) +
-                (int32_t)hi16(qahrs_mul16u(al, 24002u));
-    return (fix16_t)(a + (int32_t)((uint32_t)(int32_t)(int16_t)(ah * 202) << 8) + ((x + 128) >> 8));
+    return (fix16_t)(a + qahrs_mul16su(ah, 51806u) +
+                     (int32_t)hi16(qahrs_mul16u(al, 51806u) + 0x8000u) -
+                     (int32_t)((int16_t)(ah * 62 + 128) >> 8));
 }
 
 void qahrs_quat_to_euler(const qahrs_quat_t *q, qahrs_euler_t *out)

@@ -53,9 +53,11 @@ static void scale3(const int16_t raw[3], uint32_t k, qahrs_vec3_t *out)
 {
     uint16_t hi = (uint16_t)(k >> 16);
     uint16_t lo = (uint16_t)(k & 0xFFFFu);
-    out->x = scale_s16(raw[0], hi, lo);
-    out->y = scale_s16(raw[1], hi, lo);
-    out->z = scale_s16(raw[2], hi, lo);
+    fix16_t *o = &out->x;
+    uint8_t i;
+    for (i = 0; i < 3; i++) { /* a loop: fewer live registers than unrolled on AVR */
+        o[i] = scale_s16(raw[i], hi, lo);
+    }
 }
 
 /* floor((c * K + 2^39) / 2^40): calibration-time path, 64-bit products are acceptable here. */

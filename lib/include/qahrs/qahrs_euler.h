@@ -15,7 +15,7 @@
  * there).
  *
  * Cost on ATmega328P @ 16 MHz (tests/conv/test_conv_avr, simavr, -O2, bit-exact with the host):
- * worst case 2058 cycles (radians) / 2363 (degrees) over random, near-lock, non-unit and
+ * worst case 2058 cycles (radians) / 2258 (degrees) over random, near-lock, non-unit and
  * adversarial inputs; the float conversion with avr-libc takes about 10k.
  */
 #ifndef QAHRS_EULER_H
