@@ -10,6 +10,9 @@
  *     --min-step N         acceptance step in counts (default 143 = 20 mgauss at 140 ugauss/LSB)
  *     --header out.h       write the result as a C header
  *     --name PREFIX        macro prefix in the header (default QAHRS_MAGCAL)
+ *     --eeprom out.eep     write the 60-byte calibration record (version + CRC, the format that
+ *                          port/avr/magcal_store.c loads at boot) as Intel HEX at EEPROM address
+ *                          0, for `avrdude -U eeprom:w:out.eep:i`
  * A CSV without a header line is read as three columns mx,my,mz.
  * Exit status: 0 calibration accepted, 2 rejected by the quality gate, 1 usage/input error.
  */
@@ -29,7 +32,7 @@ static void usage(void)
     fprintf(stderr,
             "usage: qahrs-magcal [--cols mx,my,mz] [--units auto|counts|gauss] [--lsb-ugauss N]\n"
             "                    [--noise-ugauss a,b,c] [--min-step N] [--header out.h]\n"
-            "                    [--name PREFIX] log.csv|-\n");
+            "                    [--name PREFIX] [--eeprom out.eep] log.csv|-\n");
 }
 
 static void lower(char *s)
@@ -104,7 +107,7 @@ static void push(series_t *s, const double m[3])
 
 int main(int argc, char **argv)
 {
-    const char *path = NULL, *hdr = NULL, *name = "QAHRS_MAGCAL", *units = "auto";
+    const char *path = NULL, *hdr = NULL, *name = "QAHRS_MAGCAL", *units = "auto", *eep = NULL;
     char want[3][64] = {"mx", "my", "mz"};
     int cols_given = 0;
     qahrs_magcal_config_t cfg = QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS;
@@ -157,6 +160,9 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--header") && v) {
             hdr = v;
+            i++;
+        } else if (!strcmp(a, "--eeprom") && v) {
+            eep = v;
             i++;
         } else if (!strcmp(a, "--name") && v) {
             name = v;
@@ -342,6 +348,29 @@ int main(int argc, char **argv)
             fprintf(o, "\n#endif\n");
             fclose(o);
             printf("header     %s written\n", hdr);
+        }
+        if (eep) {
+            uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES];
+            FILE *o = fopen(eep, "w");
+            if (!o || qahrs_magcal_record_pack(&res, cfg.lsb_ugauss, rec) != QAHRS_OK) {
+                fprintf(stderr, "qahrs-magcal: cannot write %s\n", eep);
+                return 1;
+            }
+            for (unsigned off = 0; off < QAHRS_MAGCAL_RECORD_BYTES; off += 16) {
+                unsigned n =
+                    QAHRS_MAGCAL_RECORD_BYTES - off < 16 ? QAHRS_MAGCAL_RECORD_BYTES - off : 16;
+                unsigned sum = n + (off >> 8) + (off & 0xFF);
+                fprintf(o, ":%02X%04X00", n, off);
+                for (unsigned k = 0; k < n; k++) {
+                    fprintf(o, "%02X", rec[off + k]);
+                    sum += rec[off + k];
+                }
+                fprintf(o, "%02X\n", (unsigned)((0x100 - (sum & 0xFF)) & 0xFF));
+            }
+            fprintf(o, ":00000001FF\n");
+            fclose(o);
+            printf("eeprom     %s written (%u-byte record, version %u, valid %u)\n", eep,
+                   QAHRS_MAGCAL_RECORD_BYTES, QAHRS_MAGCAL_RECORD_VERSION, res.valid);
         }
         return rc == QAHRS_OK ? 0 : 2;
     }
