@@ -399,6 +399,19 @@ THF_NOINLINE static void quat15(const int32_t q[4], int16_t o[4])
  * (body-frame, body = 1), with q in Q1.15 for the products (relative error < 3e-5 of the
  * increment). Zero components of p cost nothing.
  */
+/* q += q (x) [0, h]: the gyro step, all three components present */
+THF_NOINLINE static void qinc_body(int32_t q[4], const int16_t q15[4], const int32_t h[3])
+{
+    q[0] -= qahrs_mul_q15x32(h[0], q15[1]) + qahrs_mul_q15x32(h[1], q15[2]) +
+            qahrs_mul_q15x32(h[2], q15[3]);
+    q[1] += qahrs_mul_q15x32(h[0], q15[0]) - qahrs_mul_q15x32(h[1], q15[3]) +
+            qahrs_mul_q15x32(h[2], q15[2]);
+    q[2] += qahrs_mul_q15x32(h[1], q15[0]) - qahrs_mul_q15x32(h[2], q15[1]) +
+            qahrs_mul_q15x32(h[0], q15[3]);
+    q[3] += qahrs_mul_q15x32(h[2], q15[0]) - qahrs_mul_q15x32(h[0], q15[2]) +
+            qahrs_mul_q15x32(h[1], q15[1]);
+}
+
 THF_NOINLINE static void qinc(int32_t q[4], const int16_t q15[4], const int32_t p[3], uint8_t body)
 {
     int32_t dw = 0, dx = 0, dy = 0, dz = 0, cx = 0, cy = 0, cz = 0, t;
@@ -438,7 +451,6 @@ THF_NOINLINE static void qinc(int32_t q[4], const int16_t q15[4], const int32_t 
 THF_NOINLINE static void renorm(int32_t q[4])
 {
     int32_t sq = 0, cross = 0, e;
-    int16_t q15[4];
     uint8_t i;
     for (i = 0; i < 4; i++) {
         int16_t hi = (int16_t)(q[i] >> 16);
@@ -448,10 +460,9 @@ THF_NOINLINE static void renorm(int32_t q[4])
     }
     e = (ONE - (sq * 4 + (cross >> 12))) >> 1; /* (1 - |q|^2) / 2, Q2.30 */
     if (e > -(1L << 14) && e < (1L << 14)) {
-        /* q_i * e / 2^30 ~= (q_i in Q1.15) * e / 2^15 */
-        quat15(q, q15);
+        /* q_i * e / 2^30 ~= (q_i in Q2.14) * e / 2^14 (within 1 LSB) */
         for (i = 0; i < 4; i++) {
-            q[i] += SHR16(qahrs_mul16(q15[i], (int16_t)e), 15);
+            q[i] += SHR16(qahrs_mul16((int16_t)(q[i] >> 16), (int16_t)e), 14);
         }
     } else {
         for (i = 0; i < 4; i++) {
@@ -686,7 +697,7 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
                 q[i] -= qahrs_mul16(q15[i], t2);
             }
         }
-        qinc(q, q15, p, 1);
+        qinc_body(q, q15, p);
     }
     /* both vectors are rotated with the integrated q, before this step's corrections (which are
      * below 1e-3 rad); Q1.15: errors below 1e-4 rad in the rotated vectors */
