@@ -71,6 +71,7 @@ void vlsm9ds1_default_options(vlsm9ds1_options_t *o)
     o->whoami_ag = 0x68;
     o->whoami_m = 0x3D;
     o->temp_c = 30.0;
+    o->odr_scale = 1.0;
 }
 
 /* ---- register file ---- */
@@ -296,7 +297,8 @@ static void write_reg(vlsm9ds1_t *v, int die, uint8_t addr, uint8_t val)
         }
         v->ag[addr] = val;
         if (addr == 0x10) {
-            double r = odr_hz(val >> 5);
+            /* the part's own oscillator: the real rate is the nominal one times odr_scale */
+            double r = odr_hz(val >> 5) * (v->opt.odr_scale > 0 ? v->opt.odr_scale : 1.0);
             if (r != v->odr) {
                 v->odr = r;
                 v->t_on = now_s(v);

@@ -36,6 +36,8 @@ typedef struct {
     int absent;        /**< 1: no sensor: MISO stays high, every byte reads 0xFF */
     double temp_c;     /**< die temperature */
     int echo_uart;     /**< 1: copy the firmware's UART output to stdout */
+    double odr_scale;  /**< real accel/gyro rate / nominal ODR (the part's oscillator is not
+                            exact: 0.99 = 1 % slow); 1 by default */
     int mag_sync;      /**< 1: the magnetometer serves the sample of the last accel/gyro read
                             instead of running at its own ODR: its data then depends only on the
                             sample sequence, not on when the firmware reads (for comparing builds

@@ -156,11 +156,12 @@ static size_t g_ntraj;
 
 /* Run the multi-axis trajectory at `rate` (boot_cmd selects it when not the default), check the
  * attitude after convergence, the loop rate and the bus. Leaves the simulation in g_run. */
-static void run_attitude(double rate, const char *boot_cmd, double t_still, double t_move)
+static void run_attitude_opt(double rate, const char *boot_cmd, double t_still, double t_move,
+                             const vlsm9ds1_options_t *opt)
 {
     g_rate = rate;
     g_traj = make_traj(QAHRS_SIM_MULTI_AXIS, t_still, t_move, &g_ntraj);
-    g_run = vlsm9ds1_open(g_elf, NULL);
+    g_run = vlsm9ds1_open(g_elf, opt);
     assert_non_null(g_run);
     vlsm9ds1_set_trajectory(g_run, g_traj, g_ntraj, RATE);
     if (boot_cmd) {
@@ -184,8 +185,11 @@ static void run_attitude(double rate, const char *boot_cmd, double t_still, doub
     assert_int_equal(vlsm9ds1_run(g_run, t_still + t_move - 0.5), 0);
     double loop_hz =
         (double)(vlsm9ds1_gyro_reads(g_run) - reads_run) / (vlsm9ds1_time(g_run) - t_run);
-    printf("  loop rate %.3f Hz (sensor ODR %.1f Hz)\n", loop_hz, rate);
-    assert_true(fabs(loop_hz - rate) < 0.005 * rate);
+    double sensor_hz = rate * (opt ? opt->odr_scale : 1.0);
+    printf("  samples read at %.3f Hz (sensor really at %.3f Hz, nominal %.1f Hz)\n", loop_hz,
+           sensor_hz, rate);
+    /* the loop follows the sensor when it is slower than the timer, and the timer otherwise */
+    assert_true(fabs(loop_hz - fmin(sensor_hz, rate)) < 0.005 * rate);
 
     size_t len;
     const char *u = vlsm9ds1_uart(g_run, &len);
@@ -235,6 +239,43 @@ static void run_attitude(double rate, const char *boot_cmd, double t_still, doub
     printf("  SPI mode %d at %u Hz (F_CPU / %d)\n", mode, (unsigned)hz, (int)(16000000u / hz));
     assert_int_equal(mode, 3);
     assert_int_equal(hz, 16000000u / APP_SPI_DIV);
+}
+
+static void run_attitude(double rate, const char *boot_cmd, double t_still, double t_move)
+{
+    run_attitude_opt(rate, boot_cmd, t_still, t_move, NULL);
+}
+
+/* The LSM9DS1's ODR comes from its own oscillator: 1.5 % slow or fast against the AVR's Timer1
+ * loop, the loop must neither report overruns nor lose accuracy (a slow sensor costs skipped
+ * ticks, counted in late=; a fast one, samples never read). */
+static void test_sensor_oscillator_off_by_1_5_percent(void **state)
+{
+    (void)state;
+    const double scale[2] = {0.985, 1.015};
+    for (int i = 0; i < 2; i++) {
+        vlsm9ds1_options_t o;
+        vlsm9ds1_default_options(&o);
+        o.odr_scale = scale[i];
+        run_attitude_opt(59.5, NULL, 22.0, 20.0, &o);
+        size_t from;
+        vlsm9ds1_uart(g_run, &from);
+        vlsm9ds1_send(g_run, "stat\n");
+        const char *st = run_until_line(g_run, "S t=", from, vlsm9ds1_time(g_run) + 1.0);
+        assert_non_null(st);
+        long ovr = strtol(strstr(st, "ovr=") + 4, NULL, 10);
+        long late = strtol(strstr(st, "late=") + 5, NULL, 10);
+        printf("  sensor x%.3f: overruns %ld, ticks without a fresh sample %ld\n", scale[i], ovr,
+               late);
+        assert_int_equal(ovr, 0);
+        if (scale[i] < 1.0) {
+            assert_true(late > 0);
+        }
+        vlsm9ds1_close(g_run);
+        g_run = NULL;
+        free(g_traj);
+        g_traj = NULL;
+    }
 }
 
 static void test_attitude_within_2deg_of_truth_on_multi_axis_motion(void **state)
@@ -621,6 +662,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_wrong_whoami_reported_no_hang),
         cmocka_unit_test(test_motion_during_calibration_detected),
         cmocka_unit_test(test_tilted_rest_skips_accel_offset),
+        cmocka_unit_test(test_sensor_oscillator_off_by_1_5_percent),
         cmocka_unit_test(test_attitude_at_119hz_selected_at_boot),
         cmocka_unit_test(test_sensor_lost_while_running_is_reported_and_recovered),
         cmocka_unit_test(test_attitude_within_2deg_of_truth_on_multi_axis_motion),

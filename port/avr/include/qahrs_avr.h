@@ -96,6 +96,9 @@ uint16_t qahrs_avr_loop_overruns(void);
 /** @brief Timer1 count now (0 .. compare value): time spent in the current period. */
 uint16_t qahrs_avr_loop_elapsed_counts(void);
 
+/** @brief The Timer1 compare value: one period is (top + 1) counts. */
+uint16_t qahrs_avr_loop_top(void);
+
 /**
  * @brief Loop load: call at the end of each iteration's work. Records the deepest point in the
  * period reached so far (Timer1 count; a period with an overrun counts as 100 %).

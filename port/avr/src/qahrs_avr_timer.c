@@ -144,6 +144,11 @@ uint16_t qahrs_avr_loop_elapsed_counts(void)
     return t;
 }
 
+uint16_t qahrs_avr_loop_top(void)
+{
+    return loop_top;
+}
+
 void qahrs_avr_loop_mark_done(void)
 {
     uint16_t t = qahrs_avr_loop_elapsed_counts();

@@ -5,9 +5,9 @@
  * fixed-rate loop, roll/pitch/yaw (optionally quaternion, raw counts, temperature) on the UART.
  *
  * Nothing hangs: a missing or wrong sensor is reported and retried every second, a sensor lost
- * while running is reported and re-initialised, a sample that does not arrive in time is counted
- * (late= in the status line), a late loop is counted and reported as an overrun and the loop
- * goes on.
+ * while running is reported and re-initialised, a tick without a fresh sample is skipped and
+ * counted (late= in the status line), a late loop is counted and reported as an overrun and the
+ * loop goes on.
  *
  * UART lines (115200 8N1): lines starting with '#' are messages; data lines are
  *   A <n> <roll> <pitch> <yaw>        degrees, ZYX, earth frame NWU
@@ -70,7 +70,8 @@ static uint8_t out_sel = APP_OUT_DEFAULT;
 static uint8_t want_cal;
 static uint8_t sensor_ready;    /* the sensor is configured and the loop timer runs */
 static uint32_t nsamples;       /* gyro samples read since reset (printed as n) */
-static uint16_t late;           /* samples that did not arrive within the timeout */
+static uint16_t late;           /* ticks skipped: no fresh sample in time */
+static uint16_t stale_run;      /* consecutive ticks without a fresh sample */
 static qahrs_vec3_t gyro_bias;  /* rad/s */
 static qahrs_vec3_t accel_bias; /* g */
 static raw_t last_raw;
@@ -107,14 +108,34 @@ static void print_err(int err)
 
 /* ---- sensor ---- */
 
+/*
+ * One sample per loop tick. The loop timer and the sensor run on different oscillators (the
+ * LSM9DS1's ODR is not exact), so the sample of a tick may come a little before or after it:
+ * wait for fresh gyro and accel data for at most a quarter of the period, then give up on this
+ * tick (QAHRS_ERR_TIMEOUT, counted in `late`) instead of eating the next tick's time. A slow
+ * sensor thus costs a skipped tick now and then, never an overrun.
+ */
 static int read_raw(raw_t *r)
 {
-    int err = qahrs_lsm9ds1_wait_ag(&dev, QAHRS_LSM9DS1_STATUS_GDA | QAHRS_LSM9DS1_STATUS_XLDA);
-    if (err == QAHRS_ERR_TIMEOUT) {
-        late++; /* read whatever is there: the loop never stops for a late sample */
-    } else if (err != QAHRS_OK) {
-        return err;
+    const uint8_t ready = QAHRS_LSM9DS1_STATUS_GDA | QAHRS_LSM9DS1_STATUS_XLDA;
+    const uint16_t limit = qahrs_avr_loop_top() / 4u;
+    uint8_t st;
+    int err;
+    for (;;) {
+        err = qahrs_lsm9ds1_status_ag(&dev, &st);
+        if (err != QAHRS_OK) {
+            return err;
+        }
+        if ((st & ready) == ready) {
+            break;
+        }
+        if (qahrs_avr_loop_elapsed_counts() > limit) {
+            late++;
+            stale_run++;
+            return QAHRS_ERR_TIMEOUT;
+        }
     }
+    stale_run = 0;
     err = qahrs_lsm9ds1_read_gyro_raw(&dev, r->g);
     if (err == QAHRS_OK) {
         nsamples++;
@@ -124,6 +145,12 @@ static int read_raw(raw_t *r)
         err = qahrs_lsm9ds1_read_mag_raw(&dev, r->m);
     }
     return err;
+}
+
+/* A whole second of ticks without data: the sensor stopped (reset by a glitch, say). */
+static uint8_t no_data_for_1s(void)
+{
+    return stale_run >= qahrs_lsm9ds1_odr_tenths_hz(odr) / 10u;
 }
 
 static void sensor_config(qahrs_lsm9ds1_config_t *c)
@@ -333,10 +360,21 @@ static int calibrate(void)
     for (i = -APP_CAL_DISCARD; i < APP_CAL_SAMPLES; i++) {
         (void)qahrs_avr_loop_wait();
         err = read_raw(&r);
+        app_cmd_poll();
+        if (err == QAHRS_ERR_TIMEOUT) {
+            if (no_data_for_1s()) {
+                puts_P(PSTR("# calibration FAILED: no sensor data for 1 s; re-initialising\r\n"));
+                stale_run = 0;
+                sensor_ready = 0;
+                sensor_start();
+                return err;
+            }
+            i--; /* no fresh sample this tick: take the next one */
+            continue;
+        }
         if (err != QAHRS_OK) {
             return err;
         }
-        app_cmd_poll();
         if (i < 0) {
             continue;
         }
@@ -621,6 +659,17 @@ int main(void)
         int err;
         (void)qahrs_avr_loop_wait();
         err = read_raw(&last_raw);
+        if (err == QAHRS_ERR_TIMEOUT) { /* no fresh sample this tick (counted in late=) */
+            if (no_data_for_1s()) {
+                puts_P(PSTR("# ERROR: no sensor data for 1 s; re-initialising\r\n"));
+                stale_run = 0;
+                sensor_ready = 0;
+                sensor_start();
+                loop_sync();
+            }
+            app_cmd_poll();
+            continue;
+        }
         if (err != QAHRS_OK) {
             puts_P(PSTR("# sensor read failed"));
             print_err(err);
