@@ -1,6 +1,6 @@
 /**
  * @file qahrs_magcal.h
- * @brief On-device magnetometer calibration (hard iron + symmetric soft iron) in ~260 bytes.
+ * @brief On-device magnetometer calibration (hard iron + symmetric soft iron), 264 bytes of state.
  *
  * Model: a raw reading r (counts) of a field B is r = W B + h + noise, W the soft-iron matrix,
  * h the hard-iron offset. The calibration returns h and a symmetric S with det(S) = 1 such that
@@ -22,8 +22,8 @@
  *  2. Solve, qahrs_magcal_solve() (once, outside the sample loop): the sums are re-centred
  *     exactly on their mean and scaled; the noise bias of every moment is removed (adjusted
  *     least squares: Hermite-polynomial correction with the configured sensor noise; without it
- *     partial coverage biases the hard iron in proportion to noise^2: by-hand sessions gave
- *     2.7 deg median heading RMS instead of 0.35 deg in simulation); the 10-parameter quadric is
+ *     partial coverage biases the hard iron in proportion to noise^2: in a double-precision
+ *     prototype, 2047 by-hand samples gave 2.7 deg median heading RMS without it, 0.35 with it); the 10-parameter quadric is
  *     fitted by least squares with the constant term fixed (the mean lies inside the ellipsoid),
  *     through a Cholesky factorisation of the equilibrated 10x10 moment matrix in Q2.30. Centre
  *     h, shape M = A/k, and the symmetric square root S of M (3x3 cyclic Jacobi
