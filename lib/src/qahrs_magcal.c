@@ -153,6 +153,18 @@ static MC_NOINLINE int64_t m64(int32_t a, int32_t b)
     return (int64_t)a * b;
 }
 
+/* sat32(round((a b + c d) / 2^s)) */
+static MC_NOINLINE int32_t dot2sh(int32_t a, int32_t b, int32_t c, int32_t d, uint8_t s)
+{
+    return sat32(rshr(m64(a, b) + m64(c, d), s));
+}
+
+/* sat32(round(sum_i a[i] b[i * stride] / 2^s)), i < 3 */
+static MC_NOINLINE int32_t dot3sh(const int32_t *a, const int32_t *b, uint8_t stride, uint8_t s)
+{
+    return sat32(rshr(m64(a[0], b[0]) + m64(a[1], b[stride]) + m64(a[2], b[2u * stride]), s));
+}
+
 /* sat32(round(a * b / 2^s)) */
 static MC_NOINLINE int32_t mulsh(int32_t a, int32_t b, uint8_t s)
 {
@@ -625,9 +637,9 @@ static uint8_t lidx(uint8_t i, uint8_t j)
 /* (x, y) <- (c x - s y, s x + c y), c and s in Q30 */
 static MC_NOINLINE void rot2(int32_t *x, int32_t *y, int32_t c, int32_t s)
 {
-    int64_t a = *x, b = *y;
-    *x = sat32(rshr(m64(c, (int32_t)a) - m64(s, (int32_t)b), 30));
-    *y = sat32(rshr(m64(s, (int32_t)a) + m64(c, (int32_t)b), 30));
+    int32_t a = *x, b = *y;
+    *x = dot2sh(c, a, -s, b, 30);
+    *y = dot2sh(s, a, c, b, 30);
 }
 
 /* Cyclic Jacobi: m (Q24, symmetric, |m| < 2^29) becomes diagonal, v (Q30) its eigenvectors. */
@@ -967,7 +979,7 @@ static MC_NOINLINE void cross_unit(const int32_t a[3], const int32_t b[3], int32
     uint8_t i;
     for (i = 0; i < 3u; i++) {
         uint8_t j = (uint8_t)((i + 1u) % 3u), k = (uint8_t)((i + 2u) % 3u);
-        c[i] = sat32(rshr(m64(a[j], b[k]) - m64(a[k], b[j]), 30));
+        c[i] = dot2sh(a[j], b[k], -a[k], b[j], 30);
     }
     unit30(c);
 }
@@ -1003,8 +1015,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
         for (m = 0; m < 9u; m++) {
             mono_axes(m, &p, &q);
             if (m < 6u) {
-                gh[j][m] = -sat32(
-                    rshr(m64(ainv[j * 3u + p], g->h[q]) + m64(ainv[j * 3u + q], g->h[p]), 21));
+                gh[j][m] = -dot2sh(ainv[j * 3u + p], g->h[q], ainv[j * 3u + q], g->h[p], 21);
             } else {
                 gh[j][m] = -ainv[j * 3u + p] / 2;
             }
@@ -1031,8 +1042,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
     for (j = 0; j < 3u; j++) {
         int32_t s;
         for (m = 0; m < 9u; m++) {
-            gv[m] = rshr(
-                m64(fr[j][0], gh[0][m]) + m64(fr[j][1], gh[1][m]) + m64(fr[j][2], gh[2][m]), 30);
+            gv[m] = dot3sh(fr[j], &gh[0][m], 9u, 30);
         }
         s = unc_sigma(w);
         if (j == 2u) {
@@ -1047,7 +1057,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
         int32_t s;
         for (m = 0; m < 9u; m++) {
             mono_axes(m, &p, &q);
-            gv[m] = (m < 6u) ? rshr(m64(pa[p], pb[q]) + m64(pa[q], pb[p]), 41) : 0;
+            gv[m] = (m < 6u) ? dot2sh(pa[p], pb[q], pa[q], pb[p], 41) : 0;
         }
         s = unc_sigma(w);
         if (j == 5u) {
