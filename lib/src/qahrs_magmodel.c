@@ -8,14 +8,14 @@
 #include "qahrs/qahrs_fixed.h"
 
 #if defined(__GNUC__)
-#define QAHRS_NOINLINE __attribute__((noinline)) /* keeps avr-gcc from spilling the inlined rows   \
-                                                  */
+#define QAHRS_NOINLINE                                                                             \
+    __attribute__((noinline)) /* keeps avr-gcc from spilling the inlined rows                      \
+                               */
 #else
 #define QAHRS_NOINLINE
 #endif
 
-#define D_LIMIT ((int32_t)1 << 27)  /* |u - h| < 2^11 units, Q16.16 */
-#define D_OFF   ((uint32_t)1 << 28) /* makes every (doubled) difference non-negative */
+#define D_LIMIT ((int32_t)1 << 27) /* |u - h| < 2^11 units, Q16.16 */
 
 int qahrs_magmodel_init(qahrs_magmodel_t *mm, const fix16_t s[9], const qahrs_vec3_t *h)
 {
@@ -58,11 +58,6 @@ int qahrs_magmodel_init(qahrs_magmodel_t *mm, const fix16_t s[9], const qahrs_ve
     }
     mm->e = e;
     mm->h = *h;
-    for (i = 0; i < 3; i++) {
-        /* D_OFF sum_j M'_ij / 2^15 - 3 D_OFF: what the two offsets add to row i (see row()) */
-        int32_t sum = (int32_t)mm->m[3 * i] + mm->m[3 * i + 1] + mm->m[3 * i + 2] + 3 * 32768;
-        mm->c[i] = (int32_t)((uint32_t)sum * (D_OFF >> 15) - 3u * D_OFF);
-    }
     return QAHRS_OK;
 }
 
@@ -108,26 +103,11 @@ static QAHRS_NOINLINE fix16_t scale_exp(int32_t x, int8_t e, uint8_t *bad)
     }
 }
 
-/*
- * One row: round(sum_j M_j d_j / 2^15) with both factors made unsigned, so that every product is
- * the unsigned 16 x 16 primitive: D_j = d_j + D_OFF >= 0 and M'_j = M_j + 2^15 >= 0, hence
- *   sum M_j d_j / 2^15 = sum M'_j D_j / 2^15 - c - sum_j D_j,   c = D_OFF sum M'_j / 2^15 - 3
- * D_OFF. With D = Dh 2^16 + Dl:  sum M'_j D_j / 2^15 = 2 hi + lo_full / 2^15, hi = sum M'_j Dh_j
- * (exact, < 3 2^29), the low products summed at 2^-8 (floor; error < 3 2^8 / 2^15 = 0.023 output
- * LSB): round(.) = 2 hi + floor((lo + 2^6) / 2^7) - c - sum_j D_j. The sum is formed in modular
- * 32-bit arithmetic; the true result fits int32.
- */
-static QAHRS_NOINLINE int32_t row(const qahrs_q15_t *m, uint32_t c_plus_sd, const uint16_t dh[3],
-                                  const uint16_t dl[3])
+/* One row: sum_j round(M_j d_j / 2^15) (|d| < 2^28, so the sum < 1.5 2^28 cannot overflow). */
+static QAHRS_NOINLINE int32_t row(const qahrs_q15_t *m, const int32_t d[3])
 {
-    uint32_t hi = 0, lo = 0;
-    uint8_t j;
-    for (j = 0; j < 3; j++) {
-        uint16_t mu = (uint16_t)((uint16_t)m[j] ^ 0x8000u); /* M + 2^15 */
-        hi += qahrs_mul16u(mu, dh[j]);
-        lo += qahrs_mul16u(mu, dl[j]) >> 8;
-    }
-    return (int32_t)(2u * hi + (((lo + 64u) << 1) >> 8) - c_plus_sd);
+    return qahrs_mul_q15x32(d[0], m[0]) + qahrs_mul_q15x32(d[1], m[1]) +
+           qahrs_mul_q15x32(d[2], m[2]);
 }
 
 /* a - b, and whether it left [-D_LIMIT, D_LIMIT] or wrapped (modular, no signed overflow). */
@@ -164,14 +144,11 @@ int qahrs_magmodel_apply(const qahrs_magmodel_t *mm, const qahrs_vec3_t *u, qahr
         e--;
     }
     {
-        uint32_t D0 = (uint32_t)d0 + D_OFF, D1 = (uint32_t)d1 + D_OFF, D2 = (uint32_t)d2 + D_OFF;
-        uint32_t sd = D0 + D1 + D2; /* < 3 2^29 */
-        uint16_t dh[3] = {(uint16_t)(D0 >> 16), (uint16_t)(D1 >> 16), (uint16_t)(D2 >> 16)};
-        uint16_t dl[3] = {(uint16_t)D0, (uint16_t)D1, (uint16_t)D2};
+        int32_t d[3] = {d0, d1, d2};
         fix16_t *o = &out->x;
         uint8_t i;
         for (i = 0; i < 3; i++) {
-            int32_t r = row(&mm->m[3 * i], (uint32_t)mm->c[i] + sd, dh, dl);
+            int32_t r = row(&mm->m[3 * i], d);
             o[i] = e == 0 ? r : scale_exp(r, e, &bad);
         }
     }

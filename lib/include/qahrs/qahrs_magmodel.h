@@ -30,7 +30,6 @@ typedef struct {
     qahrs_q15_t m[9]; /**< soft-iron mantissas, row-major, Q1.15: S_ij = m[3i+j] 2^e */
     int8_t e;         /**< shared exponent, -16..16 */
     qahrs_vec3_t h;   /**< hard-iron offset, Q16.16, same unit as u */
-    int32_t c[3];     /**< per-row constants of the offset trick in qahrs_magmodel_apply() */
 } qahrs_magmodel_t;
 
 /**
@@ -53,9 +52,8 @@ void qahrs_magmodel_identity(qahrs_magmodel_t *mm);
 /**
  * @brief Corrected field m = S (u - h), Q16.16.
  *
- * Each output is round(sum_j (u_j - h_j) M_ij / 2^15) (one rounding; the low halves of the
- * products enter at 2^-8, an error below 0.03 LSB), then scaled by 2^e (right shifts round half
- * up); for e > 0 one factor 2 is moved into (u - h) first, so S = I is
+ * Each output is sum_j round((u_j - h_j) M_ij / 2^15) (qahrs_mul_q15x32), then scaled by 2^e (right
+ * shifts round half up); for e > 0 one factor 2 is moved into (u - h) first, so S = I is
  * exact. Valid for |u_j - h_j| < 2^11 = 2048 units (use gauss, not raw counts) and outputs
  * below 2^15 units: beyond the input range the output is zero, beyond the output range it
  * saturates, and QAHRS_ERR_RANGE is returned.
