@@ -25,6 +25,7 @@
 
 #include <fix16.h>
 
+#include "app.h"
 #include "app_cmd.h"
 #include "app_config.h"
 #include "qahrs/qahrs_bias.h"
@@ -52,9 +53,11 @@
                                        : 0.00058)
 #define COUNTS(g) ((int16_t)((g) >= 0 ? (g) / MAG_LSB_GAUSS + 0.5 : (g) / MAG_LSB_GAUSS - 0.5))
 
-static const int16_t mag_hard_counts[3] = {COUNTS(APP_MAG_HARD_X), COUNTS(APP_MAG_HARD_Y),
-                                           COUNTS(APP_MAG_HARD_Z)};
-static const fix16_t mag_soft[9] = {
+/* The magnetometer calibration in use: starts from app_config.h, replaceable at run time
+ * (app_set_mag_calibration). */
+static int16_t mag_hard_counts[3] = {COUNTS(APP_MAG_HARD_X), COUNTS(APP_MAG_HARD_Y),
+                                     COUNTS(APP_MAG_HARD_Z)};
+static fix16_t mag_soft[9] = {
     F16(APP_MAG_SOFT_XX), F16(APP_MAG_SOFT_XY), F16(APP_MAG_SOFT_XZ),
     F16(APP_MAG_SOFT_YX), F16(APP_MAG_SOFT_YY), F16(APP_MAG_SOFT_YZ),
     F16(APP_MAG_SOFT_ZX), F16(APP_MAG_SOFT_ZY), F16(APP_MAG_SOFT_ZZ),
@@ -64,7 +67,7 @@ typedef struct {
     int16_t g[3], a[3], m[3];
 } raw_t;
 
-static qahrs_lsm9ds1_t dev;
+qahrs_lsm9ds1_t app_dev;
 static qahrs_lsm9ds1_odr_t odr = APP_ODR;
 static uint8_t out_sel = APP_OUT_DEFAULT;
 static uint8_t want_cal;
@@ -122,7 +125,7 @@ static int read_raw(raw_t *r)
     uint8_t st;
     int err;
     for (;;) {
-        err = qahrs_lsm9ds1_status_ag(&dev, &st);
+        err = qahrs_lsm9ds1_status_ag(&app_dev, &st);
         if (err != QAHRS_OK) {
             return err;
         }
@@ -136,13 +139,13 @@ static int read_raw(raw_t *r)
         }
     }
     stale_run = 0;
-    err = qahrs_lsm9ds1_read_gyro_raw(&dev, r->g);
+    err = qahrs_lsm9ds1_read_gyro_raw(&app_dev, r->g);
     if (err == QAHRS_OK) {
         nsamples++;
-        err = qahrs_lsm9ds1_read_accel_raw(&dev, r->a);
+        err = qahrs_lsm9ds1_read_accel_raw(&app_dev, r->a);
     }
     if (err == QAHRS_OK) {
-        err = qahrs_lsm9ds1_read_mag_raw(&dev, r->m);
+        err = qahrs_lsm9ds1_read_mag_raw(&app_dev, r->m);
     }
     return err;
 }
@@ -170,22 +173,22 @@ static void report_init_error(int err)
     switch (err) {
     case QAHRS_ERR_ABSENT_AG:
         puts_P(PSTR("LSM9DS1 not found: accel/gyro WHO_AM_I reads 0x"));
-        qahrs_avr_uart_put_hex8(dev.whoami_ag);
+        qahrs_avr_uart_put_hex8(app_dev.whoami_ag);
         puts_P(PSTR(" (expected 0x68). Check power, SPI wiring and CS_A/G on D10"));
         break;
     case QAHRS_ERR_ABSENT_M:
         puts_P(PSTR("LSM9DS1 magnetometer not answering: WHO_AM_I_M reads 0x"));
-        qahrs_avr_uart_put_hex8(dev.whoami_m);
+        qahrs_avr_uart_put_hex8(app_dev.whoami_m);
         puts_P(PSTR(" (expected 0x3D). Check CS_M on D9 and SDO_M"));
         break;
     case QAHRS_ERR_WHOAMI_AG:
         puts_P(PSTR("wrong sensor: accel/gyro WHO_AM_I is 0x"));
-        qahrs_avr_uart_put_hex8(dev.whoami_ag);
+        qahrs_avr_uart_put_hex8(app_dev.whoami_ag);
         puts_P(PSTR(", an LSM9DS1 reads 0x68"));
         break;
     case QAHRS_ERR_WHOAMI_M:
         puts_P(PSTR("wrong sensor: magnetometer WHO_AM_I is 0x"));
-        qahrs_avr_uart_put_hex8(dev.whoami_m);
+        qahrs_avr_uart_put_hex8(app_dev.whoami_m);
         puts_P(PSTR(", an LSM9DS1 reads 0x3D"));
         break;
     default:
@@ -210,9 +213,9 @@ static void sensor_start(void)
     int err;
     for (;;) {
         sensor_config(&c);
-        err = qahrs_lsm9ds1_init(&dev, &qahrs_avr_hal, &c);
+        err = qahrs_lsm9ds1_init(&app_dev, &qahrs_avr_hal, &c);
         if (err == QAHRS_OK) {
-            err = qahrs_lsm9ds1_set_mag_offset(&dev, mag_hard_counts);
+            err = qahrs_lsm9ds1_set_mag_offset(&app_dev, mag_hard_counts);
         }
         if (err == QAHRS_OK) {
             break;
@@ -228,7 +231,7 @@ static void sensor_start(void)
 static void loop_sync(void)
 {
     uint16_t tenths = qahrs_lsm9ds1_odr_tenths_hz(odr);
-    (void)qahrs_lsm9ds1_wait_ag(&dev, QAHRS_LSM9DS1_STATUS_GDA);
+    (void)qahrs_lsm9ds1_wait_ag(&app_dev, QAHRS_LSM9DS1_STATUS_GDA);
     (void)qahrs_avr_loop_start(tenths);
 }
 
@@ -449,6 +452,29 @@ static void to_units(const raw_t *r, qahrs_vec3_t *g, qahrs_vec3_t *a, qahrs_vec
            qahrs_mul_q16(mag_soft[8], mg.z);
 }
 
+int app_set_mag_calibration(const int16_t hard_counts[3], const fix16_t soft[9])
+{
+    uint8_t i;
+    for (i = 0; i < 9; i++) {
+        mag_soft[i] = soft[i];
+    }
+    for (i = 0; i < 3; i++) {
+        mag_hard_counts[i] = hard_counts[i];
+    }
+    return sensor_ready ? qahrs_lsm9ds1_set_mag_offset(&app_dev, mag_hard_counts) : QAHRS_OK;
+}
+
+void app_get_mag_calibration(int16_t hard_counts[3], fix16_t soft[9])
+{
+    uint8_t i;
+    for (i = 0; hard_counts != 0 && i < 3; i++) {
+        hard_counts[i] = mag_hard_counts[i];
+    }
+    for (i = 0; soft != 0 && i < 9; i++) {
+        soft[i] = mag_soft[i];
+    }
+}
+
 /* ---- output ---- */
 
 static void print_n(char tag)
@@ -461,7 +487,7 @@ static void print_n(char tag)
 static void print_temp_value(void)
 {
     int16_t t;
-    if (qahrs_lsm9ds1_read_temp_raw(&dev, &t) == QAHRS_OK) {
+    if (qahrs_lsm9ds1_read_temp_raw(&app_dev, &t) == QAHRS_OK) {
         qahrs_avr_uart_put_q16(qahrs_lsm9ds1_temp_to_degc(t), 2);
     } else {
         puts_P(PSTR("?"));
@@ -564,7 +590,7 @@ static void cmd_odr(const char *args)
         puts_P(PSTR(" Hz from the start\r\n"));
         return;
     }
-    if (qahrs_lsm9ds1_set_odr(&dev, odr) != QAHRS_OK) {
+    if (qahrs_lsm9ds1_set_odr(&app_dev, odr) != QAHRS_OK) {
         puts_P(PSTR("# odr: sensor write failed\r\n"));
     }
     filter_settings(F16(APP_BETA));
@@ -708,7 +734,7 @@ int main(void)
             /* a sensor that drops off the bus (connector, power) is noticed and re-initialised
              * instead of feeding 0xFF bytes to the filter */
             t_id = t;
-            err = qahrs_lsm9ds1_check_id(&dev, &qahrs_avr_hal);
+            err = qahrs_lsm9ds1_check_id(&app_dev, &qahrs_avr_hal);
             if (err != QAHRS_OK) {
                 puts_P(PSTR("# ERROR: sensor lost"));
                 print_err(err);
