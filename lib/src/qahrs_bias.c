@@ -45,20 +45,25 @@ int qahrs_bias_add(qahrs_bias_acc_t *acc, const int16_t raw[3])
         }
     }
     for (i = 0; i < 3; i++) {
-        int16_t r = raw[i];
-        int32_t d = (int32_t)r - (int32_t)acc->ref[i];
-        uint16_t ad = (uint16_t)(d < 0 ? -d : d); /* |d| <= 65535 */
-        uint32_t sq = qahrs_mul16u(ad, ad);       /* exact, < 2^32 */
+        int16_t r = raw[i], ref = acc->ref[i];
+        /* |r - ref| <= 65535 in 16-bit unsigned arithmetic, the sign kept apart */
+        uint8_t neg = r < ref;
+        uint16_t ad =
+            neg ? (uint16_t)((uint16_t)ref - (uint16_t)r) : (uint16_t)((uint16_t)r - (uint16_t)ref);
+        uint32_t sq = qahrs_mul16u(ad, ad); /* exact, < 2^32 */
         uint32_t lo = acc->sq_lo[i] + sq;
         if (lo < sq) {
             acc->sq_hi[i]++;
         }
         acc->sq_lo[i] = lo;
-        acc->sum[i] += d;
+        if (neg) {
+            acc->sum[i] -= ad;
+        } else {
+            acc->sum[i] += ad;
+        }
         if (r < acc->min[i]) {
             acc->min[i] = r;
-        }
-        if (r > acc->max[i]) {
+        } else if (r > acc->max[i]) {
             acc->max[i] = r;
         }
     }
