@@ -82,7 +82,7 @@ static void run_case(long n, double worst[2], fix16_t max_std, int expect_rc)
             worst[0] = em;
         if (es > worst[1])
             worst[1] = es;
-        /* documented: exact to 2^-16 below 2 counts, 2^-15 relative above */
+        /* documented: within 2^-15 counts below 2 counts, 2^-15 relative above */
         assert_true(es <= 2.0 / 65536.0 + r.std[j] / 32768.0);
         assert_int_equal(out.range[j], (int32_t)r.hi[j] - r.lo[j]);
     }

@@ -11,7 +11,7 @@
  * QAHRS_BIAS_MAX_SAMPLES samples of any value never overflow. The per-sample cost is a handful
  * of 16-bit operations and one 16 x 16 product per axis; the divisions and the square root are
  * in the finish step (called once). The mean is exact (rounded half up to Q16.16); the standard
- * deviation is exact to 2^-16 counts below 2 counts and to 2^-15 relative above.
+ * deviation is within 2^-15 counts below 2 counts and within 2^-15 relative above.
  *
  * Spread: the result gives, per axis, the sample standard deviation (n - 1 in the denominator)
  * and the peak-to-peak range (max - min). The motion limit applies to the standard deviation:
