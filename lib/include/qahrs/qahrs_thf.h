@@ -39,11 +39,11 @@
  * 2 deg/s that lasts longer than 1.5 s with a still accelerometer is taken for bias, up to the
  * +-2 deg/s clip; set rest_bias = 0 where that matters (turntables).
  *
- * Measured (tests/thf, bench/fw/ops_fixed_thf.c): BROAD, nine trials, mean total RMSE 2.29 deg
- * at 285.7 Hz (first-sample or learned reference), 2.27 deg at ~119 Hz, 2.38 deg at ~59.5 Hz;
+ * Measured (tests/thf, bench/fw/ops_fixed_thf.c): BROAD, nine trials, mean total RMSE 2.28 deg
+ * at 285.7 Hz (first-sample or learned reference), 2.27 deg at ~119 Hz, 2.39 deg at ~59.5 Hz;
  * within 0.025 deg of the double-precision reference on every trial; the AVR build leaves a
- * state identical byte for byte to the host build's. ATmega328P: ~15k cycles per 9-axis update
- * worst case, ~10k 6-axis, the first update (initial attitude) ~32k; 128-byte state.
+ * state identical byte for byte to the host build's. ATmega328P at -O2 (worst case, cycles):
+ * 9-axis update 14,658, 6-axis 9,463, first update (initial attitude) 18,712; 128-byte state.
  */
 #ifndef QAHRS_THF_H
 #define QAHRS_THF_H
