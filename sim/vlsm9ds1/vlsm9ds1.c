@@ -288,8 +288,7 @@ static void write_reg(vlsm9ds1_t *v, int die, uint8_t addr, uint8_t val)
         addr &= 0x7Fu;
         if (addr == 0x0F || addr == 0x17 || addr == 0x27 || (addr >= 0x15 && addr <= 0x1D) ||
             (addr >= 0x28 && addr <= 0x2D)) {
-            v->violations += addr == 0x0F ? 0u : 0u; /* read-only registers ignore writes */
-            return;
+            return; /* read-only registers ignore writes */
         }
         if (addr == 0x22 && (val & 0x01u)) {
             reset_ag(v); /* SW_RESET: registers to defaults, the bit clears itself */
