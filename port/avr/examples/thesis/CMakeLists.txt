@@ -7,7 +7,15 @@
 # attitudes. Each build prints its size (avr-size); tests/firmware gates the sizes.
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
-get_target_property(_qahrs_src qahrs SOURCES)
+get_target_property(_qahrs_rel qahrs SOURCES)
+get_target_property(_qahrs_dir qahrs SOURCE_DIR)
+set(_qahrs_src "")
+foreach(f ${_qahrs_rel})
+  if(NOT IS_ABSOLUTE "${f}")
+    set(f "${_qahrs_dir}/${f}")
+  endif()
+  list(APPEND _qahrs_src "${f}")
+endforeach()
 get_target_property(_qahrs_defs qahrs INTERFACE_COMPILE_DEFINITIONS)
 get_target_property(_qahrs_inc qahrs INTERFACE_INCLUDE_DIRECTORIES)
 add_library(qahrs_small STATIC ${_qahrs_src})
