@@ -35,7 +35,7 @@
  *    state is renormalised every step (series or precise rsqrt, error < 12 LSB).
  *  - Nothing in the per-sample path divides or uses 64-bit arithmetic in C; products go through
  *    the qahrs_fixed.h primitives (AVR kernels from port/avr/kernels/).
-  */
+ */
 #include "qahrs/qahrs_madgwick.h"
 
 #include <stddef.h>
@@ -86,7 +86,7 @@ int qahrs_madgwick_set_settings(qahrs_madgwick_t *f, const qahrs_madgwick_settin
         return QAHRS_ERR_INVAL;
     }
     uint32_t rate = (uint32_t)s->sample_rate_hz;
-    f->half_dt_q = (int32_t)udiv_shift_round(1u, 45u, rate);         /* 2^30 / (2 rate) */
+    f->half_dt_q = (int32_t)udiv_shift_round(1u, 45u, rate);             /* 2^30 / (2 rate) */
     f->beta_q = (int32_t)udiv_shift_round((uint32_t)s->beta, 30u, rate); /* 2^30 beta / rate */
     uint32_t lim = rate + (rate >> 1);
     f->aux[0] = lim > 0x7FFFFFFFu ? (int32_t)0x7FFFFFFF : (int32_t)lim;
@@ -133,7 +133,7 @@ static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
     uint32_t s2 = 0;
     for (uint8_t i = 0; i < 4u; i++) {
         c[i] = (int16_t)qahrs_scale_pow2_round(g[i], s); /* round: no bias (see qahrs_fixed.h) */
-        s2 += (uint32_t)qahrs_mul16(c[i], c[i]); /* [2^26, 2^30) */
+        s2 += (uint32_t)qahrs_mul16(c[i], c[i]);         /* [2^26, 2^30) */
     }
     uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu); /* 2 or 4 */
     uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
@@ -182,9 +182,9 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
     int32_t fg[3], g[4];
     int16_t u[3];
     /* f_g = r3 - a in Q3.29: a Q2.30 product equals twice the value in Q3.29 */
-    fg[0] = qahrs_mul_q30(q->x, q->z) - qahrs_mul_q30(q->w, q->y) - (a[0] >> 1);
-    fg[1] = qahrs_mul_q30(q->y, q->z) + qahrs_mul_q30(q->w, q->x) - (a[1] >> 1);
-    fg[2] = (int32_t)0x20000000L - qahrs_mul_q30(q->x, q->x) - qahrs_mul_q30(q->y, q->y) -
+    fg[0] = qahrs_mul_q30_24(q->x, q->z) - qahrs_mul_q30_24(q->w, q->y) - (a[0] >> 1);
+    fg[1] = qahrs_mul_q30_24(q->y, q->z) + qahrs_mul_q30_24(q->w, q->x) - (a[1] >> 1);
+    fg[2] = (int32_t)0x20000000L - qahrs_mul_q30_24(q->x, q->x) - qahrs_mul_q30_24(q->y, q->y) -
             (a[2] >> 1);
     if ((fg[0] | fg[1] | fg[2]) == 0) {
         return 0u;
@@ -203,11 +203,11 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
  * displacement range (a large frame costs a pointer adjustment per access). */
 __attribute__((noinline)) static void rows13(const qahrs_quat_t *q, int32_t *r)
 {
-    const int32_t xx = qahrs_mul_q30(q->x, q->x), yy = qahrs_mul_q30(q->y, q->y);
-    const int32_t zz = qahrs_mul_q30(q->z, q->z), xy = qahrs_mul_q30(q->x, q->y);
-    const int32_t xz = qahrs_mul_q30(q->x, q->z), yz = qahrs_mul_q30(q->y, q->z);
-    const int32_t wx = qahrs_mul_q30(q->w, q->x), wy = qahrs_mul_q30(q->w, q->y);
-    const int32_t wz = qahrs_mul_q30(q->w, q->z);
+    const int32_t xx = qahrs_mul_q30_24(q->x, q->x), yy = qahrs_mul_q30_24(q->y, q->y);
+    const int32_t zz = qahrs_mul_q30_24(q->z, q->z), xy = qahrs_mul_q30_24(q->x, q->y);
+    const int32_t xz = qahrs_mul_q30_24(q->x, q->z), yz = qahrs_mul_q30_24(q->y, q->z);
+    const int32_t wx = qahrs_mul_q30_24(q->w, q->x), wy = qahrs_mul_q30_24(q->w, q->y);
+    const int32_t wz = qahrs_mul_q30_24(q->w, q->z);
     r[0] = QAHRS_Q30_ONE - 2 * (yy + zz);
     r[1] = 2 * (xy - wz);
     r[2] = 2 * (xz + wy);
@@ -227,12 +227,13 @@ __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, cons
     int32_t r[6];
     rows13(q, r);
     const int32_t *r1 = &r[0], *r3 = &r[3];
-    const int32_t bz = qahrs_mul_q30(r3[0], m[0]) + qahrs_mul_q30(r3[1], m[1]) +
-                       qahrs_mul_q30(r3[2], m[2]);
+    const int32_t bz = qahrs_mul_q30_24(r3[0], m[0]) + qahrs_mul_q30_24(r3[1], m[1]) +
+                       qahrs_mul_q30_24(r3[2], m[2]);
     const int32_t bx = qahrs_sqrt_q30(QAHRS_Q30_ONE - qahrs_mul_q30(bz, bz));
     for (uint8_t i = 0; i < 3u; i++) {
         fv[i] = (r3[i] >> 2) - (a[i] >> 2);
-        fv[3u + i] = ((qahrs_mul_q30(bx, r1[i]) + qahrs_mul_q30(bz, r3[i])) >> 2) - (m[i] >> 2);
+        fv[3u + i] =
+            ((qahrs_mul_q30_24(bx, r1[i]) + qahrs_mul_q30_24(bz, r3[i])) >> 2) - (m[i] >> 2);
     }
     bxz[0] = bx;
     bxz[1] = bz;

@@ -17,6 +17,10 @@ if(QAHRS_AVR)
   target_include_directories(fw_core PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
   target_link_libraries(fw_core PRIVATE qahrs qahrs_warnings)
   set_target_properties(fw_core PROPERTIES SUFFIX ".elf")
+  add_executable(fw_core_kernels fw_core_kernels.c)
+  target_include_directories(fw_core_kernels PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
+  target_link_libraries(fw_core_kernels PRIVATE qahrs qahrs_warnings)
+  set_target_properties(fw_core_kernels PROPERTIES SUFFIX ".elf")
 elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR)
   qahrs_add_host_test(test_core_avr SOURCES test_core_avr.c
                       LIBS qahrs qahrs_sim qahrs_avrsim PkgConfig::CMOCKA m
@@ -25,4 +29,11 @@ elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR)
   # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer is off for
   # this simavr runner only.
   set_property(TEST test_core_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  # Bit-exactness of the filter's speed kernels (port/avr/kernels/qahrs_mul24_avr.S) with their
+  # C references, >= 100,000 vectors each (same leak note).
+  qahrs_add_host_test(test_core_kernels_avr SOURCES test_core_kernels_avr.c
+                      LIBS qahrs qahrs_avrsim PkgConfig::CMOCKA
+                      ARGS "${QAHRS_AVR_BINARY_DIR}/tests/core/fw_core_kernels.elf"
+                      LABELS "core;avr" TIMEOUT 300)
+  set_property(TEST test_core_kernels_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 endif()

@@ -52,6 +52,9 @@ int32_t qahrs_mul_q15x32_avr(int32_t a, int16_t b);
 #define qahrs_mul_q30(a, b)    qahrs_mul_q30_avr((a), (b))
 #define qahrs_mul_q16(a, b)    qahrs_mul_q16_avr((a), (b))
 #define qahrs_mul_q15x32(a, b) qahrs_mul_q15x32_avr((a), (b))
+/* Speed helper: 24-bit-operand Q2.30 product (C reference qahrs_mul_q30_24_c in qahrs_vec.h). */
+int32_t qahrs_mul_q30_24_avr(int32_t a, int32_t b);
+#define qahrs_mul_q30_24(a, b) qahrs_mul_q30_24_avr((a), (b))
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */

@@ -26,6 +26,23 @@ extern "C" {
 #endif
 
 /**
+ * @brief Q2.30 x Q2.30 -> Q2.30 from the top 24 bits of each operand (portable reference):
+ * low 32 bits of round(((a >> 8) * (b >> 8)) / 2^14), arithmetic shifts, half up.
+ *
+ * The operands' low bytes are dropped (relative error < 2^-22 per operand, |error| < 2^-22 for
+ * unit-size operands), which is enough for the Madgwick objective values (measured: fixed vs
+ * double max 0.023 deg); on AVR the kernel needs 9 byte products instead of the 16 of
+ * qahrs_mul_q30() (port/avr/kernels/qahrs_mul24_avr.S, bit-exact with this definition).
+ */
+static inline int32_t qahrs_mul_q30_24_c(int32_t a, int32_t b)
+{
+    return (int32_t)(((int64_t)(a >> 8) * (int64_t)(b >> 8) + ((int64_t)1 << 13)) >> 14);
+}
+#ifndef qahrs_mul_q30_24
+#define qahrs_mul_q30_24(a, b) qahrs_mul_q30_24_c((a), (b))
+#endif
+
+/**
  * @brief Fast 1/sqrt of a normalised mantissa.
  * @param m  x = m / 2^32 with m in [2^30, 2^32), i.e. x in [1/4, 1).
  * @return 1/sqrt(x) in unsigned Q1.15, (32768, 65535]; |relative error| < 3.2e-5.

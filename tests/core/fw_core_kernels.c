@@ -1,0 +1,48 @@
+/*
+ * Firmware for test_core_kernels_avr: applies one of the speed kernels added for the Madgwick
+ * filter to a batch of operands the host streams in, timing every call (as shipped: the AVR
+ * assembly kernel when QAHRS_AVR_KERNELS is set, else the portable C reference).
+ * Ops: 0 stop, 1 qahrs_mul_q30_24.
+ */
+#include <stdint.h>
+
+#include "qahrs_avrsim_fw.h"
+
+#include "qahrs/qahrs_vec.h"
+
+#define KFW_BATCH 64
+
+volatile uint8_t g_op;
+volatile uint8_t g_n;
+volatile uint8_t g_kernels; /* 1 when built with the assembly kernels */
+volatile int32_t g_a[KFW_BATCH];
+volatile int32_t g_b[KFW_BATCH];
+volatile int32_t g_r[KFW_BATCH];
+
+int main(void)
+{
+#if defined(QAHRS_AVR_KERNELS)
+    g_kernels = 1;
+#endif
+    QAHRS_AVRSIM_CALIBRATE();
+    for (;;) {
+        QAHRS_AVRSIM_COMMAND(1);
+        uint8_t op = g_op;
+        uint8_t n = g_n;
+        if (op == 0 || n > KFW_BATCH) {
+            break;
+        }
+        for (uint8_t i = 0; i < n; i++) {
+            int32_t a = g_a[i], b = g_b[i], r = 0;
+            if (op == 1) {
+                QAHRS_AVRSIM_START();
+                r = qahrs_mul_q30_24(a, b);
+                QAHRS_AVRSIM_STOP();
+            }
+            g_r[i] = r;
+        }
+    }
+    QAHRS_AVRSIM_DONE();
+    for (;;) {
+    }
+}

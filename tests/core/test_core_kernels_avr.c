@@ -1,0 +1,195 @@
+/*
+ * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
+ * qahrs_mul24_avr.S), firmware built at the shipping optimisation level, run in simavr and
+ * compared with the portable C reference on the host: >= 100,000 vectors per kernel: all pairs
+ * of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and sign-boundary patterns of the 24-bit
+ * operand, Q2.30 unit values), edge x random, exact rounding ties, random operands of random
+ * magnitude. Prints the cycles per call (call overhead included).
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <cmocka.h>
+
+#include "qahrs_avrsim.h"
+#include "qahrs/qahrs_vec.h"
+
+#define BATCH 64
+#define NVEC  120000L
+
+static const char *elf_path;
+static qahrs_avrsim_t *sim;
+
+static uint64_t rng_state;
+static uint32_t rnd(void)
+{
+    rng_state ^= rng_state >> 12; /* xorshift64* */
+    rng_state ^= rng_state << 25;
+    rng_state ^= rng_state >> 27;
+    return (uint32_t)((rng_state * 2685821657736338717ull) >> 32);
+}
+
+static int32_t rnd_operand(void)
+{
+    uint32_t kind = rnd() % 8, v = rnd();
+    if (kind < 3) {
+        unsigned bits = rnd() % 33;
+        v = bits >= 32 ? v : (v & ((1u << bits) - 1u));
+        if (rnd() & 1) {
+            v = 0u - v;
+        }
+    } else if (kind == 3) {
+        static const uint8_t pat[] = {0x00, 0xFF, 0x80, 0x7F, 0x01, 0xFE};
+        v = 0;
+        for (int i = 0; i < 4; i++) {
+            v |= (uint32_t)((rnd() & 1) ? pat[rnd() % sizeof pat] : (uint8_t)rnd()) << (8 * i);
+        }
+    }
+    return (int32_t)v;
+}
+
+static const int32_t edges[] = {0,
+                                1,
+                                -1,
+                                0xFF,
+                                0x100,
+                                -0x100,
+                                -0x101,
+                                0x1FF,
+                                INT32_MAX,
+                                INT32_MIN,
+                                INT32_MAX - 0xFF,
+                                INT32_MIN + 0x100,
+                                1 << 29,
+                                (1 << 29) - 1,
+                                -(1 << 29),
+                                1 << 30,
+                                (1 << 30) - 1,
+                                -(1 << 30),
+                                -(1 << 30) - 1,
+                                1 << 21,
+                                (1 << 21) - 0x100,
+                                -(1 << 21),
+                                1 << 22,
+                                -(1 << 22),
+                                0x7FFF00,
+                                -0x800000,
+                                0x800000,
+                                0xFFFF00,
+                                0x1000000,
+                                -0x1000000,
+                                0x7F7F7F7F,
+                                (int32_t)0x80808080,
+                                0x01010101,
+                                (int32_t)0xFF00FF00,
+                                0x00FF00FF,
+                                (int32_t)0x80FF0000,
+                                0x7F00FF00,
+                                0x5A827999,
+                                -0x5A827999,
+                                0x2D413CCD,
+                                46341 << 15,
+                                -(46341 << 15)};
+#define NEDGES ((long)(sizeof edges / sizeof edges[0]))
+
+static void operands(long i, int32_t *a, int32_t *b)
+{
+    if (i < NEDGES * NEDGES) {
+        *a = edges[i / NEDGES];
+        *b = edges[i % NEDGES];
+    } else if (i < NEDGES * NEDGES + 30000) {
+        const int32_t e = edges[rnd() % NEDGES], r = rnd_operand();
+        *a = (i & 1) ? e : r;
+        *b = (i & 1) ? r : e;
+    } else if (i < NEDGES * NEDGES + 45000) {
+        /* (a >> 8) = +-2^(12 - k) times an odd (b >> 8) puts the product on a rounding tie */
+        *a = (int32_t)((uint32_t)1 << (20 - rnd() % 3)) + (int32_t)(rnd() & 0xFF);
+        if (rnd() & 1) {
+            *a = -*a;
+        }
+        *b = rnd_operand() | 0x100;
+    } else {
+        *a = rnd_operand();
+        *b = rnd_operand();
+    }
+}
+
+static void test_mul_q30_24_bit_exact(void **state)
+{
+    (void)state;
+    int32_t a[BATCH], b[BATCH], r[BATCH];
+    long mism = 0, done = 0;
+    const uint8_t op = 1;
+    rng_state = 0x9E3779B97F4A7C15ull;
+    qahrs_avrsim_stats_reset(sim);
+    while (done < NVEC) {
+        uint8_t n = (uint8_t)(NVEC - done < BATCH ? NVEC - done : BATCH);
+        for (uint8_t k = 0; k < n; k++) {
+            operands(done + k, &a[k], &b[k]);
+        }
+        assert_int_equal(qahrs_avrsim_write_sym(sim, "g_a", 0, a, 4u * n), 0);
+        assert_int_equal(qahrs_avrsim_write_sym(sim, "g_b", 0, b, 4u * n), 0);
+        assert_int_equal(qahrs_avrsim_write_sym(sim, "g_op", 0, &op, 1), 0);
+        assert_int_equal(qahrs_avrsim_write_sym(sim, "g_n", 0, &n, 1), 0);
+        assert_int_equal(qahrs_avrsim_expect(sim, 10000000, 1), 0);
+        assert_int_equal(qahrs_avrsim_read_sym(sim, "g_r", 0, r, 4u * n), 0);
+        for (uint8_t k = 0; k < n; k++) {
+            const int32_t want = qahrs_mul_q30_24_c(a[k], b[k]);
+            if (r[k] != want) {
+                if (mism < 5) {
+                    printf("  MISMATCH qahrs_mul_q30_24(0x%08x, 0x%08x): avr 0x%08x host 0x%08x\n",
+                           (unsigned)a[k], (unsigned)b[k], (unsigned)r[k], (unsigned)want);
+                }
+                mism++;
+            }
+        }
+        done += n;
+    }
+    qahrs_avrsim_stats_t st;
+    qahrs_avrsim_stats(sim, &st);
+    printf(
+        "  qahrs_mul_q30_24 %ld vectors, %ld mismatches; cycles/call min %llu mean %.1f max %llu\n",
+        done, mism, (unsigned long long)st.min, (double)st.sum / (double)st.count,
+        (unsigned long long)st.max);
+    assert_int_equal(st.count, done);
+    assert_int_equal(mism, 0);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    sim = qahrs_avrsim_open(elf_path, NULL, 0);
+    if (!sim || qahrs_avrsim_expect(sim, 1000000, 1) != 0) {
+        return -1;
+    }
+    uint8_t k = 0;
+    qahrs_avrsim_read_sym(sim, "g_kernels", 0, &k, 1);
+    printf("  firmware %s: %s\n", elf_path,
+           k ? "AVR assembly kernels (QAHRS_AVR_KERNELS)" : "portable C (no kernels built)");
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    const uint8_t op = 0;
+    qahrs_avrsim_write_sym(sim, "g_op", 0, &op, 1);
+    qahrs_avrsim_close(sim);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: %s fw_core_kernels.elf\n", argv[0]);
+        return 2;
+    }
+    elf_path = argv[1];
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_mul_q30_24_bit_exact),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
