@@ -339,9 +339,15 @@ static QAHRS_INLINE fix16_t units_to_deg(int32_t a)
 {
     int16_t ah = (int16_t)(a >> 16);
     uint16_t al = (uint16_t)a;
-    return (fix16_t)(a + qahrs_mul16su(ah, 51806u) +
-                     (int32_t)hi16(qahrs_mul16u(al, 51806u) + 0x8000u) -
-                     (int32_t)((int16_t)(ah * 62 + 128) >> 8));
+    int32_t d = a + qahrs_mul16su(ah, 51806u) + (int32_t)hi16(qahrs_mul16u(al, 51806u) + 0x8000u) -
+                (int32_t)((int16_t)(ah * 62 + 128) >> 8);
+    /* the 1.4 LSB may step over +-180 deg: keep the documented range */
+    if (d > 180L * 65536L) {
+        d = 180L * 65536L;
+    } else if (d < -180L * 65536L) {
+        d = -180L * 65536L;
+    }
+    return (fix16_t)d;
 }
 
 void qahrs_quat_to_euler(const qahrs_quat_t *q, qahrs_euler_t *out)

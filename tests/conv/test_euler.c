@@ -276,6 +276,37 @@ static void test_euler_special_orientations(void **state)
     assert_int_equal(d.yaw, 0);
 }
 
+/* Any bit pattern (also far from unit, or INT32_MIN components) is defined behaviour under UBSan
+ * and gives angles in range: roll, yaw in [-180, 180] (+180 only by rounding), pitch in [-90, 90].
+ */
+static void test_euler_arbitrary_input_stays_in_range(void **state)
+{
+    (void)state;
+    for (int i = 0; i < 300000; i++) {
+        qahrs_quat_t q;
+        int32_t *c = &q.w;
+        for (int j = 0; j < 4; j++) {
+            uint32_t v = (uint32_t)(rng_s >> 32);
+            urand();
+            c[j] = (int32_t)(i % 7 == 0 ? (v & 1 ? 0x80000000u : 0x7FFFFFFFu) : v >> (i % 31));
+            if (i % 5 == 0 && (v & 2))
+                c[j] = -(c[j] / 2);
+        }
+        qahrs_euler_t d, r;
+        qahrs_quat_to_euler_deg(&q, &d);
+        qahrs_quat_to_euler(&q, &r);
+        assert_true(d.roll >= -180 * 65536 && d.roll <= 180 * 65536);
+        assert_true(d.yaw >= -180 * 65536 && d.yaw <= 180 * 65536);
+        assert_true(d.pitch >= -90 * 65536 && d.pitch <= 90 * 65536);
+        assert_true(r.pitch >= -102944 && r.pitch <= 102944);
+        assert_true(r.roll >= -205888 && r.roll <= 205887);
+        assert_true(r.yaw >= -205888 && r.yaw <= 205887);
+        qahrs_q30_t m[9], g[3];
+        qahrs_quat_to_matrix(&q, m);
+        qahrs_quat_gravity(&q, g);
+    }
+}
+
 static void test_matrix_and_gravity_match_double(void **state)
 {
     (void)state;
@@ -323,6 +354,7 @@ int main(void)
         cmocka_unit_test(test_euler_sign_and_norm_invariant),
         cmocka_unit_test(test_euler_gimbal_lock_pitch_exactly_90_and_rotation_kept),
         cmocka_unit_test(test_euler_special_orientations),
+        cmocka_unit_test(test_euler_arbitrary_input_stays_in_range),
         cmocka_unit_test(test_matrix_and_gravity_match_double),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -3,7 +3,8 @@
  * @brief Quaternion to Euler angles (ZYX), rotation matrix and gravity direction, fixed point.
  *
  * Euler angles: R = Rz(yaw) Ry(pitch) Rx(roll) maps sensor to earth (NWU). Roll and yaw are in
- * [-180, 180) deg, pitch in [-90, 90] deg. The conversion works on ratios of quaternion
+ * [-180, 180] deg (wrapped to [-pi, pi) inside; +180 appears by output rounding only), pitch in
+ * [-90, 90] deg. The conversion works on ratios of quaternion
  * component sums (see qahrs_euler.c), so q need not be exactly unit (any norm up to sqrt(2); the
  * sign of q does not matter) and no 32-bit division or 64-bit arithmetic is used.
  *
@@ -15,7 +16,7 @@
  * there).
  *
  * Cost on ATmega328P @ 16 MHz (tests/conv/test_conv_avr, simavr, -O2, bit-exact with the host):
- * worst case 2058 cycles (radians) / 2258 (degrees) over random, near-lock, non-unit and
+ * worst case 2058 cycles (radians) / 2314 (degrees) over random, near-lock, non-unit and
  * adversarial inputs; the float conversion with avr-libc takes about 10k.
  */
 #ifndef QAHRS_EULER_H
