@@ -308,21 +308,13 @@ static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, const int16
     qahrs_quat_renormalize(&f->q);
 }
 
-static void quat_q15(const qahrs_quat_t *q, int16_t *qs)
-{
-    qs[0] = qahrs_q30_to_q15(q->w);
-    qs[1] = qahrs_q30_to_q15(q->x);
-    qs[2] = qahrs_q30_to_q15(q->y);
-    qs[3] = qahrs_q30_to_q15(q->z);
-}
-
 void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                const qahrs_vec3_t *accel)
 {
     int16_t qs[4];
     int32_t a[3], step[4];
     uint8_t have = 0;
-    quat_q15(&f->q, qs);
+    qahrs_quat_to_q15(&f->q, qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_q30(accel, a) == QAHRS_OK) {
         have = grad_imu(f, qs, a, step);
     }
@@ -335,7 +327,7 @@ void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
     int16_t qs[4];
     int32_t a[3], m[3], step[4];
     uint8_t have = 0;
-    quat_q15(&f->q, qs);
+    qahrs_quat_to_q15(&f->q, qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_q30(accel, a) == QAHRS_OK) {
         if (qahrs_vec3_unit_q30(mag, m) == QAHRS_OK) {
             have = grad_marg(f, qs, a, m, step);

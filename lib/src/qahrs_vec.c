@@ -52,10 +52,10 @@ int32_t qahrs_rsqrt_mant(uint32_t m)
      * a * y0 = a + a * e. */
     const uint16_t y0 = qahrs_rsqrt_mant_fast(m);
     const int16_t e = (int16_t)(y0 - 32768u);
-    const int32_t x = (int32_t)(m >> 2);                /* x in Q2.30, [2^28, 2^30) */
-    const int32_t t1 = x + qahrs_mul_q15x32(x, e);      /* x y0, in [1/2, 1) */
-    const int32_t t2 = t1 + qahrs_mul_q15x32(t1, e);    /* x y0^2 ~ 1 */
-    const int32_t d = QAHRS_Q30_ONE - t2;               /* small */
+    const int32_t x = (int32_t)(m >> 2);                    /* x in Q2.30, [2^28, 2^30) */
+    const int32_t t1 = x + qahrs_mul_q15x32(x, e);          /* x y0, in [1/2, 1) */
+    const int32_t t2 = t1 + qahrs_mul_q15x32(t1, e);        /* x y0^2 ~ 1 */
+    const int32_t d = QAHRS_Q30_ONE - t2;                   /* small */
     const int32_t corr = (d + qahrs_mul_q15x32(d, e)) >> 1; /* y0 d / 2 */
     uint32_t y1 = ((uint32_t)y0 << 15) + (uint32_t)corr;
     return y1 > 0x7FFFFFFFu ? (int32_t)0x7FFFFFFF : (int32_t)y1;
@@ -133,7 +133,8 @@ int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3])
 }
 
 /* sum c_i^2 / 2^32 from unsigned 16 x 16 products: |c| = h 2^16 + l  =>
- * c^2 / 2^32 = h^2 + 2 h l / 2^16 + l^2 / 2^32 (cross term rounded, last term dropped: error < 1.5 per term). */
+ * c^2 / 2^32 = h^2 + 2 h l / 2^16 + l^2 / 2^32 (cross term rounded, last term dropped: error < 1.5
+ * per term). */
 uint32_t qahrs_sumsq_q28(const int32_t *c, uint8_t n)
 {
     uint32_t acc = 0;
@@ -285,7 +286,8 @@ void qahrs_quat_rotate_inv(const qahrs_quat_t *q, const qahrs_vec3_t *v, qahrs_v
     int32_t r[9];
     const int32_t vv[3] = {v->x, v->y, v->z};
     rot_matrix(q, r);
-    const int32_t c0[3] = {r[0], r[3], r[6]}, c1[3] = {r[1], r[4], r[7]}, c2[3] = {r[2], r[5], r[8]};
+    const int32_t c0[3] = {r[0], r[3], r[6]}, c1[3] = {r[1], r[4], r[7]},
+                  c2[3] = {r[2], r[5], r[8]};
     out->x = qahrs_dot3_q30(c0, vv);
     out->y = qahrs_dot3_q30(c1, vv);
     out->z = qahrs_dot3_q30(c2, vv);
@@ -315,6 +317,28 @@ void qahrs_quat_to_fix16(const qahrs_quat_t *q, fix16_t out[4])
     out[1] = qahrs_fix16_from_q30(q->x);
     out[2] = qahrs_fix16_from_q30(q->y);
     out[3] = qahrs_fix16_from_q30(q->z);
+}
+
+/* round(x / 2^15) saturated to int16: the result leaves the int16 range iff x + 2^14 >= 2^30 or
+ * x + 2^14 < -2^30; otherwise it is bits 15..30 of t = x + 2^14 (a word move and one bit). */
+static inline qahrs_q15_t q15_of_q30(int32_t x)
+{
+    if (x >= (int32_t)0x3FFFC000L) {
+        return (qahrs_q15_t)32767;
+    }
+    if (x < -(int32_t)0x40004000L) {
+        return (qahrs_q15_t)-32768;
+    }
+    const uint32_t t = (uint32_t)x + 0x4000u;
+    return (qahrs_q15_t)(uint16_t)(((uint16_t)(t >> 16) << 1) | ((uint16_t)t >> 15));
+}
+
+void qahrs_quat_to_q15(const qahrs_quat_t *q, qahrs_q15_t out[4])
+{
+    out[0] = q15_of_q30(q->w);
+    out[1] = q15_of_q30(q->x);
+    out[2] = q15_of_q30(q->y);
+    out[3] = q15_of_q30(q->z);
 }
 
 qahrs_q30_t qahrs_q30_from_fix16(fix16_t x)

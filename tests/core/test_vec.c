@@ -94,8 +94,8 @@ static void test_normalise_never_overflows_and_is_accurate(void **state)
 {
     (void)state;
     double e15 = 0.0, e30 = 0.0;
-    const int32_t ext[] = {INT32_MIN, -INT32_MAX, 32767 * 65536, -32767 * 65536, 1, -1, 0, 65536,
-                           12345, 1 << 30};
+    const int32_t ext[] = {INT32_MIN, -INT32_MAX, 32767 * 65536, -32767 * 65536, 1,
+                           -1,        0,          65536,         12345,          1 << 30};
     for (size_t i = 0; i < sizeof ext / sizeof ext[0]; i++) {
         for (size_t j = 0; j < sizeof ext / sizeof ext[0]; j++) {
             for (size_t k = 0; k < sizeof ext / sizeof ext[0]; k++) {
@@ -237,9 +237,10 @@ static void test_quat_normalize_mul_rotate_against_double(void **state)
             ef = e > ef ? e : ef;
         }
     }
-    printf("  quat_normalize max err %.3g (%.2f LSB Q2.30); quat_mul %.3g (%.2f LSB); rotate |v|<1000 "
-           "%.3g (%.2f LSB Q16.16); rotate+inverse round trip %.3g\n",
-           en, en * 1073741824.0, em, em * 1073741824.0, er, er * 65536.0, ef);
+    printf(
+        "  quat_normalize max err %.3g (%.2f LSB Q2.30); quat_mul %.3g (%.2f LSB); rotate |v|<1000 "
+        "%.3g (%.2f LSB Q16.16); rotate+inverse round trip %.3g\n",
+        en, en * 1073741824.0, em, em * 1073741824.0, er, er * 65536.0, ef);
     assert_true(en < 8.0 / 1073741824.0);
     assert_true(em < 4.0 / 1073741824.0);
     assert_true(er < 6.0 / 65536.0);
@@ -275,9 +276,10 @@ static void test_quat_renormalize_near_one_and_far(void **state)
             }
         }
     }
-    printf("  quat_renormalize max component error: |q| within 0.45%% of 1 (series) %.3g (%.2f LSB), "
-           "|q| in [0.71, 1.98] %.3g (%.2f LSB)\n",
-           e_near, e_near * 1073741824.0, e_far, e_far * 1073741824.0);
+    printf(
+        "  quat_renormalize max component error: |q| within 0.45%% of 1 (series) %.3g (%.2f LSB), "
+        "|q| in [0.71, 1.98] %.3g (%.2f LSB)\n",
+        e_near, e_near * 1073741824.0, e_far, e_far * 1073741824.0);
     assert_true(e_near < 12.0 / 1073741824.0);
     assert_true(e_far < 16.0 / 1073741824.0);
 }
@@ -287,12 +289,12 @@ static void test_conversions_and_from_fix16(void **state)
     (void)state;
     assert_int_equal(qahrs_q30_from_fix16(65536), QAHRS_Q30_ONE);
     assert_int_equal(qahrs_q30_from_fix16(-65536), -QAHRS_Q30_ONE);
-    assert_int_equal(qahrs_q30_from_fix16(0x20000), INT32_MAX);      /* 2.0 saturates */
-    assert_int_equal(qahrs_q30_from_fix16(-0x20000), INT32_MIN);     /* -2.0 is representable */
+    assert_int_equal(qahrs_q30_from_fix16(0x20000), INT32_MAX);  /* 2.0 saturates */
+    assert_int_equal(qahrs_q30_from_fix16(-0x20000), INT32_MIN); /* -2.0 is representable */
     assert_int_equal(qahrs_q30_from_fix16(-0x7FFFFFFF), INT32_MIN);
     assert_int_equal(qahrs_fix16_from_q30(QAHRS_Q30_ONE), 65536);
-    assert_int_equal(qahrs_fix16_from_q30(8192), 1);   /* half an LSB rounds up */
-    assert_int_equal(qahrs_fix16_from_q30(-8192), 0);  /* -1/2 rounds up to 0 */
+    assert_int_equal(qahrs_fix16_from_q30(8192), 1);  /* half an LSB rounds up */
+    assert_int_equal(qahrs_fix16_from_q30(-8192), 0); /* -1/2 rounds up to 0 */
     assert_int_equal(qahrs_fix16_from_q30(-8193), -1);
     /* a huge, non-unit quaternion in Q16.16 (no saturation of the direction) */
     qahrs_quat_t q;
@@ -325,7 +327,8 @@ static void test_clz_and_rounding_helpers(void **state)
         assert_int_equal(qahrs_clz32(x), n);
         int32_t v = (int32_t)rng();
         uint8_t s = (uint8_t)(1 + rng() % 31);
-        assert_int_equal(qahrs_rshift_round32(v, s), (int32_t)floor((double)v / ldexp(1.0, s) + 0.5));
+        assert_int_equal(qahrs_rshift_round32(v, s),
+                         (int32_t)floor((double)v / ldexp(1.0, s) + 0.5));
     }
     assert_int_equal(qahrs_q30_to_q15(QAHRS_Q30_ONE), 32767); /* +1 saturates */
     assert_int_equal(qahrs_q30_to_q15(-QAHRS_Q30_ONE), -32768);
@@ -336,6 +339,34 @@ static void test_clz_and_rounding_helpers(void **state)
     assert_int_equal(QAHRS_Q28_ONE, 1u << 28);
     assert_int_equal(qahrs_sat16(40000), 32767);
     assert_int_equal(qahrs_sat16(-40000), -32768);
+}
+
+static void test_quat_to_q15_equals_q30_to_q15(void **state)
+{
+    (void)state;
+    const int32_t edge[] = {INT32_MIN,   INT32_MAX,  0,          1,           -1,
+                            0x3FFFC000,  0x3FFFBFFF, 0x40000000, -0x40004000, -0x40004001,
+                            -0x40000000, 0x4000,     0x3FFF,     -0x4000,     -0x4001,
+                            0x7FFF,      0x8000,     -0x8000,    0xC000,      -0xC000};
+    long n = 0;
+    for (long i = 0; i < 400000; i++) {
+        const long ne = (long)(sizeof edge / sizeof edge[0]);
+        int32_t v[4];
+        for (int k = 0; k < 4; k++) {
+            v[k] = i < ne ? edge[(i + k) % ne] : (int32_t)rng() >> (rng() % 20);
+            if (i >= ne && (rng() & 7) == 0) {
+                v[k] = (int32_t)((uint32_t)edge[rng() % (uint32_t)ne] + rng() % 5u - 2u);
+            }
+        }
+        const qahrs_quat_t q = {v[0], v[1], v[2], v[3]};
+        qahrs_q15_t out[4];
+        qahrs_quat_to_q15(&q, out);
+        for (int k = 0; k < 4; k++) {
+            assert_int_equal(out[k], qahrs_q30_to_q15(v[k]));
+            n++;
+        }
+    }
+    printf("  qahrs_quat_to_q15 == qahrs_q30_to_q15 on %ld components (edges, ties, random)\n", n);
 }
 
 int main(void)
@@ -349,6 +380,7 @@ int main(void)
         cmocka_unit_test(test_quat_renormalize_near_one_and_far),
         cmocka_unit_test(test_conversions_and_from_fix16),
         cmocka_unit_test(test_clz_and_rounding_helpers),
+        cmocka_unit_test(test_quat_to_q15_equals_q30_to_q15),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

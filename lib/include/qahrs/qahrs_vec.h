@@ -131,6 +131,13 @@ int qahrs_quat_from_fix16(fix16_t w, fix16_t x, fix16_t y, fix16_t z, qahrs_quat
 /** @brief Components of q as Q16.16 (rounded), w, x, y, z into out[0..3]. */
 void qahrs_quat_to_fix16(const qahrs_quat_t *q, fix16_t out[4]);
 
+/**
+ * @brief The four components of q as Q1.15, each exactly qahrs_q30_to_q15() (rounded half up,
+ * saturated: +1.0 -> 32767), in fewer cycles (one range test per component, then a 16-bit
+ * shift of the rounded word).
+ */
+void qahrs_quat_to_q15(const qahrs_quat_t *q, qahrs_q15_t out[4]);
+
 /** @brief Q16.16 -> Q2.30, saturated to [-2, 2). */
 qahrs_q30_t qahrs_q30_from_fix16(fix16_t x);
 
