@@ -6,7 +6,7 @@
 if(QAHRS_AVR)
   add_library(qahrs_avr STATIC
     src/qahrs_avr_spi.c src/qahrs_avr_uart.c src/qahrs_avr_timer.c src/qahrs_avr_stack.c
-    src/qahrs_avr_hal.c src/qahrs_fmt.c)
+    src/qahrs_avr_hal.c src/qahrs_avr_wdt.c src/qahrs_fmt.c)
   target_include_directories(qahrs_avr PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
   target_link_libraries(qahrs_avr PUBLIC qahrs PRIVATE qahrs_warnings)
   # Bus, UART and timer code waits on hardware (SPI bytes, baud rate): size matters, speed not.

@@ -611,6 +611,11 @@ long vlsm9ds1_served(const vlsm9ds1_t *v, size_t n)
     return n >= 1 && n <= v->nserved ? v->served[n - 1] : -1;
 }
 
+uint8_t vlsm9ds1_avr_data(const vlsm9ds1_t *v, uint16_t addr)
+{
+    return addr <= v->avr->ramend ? v->avr->data[addr] : 0;
+}
+
 uint8_t vlsm9ds1_reg(const vlsm9ds1_t *v, int die, uint8_t reg)
 {
     return die == DIE_AG ? v->ag[reg & 0x7Fu] : v->m[reg & 0x3Fu];

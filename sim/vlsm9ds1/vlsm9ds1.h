@@ -81,6 +81,9 @@ size_t vlsm9ds1_gyro_reads(const vlsm9ds1_t *v);
 /** @brief Trajectory index served by gyro read number `n` (1-based), or -1. */
 long vlsm9ds1_served(const vlsm9ds1_t *v, size_t n);
 
+/** @brief A byte of the AVR's data space (I/O registers at 0x20.., SRAM at 0x100..). */
+uint8_t vlsm9ds1_avr_data(const vlsm9ds1_t *v, uint16_t addr);
+
 /** @brief A register of the model (die 0 = accel/gyro, 1 = magnetometer). */
 uint8_t vlsm9ds1_reg(const vlsm9ds1_t *v, int die, uint8_t reg);
 

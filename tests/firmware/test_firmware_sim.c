@@ -239,6 +239,12 @@ static void run_attitude_opt(double rate, const char *boot_cmd, double t_still, 
     printf("  SPI mode %d at %u Hz (F_CPU / %d)\n", mode, (unsigned)hz, (int)(16000000u / hz));
     assert_int_equal(mode, 3);
     assert_int_equal(hz, 16000000u / APP_SPI_DIV);
+    /* the watchdog runs (WDTCSR 0x60: WDE, 2 s) and never fired: one banner in the whole run */
+    uint8_t wdtcsr = vlsm9ds1_avr_data(g_run, 0x60);
+    printf("  watchdog: WDTCSR 0x%02X, %zu start-up banner(s) in %.1f s\n", wdtcsr,
+           count(u, "# qahrs thesis example"), vlsm9ds1_time(g_run));
+    assert_int_equal(wdtcsr & 0x2F, 0x0F); /* WDE | WDP2:0 = 0111 (2 s), WDP3 = 0 */
+    assert_int_equal(count(u, "# qahrs thesis example"), 1);
 }
 
 static void run_attitude(double rate, const char *boot_cmd, double t_still, double t_move)

@@ -121,6 +121,21 @@ uint16_t qahrs_avr_stack_peak(void);
 /** @brief Size of the painted region (free RAM between .bss end and RAMEND at reset). */
 uint16_t qahrs_avr_stack_region(void);
 
+/* ---- watchdog ---- */
+
+/**
+ * @brief The reset cause saved before main() (MCUSR: bit 3 WDRF watchdog, 2 BORF brown-out,
+ * 1 EXTRF external, 0 PORF power-on). The watchdog is switched off there too, so that a
+ * watchdog reset does not reset again before the application has set it up.
+ */
+uint8_t qahrs_avr_reset_cause(void);
+
+/** @brief Enable the watchdog with a 2 s timeout (a reset if nothing calls qahrs_avr_wdt_kick). */
+void qahrs_avr_wdt_start(void);
+
+/** @brief Reset the watchdog timer. */
+void qahrs_avr_wdt_kick(void);
+
 /* ---- HAL ---- */
 
 /** @brief The HAL instance: SPI above, qahrs_avr_delay_ms, qahrs_avr_tick_ms. */

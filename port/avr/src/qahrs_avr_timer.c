@@ -2,6 +2,7 @@
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/sleep.h>
+#include <avr/wdt.h>
 #include <util/atomic.h>
 
 #include "qahrs_avr.h"
@@ -47,6 +48,7 @@ void qahrs_avr_delay_ms(void *ctx, uint16_t ms)
     uint32_t t0 = qahrs_avr_tick_ms(ctx);
     /* +1: the first tick may come at once, so wait for ms full ticks after it */
     while ((uint32_t)(qahrs_avr_tick_ms(ctx) - t0) <= ms) {
+        wdt_reset(); /* a delay is not a hang */
     }
 }
 
@@ -116,6 +118,7 @@ uint16_t qahrs_avr_loop_wait(void)
         sleep_cpu();
         sleep_disable();
     }
+    wdt_reset(); /* the loop is alive */
     missed = (uint16_t)(now - loop_seen - 1u);
     if (missed != 0u) {
         loop_late = 1;

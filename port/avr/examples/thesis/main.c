@@ -203,6 +203,7 @@ static void wait_ms_polling(uint16_t ms)
 {
     uint32_t t0 = now_ms();
     while ((uint32_t)(now_ms() - t0) < ms) {
+        qahrs_avr_wdt_kick();
         app_cmd_poll();
     }
 }
@@ -656,6 +657,10 @@ int main(void)
     qahrs_avr_uart_init(APP_BAUD);
     (void)qahrs_avr_spi_init(APP_SPI_DIV);
     puts_P(PSTR("\r\n# qahrs thesis example: LSM9DS1 + fixed-point Madgwick MARG\r\n"));
+    if (qahrs_avr_reset_cause() & _BV(WDRF)) {
+        puts_P(PSTR("# NOTE: restarted by the watchdog (something blocked for 2 s)\r\n"));
+    }
+    qahrs_avr_wdt_start(); /* last resort: every wait in this firmware is bounded */
 #if !APP_HAVE_MADGWICK
     puts_P(PSTR("# NOTE: built without the Madgwick filter (qahrs_madgwick.c missing)\r\n"));
 #endif
