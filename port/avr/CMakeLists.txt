@@ -11,5 +11,7 @@ if(QAHRS_AVR)
   target_link_libraries(qahrs_avr PUBLIC qahrs PRIVATE qahrs_warnings)
   # Bus, UART and timer code waits on hardware (SPI bytes, baud rate): size matters, speed not.
   target_compile_options(qahrs_avr PRIVATE -Os)
-  add_subdirectory(examples)
+  if(QAHRS_DEVELOPER)
+    add_subdirectory(examples) # example firmware: built in qahrs' own tree, not for consumers
+  endif()
 endif()
