@@ -7,11 +7,22 @@ set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-if(CMAKE_SYSTEM_PROCESSOR STREQUAL "avr")
+if(CMAKE_SYSTEM_PROCESSOR STREQUAL "avr" OR CMAKE_C_COMPILER MATCHES "avr-gcc")
   set(QAHRS_AVR ON)
 else()
   set(QAHRS_AVR OFF)
 endif()
+
+# Used as a subproject (add_subdirectory / FetchContent), qahrs builds only what a firmware or
+# host program links: qahrs (the fixed-point library), qahrs_float (the float twin) and, on AVR,
+# qahrs_avr (the ATmega328P port). Tests, tools, bench and the nested AVR build are for qahrs' own
+# development; QAHRS_DEVELOPER turns them on.
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_qahrs_top ON)
+else()
+  set(_qahrs_top OFF)
+endif()
+option(QAHRS_DEVELOPER "Build qahrs' tests, tools, bench and nested AVR build" ${_qahrs_top})
 
 # Warnings are errors on both targets, for qahrs' own code (link `qahrs_warnings`).
 add_library(qahrs_warnings INTERFACE)
@@ -23,7 +34,7 @@ if(NOT QAHRS_AVR)
   if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
     set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
   endif()
-  option(QAHRS_SANITIZE "Build host code with AddressSanitizer + UndefinedBehaviorSanitizer" ON)
+  option(QAHRS_SANITIZE "Build host code with AddressSanitizer + UndefinedBehaviorSanitizer" ${QAHRS_DEVELOPER})
   if(QAHRS_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
     add_link_options(-fsanitize=address,undefined)
@@ -33,7 +44,7 @@ endif()
 include(cmake/libfixmath.cmake)
 include(cmake/qahrs_helpers.cmake)
 
-if(NOT QAHRS_AVR)
+if(NOT QAHRS_AVR AND QAHRS_DEVELOPER)
   enable_testing()
   # The AVR half of the project (port, firmware, bench firmware) is built by a nested
   # cross build in <build>/avr so that one host build + ctest covers everything.
@@ -51,7 +62,12 @@ if(NOT QAHRS_AVR)
 endif()
 
 # Each area owns its CMakeLists.txt and branches on QAHRS_AVR itself.
-foreach(dir lib port/avr float sim tools bench tests)
+if(QAHRS_DEVELOPER)
+  set(_qahrs_dirs lib port/avr float sim tools bench tests)
+else()
+  set(_qahrs_dirs lib port/avr float)
+endif()
+foreach(dir ${_qahrs_dirs})
   if(EXISTS "${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()
@@ -61,7 +77,7 @@ endforeach()
 # files for the AVR build (input tables, say) register themselves with
 #   set_property(GLOBAL APPEND PROPERTY QAHRS_AVR_PREREQS <target>)
 # and the AVR build finds their output under QAHRS_HOST_BINARY_DIR.
-if(NOT QAHRS_AVR AND QAHRS_BUILD_AVR)
+if(NOT QAHRS_AVR AND QAHRS_DEVELOPER AND QAHRS_BUILD_AVR)
   get_property(_avr_prereqs GLOBAL PROPERTY QAHRS_AVR_PREREQS)
   include(ExternalProject)
   ExternalProject_Add(qahrs_avr

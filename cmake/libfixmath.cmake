@@ -26,7 +26,7 @@ if(NOT LIBFIXMATH_SOURCE_DIR)
 endif()
 if(NOT EXISTS "${LIBFIXMATH_SOURCE_DIR}/libfixmath/fix16.h")
   message(STATUS "qahrs: libfixmath source not found in ${LIBFIXMATH_SOURCE_DIR}; running scripts/deps.sh")
-  execute_process(COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/deps.sh" RESULT_VARIABLE _deps_rc)
+  execute_process(COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/deps.sh" --fetch-only RESULT_VARIABLE _deps_rc)
 endif()
 if(NOT EXISTS "${LIBFIXMATH_SOURCE_DIR}/libfixmath/fix16.h")
   message(FATAL_ERROR "qahrs: libfixmath source not found. Run scripts/deps.sh or pass "
@@ -35,6 +35,10 @@ endif()
 set(LIBFIXMATH_SOURCE_DIR "${LIBFIXMATH_SOURCE_DIR}" CACHE PATH "libfixmath source tree" FORCE)
 
 set(_fm "${LIBFIXMATH_SOURCE_DIR}/libfixmath")
+if(TARGET fixmath)
+  message(STATUS "qahrs: using the existing target fixmath (it must define ${QAHRS_FIXMATH_DEFINES})")
+  return()
+endif()
 add_library(fixmath STATIC
   ${_fm}/fix16.c ${_fm}/fix16_exp.c ${_fm}/fix16_sqrt.c ${_fm}/fix16_str.c ${_fm}/fix16_trig.c
   ${_fm}/fract32.c ${_fm}/uint32.c)

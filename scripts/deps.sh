@@ -3,6 +3,9 @@
 # Safe to run again: it installs only what is missing. Needs root (or sudo) for apt-get.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
+# --fetch-only: only obtain the libfixmath source (what CMake calls when it is missing).
+fetch_only=0
+[ "${1:-}" = "--fetch-only" ] && fetch_only=1
 
 pkgs=(cmake ninja-build gcc make pkg-config gcc-avr avr-libc binutils-avr simavr libsimavr-dev
       libelf-dev libcmocka-dev python3 python3-matplotlib xz-utils)
@@ -13,7 +16,7 @@ missing=()
 for p in "${pkgs[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-if [ ${#missing[@]} -gt 0 ]; then
+if [ ${#missing[@]} -gt 0 ] && [ $fetch_only = 0 ]; then
     echo "qahrs: installing ${missing[*]}"
     $sudo apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" >/dev/null
