@@ -27,6 +27,15 @@
 #define MC_NOINLINE
 #endif
 
+/* Code size: on AVR the file is compiled for size (the solve runs once, off the sample loop),
+ * except the sampling functions (MC_HOT: the per-sample cycle budget). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
+#pragma GCC optimize("Os")
+#define MC_HOT __attribute__((optimize("O2")))
+#else
+#define MC_HOT
+#endif
+
 /* ---------------------------------------------------------------- small integer helpers */
 
 static uint8_t mono_idx(uint8_t a, uint8_t b, uint8_t c)
@@ -215,7 +224,7 @@ int qahrs_magcal_start(qahrs_magcal_t *mc, uint16_t min_step)
     return QAHRS_OK;
 }
 
-static uint8_t axis_class(int32_t d, int32_t half)
+MC_HOT static uint8_t axis_class(int32_t d, int32_t half)
 {
     if (d > half) {
         return 2u;
@@ -227,7 +236,7 @@ static uint8_t axis_class(int32_t d, int32_t half)
 }
 
 /* sum += v, 32-bit operations only */
-static inline void sum_add32(qahrs_magcal_sum64_t *sm, int32_t v)
+MC_HOT static inline void sum_add32(qahrs_magcal_sum64_t *sm, int32_t v)
 {
     uint32_t old = sm->lo;
     uint32_t lo = old + (uint32_t)v;
@@ -243,7 +252,7 @@ static inline void sum_add32(qahrs_magcal_sum64_t *sm, int32_t v)
 }
 
 /* sum += v (|v| < 2^62), the 64-bit addition done as two 32-bit ones */
-static inline void sum_add64(qahrs_magcal_sum64_t *sm, int64_t v)
+MC_HOT static inline void sum_add64(qahrs_magcal_sum64_t *sm, int64_t v)
 {
     uint32_t vl;
     int32_t vh;
@@ -273,7 +282,7 @@ static inline void sum_add64(qahrs_magcal_sum64_t *sm, int64_t v)
 }
 
 /* Acceptance rule and reduction: 1 accepted (u filled), 0 skipped, or an error. */
-MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], int16_t u[3])
+MC_HOT MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], int16_t u[3])
 {
     uint8_t i;
     if (mc->n >= QAHRS_MAGCAL_MAX_SAMPLES || mc->pending) {
@@ -311,7 +320,7 @@ MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], int16_t 
     return 1;
 }
 
-static void products2(const int16_t u[3], int32_t p2[6])
+MC_HOT static void products2(const int16_t u[3], int32_t p2[6])
 {
     p2[0] = qahrs_mul16(u[0], u[0]);
     p2[1] = qahrs_mul16(u[0], u[1]);
@@ -321,8 +330,14 @@ static void products2(const int16_t u[3], int32_t p2[6])
     p2[5] = qahrs_mul16(u[2], u[2]);
 }
 
+/* Factors of the sums of degree 4 (high and low nibble: two degree-2 products), in the graded
+ * order of the sums. */
+static const uint8_t quart_t[15] QAHRS_PROGMEM = {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x13, 0x14,
+                                                  0x15, 0x25, 0x33, 0x34, 0x35, 0x45, 0x55};
+
 /* Degrees 1..3, the count and the coverage bins. */
-MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3], const int32_t p2[6])
+MC_HOT MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3],
+                                              const int32_t p2[6])
 {
     uint8_t i;
     for (i = 0; i < 3u; i++) {
@@ -332,6 +347,7 @@ MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3], c
         mc->s2[i] += p2[i];
     }
     /* |u| <= 1023: every cubic fits int32. */
+    /* unrolled: this half runs inside the sample loop (a loop costs ~40 cycles per sum) */
     sum_add32(&mc->s3[0], p2[0] * (int32_t)u[0]);
     sum_add32(&mc->s3[1], p2[0] * (int32_t)u[1]);
     sum_add32(&mc->s3[2], p2[0] * (int32_t)u[2]);
@@ -385,27 +401,16 @@ MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3], c
 }
 
 /* Degree 4: every quartic fits 41 bits. */
-MC_NOINLINE static void accumulate_quartic(qahrs_magcal_t *mc, const int32_t p2[6])
+MC_HOT MC_NOINLINE static void accumulate_quartic(qahrs_magcal_t *mc, const int32_t p2[6])
 {
-    /* products of two squares are unsigned (cheaper on 8-bit targets) */
-    sum_add64(&mc->s4[0], (int64_t)((uint64_t)(uint32_t)p2[0] * (uint32_t)p2[0]));
-    sum_add64(&mc->s4[1], (int64_t)p2[0] * p2[1]);
-    sum_add64(&mc->s4[2], (int64_t)p2[0] * p2[2]);
-    sum_add64(&mc->s4[3], (int64_t)((uint64_t)(uint32_t)p2[0] * (uint32_t)p2[3]));
-    sum_add64(&mc->s4[4], (int64_t)p2[0] * p2[4]);
-    sum_add64(&mc->s4[5], (int64_t)((uint64_t)(uint32_t)p2[0] * (uint32_t)p2[5]));
-    sum_add64(&mc->s4[6], (int64_t)p2[1] * p2[3]);
-    sum_add64(&mc->s4[7], (int64_t)p2[1] * p2[4]);
-    sum_add64(&mc->s4[8], (int64_t)p2[1] * p2[5]);
-    sum_add64(&mc->s4[9], (int64_t)p2[2] * p2[5]);
-    sum_add64(&mc->s4[10], (int64_t)((uint64_t)(uint32_t)p2[3] * (uint32_t)p2[3]));
-    sum_add64(&mc->s4[11], (int64_t)p2[3] * p2[4]);
-    sum_add64(&mc->s4[12], (int64_t)((uint64_t)(uint32_t)p2[3] * (uint32_t)p2[5]));
-    sum_add64(&mc->s4[13], (int64_t)p2[4] * p2[5]);
-    sum_add64(&mc->s4[14], (int64_t)((uint64_t)(uint32_t)p2[5] * (uint32_t)p2[5]));
+    uint8_t i;
+    for (i = 0; i < 15u; i++) {
+        uint8_t t = QAHRS_PGM_READ_U8(&quart_t[i]);
+        sum_add64(&mc->s4[i], (int64_t)p2[t >> 4] * p2[t & 15u]);
+    }
 }
 
-int qahrs_magcal_finish(qahrs_magcal_t *mc)
+MC_HOT int qahrs_magcal_finish(qahrs_magcal_t *mc)
 {
     if (mc == 0) {
         return QAHRS_ERR_INVAL;
@@ -422,7 +427,7 @@ int qahrs_magcal_finish(qahrs_magcal_t *mc)
     return 1;
 }
 
-int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
+MC_HOT int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
 {
     int16_t u[3];
     int rc;
@@ -443,7 +448,7 @@ int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
     return rc;
 }
 
-int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
+MC_HOT int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
 {
     int16_t u[3];
     int rc;
