@@ -30,8 +30,8 @@
 /* Code size: on AVR the file is compiled for size (the solve runs once, off the sample loop),
  * except the sampling functions (MC_HOT: the per-sample cycle budget). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
-#pragma GCC optimize("Os")
-#define MC_HOT __attribute__((optimize("O2")))
+#pragma GCC optimize("Os", "no-inline")
+#define MC_HOT __attribute__((optimize("O2", "inline")))
 #else
 #define MC_HOT
 #endif
@@ -330,6 +330,20 @@ MC_HOT static void products2(const int16_t u[3], int32_t p2[6])
     p2[5] = qahrs_mul16(u[2], u[2]);
 }
 
+/* Factors of the sums of degree 3 (high nibble: degree-2 product, low nibble: axis), in the
+ * graded order of the sums. */
+static const uint8_t cube_t[10] QAHRS_PROGMEM = {0x00, 0x01, 0x02, 0x11, 0x12,
+                                                 0x22, 0x31, 0x32, 0x42, 0x52};
+
+/* p u for |p| < 2^20 (a degree-2 product) and |u| <= 1023, exact in int32, from two 16 x 16-bit
+ * products: p = ph 2^16 + pl with pl in 0..65535, |ph| <= 16. */
+MC_HOT static inline int32_t cube(int32_t p, int16_t u)
+{
+    uint16_t pl = (uint16_t)((uint32_t)p & 0xFFFFu);
+    int16_t ph = (int16_t)(p >> 16); /* arithmetic (GCC) */
+    return (int32_t)((uint32_t)qahrs_mul16(ph, u) << 16) + qahrs_mul16su(u, pl);
+}
+
 /* Factors of the sums of degree 4 (high and low nibble: two degree-2 products), in the graded
  * order of the sums. */
 static const uint8_t quart_t[15] QAHRS_PROGMEM = {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x13, 0x14,
@@ -347,17 +361,10 @@ MC_HOT MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t 
         mc->s2[i] += p2[i];
     }
     /* |u| <= 1023: every cubic fits int32. */
-    /* unrolled: this half runs inside the sample loop (a loop costs ~40 cycles per sum) */
-    sum_add32(&mc->s3[0], p2[0] * (int32_t)u[0]);
-    sum_add32(&mc->s3[1], p2[0] * (int32_t)u[1]);
-    sum_add32(&mc->s3[2], p2[0] * (int32_t)u[2]);
-    sum_add32(&mc->s3[3], p2[1] * (int32_t)u[1]);
-    sum_add32(&mc->s3[4], p2[1] * (int32_t)u[2]);
-    sum_add32(&mc->s3[5], p2[2] * (int32_t)u[2]);
-    sum_add32(&mc->s3[6], p2[3] * (int32_t)u[1]);
-    sum_add32(&mc->s3[7], p2[3] * (int32_t)u[2]);
-    sum_add32(&mc->s3[8], p2[4] * (int32_t)u[2]);
-    sum_add32(&mc->s3[9], p2[5] * (int32_t)u[2]);
+    for (i = 0; i < 10u; i++) {
+        uint8_t t = QAHRS_PGM_READ_U8(&cube_t[i]);
+        sum_add32(&mc->s3[i], cube(p2[t >> 4], u[t & 15u]));
+    }
     mc->n++;
     {
         /* Direction bin of the sample seen from the running mean: n*u - sum = n*(u - mean). */
