@@ -134,16 +134,16 @@ int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3])
 
 /* sum c_i^2 / 2^32 from unsigned 16 x 16 products: |c| = h 2^16 + l  =>
  * c^2 / 2^32 = h^2 + 2 h l / 2^16 + l^2 / 2^32 (cross term rounded, last term dropped: error < 1.5
- * per term). */
+ * per term). Definition: qahrs_sumsq_q28_c() in qahrs_vec.h; an AVR kernel where available. */
+#if defined(QAHRS_SUMSQ_Q28_KERNEL)
+#define SUMSQ_Q28(c, n) QAHRS_SUMSQ_Q28_KERNEL((c), (n))
+#else
+#define SUMSQ_Q28(c, n) qahrs_sumsq_q28_c((c), (n))
+#endif
+
 uint32_t qahrs_sumsq_q28(const int32_t *c, uint8_t n)
 {
-    uint32_t acc = 0;
-    for (uint8_t i = 0; i < n; i++) {
-        uint32_t a = qahrs_abs32(c[i]);
-        uint16_t h = (uint16_t)(a >> 16), l = (uint16_t)a;
-        acc += qahrs_mul16u(h, h) + qahrs_shr15(qahrs_mul16u(h, l) + 0x4000u);
-    }
-    return acc;
+    return SUMSQ_Q28(c, n);
 }
 
 /* 1/sqrt(n) in Q2.30 for n = n28 / 2^28 in [1/4, 16). */
@@ -162,7 +162,7 @@ void qahrs_quat_renormalize(qahrs_quat_t *q)
 {
     int32_t *c = &q->w;
     const int32_t c4[4] = {q->w, q->x, q->y, q->z};
-    uint32_t n28 = qahrs_sumsq_q28(c4, 4);
+    uint32_t n28 = SUMSQ_Q28(c4, 4);
     int32_t kk;
     const int32_t d28 = (int32_t)(n28 - (1uL << 28)); /* |q|^2 - 1, Q4.28 */
     if (d28 > -(1L << 21) && d28 < (1L << 21)) {
@@ -213,7 +213,7 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
     for (uint8_t i = 0; i < 3u; i++) {
         c[i] = qahrs_scale_pow2(c[i], s);
     }
-    int32_t kk = qahrs_inv_norm_q30(qahrs_sumsq_q28(c, 3)); /* norm^2 in [1, 12) */
+    int32_t kk = qahrs_inv_norm_q30(SUMSQ_Q28(c, 3)); /* norm^2 in [1, 12) */
     for (uint8_t i = 0; i < 3u; i++) {
         u[i] = qahrs_mul_q30(c[i], kk);
     }

@@ -2,7 +2,8 @@
  * Firmware for test_core_kernels_avr: applies one of the speed kernels added for the Madgwick
  * filter to a batch of operands the host streams in, timing every call (as shipped: the AVR
  * assembly kernel when QAHRS_AVR_KERNELS is set, else the portable C reference).
- * Ops: 0 stop, 1 qahrs_mul_q30_24.
+ * Ops: 0 stop, 1 qahrs_mul_q30_24, 2 qahrs_sumsq_q28 of {a_i, b_i, a_i+1, b_i+1}, first
+ * 1 + (i mod 4) values.
  */
 #include <stdint.h>
 
@@ -37,6 +38,13 @@ int main(void)
             if (op == 1) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_mul_q30_24(a, b);
+                QAHRS_AVRSIM_STOP();
+            } else if (op == 2) {
+                const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
+                const int32_t v[4] = {a, b, g_a[j], g_b[j]};
+                const uint8_t k = (uint8_t)(1u + (i & 3u));
+                QAHRS_AVRSIM_START();
+                r = (int32_t)qahrs_sumsq_q28(v, k);
                 QAHRS_AVRSIM_STOP();
             }
             g_r[i] = r;

@@ -1,9 +1,9 @@
 /*
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
- * qahrs_mul24_avr.S), firmware built at the shipping optimisation level, run in simavr and
- * compared with the portable C reference on the host: >= 100,000 vectors per kernel: all pairs
- * of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and sign-boundary patterns of the 24-bit
- * operand, Q2.30 unit values), edge x random, exact rounding ties, random operands of random
+ * qahrs_mul24_avr.S, qahrs_sumsq_avr.S), firmware built at the shipping optimisation level, run in
+ * simavr and compared with the portable C reference on the host: >= 100,000 vectors per kernel: all
+ * pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and sign-boundary patterns of the
+ * 24-bit operand, Q2.30 unit values), edge x random, exact rounding ties, random operands of random
  * magnitude. Prints the cycles per call (call overhead included).
  */
 #include <setjmp.h>
@@ -117,13 +117,22 @@ static void operands(long i, int32_t *a, int32_t *b)
     }
 }
 
-static void test_mul_q30_24_bit_exact(void **state)
+/* The host reference of op `op` for element k of a batch of n. */
+static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t k, uint8_t n)
 {
-    (void)state;
+    if (op == 1) {
+        return qahrs_mul_q30_24_c(a[k], b[k]);
+    }
+    const uint8_t j = (uint8_t)(k + 1u < n ? k + 1u : 0u);
+    const int32_t v[4] = {a[k], b[k], a[j], b[j]};
+    return (int32_t)qahrs_sumsq_q28_c(v, (uint8_t)(1u + (k & 3u)));
+}
+
+static void check_op(uint8_t op, const char *name)
+{
     int32_t a[BATCH], b[BATCH], r[BATCH];
     long mism = 0, done = 0;
-    const uint8_t op = 1;
-    rng_state = 0x9E3779B97F4A7C15ull;
+    rng_state = 0x9E3779B97F4A7C15ull ^ op;
     qahrs_avrsim_stats_reset(sim);
     while (done < NVEC) {
         uint8_t n = (uint8_t)(NVEC - done < BATCH ? NVEC - done : BATCH);
@@ -137,10 +146,10 @@ static void test_mul_q30_24_bit_exact(void **state)
         assert_int_equal(qahrs_avrsim_expect(sim, 10000000, 1), 0);
         assert_int_equal(qahrs_avrsim_read_sym(sim, "g_r", 0, r, 4u * n), 0);
         for (uint8_t k = 0; k < n; k++) {
-            const int32_t want = qahrs_mul_q30_24_c(a[k], b[k]);
+            const int32_t want = reference(op, a, b, k, n);
             if (r[k] != want) {
                 if (mism < 5) {
-                    printf("  MISMATCH qahrs_mul_q30_24(0x%08x, 0x%08x): avr 0x%08x host 0x%08x\n",
+                    printf("  MISMATCH %s(0x%08x, 0x%08x, ...): avr 0x%08x host 0x%08x\n", name,
                            (unsigned)a[k], (unsigned)b[k], (unsigned)r[k], (unsigned)want);
                 }
                 mism++;
@@ -150,12 +159,25 @@ static void test_mul_q30_24_bit_exact(void **state)
     }
     qahrs_avrsim_stats_t st;
     qahrs_avrsim_stats(sim, &st);
-    printf(
-        "  qahrs_mul_q30_24 %ld vectors, %ld mismatches; cycles/call min %llu mean %.1f max %llu\n",
-        done, mism, (unsigned long long)st.min, (double)st.sum / (double)st.count,
-        (unsigned long long)st.max);
+    printf("  %s: %ld vectors, %ld mismatches; cycles/call min %llu mean %.1f max %llu\n", name,
+           done, mism, (unsigned long long)st.min, (double)st.sum / (double)st.count,
+           (unsigned long long)st.max);
     assert_int_equal(st.count, done);
     assert_int_equal(mism, 0);
+}
+
+static void test_mul_q30_24_bit_exact(void **state)
+{
+    (void)state;
+    check_op(1, "qahrs_mul_q30_24");
+}
+
+/* 1..4 values per call (the filter uses 3 and 4); the mix of edges (INT32_MIN, byte patterns)
+ * and random magnitudes exercises the abs, the carries and the mod 2^32 wrap. */
+static void test_sumsq_q28_bit_exact(void **state)
+{
+    (void)state;
+    check_op(2, "qahrs_sumsq_q28");
 }
 
 static int setup(void **state)
@@ -190,6 +212,7 @@ int main(int argc, char **argv)
     elf_path = argv[1];
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mul_q30_24_bit_exact),
+        cmocka_unit_test(test_sumsq_q28_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

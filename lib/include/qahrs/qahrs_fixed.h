@@ -55,6 +55,9 @@ int32_t qahrs_mul_q15x32_avr(int32_t a, int16_t b);
 /* Speed helper: 24-bit-operand Q2.30 product (C reference qahrs_mul_q30_24_c in qahrs_vec.h). */
 int32_t qahrs_mul_q30_24_avr(int32_t a, int32_t b);
 #define qahrs_mul_q30_24(a, b) qahrs_mul_q30_24_avr((a), (b))
+/* Speed helper: qahrs_sumsq_q28() kernel (C reference qahrs_sumsq_q28_c in qahrs_vec.h). */
+uint32_t qahrs_sumsq_q28_avr(const int32_t *c, uint8_t n);
+#define QAHRS_SUMSQ_Q28_KERNEL(c, n) qahrs_sumsq_q28_avr((c), (n))
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */

@@ -43,6 +43,23 @@ static inline int32_t qahrs_mul_q30_24_c(int32_t a, int32_t b)
 #endif
 
 /**
+ * @brief Portable reference of qahrs_sumsq_q28(): with |c_i| = h 2^16 + l (unsigned halves),
+ * sum of h^2 + floor((h l + 2^14) / 2^15), modulo 2^32 (the l^2 / 2^32 term is dropped).
+ * On AVR qahrs_sumsq_q28() is an assembly kernel bit-exact with this
+ * (port/avr/kernels/qahrs_sumsq_avr.S).
+ */
+static inline uint32_t qahrs_sumsq_q28_c(const int32_t *c, uint8_t n)
+{
+    uint32_t acc = 0;
+    for (uint8_t i = 0; i < n; i++) {
+        const uint32_t a = qahrs_abs32(c[i]);
+        const uint16_t h = (uint16_t)(a >> 16), l = (uint16_t)a;
+        acc += qahrs_mul16u(h, h) + qahrs_shr15(qahrs_mul16u(h, l) + 0x4000u);
+    }
+    return acc;
+}
+
+/**
  * @brief Fast 1/sqrt of a normalised mantissa.
  * @param m  x = m / 2^32 with m in [2^30, 2^32), i.e. x in [1/4, 1).
  * @return 1/sqrt(x) in unsigned Q1.15, (32768, 65535]; |relative error| < 3.2e-5.
