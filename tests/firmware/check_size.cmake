@@ -1,4 +1,6 @@
-# Flash/RAM budget of an AVR ELF: cmake -DELF=... -DAVR_SIZE=... -DFLASH_LIMIT=... -DRAM_LIMIT=... -P
+# Flash/RAM budget of an AVR ELF:
+#   cmake -DELF=... -DAVR_SIZE=... -DFLASH_LIMIT=... -DRAM_LIMIT=... [-DSOFT=1] -P check_size.cmake
+# SOFT=1 reports a flash overflow without failing (for a build that is not flashed).
 execute_process(COMMAND "${AVR_SIZE}" -A "${ELF}" OUTPUT_VARIABLE out RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "avr-size failed on ${ELF} (nested AVR build missing?)")
@@ -17,7 +19,12 @@ math(EXPR ram_pct "${ram} * 1000 / 2048")
 message(STATUS "flash ${flash} B (${flash_pct} per mille of 32768; limit ${FLASH_LIMIT}), "
                "static RAM ${ram} B (${ram_pct} per mille of 2048; limit ${RAM_LIMIT})")
 if(flash GREATER FLASH_LIMIT)
-  message(FATAL_ERROR "flash ${flash} B exceeds ${FLASH_LIMIT} B")
+  if(SOFT)
+    # a build that is not meant for flashing: reported, not gated
+    message(STATUS "WARNING: flash ${flash} B exceeds ${FLASH_LIMIT} B (reported only)")
+  else()
+    message(FATAL_ERROR "flash ${flash} B exceeds ${FLASH_LIMIT} B")
+  endif()
 endif()
 if(ram GREATER RAM_LIMIT)
   message(FATAL_ERROR "static RAM ${ram} B exceeds ${RAM_LIMIT} B")

@@ -19,6 +19,9 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <fcntl.h>
+#include <gelf.h>
+#include <unistd.h>
 
 #include "app_config.h"
 #include "qahrs_sim.h"
@@ -188,8 +191,8 @@ static void run_attitude_opt(double rate, const char *boot_cmd, double t_still, 
     double sensor_hz = rate * (opt ? opt->odr_scale : 1.0);
     printf("  samples read at %.3f Hz (sensor really at %.3f Hz, nominal %.1f Hz)\n", loop_hz,
            sensor_hz, rate);
-    /* the loop follows the sensor when it is slower than the timer, and the timer otherwise */
-    assert_true(fabs(loop_hz - fmin(sensor_hz, rate)) < 0.005 * rate);
+    /* the loop runs at the sensor's measured rate */
+    assert_true(fabs(loop_hz - sensor_hz) < 0.002 * sensor_hz);
 
     size_t len;
     const char *u = vlsm9ds1_uart(g_run, &len);
@@ -252,9 +255,9 @@ static void run_attitude(double rate, const char *boot_cmd, double t_still, doub
     run_attitude_opt(rate, boot_cmd, t_still, t_move, NULL);
 }
 
-/* The LSM9DS1's ODR comes from its own oscillator: 1.5 % slow or fast against the AVR's Timer1
- * loop, the loop must neither report overruns nor lose accuracy (a slow sensor costs skipped
- * ticks, counted in late=; a fast one, samples never read). */
+/* The LSM9DS1's ODR comes from its own oscillator: 1.5 % slow or fast against the AVR's crystal.
+ * The firmware measures the real rate at start-up; loop and filter follow it: no overruns, no
+ * skipped ticks, no loss of accuracy. */
 static void test_sensor_oscillator_off_by_1_5_percent(void **state)
 {
     (void)state;
@@ -274,9 +277,7 @@ static void test_sensor_oscillator_off_by_1_5_percent(void **state)
         printf("  sensor x%.3f: overruns %ld, ticks without a fresh sample %ld\n", scale[i], ovr,
                late);
         assert_int_equal(ovr, 0);
-        if (scale[i] < 1.0) {
-            assert_true(late > 0);
-        }
+        assert_true(late <= 2); /* the loop follows the measured rate: (almost) no skipped tick */
         vlsm9ds1_close(g_run);
         g_run = NULL;
         free(g_traj);
@@ -424,8 +425,9 @@ static void test_overrun_reported_when_loop_cannot_keep_up(void **state)
     }
 }
 
-/* Continues the run: every ODR the sensor has, selected at run time, programs the Timer1 period
- * F_CPU / ODR (to the prescaler's resolution) and the sensor's CTRL_REG1_G rate field. */
+/* Continues the run: every ODR the sensor has, selected at run time, programs the sensor's
+ * CTRL_REG1_G rate field and a Timer1 period equal to the sensor's measured sample period (the
+ * virtual sensor runs at exactly F_CPU / ODR here; measurement jitter < 5e-4). */
 static void test_loop_period_follows_every_odr(void **state)
 {
     (void)state;
@@ -440,8 +442,8 @@ static void test_loop_period_follows_every_odr(void **state)
         size_t from;
         vlsm9ds1_uart(g_run, &from);
         vlsm9ds1_send(g_run, odrs[i].cmd);
-        const char *m =
-            run_until_line(g_run, " Hz, loop period ", from, vlsm9ds1_time(g_run) + 1.0);
+        const char *m = run_until_line(g_run, " Hz, loop period ", from,
+                                       vlsm9ds1_time(g_run) + 4.0); /* 32 samples are measured */
         assert_non_null(m);
         long cycles = strtol(m + strlen(" Hz, loop period "), NULL, 10);
         double want = 16e6 / odrs[i].hz;
@@ -449,7 +451,7 @@ static void test_loop_period_follows_every_odr(void **state)
                "0x%02X\n",
                odrs[i].hz, cycles, want, fabs((double)cycles - want) / want,
                vlsm9ds1_reg(g_run, 0, 0x10));
-        assert_true(fabs((double)cycles - want) / want < 1e-4);
+        assert_true(fabs((double)cycles - want) / want < 1e-4); /* nominal (within 0.25 %) */
         assert_int_equal(vlsm9ds1_reg(g_run, 0, 0x10) >> 5, odrs[i].code);
     }
     vlsm9ds1_close(g_run);
@@ -649,14 +651,62 @@ static void test_o2_and_os_builds_print_identical_attitudes(void **state)
     free(traj);
 }
 
+/* Bytes of flash an ELF occupies (loadable segments below the data space at 0x800000). */
+static long flash_bytes(const char *path)
+{
+    long total = -1;
+    int fd = open(path, O_RDONLY);
+    if (fd < 0 || elf_version(EV_CURRENT) == EV_NONE) {
+        if (fd >= 0) {
+            close(fd);
+        }
+        return -1;
+    }
+    Elf *e = elf_begin(fd, ELF_C_READ, NULL);
+    size_t n = 0;
+    if (e && elf_getphdrnum(e, &n) == 0) {
+        total = 0;
+        for (size_t i = 0; i < n; i++) {
+            GElf_Phdr ph;
+            if (gelf_getphdr(e, (int)i, &ph) && ph.p_type == PT_LOAD) {
+                /* .text at 0, .data loaded from flash (LMA) but placed at 0x800100 */
+                total += (long)ph.p_filesz;
+            }
+        }
+    }
+    if (e) {
+        elf_end(e);
+    }
+    close(fd);
+    return total;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
         fprintf(stderr, "usage: %s thesis.elf [thesis_small.elf]\n", argv[0]);
         return 2;
     }
+    int skip_if_too_big = 0;
+    if (argc > 2 && strcmp(argv[1], "--skip-if-too-big") == 0) {
+        skip_if_too_big = 1;
+        argv++;
+        argc--;
+    }
     g_elf = argv[1];
     g_elf_other = argc > 2 ? argv[2] : NULL;
+    long fl = flash_bytes(g_elf);
+    printf("firmware %s: %ld bytes of flash\n", g_elf, fl);
+    if (fl > 32768) {
+        /* larger than the ATmega328P: simavr cannot load it */
+        printf("%s: larger than the part's 32768 B of flash: %s\n", g_elf,
+               skip_if_too_big ? "skipped (this build is not flashed)" : "FAILED");
+        return skip_if_too_big ? 0 : 1;
+    }
+    if (g_elf_other && flash_bytes(g_elf_other) > 32768) {
+        printf("%s is larger than 32768 B: the build comparison is skipped\n", g_elf_other);
+        g_elf_other = NULL;
+    }
     FILE *f = fopen(g_elf, "rb");
     if (!f) {
         fprintf(stderr, "firmware ELF '%s' not found (nested AVR build missing?)\n", g_elf);

@@ -67,6 +67,9 @@ void qahrs_avr_uart_put_hex8(uint8_t v);
 void qahrs_avr_tick_init(void);
 /** @brief Milliseconds since qahrs_avr_tick_init (HAL tick_ms; ctx unused). */
 uint32_t qahrs_avr_tick_ms(void *ctx);
+/** @brief Time in units of 64 CPU cycles (Timer0 counts: 4 us at 16 MHz), wraps modulo 2^32
+ * (every 4.8 hours at 16 MHz): for precise intervals. */
+uint32_t qahrs_avr_time_64cyc(void);
 /** @brief Wait at least `ms` milliseconds (HAL delay_ms; ctx unused). */
 void qahrs_avr_delay_ms(void *ctx, uint16_t ms);
 
@@ -79,6 +82,10 @@ void qahrs_avr_delay_ms(void *ctx, uint16_t ms);
  * @return 0, or -1 for a rate that cannot be produced.
  */
 int qahrs_avr_loop_start(uint16_t rate_tenths_hz);
+
+/** @brief As qahrs_avr_loop_start, for a period given in CPU cycles (for example a measured
+ * sensor period). @return 0, or -1 when no prescaler fits. */
+int qahrs_avr_loop_start_cycles(uint32_t period_cycles);
 
 /** @brief The loop period in CPU cycles that qahrs_avr_loop_start() programmed. */
 uint32_t qahrs_avr_loop_period_cycles(void);

@@ -57,19 +57,20 @@ ISR(TIMER1_COMPA_vect)
     loop_ticks++;
 }
 
-int qahrs_avr_loop_start(uint16_t rate_tenths_hz)
+/* Period = num / den cycles: counts = round(num / (den * prescaler)) for the smallest prescaler
+ * whose compare value fits 16 bits (num < 2^32). */
+static int loop_start(uint32_t num, uint32_t den)
 {
     static const uint16_t presc[5] = {1u, 8u, 64u, 256u, 1024u};
     static const uint8_t cs[5] = {1u, 2u, 3u, 4u, 5u}; /* CS12:CS10 */
     uint32_t counts = 0;
     uint8_t i;
-    if (rate_tenths_hz == 0u) {
+    if (den == 0u) {
         return -1;
     }
-    /* counts = F_CPU * 10 / (rate_tenths * prescaler), rounded once (F_CPU * 10 < 2^32) */
     for (i = 0; i < 5u; i++) {
-        uint32_t den = (uint32_t)rate_tenths_hz * presc[i];
-        counts = (uint32_t)((F_CPU * 10u + den / 2u) / den);
+        uint32_t d = den * presc[i];
+        counts = (num + d / 2u) / d;
         if (counts >= 2u && counts <= 65536u) {
             break;
         }
@@ -95,6 +96,33 @@ int qahrs_avr_loop_start(uint16_t rate_tenths_hz)
     loop_period = counts * presc[i];
     TCCR1B = (uint8_t)(_BV(WGM12) | cs[i]); /* CTC on OCR1A, start */
     return 0;
+}
+
+int qahrs_avr_loop_start(uint16_t rate_tenths_hz)
+{
+    /* period = F_CPU * 10 / rate_tenths cycles (F_CPU * 10 < 2^32) */
+    return loop_start((uint32_t)F_CPU * 10u, rate_tenths_hz);
+}
+
+int qahrs_avr_loop_start_cycles(uint32_t period_cycles)
+{
+    return loop_start(period_cycles, 1u);
+}
+
+uint32_t qahrs_avr_time_64cyc(void)
+{
+    uint32_t ms;
+    uint8_t t, pending;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        ms = ms_now;
+        t = TCNT0;
+        pending = (uint8_t)(TIFR0 & _BV(OCF0A));
+    }
+    if (pending && t < (uint8_t)(F_CPU / 128000u)) {
+        ms++; /* the compare match happened but its interrupt has not run yet */
+    }
+    return ms * (uint32_t)(F_CPU / 64000u) + t; /* Timer0 counts per ms: F_CPU / 64 / 1000 */
 }
 
 uint32_t qahrs_avr_loop_period_cycles(void)

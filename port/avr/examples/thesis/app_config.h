@@ -23,8 +23,8 @@
 /** WHO_AM_I is re-checked this often while running: a lost sensor is reported and re-initialised.
  */
 #define APP_ID_CHECK_MS 1000
-/** Data-ready wait limit in ms (a missing sample is reported, never waited for forever). */
-#define APP_SENSOR_TIMEOUT_MS 50
+/** Data-ready wait limit in ms (longer than two periods at 14.9 Hz; nothing waits forever). */
+#define APP_SENSOR_TIMEOUT_MS 150
 
 /* ---- bus and serial ---- */
 /** SPI clock = F_CPU / APP_SPI_DIV: 128 -> 125 kHz (the thesis setting). */

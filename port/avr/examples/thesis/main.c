@@ -75,6 +75,7 @@ static uint8_t sensor_ready;    /* the sensor is configured and the loop timer r
 static uint32_t nsamples;       /* gyro samples read since reset (printed as n) */
 static uint16_t late;           /* ticks skipped: no fresh sample in time */
 static uint16_t stale_run;      /* consecutive ticks without a fresh sample */
+static uint32_t sensor_period;  /* measured CPU cycles per sensor sample (0: use the nominal) */
 static qahrs_vec3_t gyro_bias;  /* rad/s */
 static qahrs_vec3_t accel_bias; /* g */
 static raw_t last_raw;
@@ -110,6 +111,8 @@ static void print_err(int err)
 }
 
 /* ---- sensor ---- */
+
+static void measure_odr(void);
 
 /*
  * One sample per loop tick. The loop timer and the sensor run on different oscillators (the
@@ -226,14 +229,72 @@ static void sensor_start(void)
     }
     sensor_ready = 1;
     puts_P(PSTR("# LSM9DS1 found (WHO_AM_I 0x68 / 0x3D), configured\r\n"));
+    measure_odr();
+}
+
+/* Start the fixed-rate loop right after a fresh sample, so that each tick finds data ready. */
+static uint32_t nominal_period(void)
+{
+    return (uint32_t)F_CPU * 10u / qahrs_lsm9ds1_odr_tenths_hz(odr);
+}
+
+/* The sample rate the loop and the filter use: the measured one, else the nominal ODR. */
+static fix16_t sample_rate_hz(void)
+{
+    uint32_t p = sensor_period ? sensor_period : nominal_period();
+    return (fix16_t)((((uint64_t)F_CPU << 16) + p / 2u) / p);
+}
+
+/*
+ * The LSM9DS1's ODR comes from its own oscillator, not from the AVR's crystal. Measure it over
+ * 32 samples (0.54 s at 59.5 Hz) with Timer0 (64-cycle resolution; the polling jitter of about
+ * one status read is 0.04 % at 59.5 Hz) so that the loop timer and the filter's dt follow the
+ * real rate. The accelerometer's XLDA bit paces it (the gyro's data stays for the loop).
+ */
+static void measure_odr(void)
+{
+    const uint32_t nominal = nominal_period();
+    uint32_t t0 = 0, t = 0, p;
+    int16_t a[3];
+    uint8_t n;
+    sensor_period = 0;
+    for (n = 0; n <= 32u; n++) {
+        qahrs_avr_wdt_kick();
+        if (qahrs_lsm9ds1_read_accel_raw(&app_dev, a) != QAHRS_OK ||
+            qahrs_lsm9ds1_wait_ag(&app_dev, QAHRS_LSM9DS1_STATUS_XLDA) != QAHRS_OK) {
+            puts_P(PSTR("# sensor ODR not measured (no data): using the nominal rate\r\n"));
+            return;
+        }
+        t = qahrs_avr_time_64cyc();
+        if (n == 0u) {
+            t0 = t;
+        }
+    }
+    p = (t - t0) * 2u; /* 32 periods of 64-cycle units */
+    if (p < nominal - nominal / 20u || p > nominal + nominal / 20u) {
+        puts_P(PSTR("# sensor ODR measured more than 5 % off: using the nominal rate\r\n"));
+        return;
+    }
+    /* within 0.25 % (several times the measurement jitter) the nominal rate is kept: results then
+     * do not depend on the jitter, and builds of different speed compute the same bits */
+    if (p >= nominal - nominal / 400u && p <= nominal + nominal / 400u) {
+        p = nominal;
+    }
+    sensor_period = p;
+    puts_P(PSTR("# sensor ODR measured "));
+    qahrs_avr_uart_put_q16(sample_rate_hz(), 3);
+    puts_P(PSTR(" Hz (nominal "));
+    qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
+    puts_P(PSTR("): loop and filter follow it\r\n"));
 }
 
 /* Start the fixed-rate loop right after a fresh sample, so that each tick finds data ready. */
 static void loop_sync(void)
 {
-    uint16_t tenths = qahrs_lsm9ds1_odr_tenths_hz(odr);
-    (void)qahrs_lsm9ds1_wait_ag(&app_dev, QAHRS_LSM9DS1_STATUS_GDA);
-    (void)qahrs_avr_loop_start(tenths);
+    int16_t a[3];
+    (void)qahrs_lsm9ds1_read_accel_raw(&app_dev, a); /* clear XLDA, then wait for the next one */
+    (void)qahrs_lsm9ds1_wait_ag(&app_dev, QAHRS_LSM9DS1_STATUS_XLDA);
+    (void)qahrs_avr_loop_start_cycles(sensor_period ? sensor_period : nominal_period());
 }
 
 /* ---- still calibration ---- */
@@ -426,7 +487,7 @@ static void filter_settings(fix16_t beta)
 #if APP_HAVE_MADGWICK
     qahrs_madgwick_settings_t s;
     s.beta = beta;
-    s.sample_rate_hz = qahrs_lsm9ds1_odr_hz(odr);
+    s.sample_rate_hz = sample_rate_hz();
     (void)qahrs_madgwick_set_settings(&filt, &s);
 #else
     (void)beta;
@@ -594,6 +655,7 @@ static void cmd_odr(const char *args)
     if (qahrs_lsm9ds1_set_odr(&app_dev, odr) != QAHRS_OK) {
         puts_P(PSTR("# odr: sensor write failed\r\n"));
     }
+    measure_odr();
     filter_settings(F16(APP_BETA));
     loop_sync();
     puts_P(PSTR("# odr "));
@@ -673,7 +735,7 @@ int main(void)
     {
         qahrs_madgwick_settings_t s;
         s.beta = F16(APP_BETA_WARMUP);
-        s.sample_rate_hz = qahrs_lsm9ds1_odr_hz(odr);
+        s.sample_rate_hz = sample_rate_hz();
         (void)qahrs_madgwick_init(&filt, &s);
     }
 #endif
