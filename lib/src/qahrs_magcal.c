@@ -1006,19 +1006,15 @@ static MC_NOINLINE void cross_unit(const int32_t a[3], const int32_t b[3], int32
  */
 static const uint8_t soft_t[6][2] QAHRS_PROGMEM = {{0, 0}, {1, 1}, {0, 1}, {0, 2}, {1, 2}, {2, 2}};
 
-static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_work_t *w,
-                                       qahrs_magcal_result_t *res)
+/* 6a. A^-1, dh/dtheta and the frame (p1, p2, c). */
+static MC_NOINLINE void unc_frame(qahrs_magcal_work_t *w)
 {
     const mc_geo_t *g = &w->geo;
     int32_t(*gh)[9] = w->unc.gh;
     int32_t(*fr)[3] = w->unc.fr; /* rows p1, p2, c, Q30 */
-    int64_t *gv = w->unc.gv;
     int32_t *ainv = w->unc.ainv;
     int64_t hlen2 = 0;
-    int32_t sig[2][3] = {{0, 0, 0}, {0, 0, 0}}; /* [hard|soft][max across, along] */
     uint8_t i, j, m, p, q;
-    int64_t se = (int64_t)isqrt64((uint64_t)g->e2);        /* RMS algebraic residual, Q27 */
-    int64_t sqn = (int64_t)isqrt64((uint64_t)mc->n << 32); /* sqrt(n), Q16 */
     for (i = 0; i < 9u; i++) {
         ainv[i] = dq32(g->adj[i], g->det, 40);
     }
@@ -1051,49 +1047,139 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
         cross_unit(e, fr[2], fr[0]);
         cross_unit(fr[2], fr[0], fr[1]);
     }
-    for (j = 0; j < 3u; j++) {
+}
+
+/* 6b. sigma of the hard iron (soft = 0: offset along p1, p2, c) or of the soft iron (soft = 1:
+ * the entries p1p1, p2p2, p1p2, p1c, p2c, cc of the shape); sig[0] the largest across c, sig[1]
+ * the one along c (the last). */
+static MC_NOINLINE void unc_sigmas(qahrs_magcal_work_t *w, uint8_t soft, int32_t sig[2])
+{
+    int32_t(*fr)[3] = w->unc.fr;
+    int64_t *gv = w->unc.gv;
+    uint8_t j, m, p, q;
+    uint8_t last = soft ? 5u : 2u;
+    sig[0] = 0;
+    for (j = 0; j <= last; j++) {
         int32_t s;
         for (m = 0; m < 9u; m++) {
-            gv[m] = dot3sh(fr[j], &gh[0][m], 9u, 30);
-        }
-        s = unc_sigma(w);
-        if (j == 2u) {
-            sig[0][1] = s;
-        } else if (s > sig[0][0]) {
-            sig[0][0] = s;
-        }
-    }
-    for (j = 0; j < 6u; j++) {
-        const int32_t *pa = fr[QAHRS_PGM_READ_U8(&soft_t[j][0])];
-        const int32_t *pb = fr[QAHRS_PGM_READ_U8(&soft_t[j][1])];
-        int32_t s;
-        for (m = 0; m < 9u; m++) {
-            mono_axes(m, &p, &q);
-            gv[m] = (m < 6u) ? dot2sh(pa[p], pb[q], pa[q], pb[p], 41) : 0;
-        }
-        s = unc_sigma(w);
-        if (j == 5u) {
-            sig[1][1] = s;
-        } else if (s > sig[1][0]) {
-            sig[1][0] = s;
-        }
-    }
-    {
-        /* pct (Q16) = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft] */
-        int64_t lam_a = rshr(m64(abs32(g->kk), g->cb), 24); /* Q20 */
-        int64_t den[2];
-        fix16_t out[2][2];
-        den[0] = rshr(sqn * g->rw, 24);     /* Q16 */
-        den[1] = rshr(sqn * 2 * lam_a, 20); /* Q16 */
-        for (i = 0; i < 2u; i++) {
-            for (j = 0; j < 2u; j++) {
-                out[i][j] = sat32(100 * div_q(se * sig[i][j], den[i], -15)); /* Q27 Q20 / Q16 */
+            if (!soft) {
+                gv[m] = dot3sh(fr[j], &w->unc.gh[0][m], 9u, 30);
+            } else {
+                const int32_t *pa = fr[QAHRS_PGM_READ_U8(&soft_t[j][0])];
+                const int32_t *pb = fr[QAHRS_PGM_READ_U8(&soft_t[j][1])];
+                mono_axes(m, &p, &q);
+                gv[m] = (m < 6u) ? dot2sh(pa[p], pb[q], pa[q], pb[p], 41) : 0;
             }
         }
-        res->hard_unc_pct = out[0][0];
-        res->hard_unc_axial_pct = out[0][1];
-        res->soft_unc_pct = out[1][0];
-        res->soft_unc_axial_pct = out[1][1];
+        s = unc_sigma(w);
+        if (j == last) {
+            sig[1] = s;
+        } else if (s > sig[0]) {
+            sig[0] = s;
+        }
+    }
+}
+
+static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_work_t *w,
+                                       qahrs_magcal_result_t *res)
+{
+    const mc_geo_t *g = &w->geo;
+    int32_t sig[2][2]; /* [hard|soft][max across, along] */
+    fix16_t *out[2][2];
+    uint8_t i, j;
+    int64_t se = (int64_t)isqrt64((uint64_t)g->e2);        /* RMS algebraic residual, Q27 */
+    int64_t sqn = (int64_t)isqrt64((uint64_t)mc->n << 32); /* sqrt(n), Q16 */
+    int64_t den[2];
+    unc_frame(w);
+    unc_sigmas(w, 0u, sig[0]);
+    unc_sigmas(w, 1u, sig[1]);
+    /* pct (Q16) = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft] */
+    den[0] = rshr(sqn * g->rw, 24);                                  /* Q16 */
+    den[1] = rshr(sqn * 2 * rshr(m64(abs32(g->kk), g->cb), 24), 20); /* Q16 */
+    out[0][0] = &res->hard_unc_pct;
+    out[0][1] = &res->hard_unc_axial_pct;
+    out[1][0] = &res->soft_unc_pct;
+    out[1][1] = &res->soft_unc_axial_pct;
+    for (i = 0; i < 2u; i++) {
+        for (j = 0; j < 2u; j++) {
+            *out[i][j] = sat32(100 * div_q(se * sig[i][j], den[i], -15)); /* Q27 Q20 / Q16 */
+        }
+    }
+}
+
+/* 7. shape: axis ratio, det-1 square root S, radius */
+static MC_NOINLINE int st_shape(qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
+{
+    mc_geo_t *g = &w->geo;
+    int32_t lam_min, lam_max, gi[3];
+    int64_t prod;
+    uint8_t i, m;
+    lam_min = lam_max = g->mm[0][0];
+    for (i = 1; i < 3u; i++) {
+        if (g->mm[i][i] < lam_min) {
+            lam_min = g->mm[i][i];
+        }
+        if (g->mm[i][i] > lam_max) {
+            lam_max = g->mm[i][i];
+        }
+    }
+    res->axis_ratio = (fix16_t)isqrt64((uint64_t)div_q(lam_max, lam_min, 32));
+    prod = rshr(rshr(m64(g->mm[0][0], g->mm[1][1]), 24) * g->mm[2][2], 24);
+    if (prod <= 0) {
+        return QAHRS_ERR_MAGCAL_COVERAGE;
+    }
+    /* cube root by Newton from above */
+    g->cb = lam_max;
+    for (i = 0; i < 60u; i++) {
+        int32_t nx =
+            (int32_t)((2 * (int64_t)g->cb + div_q(prod, rshr(m64(g->cb, g->cb), 24), 24)) / 3);
+        if (nx >= g->cb) {
+            break;
+        }
+        g->cb = nx;
+    }
+    for (i = 0; i < 3u; i++) {
+        int64_t ratio = div_q(g->mm[i][i], g->cb, 30);
+        if (ratio >= ((int64_t)1 << 32)) {
+            ratio = ((int64_t)1 << 32) - 1;
+        }
+        gi[i] = sat32((int64_t)isqrt64((uint64_t)ratio << 30));
+    }
+    for (i = 0; i < 9u; i++) {
+        int64_t acc = 0;
+        for (m = 0; m < 3u; m++) {
+            acc += (int64_t)mulsh(g->v[i / 3u][m], gi[m], 30) * g->v[i % 3u][m];
+        }
+        res->s[i / 3u][i % 3u] = sat32(rshr(acc, 30));
+    }
+    g->rw = dq32((int64_t)1 << 24, (int64_t)isqrt64((uint64_t)g->cb << 24), 24); /* Q24 */
+    return QAHRS_OK;
+}
+
+/* 8. field, offset in counts, residual and noise in mgauss */
+static MC_NOINLINE void st_scale(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                                 const qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
+{
+    const mc_geo_t *g = &w->geo;
+    int64_t fq16;
+    uint8_t i, j;
+    fq16 = ((((int64_t)g->rw * cfg->lsb_ugauss) << (g->k + 2u)) >> 8) / 1000000;
+    res->field_gauss = sat32(fq16);
+    for (i = 0; i < 3u; i++) {
+        res->h[i] = sat32(((int64_t)mc->r0[i] + 16 * (int64_t)g->cen[i]) * 65536 +
+                          (int64_t)g->h[i] * ((int64_t)1 << (g->k - 2u)));
+    }
+    {
+        int64_t se = (int64_t)isqrt64((uint64_t)g->e2);         /* Q27 */
+        int64_t rel = div_q(se, 2 * (int64_t)abs32(g->kk), 17); /* radial / R, Q24 */
+        uint64_t nsum = 0;
+        uint64_t qstep = 16u * (uint64_t)cfg->lsb_ugauss;
+        res->rms_mgauss = sat32(rshr(fq16 * rel, 24) * 1000);
+        for (j = 0; j < 3u; j++) {
+            nsum += (uint64_t)cfg->noise_ugauss[j] * cfg->noise_ugauss[j];
+        }
+        res->noise_mgauss =
+            sat32(((int64_t)isqrt64(nsum / 3u + qstep * qstep / 12u) * 65536) / 1000);
     }
 }
 
@@ -1101,9 +1187,6 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
                        qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
     mc_geo_t *g;
-    int32_t lam_min, lam_max, gi[3];
-    int64_t prod, fq16;
-    uint8_t i, j, m;
     int rc;
 
     if (mc == 0 || cfg == 0 || w == 0 || res == 0 || cfg->lsb_ugauss == 0u) {
@@ -1144,65 +1227,11 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (rc != QAHRS_OK) {
         return rc;
     }
-    /* 7. shape: axis ratio, det-1 square root S, radius */
-    lam_min = lam_max = g->mm[0][0];
-    for (i = 1; i < 3u; i++) {
-        if (g->mm[i][i] < lam_min) {
-            lam_min = g->mm[i][i];
-        }
-        if (g->mm[i][i] > lam_max) {
-            lam_max = g->mm[i][i];
-        }
+    rc = st_shape(w, res);
+    if (rc != QAHRS_OK) {
+        return rc;
     }
-    res->axis_ratio = (fix16_t)isqrt64((uint64_t)div_q(lam_max, lam_min, 32));
-    prod = rshr(rshr(m64(g->mm[0][0], g->mm[1][1]), 24) * g->mm[2][2], 24);
-    if (prod <= 0) {
-        return QAHRS_ERR_MAGCAL_COVERAGE;
-    }
-    /* cube root by Newton from above */
-    g->cb = lam_max;
-    for (i = 0; i < 60u; i++) {
-        int32_t nx =
-            (int32_t)((2 * (int64_t)g->cb + div_q(prod, rshr(m64(g->cb, g->cb), 24), 24)) / 3);
-        if (nx >= g->cb) {
-            break;
-        }
-        g->cb = nx;
-    }
-    for (i = 0; i < 3u; i++) {
-        int64_t ratio = div_q(g->mm[i][i], g->cb, 30);
-        if (ratio >= ((int64_t)1 << 32)) {
-            ratio = ((int64_t)1 << 32) - 1;
-        }
-        gi[i] = sat32((int64_t)isqrt64((uint64_t)ratio << 30));
-    }
-    for (i = 0; i < 9u; i++) {
-        int64_t acc = 0;
-        for (m = 0; m < 3u; m++) {
-            acc += (int64_t)mulsh(g->v[i / 3u][m], gi[m], 30) * g->v[i % 3u][m];
-        }
-        res->s[i / 3u][i % 3u] = sat32(rshr(acc, 30));
-    }
-    g->rw = dq32((int64_t)1 << 24, (int64_t)isqrt64((uint64_t)g->cb << 24), 24); /* Q24 */
-    /* 8. field, offset in counts, residual and noise in mgauss */
-    fq16 = ((((int64_t)g->rw * cfg->lsb_ugauss) << (g->k + 2u)) >> 8) / 1000000;
-    res->field_gauss = sat32(fq16);
-    for (i = 0; i < 3u; i++) {
-        res->h[i] = sat32(((int64_t)mc->r0[i] + 16 * (int64_t)g->cen[i]) * 65536 +
-                          (int64_t)g->h[i] * ((int64_t)1 << (g->k - 2u)));
-    }
-    {
-        int64_t se = (int64_t)isqrt64((uint64_t)g->e2);         /* Q27 */
-        int64_t rel = div_q(se, 2 * (int64_t)abs32(g->kk), 17); /* radial / R, Q24 */
-        uint64_t nsum = 0;
-        uint64_t qstep = 16u * (uint64_t)cfg->lsb_ugauss;
-        res->rms_mgauss = sat32(rshr(fq16 * rel, 24) * 1000);
-        for (j = 0; j < 3u; j++) {
-            nsum += (uint64_t)cfg->noise_ugauss[j] * cfg->noise_ugauss[j];
-        }
-        res->noise_mgauss =
-            sat32(((int64_t)isqrt64(nsum / 3u + qstep * qstep / 12u) * 65536) / 1000);
-    }
+    st_scale(mc, cfg, w, res);
     st_uncertainty(mc, w, res);
     /* 9. gate */
     if (res->rms_mgauss > 2 * res->noise_mgauss || res->field_gauss < (fix16_t)9830 /* 0.15 */ ||

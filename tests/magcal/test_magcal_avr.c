@@ -195,7 +195,7 @@ static void test_module_size(void **state)
 {
     FILE *m = fopen(g_map, "r");
     char line[512], sect[256] = "";
-    unsigned long flash = 0, ram = 0;
+    unsigned long flash = 0, flash_sampling = 0, ram = 0;
     (void)state;
     assert_non_null(m);
     while (fgets(line, sizeof line, m)) {
@@ -213,16 +213,36 @@ static void test_module_size(void **state)
             continue;
         }
         if (!strncmp(sect, ".text", 5) || !strncmp(sect, ".progmem", 8)) {
+            static const char *const sampling[] = {".text.accept",
+                                                   ".text.products2",
+                                                   ".text.accumulate_low",
+                                                   ".text.accumulate_quartic",
+                                                   ".text.qahrs_magcal_start",
+                                                   ".text.qahrs_magcal_offer",
+                                                   ".text.qahrs_magcal_finish",
+                                                   ".text.qahrs_magcal_add",
+                                                   ".text.qahrs_magcal_progress",
+                                                   ".progmem.data.cube_t",
+                                                   ".progmem.data.quart_t"};
+            size_t k;
             flash += sz;
+            for (k = 0; k < sizeof sampling / sizeof sampling[0]; k++) {
+                if (!strcmp(sect, sampling[k])) {
+                    flash_sampling += sz;
+                }
+            }
         } else if (!strncmp(sect, ".data", 5) || !strncmp(sect, ".bss", 4) ||
                    !strncmp(sect, ".rodata", 7)) {
             ram += sz;
         }
     }
     fclose(m);
-    printf("[magcal-avr] module flash %lu B (qahrs_magcal.c; libgcc 64-bit helpers not included), "
-           "static RAM %lu B, persistent state %u B (qahrs_magcal_t)\n",
-           flash, ram, AVR_STATE_BYTES);
+    /* every section of the object, used or not (the map lists discarded ones too) */
+    printf("[magcal-avr] module flash %lu B (qahrs_magcal.c; libgcc 64-bit helpers not included; "
+           "sampling half %lu B, solve and the rest %lu B), static RAM %lu B, persistent state "
+           "%u B (qahrs_magcal_t)\n",
+           flash, flash_sampling, flash - flash_sampling, ram, AVR_STATE_BYTES);
+    assert_true(flash_sampling > 500);
     assert_true(flash > 1000);
     assert_int_equal(ram, 0);
     assert_true(AVR_STATE_BYTES + ram <= 270);
