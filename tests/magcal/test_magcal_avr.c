@@ -195,12 +195,16 @@ static void test_module_size(void **state)
 {
     FILE *m = fopen(g_map, "r");
     char line[512], sect[256] = "";
-    unsigned long flash = 0, flash_sampling = 0, ram = 0;
+    unsigned long flash = 0, flash_sampling = 0, flash_linked = 0, ram = 0;
+    int in_map = 0;
     (void)state;
     assert_non_null(m);
     while (fgets(line, sizeof line, m)) {
         char name[256];
         unsigned long a, sz;
+        if (!strncmp(line, "Linker script and memory map", 28)) {
+            in_map = 1; /* from here on: sections kept in the firmware */
+        }
         if (line[0] == ' ' && line[1] == '.' && sscanf(line, " %255s", name) == 1) {
             snprintf(sect, sizeof sect, "%s", name);
         }
@@ -226,13 +230,14 @@ static void test_module_size(void **state)
                                                    ".progmem.data.quart_t"};
             size_t k;
             flash += sz;
+            flash_linked += in_map ? sz : 0u;
             for (k = 0; k < sizeof sampling / sizeof sampling[0]; k++) {
                 if (!strcmp(sect, sampling[k])) {
                     flash_sampling += sz;
                 }
             }
-        } else if (!strncmp(sect, ".data", 5) || !strncmp(sect, ".bss", 4) ||
-                   !strncmp(sect, ".rodata", 7)) {
+        } else if (in_map && (!strncmp(sect, ".data", 5) || !strncmp(sect, ".bss", 4) ||
+                              !strncmp(sect, ".rodata", 7))) {
             ram += sz;
         }
     }
@@ -242,6 +247,10 @@ static void test_module_size(void **state)
            "sampling half %lu B, solve and the rest %lu B), static RAM %lu B, persistent state "
            "%u B (qahrs_magcal_t)\n",
            flash, flash_sampling, flash - flash_sampling, ram, AVR_STATE_BYTES);
+    printf(
+        "[magcal-avr] of it linked into this firmware (start, add, offer, finish, solve): %lu B\n",
+        flash_linked);
+    assert_true(flash_linked > flash_sampling && flash_linked <= flash);
     assert_true(flash_sampling > 500);
     assert_true(flash > 1000);
     assert_int_equal(ram, 0);
