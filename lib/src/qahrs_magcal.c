@@ -67,24 +67,19 @@ static uint64_t abs64(int64_t v)
     return v < 0 ? (uint64_t)0 - (uint64_t)v : (uint64_t)v;
 }
 
-/* floor(sqrt(v)) */
+/* floor(sqrt(v)), bit by bit from the top (small code; the solve calls it ~100 times) */
 MC_NOINLINE static uint32_t isqrt64(uint64_t v)
 {
-    uint64_t res = 0;
-    uint64_t bit = (uint64_t)1 << 62;
-    while (bit > v) {
-        bit >>= 2;
-    }
+    uint32_t res = 0;
+    uint32_t bit = (uint32_t)1 << 31;
     while (bit != 0u) {
-        if (v >= res + bit) {
-            v -= res + bit;
-            res = (res >> 1) + bit;
-        } else {
-            res >>= 1;
+        uint32_t c = res | bit;
+        if ((uint64_t)c * c <= v) {
+            res = c;
         }
-        bit >>= 2;
+        bit >>= 1;
     }
-    return (uint32_t)res;
+    return res;
 }
 
 #define SAT64 ((int64_t)1 << 62)
@@ -168,10 +163,16 @@ static MC_NOINLINE int32_t dot2sh(int32_t a, int32_t b, int32_t c, int32_t d, ui
     return sat32(rshr(m64(a, b) + m64(c, d), s));
 }
 
+/* sum_i a[i] b[i * stride], i < 3, exact */
+static MC_NOINLINE int64_t dot3(const int32_t *a, const int32_t *b, uint8_t stride)
+{
+    return m64(a[0], b[0]) + m64(a[1], b[stride]) + m64(a[2], b[2u * stride]);
+}
+
 /* sat32(round(sum_i a[i] b[i * stride] / 2^s)), i < 3 */
 static MC_NOINLINE int32_t dot3sh(const int32_t *a, const int32_t *b, uint8_t stride, uint8_t s)
 {
-    return sat32(rshr(m64(a[0], b[0]) + m64(a[1], b[stride]) + m64(a[2], b[2u * stride]), s));
+    return sat32(rshr(dot3(a, b, stride), s));
 }
 
 /* sat32(round(a * b / 2^s)) */
@@ -856,7 +857,7 @@ static const uint8_t adj_t[6][5] QAHRS_PROGMEM = {
 
 static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 {
-    uint8_t i, j, m;
+    uint8_t i, m;
     int64_t kk = 0;
     for (i = 0; i < 10u; i++) {
         int64_t t = div_q(w->theta[i], (int64_t)w->d[i] << (2u * phi_deg(i)), 24);
@@ -883,29 +884,19 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
             m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][3])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][4])]);
         g->adj[tg] = g->adj[(tg % 3u) * 3u + tg / 3u] = sat32(rshr(x, 20));
     }
-    g->det = 0;
-    for (j = 0; j < 3u; j++) {
-        g->det += m64(g->a[j], g->adj[j * 3u]); /* Q40 */
-    }
+    g->det = dot3(g->a, g->adj, 3u); /* Q40 */
     if (g->det == 0) {
         return QAHRS_ERR_MAGCAL_COVERAGE;
     }
     for (i = 0; i < 3u; i++) {
-        int64_t num = 0;
-        for (j = 0; j < 3u; j++) {
-            num += m64(g->adj[i * 3u + j], g->tw[6 + j]); /* Q40 */
-        }
-        g->h[i] = dq32(-num, 2 * g->det, 20); /* h = -A^-1 b / 2 */
+        int64_t num = dot3(&g->adj[i * 3u], &g->tw[6], 1u); /* Q40 */
+        g->h[i] = dq32(-num, 2 * g->det, 20);               /* h = -A^-1 b / 2 */
         if (abs32(g->h[i]) >= ((int32_t)1 << 28)) {
             return QAHRS_ERR_MAGCAL_COVERAGE;
         }
     }
     for (i = 0; i < 3u; i++) {
-        int64_t ah = 0;
-        for (j = 0; j < 3u; j++) {
-            ah += m64(g->a[i * 3u + j], g->h[j]);
-        }
-        kk += rshr(ah, 20) * g->h[i];
+        kk += rshr(dot3(&g->a[i * 3u], g->h, 1u), 20) * g->h[i];
     }
     kk = rshr(kk, 20) - ((int64_t)1 << 20); /* k = h'Ah - c */
     if (kk == 0 || kk >= ((int64_t)1 << 31) || kk <= -((int64_t)1 << 31)) {
@@ -964,7 +955,6 @@ static MC_NOINLINE int32_t unc_sigma(qahrs_magcal_work_t *w)
 /* normalise a Q30 3-vector in place (a zero vector stays zero) */
 static MC_NOINLINE void unit30(int32_t v[3])
 {
-    uint64_t n2 = 0;
     int32_t mx = 0, len;
     uint8_t i;
     for (i = 0; i < 3u; i++) {
@@ -977,9 +967,8 @@ static MC_NOINLINE void unit30(int32_t v[3])
     }
     for (i = 0; i < 3u; i++) {
         v[i] = dq32(v[i], mx, 30); /* |v| <= 2^30 */
-        n2 += (uint64_t)m64(v[i], v[i]);
     }
-    len = (int32_t)isqrt64(n2);
+    len = (int32_t)isqrt64((uint64_t)dot3(v, v, 1u));
     for (i = 0; i < 3u; i++) {
         v[i] = dq32(v[i], len, 30);
     }
@@ -1013,7 +1002,7 @@ static MC_NOINLINE void unc_frame(qahrs_magcal_work_t *w)
     int32_t(*gh)[9] = w->unc.gh;
     int32_t(*fr)[3] = w->unc.fr; /* rows p1, p2, c, Q30 */
     int32_t *ainv = w->unc.ainv;
-    int64_t hlen2 = 0;
+    int64_t hlen2;
     uint8_t i, j, m, p, q;
     for (i = 0; i < 9u; i++) {
         ainv[i] = dq32(g->adj[i], g->det, 40);
@@ -1028,8 +1017,8 @@ static MC_NOINLINE void unc_frame(qahrs_magcal_work_t *w)
                 gh[j][m] = -ainv[j * 3u + p] / 2;
             }
         }
-        hlen2 += m64(g->h[j], g->h[j]);
     }
+    hlen2 = dot3(g->h, g->h, 1u);
     /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
     for (i = 0; i < 3u; i++) {
         fr[2][i] = (hlen2 < (m64(g->rw, g->rw) >> 20)) ? (i == 2u ? QAHRS_Q30_ONE : 0) : -g->h[i];
