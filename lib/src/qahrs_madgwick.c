@@ -198,24 +198,6 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
     return 1u;
 }
 
-/* Rows 1 and 3 of R(q) in Q2.30 into r[0..2] and r[3..5] (row 2 is not needed, see b in
- * grad_marg). Out of line: a small frame keeps every local within avr-gcc's 64-byte
- * displacement range (a large frame costs a pointer adjustment per access). */
-__attribute__((noinline)) static void rows13(const qahrs_quat_t *q, int32_t *r)
-{
-    const int32_t xx = qahrs_mul_q30_24(q->x, q->x), yy = qahrs_mul_q30_24(q->y, q->y);
-    const int32_t zz = qahrs_mul_q30_24(q->z, q->z), xy = qahrs_mul_q30_24(q->x, q->y);
-    const int32_t xz = qahrs_mul_q30_24(q->x, q->z), yz = qahrs_mul_q30_24(q->y, q->z);
-    const int32_t wx = qahrs_mul_q30_24(q->w, q->x), wy = qahrs_mul_q30_24(q->w, q->y);
-    const int32_t wz = qahrs_mul_q30_24(q->w, q->z);
-    r[0] = QAHRS_Q30_ONE - 2 * (yy + zz);
-    r[1] = 2 * (xy - wz);
-    r[2] = 2 * (xz + wy);
-    r[3] = 2 * (xz - wy);
-    r[4] = 2 * (yz + wx);
-    r[5] = QAHRS_Q30_ONE - 2 * (xx + yy);
-}
-
 /* Objective values of the MARG step into fv[0..2] (f_g = r3 - a) and fv[3..5]
  * (f_b = bx r1 + bz r3 - m), Q4.28 (headroom for u = f_g + bz f_b); b = [bx, 0, bz] in Q2.30
  * into bxz[0..1]. h = R m (earth-frame field direction), b = [sqrt(hx^2 + hy^2), 0, hz]. As
@@ -225,7 +207,7 @@ __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, cons
                                                      const int32_t *m, int32_t *fv, int32_t *bxz)
 {
     int32_t r[6];
-    rows13(q, r);
+    qahrs_quat_rows13(q, r); /* rows 1 and 3 of R in Q2.30 (24-bit products) */
     const int32_t *r1 = &r[0], *r3 = &r[3];
     const int32_t bz = qahrs_mul_q30_24(r3[0], m[0]) + qahrs_mul_q30_24(r3[1], m[1]) +
                        qahrs_mul_q30_24(r3[2], m[2]);

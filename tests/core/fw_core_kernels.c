@@ -3,7 +3,7 @@
  * filter to a batch of operands the host streams in, timing every call (as shipped: the AVR
  * assembly kernel when QAHRS_AVR_KERNELS is set, else the portable C reference).
  * Ops: 0 stop, 1 qahrs_mul_q30_24, 2 qahrs_sumsq_q28 of {a_i, b_i, a_i+1, b_i+1}, first
- * 1 + (i mod 4) values.
+ * 1 + (i mod 4) values, 3 qahrs_quat_rows13 of q = {a_i, b_i, a_i+1, b_i+1}: entry i mod 6.
  */
 #include <stdint.h>
 
@@ -46,6 +46,14 @@ int main(void)
                 QAHRS_AVRSIM_START();
                 r = (int32_t)qahrs_sumsq_q28(v, k);
                 QAHRS_AVRSIM_STOP();
+            } else if (op == 3) {
+                const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
+                const qahrs_quat_t q = {a, b, g_a[j], g_b[j]};
+                int32_t rr[6];
+                QAHRS_AVRSIM_START();
+                qahrs_quat_rows13(&q, rr);
+                QAHRS_AVRSIM_STOP();
+                r = rr[i % 6u];
             }
             g_r[i] = r;
         }

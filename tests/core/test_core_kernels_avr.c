@@ -1,10 +1,10 @@
 /*
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
- * qahrs_mul24_avr.S, qahrs_sumsq_avr.S), firmware built at the shipping optimisation level, run in
- * simavr and compared with the portable C reference on the host: >= 100,000 vectors per kernel: all
- * pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and sign-boundary patterns of the
- * 24-bit operand, Q2.30 unit values), edge x random, exact rounding ties, random operands of random
- * magnitude. Prints the cycles per call (call overhead included).
+ * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S), firmware built at the shipping
+ * optimisation level, run in simavr and compared with the portable C reference on the host: >=
+ * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
+ * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
+ * ties, random operands of random magnitude. Prints the cycles per call (call overhead included).
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -124,6 +124,12 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return qahrs_mul_q30_24_c(a[k], b[k]);
     }
     const uint8_t j = (uint8_t)(k + 1u < n ? k + 1u : 0u);
+    if (op == 3) {
+        const qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
+        int32_t r[6];
+        qahrs_quat_rows13_c(&q, r);
+        return r[k % 6u];
+    }
     const int32_t v[4] = {a[k], b[k], a[j], b[j]};
     return (int32_t)qahrs_sumsq_q28_c(v, (uint8_t)(1u + (k & 3u)));
 }
@@ -203,6 +209,15 @@ static int teardown(void **state)
     return 0;
 }
 
+/* Rows of R(q): each of the 6 entries is compared on 20,000 quaternions (entry k mod 6 of
+ * vector k): edge components (+-1, +-2^30, INT32 extremes, byte patterns) and random ones, all
+ * wrap-around cases of the modulo-2^32 definition included. */
+static void test_quat_rows13_bit_exact(void **state)
+{
+    (void)state;
+    check_op(3, "qahrs_quat_rows13");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -213,6 +228,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mul_q30_24_bit_exact),
         cmocka_unit_test(test_sumsq_q28_bit_exact),
+        cmocka_unit_test(test_quat_rows13_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

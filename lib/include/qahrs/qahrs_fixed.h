@@ -58,6 +58,9 @@ int32_t qahrs_mul_q30_24_avr(int32_t a, int32_t b);
 /* Speed helper: qahrs_sumsq_q28() kernel (C reference qahrs_sumsq_q28_c in qahrs_vec.h). */
 uint32_t qahrs_sumsq_q28_avr(const int32_t *c, uint8_t n);
 #define QAHRS_SUMSQ_Q28_KERNEL(c, n) qahrs_sumsq_q28_avr((c), (n))
+/* Speed helper: rows 1 and 3 of R(q) (C reference qahrs_quat_rows13_c in qahrs_vec.h). */
+void qahrs_quat_rows13_avr(const void *q, int32_t *r);
+#define QAHRS_QUAT_ROWS13_KERNEL(q, r) qahrs_quat_rows13_avr((q), (r))
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */

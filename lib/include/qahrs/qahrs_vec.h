@@ -43,6 +43,37 @@ static inline int32_t qahrs_mul_q30_24_c(int32_t a, int32_t b)
 #endif
 
 /**
+ * @brief Rows 1 and 3 of the rotation matrix R(q) (sensor -> earth) of a unit quaternion,
+ * Q2.30, from nine qahrs_mul_q30_24() products (portable reference), modulo 2^32:
+ * r[0..2] = [1 - 2(y^2 + z^2), 2(xy - wz), 2(xz + wy)], r[3..5] = [2(xz - wy), 2(yz + wx),
+ * 1 - 2(x^2 + y^2)]. Precision: |error| < 2^-20 per entry for a unit q (24-bit operands).
+ * qahrs_quat_rows13() is this, or on AVR a bit-exact kernel (port/avr/kernels/qahrs_rows_avr.S).
+ */
+static inline void qahrs_quat_rows13_c(const qahrs_quat_t *q, int32_t r[6])
+{
+    const uint32_t xx = (uint32_t)qahrs_mul_q30_24_c(q->x, q->x);
+    const uint32_t yy = (uint32_t)qahrs_mul_q30_24_c(q->y, q->y);
+    const uint32_t zz = (uint32_t)qahrs_mul_q30_24_c(q->z, q->z);
+    const uint32_t xy = (uint32_t)qahrs_mul_q30_24_c(q->x, q->y);
+    const uint32_t xz = (uint32_t)qahrs_mul_q30_24_c(q->x, q->z);
+    const uint32_t yz = (uint32_t)qahrs_mul_q30_24_c(q->y, q->z);
+    const uint32_t wx = (uint32_t)qahrs_mul_q30_24_c(q->w, q->x);
+    const uint32_t wy = (uint32_t)qahrs_mul_q30_24_c(q->w, q->y);
+    const uint32_t wz = (uint32_t)qahrs_mul_q30_24_c(q->w, q->z);
+    r[0] = (int32_t)(0x40000000u - ((yy + zz) << 1));
+    r[1] = (int32_t)((xy - wz) << 1);
+    r[2] = (int32_t)((xz + wy) << 1);
+    r[3] = (int32_t)((xz - wy) << 1);
+    r[4] = (int32_t)((yz + wx) << 1);
+    r[5] = (int32_t)(0x40000000u - ((xx + yy) << 1));
+}
+#if defined(QAHRS_QUAT_ROWS13_KERNEL)
+#define qahrs_quat_rows13(q, r) QAHRS_QUAT_ROWS13_KERNEL((q), (r))
+#else
+#define qahrs_quat_rows13(q, r) qahrs_quat_rows13_c((q), (r))
+#endif
+
+/**
  * @brief Portable reference of qahrs_sumsq_q28(): with |c_i| = h 2^16 + l (unsigned halves),
  * sum of h^2 + floor((h l + 2^14) / 2^15), modulo 2^32 (the l^2 / 2^32 term is dropped).
  * On AVR qahrs_sumsq_q28() is an assembly kernel bit-exact with this
