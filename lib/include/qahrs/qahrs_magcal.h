@@ -54,13 +54,14 @@
  * about 1000 samples are accepted.
  *
  * Cost (ATmega328P, avr-gcc 5.4, simavr, tests/magcal/test_magcal_avr and the bench):
- * state 264 bytes; add <= 8.7 k cycles per accepted sample (offer <= 3.5 k + finish <= 5.3 k),
- * ~0.33 k for a skipped one; solve ~3.6 M cycles (0.23 s), 263 bytes of stack plus the
+ * state 264 bytes; add <= 8.8 k cycles per accepted sample (offer <= 3.5 k + finish <= 5.4 k),
+ * ~0.33 k for a skipped one; solve ~3.7 M cycles (0.23 s), 263 bytes of stack plus the
  * 1159-byte work area (transient, caller-provided: it may overlay any other buffer). Flash: on
- * AVR the file is compiled for size without inlining, except the sampling functions (-O2): the
- * sampling half is ~2.6 KB, the whole object 22.4 KB (libgcc's 64-bit helpers not counted).
- * NOT within the issue's 8 KB: the solve is ~20 KB of 64-bit integer code, which avr-gcc 5.4
- * turns into register shuffling around each libgcc call (see the report in test_magcal_avr).
+ * AVR the file is compiled for size without inlining (and -mcall-prologues, lib/CMakeLists.txt),
+ * except the sampling functions (-O2): the sampling half is ~2.6 KB, the whole object 19.7 KB,
+ * 18.4 KB of it linked into a firmware that calibrates (libgcc's 64-bit helpers, ~0.9 KB, not
+ * counted). NOT within the issue's 8 KB: the solve is ~16 KB of 64-bit integer code (avr-gcc 5.4
+ * spends most of it moving 8-byte values into and out of the registers of each libgcc call).
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
