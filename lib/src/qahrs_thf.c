@@ -9,7 +9,8 @@
  *  bias                                                rad/s * 2^17 in int16 (+-0.25 rad/s)
  *  accelerometer, its low-passes                       Q6.26 g, inputs saturated at +-16 g
  *  field (scaled by 2^mag_shift at the first sample)   Q3.29, sensor components saturated at +-2
- *  field in the disturbance tests                      Q2.14 (int16), products Q4.28
+ *  field rotated to the earth frame, disturbance tests Q2.14 (int16), products Q4.28
+ *  earth-frame low-pass products                       24-bit operands (qahrs_mul_q30_24)
  * Only init divides; update uses qahrs_fixed.h products, shifts and one qahrs_rsqrt_mant.
  */
 #include "qahrs/qahrs_thf.h"
@@ -320,10 +321,11 @@ THF_NOINLINE static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag
     f->mag_shift = (int8_t)(27 - l);
 }
 
-/* Q3.29 -> Q2.14, saturated at +-2 */
+/* Q3.29 -> Q2.14, saturated at +-2 (tests on the high word only) */
 static int16_t q14_of(int32_t v)
 {
-    return v >= ONE - (1L << 15) ? 32767 : (v <= -ONE ? -32768 : SHR16(v, 15));
+    int16_t h = (int16_t)((uint32_t)v >> 16);
+    return h >= 0x4000 ? 32767 : (h < -0x4000 ? -32768 : SHR16(v, 15));
 }
 
 /* first magnetometer sample: heading (horizontal field along +x) and reference field */
@@ -385,12 +387,44 @@ static int16_t dev16(int32_t d)
     return d >= (16383L << 8) ? 16383 : (d <= -(16383L << 8) ? -16383 : (int16_t)(d >> 8));
 }
 
+/* field (Q16.16, any unit) -> scaled Q2.14: v * 2^s, rounded, saturated at +-32767. For the
+ * usual -16 <= s < 0: round(v / 2^-s) = vh c + (vl c + 2^15) / 2^16 (floor) with c = 2^(16 + s),
+ * two 16 x 16 products instead of a variable shift. */
+THF_NOINLINE static void mag_q14(const qahrs_vec3_t *mag, int8_t s, int16_t o[3])
+{
+    const int32_t in[3] = {mag->x, mag->y, mag->z};
+    uint8_t i;
+    if (s < 0 && s >= -16) {
+        uint16_t c = (uint16_t)(1u << (uint8_t)(16 + s)); /* 2^(16 + s) <= 2^15 */
+        for (i = 0; i < 3; i++) {
+            int32_t x = in[i];
+            int32_t r = qahrs_mul16su((int16_t)((uint32_t)x >> 16), c) +
+                        (int32_t)((qahrs_mul16u((uint16_t)x, c) + 0x8000UL) >> 16);
+            o[i] = sat16(r);
+        }
+        return;
+    }
+    for (i = 0; i < 3; i++) {
+        int32_t x = in[i];
+        if (s < 0) {
+            x = sar_var(x, (uint8_t)(-s - 1));
+            x = (x >> 1) + (x & 1); /* rounded half up, no overflow */
+            o[i] = sat16(x);
+        } else {
+            int32_t l = 32767L >> s;
+            o[i] = x > l ? 32767 : (x < -l ? -32767 : (int16_t)shl_var((uint32_t)x, (uint8_t)s));
+        }
+    }
+}
+
 /* q (Q2.30, |q_i| <= 1) -> Q1.15, floor; +1.0 saturates to 32767 */
 THF_NOINLINE static void quat15(const int32_t q[4], int16_t o[4])
 {
     uint8_t i;
     for (i = 0; i < 4; i++) {
-        o[i] = q[i] >= ONE ? 32767 : SHR16(q[i], 15);
+        int32_t v = q[i];
+        int16_t h = (int16_t)((uint32_t)v >> 16);
+        o[i] = h >= 0x4000 ? 32767 : (h < -0x4000 ? -32768 : SHR16(v, 15));
     }
 }
 
@@ -412,104 +446,103 @@ THF_NOINLINE static void qinc_body(int32_t q[4], const int16_t q15[4], const int
             qahrs_mul_q15x32(h[1], q15[1]);
 }
 
-THF_NOINLINE static void qinc(int32_t q[4], const int16_t q15[4], const int32_t p[3], uint8_t body)
+/* q += [0, p] (x) q: earth-frame small rotation by 2p; zero components of p cost nothing */
+THF_NOINLINE static void qinc(int32_t q[4], const int16_t q15[4], const int32_t p[3])
 {
-    int32_t dw = 0, dx = 0, dy = 0, dz = 0, cx = 0, cy = 0, cz = 0, t;
-    /* [-p.q_v, p q_w], and c = p x q_v */
+    int32_t dw = 0, dx = 0, dy = 0, dz = 0, t;
+    /* [-p.q_v, p q_w + p x q_v] */
     if ((t = p[0]) != 0) {
         dw -= qahrs_mul_q15x32(t, q15[1]);
         dx += qahrs_mul_q15x32(t, q15[0]);
-        cz += qahrs_mul_q15x32(t, q15[2]);
-        cy -= qahrs_mul_q15x32(t, q15[3]);
+        dy -= qahrs_mul_q15x32(t, q15[3]);
+        dz += qahrs_mul_q15x32(t, q15[2]);
     }
     if ((t = p[1]) != 0) {
         dw -= qahrs_mul_q15x32(t, q15[2]);
+        dx += qahrs_mul_q15x32(t, q15[3]);
         dy += qahrs_mul_q15x32(t, q15[0]);
-        cx += qahrs_mul_q15x32(t, q15[3]);
-        cz -= qahrs_mul_q15x32(t, q15[1]);
+        dz -= qahrs_mul_q15x32(t, q15[1]);
     }
     if ((t = p[2]) != 0) {
         dw -= qahrs_mul_q15x32(t, q15[3]);
+        dx -= qahrs_mul_q15x32(t, q15[2]);
+        dy += qahrs_mul_q15x32(t, q15[1]);
         dz += qahrs_mul_q15x32(t, q15[0]);
-        cy += qahrs_mul_q15x32(t, q15[1]);
-        cx -= qahrs_mul_q15x32(t, q15[2]);
     }
     q[0] += dw;
-    if (body) {
-        q[1] += dx - cx;
-        q[2] += dy - cy;
-        q[3] += dz - cz;
-    } else {
-        q[1] += dx + cx;
-        q[2] += dy + cy;
-        q[3] += dz + cz;
-    }
+    q[1] += dx;
+    q[2] += dy;
+    q[3] += dz;
 }
 
 /* q * (3 - |q|^2) / 2: one Newton step towards |q| = 1 (q is always close to unit here).
- * |q|^2 from 16-bit halves: q = hi 2^16 + lo, q^2 / 2^30 = 4 hi^2 + hi (lo/2) / 2^12 (+ < 4 LSB) */
+ * |q|^2 from 16-bit halves: q = hi 2^16 + lo, q^2 / 2^30 = 4 hi^2 + hi (lo/2) / 2^12 (+ < 4 LSB);
+ * the cross sum is taken to 2^-26 (its high word times 16): |q| settles within 2e-8 of 1 */
 THF_NOINLINE static void renorm(int32_t q[4])
 {
-    int32_t sq = 0, cross = 0, e;
-    uint8_t i;
-    for (i = 0; i < 4; i++) {
-        int16_t hi = (int16_t)(q[i] >> 16);
-        int16_t lo = (int16_t)((uint16_t)q[i] >> 1);
-        sq += qahrs_mul16(hi, hi);
-        cross += qahrs_mul16(hi, lo);
-    }
-    e = (ONE - (sq * 4 + (cross >> 12))) >> 1; /* (1 - |q|^2) / 2, Q2.30 */
-    if (e > -(1L << 14) && e < (1L << 14)) {
-        /* q_i * e / 2^30 ~= (q_i in Q2.14) * e / 2^14 (within 1 LSB) */
-        for (i = 0; i < 4; i++) {
-            q[i] += SHR16(qahrs_mul16((int16_t)(q[i] >> 16), (int16_t)e), 14);
-        }
+    int16_t h0 = (int16_t)((uint32_t)q[0] >> 16), h1 = (int16_t)((uint32_t)q[1] >> 16);
+    int16_t h2 = (int16_t)((uint32_t)q[2] >> 16), h3 = (int16_t)((uint32_t)q[3] >> 16);
+    int32_t sq =
+        qahrs_mul16(h0, h0) + qahrs_mul16(h1, h1) + qahrs_mul16(h2, h2) + qahrs_mul16(h3, h3);
+    int32_t cross = qahrs_mul16(h0, (int16_t)((uint16_t)q[0] >> 1)) +
+                    qahrs_mul16(h1, (int16_t)((uint16_t)q[1] >> 1)) +
+                    qahrs_mul16(h2, (int16_t)((uint16_t)q[2] >> 1)) +
+                    qahrs_mul16(h3, (int16_t)((uint16_t)q[3] >> 1));
+    int16_t ch = (int16_t)((uint32_t)cross >> 16);
+    /* (1 - |q|^2) / 2 in Q2.30 */
+    int32_t e = (ONE - sq * 4 - (int32_t)((uint32_t)(int32_t)ch << 4)) >> 1;
+    if ((uint32_t)(e + 0x2000L) < 0x4000UL) {
+        /* -2^13 <= e < 2^13: q_i e / 2^30 ~= (q_i in Q2.14) (4 e) / 2^16 (within 1 LSB) */
+        int16_t e4 = (int16_t)((uint16_t)e << 2);
+        q[0] += qahrs_mul16(h0, e4) >> 16;
+        q[1] += qahrs_mul16(h1, e4) >> 16;
+        q[2] += qahrs_mul16(h2, e4) >> 16;
+        q[3] += qahrs_mul16(h3, e4) >> 16;
     } else {
-        for (i = 0; i < 4; i++) {
-            q[i] += qahrs_mul_q30(q[i], e);
-        }
+        q[0] += qahrs_mul_q30(q[0], e);
+        q[1] += qahrs_mul_q30(q[1], e);
+        q[2] += qahrs_mul_q30(q[2], e);
+        q[3] += qahrs_mul_q30(q[3], e);
     }
 }
 
-static int16_t diag15(int32_t v)
+/* 1 - 2 s in Q1.15 (floor) for s = sum of two squares in Q2.30, 0 <= s < 1 (+1.0 saturates to
+ * 32767); 16-bit arithmetic on the high word */
+static int16_t diag15(int32_t s)
 {
-    return v >= ONE ? 32767 : (v <= -ONE ? -32768 : SHR16(v, 15));
+    uint16_t d = (uint16_t)SHR16(s + 0x3FFFL, 14); /* 2 s in Q1.15, ceil: floor of 1 - 2 s */
+    if (d == 0) { /* s = 0: +1.0 saturates; s within 2^-16 of 1: ceil wrapped, -1.0 */
+        return (int16_t)((uint32_t)s >> 16) == 0 ? 32767 : -32768;
+    }
+    return (int16_t)(uint16_t)(0x8000u - d);
 }
 
+/* 2 v in Q1.15 (floor) for a Q2.30 v in [-1/2, 1/2], saturated (the floored Q1.15 factors may
+ * step a few LSB past 1/2) */
 static int16_t off15(int32_t v)
 {
-    return v >= (ONE >> 1) ? 32767 : (v <= -(ONE >> 1) ? -32768 : SHR16(v, 14));
+    int16_t h = (int16_t)((uint32_t)v >> 16);
+    return h >= 0x2000 ? 32767 : (h < -0x2000 ? -32768 : SHR16(v, 14));
 }
 
 /* rotation matrix (sensor to earth) from q in Q1.15; entries Q1.15 (+1.0 saturates to 32767) */
 THF_NOINLINE static void rot_matrix15(const int16_t q[4], int16_t r[9])
 {
-    int32_t xx = qahrs_mul16(q[1], q[1]), yy = qahrs_mul16(q[2], q[2]);
-    int32_t zz = qahrs_mul16(q[3], q[3]), xy = qahrs_mul16(q[1], q[2]);
-    int32_t xz = qahrs_mul16(q[1], q[3]), yz = qahrs_mul16(q[2], q[3]);
-    int32_t wx = qahrs_mul16(q[0], q[1]), wy = qahrs_mul16(q[0], q[2]);
-    int32_t wz = qahrs_mul16(q[0], q[3]);
-    /* products are Q2.30; 2 p in Q2.30 is p >> 14 in Q1.15; |q| <= 1 keeps 1 - 2 s in [-1, 1]
-     * and |p| <= 1/2 (+1.0 saturates to 32767) */
-    r[0] = diag15(ONE - (yy + zz) - (yy + zz));
+    const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
+    int32_t xx = qahrs_mul16(x, x), yy = qahrs_mul16(y, y), zz = qahrs_mul16(z, z);
+    int32_t xy = qahrs_mul16(x, y), xz = qahrs_mul16(x, z), yz = qahrs_mul16(y, z);
+    int32_t wx = qahrs_mul16(w, x), wy = qahrs_mul16(w, y), wz = qahrs_mul16(w, z);
+    /* products are Q2.30; |q| <= 1 keeps every sum of two squares below 1 and |xy - wz| etc.
+     * within 1/2 */
+    r[0] = diag15(yy + zz);
     r[1] = off15(xy - wz);
     r[2] = off15(xz + wy);
     r[3] = off15(xy + wz);
-    r[4] = diag15(ONE - (xx + zz) - (xx + zz));
+    r[4] = diag15(xx + zz);
     r[5] = off15(yz - wx);
     r[6] = off15(xz - wy);
     r[7] = off15(yz + wx);
-    r[8] = diag15(ONE - (xx + yy) - (xx + yy));
-}
-
-/* o = R v for n rows (v, o in any 32-bit format) */
-THF_NOINLINE static void rotate15(const int16_t *r, const int32_t v[3], int32_t *o, uint8_t n)
-{
-    uint8_t i;
-    for (i = 0; i < n; i++, r += 3) {
-        o[i] = qahrs_mul_q15x32(v[0], r[0]) + qahrs_mul_q15x32(v[1], r[1]) +
-               qahrs_mul_q15x32(v[2], r[2]);
-    }
+    r[8] = diag15(xx + yy);
 }
 
 /* 1. rest detection and gyro bias; returns nothing, updates f; w = bias-corrected rate Q7.25 */
@@ -564,8 +597,9 @@ THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro,
 /* y + k (x - y), Q1.15 gain, rounded, saturated */
 static int16_t smooth16(int16_t y, int16_t x, int16_t k)
 {
+    /* 0 <= k < 1 keeps y + k d between y and x: no saturation after the sum */
     int16_t d = sat16((int32_t)x - y);
-    return sat16((int32_t)y + SHR16(qahrs_mul16(d, k) + (1L << 14), 15));
+    return (int16_t)(y + SHR16(qahrs_mul16(d, k) + (1L << 14), 15));
 }
 
 /* 4. magnetic disturbance test; returns the heading gain to use (0 = no correction) */
@@ -587,8 +621,8 @@ THF_NOINLINE static int32_t mag_gain(qahrs_thf_t *f, int32_t hq, int32_t v, cons
     if ((f->flags & F_HAS_REF) && consistent(h16, v16, q14_of(f->ref_h), q14_of(f->ref_v))) {
         f->flags &= (uint8_t)~F_DIST;
         f->reject_count = f->reject_count > 2 ? (uint16_t)(f->reject_count - 2) : 0;
-        f->ref_h += qahrs_mul_q30(f->k_ref, hq - f->ref_h);
-        f->ref_v += qahrs_mul_q30(f->k_ref, v - f->ref_v);
+        f->ref_h += qahrs_mul_q30_24(f->k_ref, hq - f->ref_h);
+        f->ref_v += qahrs_mul_q30_24(f->k_ref, v - f->ref_v);
         f->cand_count = 0;
         return k;
     }
@@ -632,7 +666,7 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
                       const qahrs_vec3_t *mag)
 {
     const int32_t ain[3] = {accel->x, accel->y, accel->z};
-    int32_t a[3], w[3], m[3], me[3] = {0, 0, 0}, q[4], p[3];
+    int32_t a[3], w[3], q[4], p[3];
     int16_t q15[4], r[9];
     uint8_t have_acc = ain[0] != 0 || ain[1] != 0 || ain[2] != 0;
     uint8_t have_mag = mag && (mag->x != 0 || mag->y != 0 || mag->z != 0);
@@ -700,31 +734,27 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
         qinc_body(q, q15, p);
     }
     /* both vectors are rotated with the integrated q, before this step's corrections (which are
-     * below 1e-3 rad); Q1.15: errors below 1e-4 rad in the rotated vectors */
+     * below 1e-3 rad); Q1.15 matrix: errors below 1e-4 rad in the rotated vectors */
     quat15(q, q15);
     rot_matrix15(q15, r);
-    if (have_mag) {
-        /* scaled Q3.29, saturated at +-2 */
-        const int32_t min[3] = {mag->x, mag->y, mag->z};
-        shl_sat3(min, f->mag_shift, ONE, m);
-        rotate15(r, m, me, 3);
-    }
+    p[0] = p[1] = p[2] = 0; /* the correction: half rotation vector, earth frame, Q2.30 */
 
     /* 3. inclination */
     if (f->k_acc > 0 && have_acc) {
         int32_t ah[2], c0, c1, k = f->k_acc;
-        rotate15(r, a, ah, 2);
         for (i = 0; i < 2; i++) {
-            f->s1[i] += qahrs_mul_q30(k, ah[i] - f->s1[i]);
-            f->s2[i] += qahrs_mul_q30(k, f->s1[i] - f->s2[i]);
+            const int16_t *ri = &r[3 * i];
+            ah[i] = qahrs_mul_q15x32(a[0], ri[0]) + qahrs_mul_q15x32(a[1], ri[1]) +
+                    qahrs_mul_q15x32(a[2], ri[2]);
+            /* 24-bit operands (resolution 2^-18 g and 2^-22 in k) suffice for the low-pass */
+            f->s1[i] += qahrs_mul_q30_24(k, ah[i] - f->s1[i]);
+            f->s2[i] += qahrs_mul_q30_24(k, f->s1[i] - f->s2[i]);
         }
-        c0 = qahrs_mul_q30(k, f->s2[0]); /* Q6.26 */
-        c1 = qahrs_mul_q30(k, f->s2[1]);
+        c0 = qahrs_mul_q30_24(k, f->s2[0]); /* Q6.26 */
+        c1 = qahrs_mul_q30_24(k, f->s2[1]);
         /* rotation vector phi = (c1, -c0, 0) rad; half of it in Q2.30 is (c1, -c0) * 8 */
         p[0] = c1 * 8;
         p[1] = -c0 * 8;
-        p[2] = 0;
-        qinc(q, q15, p, 0);
         /* the filter state lives in the earth frame: rotate it with the correction */
         f->s1[0] -= c0;
         f->s1[1] -= c1;
@@ -734,8 +764,20 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
 
     /* 4. heading */
     if (have_mag && f->k_mag > 0) {
-        int16_t mx16 = q14_of(me[0]), my16 = q14_of(me[1]);             /* Q2.14 */
-        int32_t h2 = qahrs_mul16(mx16, mx16) + qahrs_mul16(my16, my16); /* Q4.28 */
+        /* field scaled Q2.14 (13-15 bits kept), rotated to the earth frame: Q1.15 x Q2.14 sums
+         * are scaled Q3.29 */
+        int16_t m16[3];
+        int32_t me[3], h2;
+        int16_t mx16, my16;
+        mag_q14(mag, (int8_t)(f->mag_shift - 15), m16);
+        for (i = 0; i < 3; i++) {
+            const int16_t *ri = &r[3 * i];
+            me[i] = qahrs_mul16(ri[0], m16[0]) + qahrs_mul16(ri[1], m16[1]) +
+                    qahrs_mul16(ri[2], m16[2]);
+        }
+        mx16 = q14_of(me[0]);
+        my16 = q14_of(me[1]);                                   /* Q2.14 */
+        h2 = qahrs_mul16(mx16, mx16) + qahrs_mul16(my16, my16); /* Q4.28 */
         if (h2 > 0) {
             /* 1/h: M = h2 * 4^j in [2^30, 2^32); y = 2^15 / sqrt(M / 2^32) (3e-5) */
             uint32_t mm = (uint32_t)h2;
@@ -752,12 +794,13 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
             sn = sat32(shift_signed(qahrs_mul_q15x32(me[1], y), sh), ONE);
             k = mag_gain(f, hq, me[2], w);
             if (k > 0) {
-                /* q += [0, 0, 0, pz] (x) q, pz = -k sin / 2 */
-                p[0] = p[1] = 0;
+                /* about the earth vertical: pz = -k sin / 2 */
                 p[2] = -(qahrs_mul_q30(k, sn) >> 1);
-                qinc(q, q15, p, 0);
             }
         }
+    }
+    if (p[0] != 0 || p[1] != 0 || p[2] != 0) {
+        qinc(q, q15, p);
     }
 
     /* 5. normalise */

@@ -30,7 +30,8 @@
  * Per update: no division, no trigonometry, one reciprocal square root; all products through
  * qahrs_fixed.h. Internal formats: q Q2.30; rate Q7.25 rad/s; accelerometer Q6.26 in g; field
  * Q3.29 scaled by a power of two fixed at the first magnetometer sample (so uT, gauss or raw
- * counts all work; components saturate at 4 to 8 times the first field's largest component).
+ * counts all work; components saturate at 4 to 8 times the first field's largest component),
+ * rotated to the earth frame from a rounded 16-bit copy (Q2.14, 13-15 significant bits).
  *
  * Limits: sample rate 10 .. 1000 Hz; accelerometer within +-16 g (saturated beyond);
  * gyro within +-64 rad/s (saturated); gyro bias estimate +-2 deg/s (calibrate a larger offset
@@ -41,9 +42,10 @@
  *
  * Measured (tests/thf, bench/fw/ops_fixed_thf.c): BROAD, nine trials, mean total RMSE 2.28 deg
  * at 285.7 Hz (first-sample or learned reference), 2.27 deg at ~119 Hz, 2.39 deg at ~59.5 Hz;
- * within 0.025 deg of the double-precision reference on every trial; the AVR build leaves a
+ * within 0.035 deg of the double-precision reference on every trial; the AVR build leaves a
  * state identical byte for byte to the host build's. ATmega328P at -O2 (worst case, cycles):
- * 9-axis update 14,658, 6-axis 9,463, first update (initial attitude) 18,712; 128-byte state.
+ * 9-axis update 12,906 (rest path; 12,698 otherwise), 6-axis 8,893, first update (initial
+ * attitude) 18,069; with raw-count scaling and Euler angles 15,542; 128-byte state.
  */
 #ifndef QAHRS_THF_H
 #define QAHRS_THF_H
