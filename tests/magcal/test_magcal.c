@@ -111,7 +111,7 @@ static double g_worst_accepted = 0.0;
 static void run_scenario(const scenario_t *sc, uint64_t seed0)
 {
     double hr[SESSIONS], hr_acc[SESSIONS];
-    int n_acc = 0, n_cov = 0, n_qual = 0, n_other = 0, i;
+    int n_acc = 0, n_cov = 0, n_qual = 0, n_other = 0, n_literal = 0, i;
     double nsum = 0;
     double unc_h = 0, unc_s = 0, rms = 0, unc_ha = 0, unc_sa = 0;
     for (i = 0; i < SESSIONS; i++) {
@@ -124,6 +124,12 @@ static void run_scenario(const scenario_t *sc, uint64_t seed0)
                 g_worst_accepted = o.heading_rms;
             }
             assert_true(o.res.valid);
+            /* the issue's literal rule: <= 1 % along the mean field direction too (not gated,
+             * see qahrs_magcal.h) */
+            if (o.res.hard_unc_axial_pct <= ((fix16_t)1 << 16) &&
+                o.res.soft_unc_axial_pct <= ((fix16_t)1 << 16)) {
+                n_literal++;
+            }
         } else if (o.rc == QAHRS_ERR_MAGCAL_COVERAGE) {
             n_cov++;
         } else if (o.rc == QAHRS_ERR_MAGCAL_QUALITY) {
@@ -156,10 +162,11 @@ static void run_scenario(const scenario_t *sc, uint64_t seed0)
         }
         printf("[magcal] %-26s n=%6.0f heading RMS median %.3f p90 %.3f max %.3f deg | gate: "
                "ok %3d coverage %3d quality %3d other %d, worst accepted %.3f deg | mean unc "
-               "hard %.2f%% soft %.2f%% (along the mean field: %.2f%% %.2f%%) rms %.2f mG\n",
+               "hard %.2f%% soft %.2f%% (along the mean field: %.2f%% %.2f%%) rms %.2f mG | "
+               "accepted that also meet <= 1 %% along the field (literal issue rule): %d\n",
                sc->name, nsum / SESSIONS, med, p90, mx, n_acc, n_cov, n_qual, n_other, worst_acc,
                unc_h / SESSIONS, unc_s / SESSIONS, unc_ha / SESSIONS, unc_sa / SESSIONS,
-               rms / SESSIONS);
+               rms / SESSIONS, n_literal);
         fflush(stdout);
         if (sc->med_max > 0) {
             assert_true(med <= sc->med_max);
