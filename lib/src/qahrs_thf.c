@@ -25,6 +25,12 @@
 #else
 #define THF_NOINLINE
 #endif
+/* Start-up code (once per run) is built for size on AVR: the update's own speed is unaffected. */
+#if defined(__AVR__) && defined(__GNUC__) && !defined(__clang__)
+#define THF_COLD __attribute__((noinline, optimize("Os")))
+#else
+#define THF_COLD THF_NOINLINE
+#endif
 
 /* flags */
 #define F_STARTED 0x01u /* attitude initialised from the accelerometer */
@@ -120,7 +126,7 @@ THF_NOINLINE static void shl_sat3(const int32_t in[3], int8_t s, int32_t lim, in
     }
 }
 
-THF_NOINLINE static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
+THF_COLD static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
 {
     int32_t l;
     if (s < 0) {
@@ -167,7 +173,7 @@ THF_NOINLINE static int consistent(int16_t h, int16_t v, int16_t hr, int16_t vr)
 /* ---------------------------------------------------------------- init */
 
 /* k = 1 - exp(-x) for x = 1/(rate * tau) (rate, tau Q16.16), Q2.30. Init only. */
-THF_NOINLINE static int32_t gain(fix16_t rate, fix16_t tau)
+THF_COLD static int32_t gain(fix16_t rate, fix16_t tau)
 {
     uint64_t rt = (uint64_t)(uint32_t)rate * (uint32_t)tau; /* Q32.32 */
     int64_t x, e, t, k;
@@ -199,7 +205,7 @@ THF_NOINLINE static int32_t gain(fix16_t rate, fix16_t tau)
     return (int32_t)k;
 }
 
-int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
+THF_COLD int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
 {
     fix16_t rate;
     uint32_t g, rn;
@@ -277,7 +283,7 @@ int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
 
 /* ---------------------------------------------------------------- start-up */
 
-THF_NOINLINE static void start_tilt(qahrs_thf_t *f, const qahrs_vec3_t *accel, const int32_t a[3])
+THF_COLD static void start_tilt(qahrs_thf_t *f, const qahrs_vec3_t *accel, const int32_t a[3])
 {
     /* q = normalise([1 + u_z, u_y, -u_x, 0]) (halved) rotates the unit accelerometer u onto +z */
     qahrs_q30_t u[3];
@@ -306,7 +312,7 @@ THF_NOINLINE static void start_tilt(qahrs_thf_t *f, const qahrs_vec3_t *accel, c
 /* choose the field scale from the first sample: largest component into [2^27, 2^28) Q3.29,
  * i.e. [1/4, 1/2): the norm is then below 0.87; components saturate at +-2, 4 to 8 times the
  * first sample's largest one, and the Q2.14 copies of the disturbance test keep 13-15 bits */
-THF_NOINLINE static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag)
+THF_COLD static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag)
 {
     int32_t c[3] = {mag->x, mag->y, mag->z}, mx = 0;
     int8_t l = 0;
@@ -329,7 +335,7 @@ static int16_t q14_of(int32_t v)
 }
 
 /* first magnetometer sample: heading (horizontal field along +x) and reference field */
-THF_NOINLINE static void start_heading(qahrs_thf_t *f, const qahrs_vec3_t *mag)
+THF_COLD static void start_heading(qahrs_thf_t *f, const qahrs_vec3_t *mag)
 {
     qahrs_vec3_t e;
     qahrs_q30_t u[3];
@@ -831,7 +837,7 @@ void qahrs_thf_gyro_bias(const qahrs_thf_t *f, qahrs_vec3_t *b)
     b->z = ((int32_t)f->bias[2] + 1) >> 1;
 }
 
-int qahrs_thf_set_gyro_bias(qahrs_thf_t *f, const qahrs_vec3_t *b)
+THF_COLD int qahrs_thf_set_gyro_bias(qahrs_thf_t *f, const qahrs_vec3_t *b)
 {
     int32_t c[3] = {b->x, b->y, b->z};
     int i;
@@ -846,7 +852,7 @@ int qahrs_thf_set_gyro_bias(qahrs_thf_t *f, const qahrs_vec3_t *b)
     return QAHRS_OK;
 }
 
-int qahrs_thf_mag_reference(const qahrs_thf_t *f, qahrs_vec3_t *field)
+THF_COLD int qahrs_thf_mag_reference(const qahrs_thf_t *f, qahrs_vec3_t *field)
 {
     int8_t s = (int8_t)-f->mag_shift;
     if (!(f->flags & F_HAS_REF)) {
