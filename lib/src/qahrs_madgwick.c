@@ -221,12 +221,23 @@ __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, cons
     bxz[1] = bz;
 }
 
+/* g += J_x^T v (halved): the gradient of v . r1(q), r1 = [1 - 2(y^2 + z^2), 2(xy - wz),
+ * 2(xz + wy)]; Q1.15 q, 16-bit v. */
+__attribute__((noinline)) static void jx_t_add(const int16_t *q, const int16_t *v, int32_t *g)
+{
+    const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
+    const int16_t v0x2 = (int16_t)(v[0] * 2);
+    g[0] += qahrs_mul16(v[2], y) - qahrs_mul16(v[1], z);
+    g[1] += qahrs_mul16(v[1], y) + qahrs_mul16(v[2], z);
+    g[2] += qahrs_mul16(v[1], x) + qahrs_mul16(v[2], w) - qahrs_mul16(v0x2, y);
+    g[3] += qahrs_mul16(v[2], x) - qahrs_mul16(v[1], w) - qahrs_mul16(v0x2, z);
+}
+
 /* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */
 __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs,
                                                    const int32_t *a, const int32_t *m,
                                                    int32_t *step)
 {
-    const int16_t w = qs[0], x = qs[1], y = qs[2], z = qs[3];
     int32_t fv[6]; /* f_g, f_b; then u, v in place */
     int32_t bxz[2];
     marg_objective(&f->q, a, m, fv, bxz);
@@ -246,12 +257,7 @@ __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, co
     block13(fv, uv, 6); /* u = uv[0..2], v = uv[3..5] */
     const int16_t *v = &uv[3];
     jz_t(qs, uv, g);
-    /* + J_x^T v (halved): r1 = [1 - 2(y^2 + z^2), 2(xy - wz), 2(xz + wy)] */
-    const int16_t v0x2 = (int16_t)(v[0] * 2);
-    g[0] += qahrs_mul16(v[2], y) - qahrs_mul16(v[1], z);
-    g[1] += qahrs_mul16(v[1], y) + qahrs_mul16(v[2], z);
-    g[2] += qahrs_mul16(v[1], x) + qahrs_mul16(v[2], w) - qahrs_mul16(v0x2, y);
-    g[3] += qahrs_mul16(v[2], x) - qahrs_mul16(v[1], w) - qahrs_mul16(v0x2, z);
+    jx_t_add(qs, v, g);
     if ((g[0] | g[1] | g[2] | g[3]) == 0) {
         return 0u;
     }
