@@ -198,13 +198,13 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
     return 1u;
 }
 
-/* Objective values of the MARG step into fv[0..2] (f_g = r3 - a) and fv[3..5]
- * (f_b = bx r1 + bz r3 - m), Q4.28 (headroom for u = f_g + bz f_b); b = [bx, 0, bz] in Q2.30
- * into bxz[0..1]. h = R m (earth-frame field direction), b = [sqrt(hx^2 + hy^2), 0, hz]. As
- * |h| = |m| = 1, sqrt(hx^2 + hy^2) = sqrt(1 - hz^2): only hz = r3 . m is formed (saves 11
- * products). */
+/* Objective values of the MARG step, f_g = r3 - a and f_b = bx r1 + bz r3 - m in Q4.28, and
+ * from them the Jacobian weights u = f_g + bz f_b into fv[0..2] and v = bx f_b into fv[3..5]
+ * (Q4.28). b = [bx, 0, bz] in Q2.30. h = R m (earth-frame field direction), b = [sqrt(hx^2 + hy^2),
+ * 0, hz]. As |h| = |m| = 1, sqrt(hx^2 + hy^2) = sqrt(1 - hz^2): only hz = r3 . m is formed (saves
+ * 11 products). */
 __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, const int32_t *a,
-                                                     const int32_t *m, int32_t *fv, int32_t *bxz)
+                                                     const int32_t *m, int32_t *fv)
 {
     int32_t r[6];
     qahrs_quat_rows13(q, r); /* rows 1 and 3 of R in Q2.30 (24-bit products) */
@@ -217,8 +217,13 @@ __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, cons
         fv[3u + i] =
             ((qahrs_mul_q30_24(bx, r1[i]) + qahrs_mul_q30_24(bz, r3[i])) >> 2) - (m[i] >> 2);
     }
-    bxz[0] = bx;
-    bxz[1] = bz;
+    /* u = f_g + bz f_b (|u| < 4), v = bx f_b (|v| < 2), Q4.28, in place (Q1.15 bz, bx) */
+    const int16_t bx15 = qahrs_q30_to_q15(bx), bz15 = qahrs_q30_to_q15(bz);
+    for (uint8_t i = 0; i < 3u; i++) {
+        const int32_t fb = fv[3u + i];
+        fv[i] += qahrs_mul_q15x32(fb, bz15);
+        fv[3u + i] = qahrs_mul_q15x32(fb, bx15);
+    }
 }
 
 /* g += J_x^T v (halved): the gradient of v . r1(q), r1 = [1 - 2(y^2 + z^2), 2(xy - wz),
@@ -238,23 +243,14 @@ __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, co
                                                    const int32_t *a, const int32_t *m,
                                                    int32_t *step)
 {
-    int32_t fv[6]; /* f_g, f_b; then u, v in place */
-    int32_t bxz[2];
-    marg_objective(&f->q, a, m, fv, bxz);
-    const int32_t bx = bxz[0], bz = bxz[1];
+    int32_t fv[6]; /* u, v (Q4.28) */
+    marg_objective(&f->q, a, m, fv);
     if ((fv[0] | fv[1] | fv[2] | fv[3] | fv[4] | fv[5]) == 0) {
         return 0u;
     }
-    /* u = f_g + bz f_b (|u| < 4), v = bx f_b (|v| < 2), Q4.28, then one block scale */
-    const int16_t bx15 = qahrs_q30_to_q15(bx), bz15 = qahrs_q30_to_q15(bz);
     int32_t g[4];
     int16_t uv[6];
-    for (uint8_t i = 0; i < 3u; i++) {
-        const int32_t fb = fv[3u + i];
-        fv[i] += qahrs_mul_q15x32(fb, bz15);
-        fv[3u + i] = qahrs_mul_q15x32(fb, bx15);
-    }
-    block13(fv, uv, 6); /* u = uv[0..2], v = uv[3..5] */
+    block13(fv, uv, 6); /* one block scale: u = uv[0..2], v = uv[3..5] */
     const int16_t *v = &uv[3];
     jz_t(qs, uv, g);
     jx_t_add(qs, v, g);
