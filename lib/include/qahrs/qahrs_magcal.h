@@ -57,7 +57,7 @@
  * Cost (ATmega328P, avr-gcc 5.4, simavr, tests/magcal/test_magcal_avr and the bench):
  * state 264 bytes; add <= 8.8 k cycles per accepted sample (offer <= 3.5 k + finish <= 5.4 k),
  * ~0.33 k for a skipped one; solve ~3.7 M cycles (0.23 s), 263 bytes of stack plus the
- * 1159-byte work area (transient, caller-provided: it may overlay any other buffer). Flash: on
+ * 879-byte work area (transient, caller-provided: it may overlay any other buffer). Flash: on
  * AVR the file is compiled for size without inlining (and -mcall-prologues, lib/CMakeLists.txt),
  * except the sampling functions (-O2): the sampling half is ~2.6 KB, the whole object 19.7 KB,
  * 18.4 KB of it linked into a firmware that calibrates (libgcc's 64-bit helpers, ~0.9 KB, not
@@ -166,17 +166,19 @@ typedef struct {
 } qahrs_magcal_unc_t;
 
 /**
- * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, 1.1 KB on AVR: it may
+ * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, 879 bytes on AVR: it may
  * overlay any buffer not in use while the solve runs; big arrays live here, not on the stack,
  * which also keeps the 8-bit code small).
  */
 typedef struct {
-    int64_t mu[35];         /**< centred, scaled, noise-corrected moments, Q8.56 */
+    union {
+        int64_t mu[35];         /**< centred, scaled, noise-corrected moments, Q8.56 (stages 1-4) */
+        qahrs_magcal_unc_t unc; /**< internal, uncertainty stage (after the moments are done) */
+    };
     int32_t l[55];          /**< Cholesky factor, packed lower triangle, Q2.30 */
     int32_t d[10];          /**< equilibration: sqrt of the diagonal moments, Q36.28 */
     int32_t theta[10];      /**< quadric in equilibrated coordinates, Q8.24 */
     qahrs_magcal_geo_t geo; /**< internal */
-    qahrs_magcal_unc_t unc; /**< internal */
 } qahrs_magcal_work_t;
 
 /** @brief Result of a solve; every field is finite and filled whenever the fit got that far. */
