@@ -203,19 +203,52 @@ int qahrs_quat_normalize(qahrs_quat_t *q)
 
 int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 {
-    int32_t c[3] = {v->x, v->y, v->z};
-    uint8_t bl = max_bitlen(c, 3);
-    if (bl == 0u) {
+    uint32_t c[3] = {(uint32_t)v->x, (uint32_t)v->y, (uint32_t)v->z};
+    const uint32_t m =
+        qahrs_abs32((int32_t)c[0]) | qahrs_abs32((int32_t)c[1]) | qahrs_abs32((int32_t)c[2]);
+    if (m == 0u) {
         u[0] = u[1] = u[2] = 0;
         return QAHRS_ERR_DEGENERATE;
     }
-    int8_t s = (int8_t)(bl - 31); /* largest |component| into [2^30, 2^31) */
-    for (uint8_t i = 0; i < 3u; i++) {
-        c[i] = qahrs_scale_pow2(c[i], s);
+    /* Largest |component| into [2^30, 2^31): a right shift by 1 only for |c| = 2^31, else a left
+     * shift by clz - 1, in 16/8/4/2/1 steps tested once for all three components. */
+    const uint8_t z = qahrs_clz32(m);
+    if (z == 0u) {
+        for (uint8_t i = 0; i < 3u; i++) {
+            c[i] = (uint32_t)((int32_t)c[i] >> 1);
+        }
+    } else {
+        const uint8_t k = (uint8_t)(z - 1u);
+        if (k & 16u) {
+            c[0] <<= 16;
+            c[1] <<= 16;
+            c[2] <<= 16;
+        }
+        if (k & 8u) {
+            c[0] <<= 8;
+            c[1] <<= 8;
+            c[2] <<= 8;
+        }
+        if (k & 4u) {
+            c[0] <<= 4;
+            c[1] <<= 4;
+            c[2] <<= 4;
+        }
+        if (k & 2u) {
+            c[0] <<= 2;
+            c[1] <<= 2;
+            c[2] <<= 2;
+        }
+        if (k & 1u) {
+            c[0] <<= 1;
+            c[1] <<= 1;
+            c[2] <<= 1;
+        }
     }
-    int32_t kk = qahrs_inv_norm_q30(SUMSQ_Q28(c, 3)); /* norm^2 in [1, 12) */
+    const int32_t cs[3] = {(int32_t)c[0], (int32_t)c[1], (int32_t)c[2]};
+    int32_t kk = qahrs_inv_norm_q30(SUMSQ_Q28(cs, 3)); /* norm^2 in [1, 12) */
     for (uint8_t i = 0; i < 3u; i++) {
-        u[i] = qahrs_mul_q30(c[i], kk);
+        u[i] = qahrs_mul_q30(cs[i], kk);
     }
     return QAHRS_OK;
 }
