@@ -127,13 +127,11 @@ int qahrs_madgwick_set_quat(qahrs_madgwick_t *f, const qahrs_quat_t *q)
  * length factor comes from the fast rsqrt (relative error < 3.2e-5 of beta dt). */
 static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
 {
-    uint32_t m = qahrs_abs32(g[0]) | qahrs_abs32(g[1]) | qahrs_abs32(g[2]) | qahrs_abs32(g[3]);
-    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 14); /* largest into [2^13, 2^14) */
     int16_t c[4];
+    qahrs_block_scale16(g, c, 4u, 14u); /* largest into [2^13, 2^14], rounded: no bias */
     uint32_t s2 = 0;
     for (uint8_t i = 0; i < 4u; i++) {
-        c[i] = (int16_t)qahrs_scale_pow2_round(g[i], s); /* round: no bias (see qahrs_fixed.h) */
-        s2 += (uint32_t)qahrs_mul16(c[i], c[i]);         /* [2^26, 2^30) */
+        s2 += (uint32_t)qahrs_mul16(c[i], c[i]); /* [2^26, 2^30) */
     }
     uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu); /* 2 or 4 */
     uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
@@ -150,14 +148,7 @@ static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
  * [2^12, 2^13): the Jacobian sums below then stay inside int32 (|g_i| <= 2 |u| + 2 |v|). */
 static void block13(const int32_t *in, int16_t *out, uint8_t n)
 {
-    uint32_t m = 0;
-    for (uint8_t i = 0; i < n; i++) {
-        m |= qahrs_abs32(in[i]);
-    }
-    int8_t s = (int8_t)((32 - (int8_t)qahrs_clz32(m)) - 13);
-    for (uint8_t i = 0; i < n; i++) {
-        out[i] = (int16_t)qahrs_scale_pow2_round(in[i], s);
-    }
+    qahrs_block_scale16(in, out, n, 13u);
 }
 
 /* g = J_z^T u (halved): the gradient of u . r3(q) over q; Q1.15 q, 16-bit u. */

@@ -3,7 +3,9 @@
  * filter to a batch of operands the host streams in, timing every call (as shipped: the AVR
  * assembly kernel when QAHRS_AVR_KERNELS is set, else the portable C reference).
  * Ops: 0 stop, 1 qahrs_mul_q30_24, 2 qahrs_sumsq_q28 of {a_i, b_i, a_i+1, b_i+1}, first
- * 1 + (i mod 4) values, 3 qahrs_quat_rows13 of q = {a_i, b_i, a_i+1, b_i+1}: entry i mod 6.
+ * 1 + (i mod 4) values, 3 qahrs_quat_rows13 of q = {a_i, b_i, a_i+1, b_i+1}: entry i mod 6,
+ * 5 qahrs_block_scale16 of n_i = 1 + (i mod 6) values a_(i+t), bits = 1 + (i / 6) mod 15:
+ * checksum sum_t (2t + 1) out_t (mod 2^32; any single wrong mantissa changes it).
  */
 #include <stdint.h>
 
@@ -54,6 +56,21 @@ int main(void)
                 qahrs_quat_rows13(&q, rr);
                 QAHRS_AVRSIM_STOP();
                 r = rr[i % 6u];
+            } else if (op == 5) {
+                int32_t in[6];
+                int16_t out[6];
+                const uint8_t k = (uint8_t)(1u + i % 6u), bits = (uint8_t)(1u + (i / 6u) % 15u);
+                for (uint8_t t = 0; t < k; t++) {
+                    in[t] = g_a[(uint8_t)((i + t) % n)];
+                }
+                QAHRS_AVRSIM_START();
+                qahrs_block_scale16(in, out, k, bits);
+                QAHRS_AVRSIM_STOP();
+                uint32_t sum = 0;
+                for (uint8_t t = 0; t < k; t++) {
+                    sum += (uint32_t)(2u * t + 1u) * (uint32_t)(int32_t)out[t];
+                }
+                r = (int32_t)sum;
             }
             g_r[i] = r;
         }

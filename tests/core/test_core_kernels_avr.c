@@ -1,6 +1,7 @@
 /*
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
- * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S), firmware built at the shipping
+ * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
+ * qahrs_block_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -124,6 +125,20 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return qahrs_mul_q30_24_c(a[k], b[k]);
     }
     const uint8_t j = (uint8_t)(k + 1u < n ? k + 1u : 0u);
+    if (op == 5) {
+        int32_t in[6];
+        int16_t out[6];
+        const uint8_t kk = (uint8_t)(1u + k % 6u), bits = (uint8_t)(1u + (k / 6u) % 15u);
+        for (unsigned t = 0; t < kk; t++) {
+            in[t] = a[(k + t) % n];
+        }
+        qahrs_block_scale16_c(in, out, kk, bits);
+        uint32_t sum = 0;
+        for (unsigned t = 0; t < kk; t++) {
+            sum += (uint32_t)(2u * t + 1u) * (uint32_t)(int32_t)out[t];
+        }
+        return (int32_t)sum;
+    }
     if (op == 3) {
         const qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
         int32_t r[6];
@@ -218,6 +233,15 @@ static void test_quat_rows13_bit_exact(void **state)
     check_op(3, "qahrs_quat_rows13");
 }
 
+/* Block floating point: 1..6 values and every bits setting 1..15 (the filter uses 13 and 14),
+ * edges (INT32_MIN, zero vectors, byte boundaries), rounding ties, random magnitudes; every
+ * mantissa enters a checksum with odd weights. */
+static void test_block_scale16_bit_exact(void **state)
+{
+    (void)state;
+    check_op(5, "qahrs_block_scale16");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -229,6 +253,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_mul_q30_24_bit_exact),
         cmocka_unit_test(test_sumsq_q28_bit_exact),
         cmocka_unit_test(test_quat_rows13_bit_exact),
+        cmocka_unit_test(test_block_scale16_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -61,6 +61,9 @@ uint32_t qahrs_sumsq_q28_avr(const int32_t *c, uint8_t n);
 /* Speed helper: rows 1 and 3 of R(q) (C reference qahrs_quat_rows13_c in qahrs_vec.h). */
 void qahrs_quat_rows13_avr(const void *q, int32_t *r);
 #define QAHRS_QUAT_ROWS13_KERNEL(q, r) qahrs_quat_rows13_avr((q), (r))
+/* Speed helper: block floating point to int16 (C reference qahrs_block_scale16_c, qahrs_vec.h). */
+void qahrs_block_scale16_avr(const int32_t *in, int16_t *out, uint8_t n, uint8_t bits);
+#define QAHRS_BLOCK_SCALE16_KERNEL(i, o, n, b) qahrs_block_scale16_avr((i), (o), (n), (b))
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */

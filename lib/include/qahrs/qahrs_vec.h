@@ -74,6 +74,31 @@ static inline void qahrs_quat_rows13_c(const qahrs_quat_t *q, int32_t r[6])
 #endif
 
 /**
+ * @brief Block floating point (portable reference): n int32 values to int16 mantissas sharing
+ * one power of two, the largest |mantissa| in [2^(bits-1), 2^bits] (1 <= bits <= 15):
+ * s = bitlength(OR |in_i|) - bits, out_i = round(in_i / 2^s) (half up, see
+ * qahrs_scale_pow2_round()) for s > 0, in_i * 2^-s for s <= 0 (low 16 bits). Rounding, not floor:
+ * a floor bias points in a fixed direction. qahrs_block_scale16() is this, or on AVR a bit-exact
+ * kernel (port/avr/kernels/qahrs_block_avr.S).
+ */
+static inline void qahrs_block_scale16_c(const int32_t *in, int16_t *out, uint8_t n, uint8_t bits)
+{
+    uint32_t m = 0;
+    for (uint8_t i = 0; i < n; i++) {
+        m |= qahrs_abs32(in[i]);
+    }
+    const int8_t s = (int8_t)((int8_t)(32 - (int8_t)qahrs_clz32(m)) - (int8_t)bits);
+    for (uint8_t i = 0; i < n; i++) {
+        out[i] = (int16_t)qahrs_scale_pow2_round(in[i], s);
+    }
+}
+#if defined(QAHRS_BLOCK_SCALE16_KERNEL)
+#define qahrs_block_scale16(i, o, n, b) QAHRS_BLOCK_SCALE16_KERNEL((i), (o), (n), (b))
+#else
+#define qahrs_block_scale16(i, o, n, b) qahrs_block_scale16_c((i), (o), (n), (b))
+#endif
+
+/**
  * @brief Portable reference of qahrs_sumsq_q28(): with |c_i| = h 2^16 + l (unsigned halves),
  * sum of h^2 + floor((h l + 2^14) / 2^15), modulo 2^32 (the l^2 / 2^32 term is dropped).
  * On AVR qahrs_sumsq_q28() is an assembly kernel bit-exact with this
