@@ -63,6 +63,29 @@ static void units_run(uint16_t i)
 }
 #endif
 
+#if BENCH_HAVE_UNITS
+static qahrs_units_scale_t sc_g, sc_a, sc_m;
+
+static void units_fast_setup(void)
+{
+    qahrs_units_scale_gyro(QAHRS_GYRO_FS_500, &sc_g);
+    qahrs_units_scale_accel(QAHRS_ACCEL_FS_4G, &sc_a);
+    qahrs_units_scale_mag(QAHRS_MAG_FS_4GS, &sc_m);
+}
+
+/* the per-sample path: one 16 x 16 product per axis (qahrs_units_apply) */
+static void units_fast_run(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    QAHRS_AVRSIM_START();
+    qahrs_units_apply(&sc_g, s->g, &in_g);
+    qahrs_units_apply(&sc_a, s->a, &in_a);
+    qahrs_units_apply(&sc_m, s->m, &in_m);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&in_m, sizeof in_m);
+}
+#endif
+
 #if BENCH_HAVE_MADGWICK
 static qahrs_madgwick_t filt;
 
@@ -117,6 +140,24 @@ static void cal_setup(void)
     qahrs_magmodel_init(&mm, sq, &h);
 }
 
+static qahrs_magmodel_raw_t mm_raw;
+
+static void cal_raw_setup(void)
+{
+    cal_setup();
+    qahrs_magmodel_raw_from_model(&mm, QAHRS_MAG_FS_4GS, &mm_raw);
+}
+
+/* raw magnetometer counts -> corrected gauss in one step (replaces units_mag + apply) */
+static void cal_raw_run(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    QAHRS_AVRSIM_START();
+    qahrs_magmodel_apply_raw(&mm_raw, s->m, &out_m);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&out_m, sizeof out_m);
+}
+
 static void cal_run(uint16_t i)
 {
     load_filter_inputs(i);
@@ -130,12 +171,28 @@ static void cal_run(uint16_t i)
 #if BENCH_HAVE_UNITS && BENCH_HAVE_MAGMODEL && BENCH_HAVE_MADGWICK && BENCH_HAVE_EULER
 static void pipeline_setup(void)
 {
-    cal_setup();
+    cal_raw_setup();
+    units_fast_setup();
     filter_setup();
 }
 
-/* one sample: raw counts -> units -> calibrated mag -> MARG -> Euler */
+/* one sample, the fastest documented path: raw counts -> rad/s and g (qahrs_units_apply), raw
+ * magnetometer counts -> corrected gauss (qahrs_magmodel_apply_raw) -> MARG -> Euler */
 static void pipeline_run(uint16_t i)
+{
+    const bench_sample_t *s = bench_sample(i);
+    QAHRS_AVRSIM_START();
+    qahrs_units_apply(&sc_g, s->g, &in_g);
+    qahrs_units_apply(&sc_a, s->a, &in_a);
+    qahrs_magmodel_apply_raw(&mm_raw, s->m, &out_m);
+    qahrs_madgwick_update_marg(&filt, &in_g, &in_a, &out_m);
+    qahrs_quat_to_euler(qahrs_madgwick_quat(&filt), &out_e);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&out_e, sizeof out_e);
+}
+
+/* the same with the exactly rounded unit functions and the Q16.16 magnetometer model */
+static void pipeline_exact_run(uint16_t i)
 {
     const bench_sample_t *s = bench_sample(i);
     QAHRS_AVRSIM_START();
@@ -160,11 +217,13 @@ void bench_group_fixed_core(void)
 #endif
 #if BENCH_HAVE_UNITS
     bench_run_op(PSTR("units_scale|fixed|qahrs_units,@libgcc"), NULL, units_run);
+    bench_run_op(PSTR("units_fast|fixed|qahrs_units,@libgcc"), units_fast_setup, units_fast_run);
 #else
     bench_missing(PSTR("units_scale|fixed|qahrs_units,@libgcc"));
 #endif
 #if BENCH_HAVE_MAGMODEL
     bench_run_op(PSTR("mag_calibrate|fixed|qahrs_magmodel,@libgcc"), cal_setup, cal_run);
+    bench_run_op(PSTR("mag_calibrate_raw|fixed|qahrs_magmodel,@libgcc"), cal_raw_setup, cal_raw_run);
 #else
     bench_missing(PSTR("mag_calibrate|fixed|qahrs_magmodel"));
 #endif
@@ -186,6 +245,9 @@ void bench_group_fixed_core(void)
                   "qahrs_mul_avr,@libfixmath,@libgcc"
 #if BENCH_HAVE_UNITS && BENCH_HAVE_MAGMODEL && BENCH_HAVE_MADGWICK && BENCH_HAVE_EULER
     bench_run_op(PSTR(PIPE_DESC), pipeline_setup, pipeline_run);
+    bench_run_op(PSTR("pipeline_exact|fixed|qahrs_units,qahrs_magmodel,qahrs_madgwick,qahrs_euler,"
+                      "qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"),
+                 pipeline_setup, pipeline_exact_run);
 #else
     bench_missing(PSTR(PIPE_DESC));
 #endif

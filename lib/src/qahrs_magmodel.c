@@ -154,3 +154,95 @@ int qahrs_magmodel_apply(const qahrs_magmodel_t *mm, const qahrs_vec3_t *u, qahr
     }
     return bad ? QAHRS_ERR_RANGE : QAHRS_OK;
 }
+
+/* round(x 2^sh) for int64 x, half up (sh < 0: right shift; sh > 0: |x| small enough). */
+static int64_t round_shift64(int64_t x, int8_t sh)
+{
+    if (sh >= 0) {
+        return x * ((int64_t)1 << sh);
+    }
+    return (x + ((int64_t)1 << (-sh - 1))) >> -sh;
+}
+
+int qahrs_magmodel_raw_from_model(const qahrs_magmodel_t *mm, qahrs_mag_fs_t fs,
+                                  qahrs_magmodel_raw_t *raw)
+{
+    uint32_t k;
+    int32_t big = 0;
+    int8_t s;
+    uint8_t i, j;
+    if (mm == 0 || raw == 0) {
+        return QAHRS_ERR_INVAL;
+    }
+    k = qahrs_units_mag_k40(fs);
+    if (k == 0 || mm->e < -16 || mm->e > 16) {
+        return QAHRS_ERR_INVAL;
+    }
+    for (i = 0; i < 9; i++) {
+        int32_t a = mm->m[i] < 0 ? -(int32_t)mm->m[i] : (int32_t)mm->m[i];
+        if (a > big) {
+            big = a;
+        }
+    }
+    /* S_ij k 2^(16+s) = M_ij 2^(e-15) K 2^-40 2^(16+s) = M_ij K 2^(e+s-39); largest s <= 30 with
+     * round(big K 2^(e+s-39)) <= 16383 (|M K| < 2^46, so every intermediate fits int64). */
+    for (s = 30; s >= 1; s--) {
+        if (round_shift64((int64_t)big * (int64_t)k, (int8_t)(mm->e + s - 39)) <= 16383) {
+            break;
+        }
+    }
+    if (s < 1) {
+        return QAHRS_ERR_RANGE;
+    }
+    for (i = 0; i < 3; i++) {
+        /* c_i = sum_j M_ij 2^(e-15) h_j, exact sum (|M h| < 2^46), one rounding */
+        int64_t acc = 0;
+        const int32_t *h = &mm->h.x;
+        for (j = 0; j < 3; j++) {
+            acc += (int64_t)mm->m[3 * i + j] * (int64_t)h[j];
+        }
+        acc = round_shift64(acc, (int8_t)(mm->e - 15));
+        if (acc >= ((int64_t)1 << 30) || acc <= -((int64_t)1 << 30)) {
+            return QAHRS_ERR_RANGE;
+        }
+        raw->c[i] = (fix16_t)acc;
+    }
+    for (i = 0; i < 9; i++) {
+        raw->r[i] = (int16_t)round_shift64((int64_t)mm->m[i] * (int64_t)k, (int8_t)(mm->e + s - 39));
+    }
+    raw->s = (uint8_t)s;
+    return QAHRS_OK;
+}
+
+int qahrs_magmodel_raw_init(qahrs_magmodel_raw_t *raw, const fix16_t s[9], const qahrs_vec3_t *h,
+                            qahrs_mag_fs_t fs)
+{
+    qahrs_magmodel_t mm;
+    int rc = qahrs_magmodel_init(&mm, s, h);
+    return rc != QAHRS_OK ? rc : qahrs_magmodel_raw_from_model(&mm, fs, raw);
+}
+
+/* |r| <= 16383 and |raw| <= 32768: each product < 2^29, the sum of three < 1.5 2^29. */
+void qahrs_magmodel_apply_raw(const qahrs_magmodel_raw_t *mr, const int16_t raw[3],
+                              qahrs_vec3_t *out)
+{
+    const int16_t x = raw[0], y = raw[1], z = raw[2];
+    const int16_t *r = mr->r;
+    const int32_t half = qahrs_shl32(1, (uint8_t)(mr->s - 1u));
+    const uint8_t byte = mr->s >= 8u;             /* shift a whole byte first (a move) */
+    const uint8_t bits = (uint8_t)(byte ? mr->s - 8u : mr->s); /* then bit by bit */
+    fix16_t *o = &out->x;
+    uint8_t i;
+    for (i = 0; i < 3; i++, r += 3) {
+        /* round half up: floor((acc + 2^(s-1)) / 2^s); |acc| < 1.5 2^29, no overflow */
+        int32_t t = qahrs_mul16(x, r[0]) + qahrs_mul16(y, r[1]) + qahrs_mul16(z, r[2]) + half;
+        uint8_t n = bits;
+        if (byte) {
+            t >>= 8;
+        }
+        while (n--) {
+            t >>= 1;
+        }
+        o[i] = t - mr->c[i];
+    }
+}

@@ -135,3 +135,68 @@ fix16_t qahrs_units_accel_one_g_counts(qahrs_accel_fs_t fs)
     }
     return (fix16_t)QAHRS_PGM_READ_U32(&accel_one_g[fs]);
 }
+
+/* m = round(K 2^(s - 24)) with the largest s <= 16 that keeps m <= 65535 (8 <= s for the apply). */
+static int make_scale(const uint32_t *tab, uint8_t n, unsigned fs, qahrs_units_scale_t *sc)
+{
+    uint32_t k;
+    uint8_t s;
+    if (sc == 0 || fs >= n) {
+        return QAHRS_ERR_INVAL;
+    }
+    k = QAHRS_PGM_READ_U32(&tab[fs]);
+    for (s = 16; s >= 8; s--) { /* the datasheet constants give 9..14 */
+        uint8_t sh = (uint8_t)(24u - s);
+        uint32_t m = sh == 0 ? k : ((k >> (sh - 1u)) + 1u) >> 1;
+        if (m <= 65535u) {
+            sc->m = (uint16_t)m;
+            sc->s = s;
+            sc->half = (uint16_t)(1u << (s - 1u));
+            return QAHRS_OK;
+        }
+    }
+    return QAHRS_ERR_INVAL; /* not reached for the datasheet constants */
+}
+
+int qahrs_units_scale_gyro(qahrs_gyro_fs_t fs, qahrs_units_scale_t *sc)
+{
+    return make_scale(gyro_k, 3, (unsigned)fs, sc);
+}
+
+int qahrs_units_scale_accel(qahrs_accel_fs_t fs, qahrs_units_scale_t *sc)
+{
+    return make_scale(accel_k, 4, (unsigned)fs, sc);
+}
+
+int qahrs_units_scale_mag(qahrs_mag_fs_t fs, qahrs_units_scale_t *sc)
+{
+    return make_scale(mag_k, 4, (unsigned)fs, sc);
+}
+
+/* round(raw m / 2^s), half up, = floor((raw m + 2^(s-1)) / 2^8 / 2^(s-8)): the first shift is a
+ * byte move, the rest (1..8 bits) a short loop; no overflow: raw m + 2^(s-1) < 2^31 for s <= 16. */
+static inline fix16_t scale1(int16_t raw, uint16_t m, uint16_t half, uint8_t s8)
+{
+    int32_t t = (qahrs_mul16su(raw, m) + (int32_t)half) >> 8;
+    while (s8--) {
+        t >>= 1;
+    }
+    return (fix16_t)t;
+}
+
+void qahrs_units_apply(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out)
+{
+    const uint16_t m = sc->m, half = sc->half;
+    const uint8_t s8 = (uint8_t)(sc->s - 8u);
+    out->x = scale1(raw[0], m, half, s8);
+    out->y = scale1(raw[1], m, half, s8);
+    out->z = scale1(raw[2], m, half, s8);
+}
+
+uint32_t qahrs_units_mag_k40(qahrs_mag_fs_t fs)
+{
+    if ((unsigned)fs > (unsigned)QAHRS_MAG_FS_16GS) {
+        return 0;
+    }
+    return QAHRS_PGM_READ_U32(&mag_k[fs]);
+}

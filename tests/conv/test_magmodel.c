@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <math.h>
 #include <cmocka.h>
 
@@ -160,12 +161,188 @@ static void test_range_limits_and_bad_arguments(void **state)
     assert_int_equal(qahrs_magmodel_apply(&mm, NULL, &o), QAHRS_ERR_INVAL);
 }
 
+/* ---- Raw-count model (qahrs_magmodel_apply_raw): datasheet sensitivity folded in ---- */
+static const double mag_gauss_per_lsb[4] = {0.14e-3, 0.29e-3, 0.43e-3, 0.58e-3};
+
+/* Reference in double: m = S (k raw - h) with the S = M 2^(e-15) and h the model holds. Returns
+ * the error in Q16.16 LSB of component c and stores the documented bound in *bnd. */
+static double raw_err(const qahrs_magmodel_t *mm, const qahrs_magmodel_raw_t *mr, int fs,
+                      const int16_t raw[3], const qahrs_vec3_t *o, int c, double *bnd)
+{
+    double k = mag_gauss_per_lsb[fs];
+    const int32_t *h = &mm->h.x;
+    double want = 0, l1 = 0, srow = 0;
+    for (int j = 0; j < 3; j++) {
+        double sij = ldexp((double)mm->m[3 * c + j], mm->e - 15);
+        want += sij * (k * raw[j] - h[j] / 65536.0);
+        l1 += fabs((double)raw[j]);
+        srow += fabs(sij) * fabs((double)raw[j]);
+    }
+    /* R rounding 2^-(s+1) per count, c and final rounding 1 LSB, K's own rounding (2^-41 k
+     * relative to k 2^40 >= 1.5e8) far below: 1e-8 relative */
+    *bnd = ldexp(1.0, -(mr->s + 1)) * l1 + 1.0 + 1e-8 * srow * k * 65536.0;
+    const fix16_t *got = &o->x;
+    return fabs(got[c] - want * 65536.0);
+}
+
+static void test_raw_model_matches_double_every_full_scale(void **state)
+{
+    (void)state;
+    double worst = 0, worst_earth = 0, worst_vs_two_step = 0, worst_vs_input = 0;
+    for (int trial = 0; trial < 400; trial++) {
+        int fs = trial % 4;
+        double scale = trial % 5 == 0 ? 3.5 : 0.5 + urand();
+        fix16_t S[9];
+        double Sd[9];
+        for (int i = 0; i < 9; i++) {
+            Sd[i] = scale * ((i % 4 == 0 ? 1.0 : 0.0) + 0.4 * (urand() - 0.5));
+            S[i] = f16(Sd[i]);
+        }
+        qahrs_vec3_t h = {f16((urand() - 0.5) * 2.0), f16((urand() - 0.5) * 2.0),
+                          f16((urand() - 0.5) * 2.0)};
+        qahrs_magmodel_t mm;
+        qahrs_magmodel_raw_t mr, mr2;
+        assert_int_equal(qahrs_magmodel_init(&mm, S, &h), QAHRS_OK);
+        assert_int_equal(qahrs_magmodel_raw_from_model(&mm, (qahrs_mag_fs_t)fs, &mr), QAHRS_OK);
+        assert_int_equal(qahrs_magmodel_raw_init(&mr2, S, &h, (qahrs_mag_fs_t)fs), QAHRS_OK);
+        assert_memory_equal(mr.r, mr2.r, sizeof mr.r); /* fields: padding may differ */
+        assert_int_equal(mr.s, mr2.s);
+        assert_memory_equal(mr.c, mr2.c, sizeof mr.c);
+        int rmax = 0;
+        for (int i = 0; i < 9; i++)
+            rmax = abs(mr.r[i]) > rmax ? abs(mr.r[i]) : rmax;
+        assert_true(rmax <= 16383 && rmax > 8191); /* the largest element uses 14 bits */
+        for (int n = 0; n < 300; n++) {
+            int16_t raw[3];
+            int earth = n >= 8 && n % 2; /* |u| <= 0.6 gauss per axis: the earth's field */
+            for (int j = 0; j < 3; j++) {
+                double lim = earth ? 0.6 / mag_gauss_per_lsb[fs] : 32768.0;
+                int32_t v = (int32_t)floor((urand() * 2.0 - 1.0) * lim);
+                raw[j] = (int16_t)(v > 32767 ? 32767 : v < -32768 ? -32768 : v);
+            }
+            if (n < 8) { /* the extremes: every sign pattern of full scale */
+                for (int j = 0; j < 3; j++)
+                    raw[j] = (n >> j) & 1 ? 32767 : -32768;
+            }
+            qahrs_vec3_t o, u, o2;
+            qahrs_magmodel_apply_raw(&mr, raw, &o);
+            /* the two-step path (exact units, then the Q16.16 model) agrees closely */
+            assert_int_equal(qahrs_units_mag((qahrs_mag_fs_t)fs, raw, &u), QAHRS_OK);
+            int rc2 = qahrs_magmodel_apply(&mm, &u, &o2);
+            for (int c = 0; c < 3; c++) {
+                double bnd, e = raw_err(&mm, &mr, fs, raw, &o, c, &bnd);
+                assert_true(e <= bnd);
+                if (e > worst)
+                    worst = e;
+                if (earth && e > worst_earth)
+                    worst_earth = e;
+                if (rc2 == QAHRS_OK) {
+                    double d2 = fabs((double)((&o.x)[c] - (&o2.x)[c]));
+                    if (d2 > worst_vs_two_step)
+                        worst_vs_two_step = d2;
+                }
+                /* against the S and h the user typed (includes the model's mantissa rounding) */
+                double want = 0;
+                for (int j = 0; j < 3; j++)
+                    want += S[3 * c + j] / 65536.0 *
+                            (mag_gauss_per_lsb[fs] * raw[j] - (&h.x)[j] / 65536.0);
+                double ei = fabs((&o.x)[c] / 65536.0 - want);
+                /* model mantissa 2^-16 and R 2^-14 relative to the largest |S_ij|, times |u|_1 */
+                double smax = 0, ul1 = 0;
+                for (int j = 0; j < 9; j++)
+                    smax = fabs(S[j] / 65536.0) > smax ? fabs(S[j] / 65536.0) : smax;
+                for (int j = 0; j < 3; j++)
+                    ul1 += fabs(mag_gauss_per_lsb[fs] * raw[j]) + fabs((&h.x)[j] / 65536.0);
+                assert_true(ei <= (ldexp(1.0, -14) + ldexp(1.0, -16)) * smax * ul1 + 2.0 / 65536.0);
+                if (ei / (smax * ul1) > worst_vs_input)
+                    worst_vs_input = ei / (smax * ul1);
+            }
+        }
+    }
+    printf("raw-count model vs double S (k raw - h): max error %.1f LSB = %.3g gauss (all counts, "
+           "S up to 3.5, every full scale); %.1f LSB = %.3g gauss for |u| <= 0.6 gauss\n",
+           worst, worst / 65536.0, worst_earth, worst_earth / 65536.0);
+    printf("  vs the two-step path (units_mag + apply): max difference %.1f LSB; vs the typed S, h: "
+           "%.3g of max|S_ij| (|u|_1 + |h|_1)\n",
+           worst_vs_two_step, worst_vs_input);
+}
+
+/* Every int16 count on every axis with the largest multipliers the model allows in every row
+ * and alternating signs: the exact row sums reach their limit (UBSan would see an overflow). */
+static void test_raw_model_every_count_at_the_range_limit(void **state)
+{
+    (void)state;
+    static const fix16_t S[9] = {65536, -65536, 65536, -65536, 65536, 65536, 65536, 65536, -65536};
+    qahrs_vec3_t h = {f16(0.3), f16(-0.2), f16(0.1)};
+    double worst = 0;
+    for (int fs = 0; fs < 4; fs++) {
+        qahrs_magmodel_t mm;
+        qahrs_magmodel_raw_t mr;
+        assert_int_equal(qahrs_magmodel_init(&mm, S, &h), QAHRS_OK);
+        assert_int_equal(qahrs_magmodel_raw_from_model(&mm, (qahrs_mag_fs_t)fs, &mr), QAHRS_OK);
+        for (int32_t c = -32768; c <= 32767; c++) {
+            int16_t raw[3] = {(int16_t)c, (int16_t)(-1 - c), (int16_t)c};
+            qahrs_vec3_t o;
+            qahrs_magmodel_apply_raw(&mr, raw, &o);
+            for (int k = 0; k < 3; k++) {
+                double bnd, e = raw_err(&mm, &mr, fs, raw, &o, k, &bnd);
+                assert_true(e <= bnd);
+                if (e > worst)
+                    worst = e;
+            }
+        }
+    }
+    printf("raw-count model, every count at the range limit: max error %.1f LSB (%.3g gauss)\n",
+           worst, worst / 65536.0);
+}
+
+static void test_raw_model_identity_matches_units_and_bad_arguments(void **state)
+{
+    (void)state;
+    qahrs_magmodel_t mm;
+    qahrs_magmodel_raw_t mr;
+    qahrs_magmodel_identity(&mm);
+    assert_int_equal(qahrs_magmodel_raw_from_model(&mm, QAHRS_MAG_FS_4GS, &mr), QAHRS_OK);
+    assert_int_equal(mr.s, 10);
+    assert_int_equal(mr.r[1], 0);
+    assert_int_equal(mr.c[0], 0);
+    double worst = 0;
+    for (int32_t c = -32768; c <= 32767; c += 3) {
+        int16_t raw[3] = {(int16_t)c, 0, 0};
+        qahrs_vec3_t o, u;
+        qahrs_magmodel_apply_raw(&mr, raw, &o);
+        assert_int_equal(qahrs_units_mag(QAHRS_MAG_FS_4GS, raw, &u), QAHRS_OK);
+        assert_int_equal(o.y, 0);
+        assert_int_equal(o.z, 0);
+        double e = fabs((double)(o.x - u.x));
+        if (e > worst)
+            worst = e;
+    }
+    printf("identity raw model vs qahrs_units_mag: max difference %.0f LSB\n", worst);
+    assert_true(worst <= 0.5 * 32768.0 / 1024.0 + 1.0);
+    /* bad arguments */
+    static const fix16_t I[9] = {65536, 0, 0, 0, 65536, 0, 0, 0, 65536};
+    static const fix16_t huge[9] = {30000 * 65536, 0, 0, 0, 1, 0, 0, 0, 1};
+    qahrs_vec3_t h0 = {0, 0, 0}, hbig = {30000 * 65536, 0, 0};
+    assert_int_equal(qahrs_magmodel_raw_from_model(NULL, QAHRS_MAG_FS_4GS, &mr), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_magmodel_raw_from_model(&mm, QAHRS_MAG_FS_4GS, NULL), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_magmodel_raw_from_model(&mm, (qahrs_mag_fs_t)4, &mr), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_magmodel_raw_init(&mr, I, &h0, (qahrs_mag_fs_t)-1), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_magmodel_raw_init(&mr, huge, &h0, QAHRS_MAG_FS_16GS), QAHRS_ERR_RANGE);
+    assert_int_equal(qahrs_magmodel_raw_init(&mr, I, &hbig, QAHRS_MAG_FS_4GS), QAHRS_ERR_RANGE);
+    static const fix16_t Z[9] = {0};
+    assert_int_equal(qahrs_magmodel_raw_init(&mr, Z, &h0, QAHRS_MAG_FS_4GS), QAHRS_ERR_DEGENERATE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_magcal_form_matches_row_vector_double_reference),
         cmocka_unit_test(test_identity_and_pure_offset_are_exact),
         cmocka_unit_test(test_range_limits_and_bad_arguments),
+        cmocka_unit_test(test_raw_model_matches_double_every_full_scale),
+        cmocka_unit_test(test_raw_model_every_count_at_the_range_limit),
+        cmocka_unit_test(test_raw_model_identity_matches_units_and_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

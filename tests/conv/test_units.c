@@ -162,6 +162,88 @@ static void test_one_g_counts_and_bad_arguments(void **state)
     assert_int_equal(qahrs_units_mag(QAHRS_MAG_FS_4GS, raw, NULL), QAHRS_ERR_INVAL);
 }
 
+/* The per-sample fast path (qahrs_units_apply): every int16 count of every full scale against the
+ * datasheet sensitivity in double. Bound (header): 0.5 + |raw| (2^-(s+1) + 2^-25) LSB, and the
+ * mantissa is normalised, so the error is at most 2^-16 of the full-scale output plus 0.5 LSB. */
+typedef int (*scale_fn)(int fs, qahrs_units_scale_t *sc);
+static int sg(int fs, qahrs_units_scale_t *sc)
+{
+    return qahrs_units_scale_gyro((qahrs_gyro_fs_t)fs, sc);
+}
+static int sa(int fs, qahrs_units_scale_t *sc)
+{
+    return qahrs_units_scale_accel((qahrs_accel_fs_t)fs, sc);
+}
+static int sm(int fs, qahrs_units_scale_t *sc)
+{
+    return qahrs_units_scale_mag((qahrs_mag_fs_t)fs, sc);
+}
+
+static void fast_sweep(const char *name, scale_fn mk, int fs, double per_lsb, conv_fn exact)
+{
+    qahrs_units_scale_t sc;
+    assert_int_equal(mk(fs, &sc), QAHRS_OK);
+    assert_true(sc.m >= 32768u); /* normalised mantissa */
+    assert_true(sc.s >= 8 && sc.s <= 16);
+    double worst = 0, worst_exact = 0, worst_counts = 0;
+    double bound_fs = 0.5 + 32768.0 * (ldexp(1.0, -(sc.s + 1)) + ldexp(1.0, -25));
+    double fs_out = 32768.0 * per_lsb * 65536.0;
+    for (int32_t c = -32768; c <= 32767; c++) {
+        int16_t raw[3] = {(int16_t)c, (int16_t)(-1 - c), (int16_t)(c / 3)};
+        qahrs_vec3_t v, x;
+        qahrs_units_apply(&sc, raw, &v);
+        assert_int_equal(exact(fs, raw, &x), QAHRS_OK);
+        fix16_t got[3] = {v.x, v.y, v.z}, ex[3] = {x.x, x.y, x.z};
+        for (int j = 0; j < 3; j++) {
+            double want = raw[j] * per_lsb * 65536.0;
+            double err = fabs(got[j] - want);
+            double bnd = 0.5 + fabs((double)raw[j]) * (ldexp(1.0, -(sc.s + 1)) + ldexp(1.0, -25));
+            assert_true(err <= bnd);
+            if (err > worst)
+                worst = err;
+            if (fabs((double)(got[j] - ex[j])) > worst_exact)
+                worst_exact = fabs((double)(got[j] - ex[j]));
+        }
+    }
+    worst_counts = worst / (per_lsb * 65536.0);
+    printf("fast %-14s s=%2u m=%5u: max error %7.3f LSB (bound %6.2f; %.2e of full scale, %.3f "
+           "sensor counts), max diff to the exact function %.0f LSB\n",
+           name, sc.s, sc.m, worst, bound_fs, worst / fs_out, worst_counts, worst_exact);
+    assert_true(worst <= bound_fs);
+    assert_true(worst / fs_out <= ldexp(1.0, -16) + 0.5 / fs_out);
+}
+
+static void test_fast_scaling_every_count_every_full_scale(void **state)
+{
+    (void)state;
+    static const char *gn[3] = {"gyro 245dps", "gyro 500dps", "gyro 2000dps"};
+    static const char *an[4] = {"accel 2g", "accel 4g", "accel 8g", "accel 16g"};
+    static const char *mn[4] = {"mag 4gauss", "mag 8gauss", "mag 12gauss", "mag 16gauss"};
+    for (int fs = 0; fs < 3; fs++)
+        fast_sweep(gn[fs], sg, fs, gyro_mdps[fs] * 1e-3 * M_PI / 180.0, gyro);
+    for (int fs = 0; fs < 4; fs++)
+        fast_sweep(an[fs], sa, fs, accel_mg[fs] * 1e-3, accel);
+    for (int fs = 0; fs < 4; fs++)
+        fast_sweep(mn[fs], sm, fs, mag_mgauss[fs] * 1e-3, mag);
+}
+
+static void test_fast_scaling_bad_full_scale_and_constants(void **state)
+{
+    (void)state;
+    qahrs_units_scale_t sc = {7, 7, 7};
+    assert_int_equal(qahrs_units_scale_gyro((qahrs_gyro_fs_t)3, &sc), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_units_scale_accel((qahrs_accel_fs_t)4, &sc), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_units_scale_mag((qahrs_mag_fs_t)-1, &sc), QAHRS_ERR_INVAL);
+    assert_int_equal(sc.m, 7); /* untouched */
+    assert_int_equal(qahrs_units_scale_gyro(QAHRS_GYRO_FS_245, NULL), QAHRS_ERR_INVAL);
+    /* the exported magnetometer constant is the datasheet sensitivity * 2^40, rounded */
+    for (int fs = 0; fs < 4; fs++) {
+        double want = mag_mgauss[fs] * 1e-3 * ldexp(1.0, 40);
+        assert_true(fabs((double)qahrs_units_mag_k40((qahrs_mag_fs_t)fs) - want) <= 0.5);
+    }
+    assert_int_equal(qahrs_units_mag_k40((qahrs_mag_fs_t)4), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -171,6 +253,8 @@ int main(void)
         cmocka_unit_test(test_full_scale_points_and_signs),
         cmocka_unit_test(test_q16_input_matches_integer_input),
         cmocka_unit_test(test_one_g_counts_and_bad_arguments),
+        cmocka_unit_test(test_fast_scaling_every_count_every_full_scale),
+        cmocka_unit_test(test_fast_scaling_bad_full_scale_and_constants),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -20,6 +20,7 @@
 #include <stdint.h>
 
 #include "qahrs/qahrs_types.h"
+#include "qahrs/qahrs_units.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -60,6 +61,55 @@ void qahrs_magmodel_identity(qahrs_magmodel_t *mm);
  * @return QAHRS_OK, QAHRS_ERR_RANGE (see above), QAHRS_ERR_INVAL for NULL pointers
  */
 int qahrs_magmodel_apply(const qahrs_magmodel_t *mm, const qahrs_vec3_t *u, qahrs_vec3_t *out);
+
+/**
+ * @brief The model with the LSM9DS1 magnetometer sensitivity folded in: raw int16 counts straight
+ * to corrected gauss in one 3 x 3 product of 16 x 16-bit terms (the per-sample fast path).
+ *
+ * With u = k raw (k gauss per count, qahrs_units.h), m = S (u - h) = (S k) raw - S h. The model
+ * keeps R = round(S k 2^16 2^s) as 16-bit integers (|R_ij| <= 16383, s the largest shift that
+ * allows it, so the exact sum of three products never overflows) and c = S h (Q16.16 gauss):
+ *   m_i = round((R_i0 raw_0 + R_i1 raw_1 + R_i2 raw_2) / 2^s) - c_i      (one rounding, half up)
+ * Cost: nine 16 x 16 -> 32 products, no division, no per-call check (every int16 input is in
+ * range: |m| < 2^29 / 2^s + |c|, checked when the model is built).
+ * Error against the double-precision m = S (k raw - h) with the S, h the model holds: at most
+ * 2^-(s+1) |raw|_1 + 1 Q16.16 LSB (R rounding, final rounding, c rounding). R has 14 bits
+ * for the largest element, so the relative error is about 2^-15 of |S| |u|: for S = I at
+ * +-4 gauss, s = 10 and the bound is 48 LSB = 7.3e-4 gauss for all three axes at full scale,
+ * 5e-5 gauss for an earth field of 0.5 gauss (tests/conv/test_magmodel.c measures it).
+ */
+typedef struct {
+    int16_t r[9]; /**< S k 2^(16+s), row-major, |r| <= 16383 */
+    uint8_t s;    /**< right shift of the row sums, 1..30 */
+    fix16_t c[3]; /**< S h, Q16.16 gauss */
+} qahrs_magmodel_raw_t;
+
+/**
+ * @brief Fold the magnetometer full scale into a model m = S (u - h) (u, h in gauss).
+ * @param mm the model, for example from qahrs_magcal_to_model() or qahrs_magmodel_from_magcal()
+ * @param fs the full scale the magnetometer runs at
+ * @param raw out: the raw-count model
+ * @return QAHRS_OK; QAHRS_ERR_INVAL for NULL pointers or an unknown @p fs; QAHRS_ERR_RANGE if
+ *         S k cannot be represented (|S| above ~1800) or |S h| >= 2^14 gauss
+ */
+int qahrs_magmodel_raw_from_model(const qahrs_magmodel_t *mm, qahrs_mag_fs_t fs,
+                                  qahrs_magmodel_raw_t *raw);
+
+/**
+ * @brief Build the raw-count model from S (row-major, Q16.16) and h (gauss, Q16.16) directly
+ * (qahrs_magmodel_init() then qahrs_magmodel_raw_from_model()).
+ * @return as qahrs_magmodel_init() and qahrs_magmodel_raw_from_model()
+ */
+int qahrs_magmodel_raw_init(qahrs_magmodel_raw_t *raw, const fix16_t s[9], const qahrs_vec3_t *h,
+                            qahrs_mag_fs_t fs);
+
+/**
+ * @brief Corrected field in gauss (Q16.16) from raw magnetometer counts (OUT_X_M..OUT_Z_M):
+ * replaces qahrs_units_mag() + qahrs_magmodel_apply(). Cannot fail; no checks on the hot path
+ * (@p mr must come from a qahrs_magmodel_raw_* function, pointers valid).
+ */
+void qahrs_magmodel_apply_raw(const qahrs_magmodel_raw_t *mr, const int16_t raw[3],
+                              qahrs_vec3_t *out);
 
 #ifdef __cplusplus
 }

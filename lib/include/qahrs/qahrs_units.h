@@ -86,6 +86,55 @@ int qahrs_units_accel_q16(qahrs_accel_fs_t fs, const qahrs_vec3_t *counts, qahrs
 int qahrs_units_mag_q16(qahrs_mag_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec3_t *out);
 
 /**
+ * @brief Per-sample fast scaling of one sensor: out = round(raw * m / 2^s), one 16 x 16 -> 32
+ * product per axis (built once by qahrs_units_scale_gyro() / _accel() / _mag()).
+ *
+ * m is the sensitivity (Q16.16 output LSB per count) as a 16-bit mantissa, m in [2^15, 2^16),
+ * m = round(K 2^(s - 24)) with K the 2^-40 constant of the exact functions above, and s the
+ * largest shift that keeps m below 2^16. Rounding half up. Error against the exact datasheet
+ * product raw * k * 2^16 (Q16.16 LSB): at most 0.5 + |raw| (2^-(s+1) + 2^-25), i.e. below
+ * 2^-16 of the full-scale output plus half an LSB. Bounds (Q16.16 LSB): gyro 245 / 500 / 2000
+ * dps: s = 12 / 11 / 9, <= 4.6 / 8.6 / 32.6 (7e-5 / 1.3e-4 / 5e-4 rad/s; at 2000 dps 0.4 of one
+ * sensor count); accel 2 / 4 / 8 / 16 g: s = 14 / 13 / 12 / 10, <= 1.6 / 2.6 / 4.6 / 16.6 (at most
+ * 0.02 sensor counts); mag 4 / 8 / 12 / 16 gauss: s = 12 / 11 / 11 / 10, <= 4.6 / 8.6 / 8.6 /
+ * 16.6 (at most 0.05 sensor counts). tests/conv/test_units.c checks every int16
+ * count against double and prints the measured maxima. Use the exact functions above where
+ * half an LSB matters (calibration), this one per sample.
+ */
+typedef struct {
+    uint16_t m;    /**< mantissa, Q16.16 output LSB per count times 2^s */
+    uint16_t half; /**< 2^(s-1), the rounding term */
+    uint8_t s;     /**< right shift, 8..16 */
+} qahrs_units_scale_t;
+
+/**
+ * @brief Build the fast gyroscope scaling (counts -> rad/s, Q16.16) for one full scale.
+ * @return QAHRS_OK, or QAHRS_ERR_INVAL for a NULL pointer or an unknown @p fs (sc untouched)
+ */
+int qahrs_units_scale_gyro(qahrs_gyro_fs_t fs, qahrs_units_scale_t *sc);
+
+/** @brief As qahrs_units_scale_gyro, accelerometer counts -> g. */
+int qahrs_units_scale_accel(qahrs_accel_fs_t fs, qahrs_units_scale_t *sc);
+
+/** @brief As qahrs_units_scale_gyro, magnetometer counts -> gauss (see also
+ * qahrs_magmodel_raw_init(), which folds this into the hard/soft-iron correction). */
+int qahrs_units_scale_mag(qahrs_mag_fs_t fs, qahrs_units_scale_t *sc);
+
+/**
+ * @brief Per-sample scaling: out_i = round(raw_i * sc->m / 2^sc->s) (see qahrs_units_scale_t).
+ * No checks on the hot path: every input is in range; @p sc must come from a qahrs_units_scale_*
+ * function (which validates the full scale) and the pointers must be valid.
+ */
+void qahrs_units_apply(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out);
+
+/**
+ * @brief The exact constant behind the magnetometer conversion: K = round(k 2^40), k in gauss
+ * per count (for building derived models such as qahrs_magmodel_raw_t).
+ * @return K, or 0 for an unknown @p fs
+ */
+uint32_t qahrs_units_mag_k40(qahrs_mag_fs_t fs);
+
+/**
  * @brief Counts that correspond to 1 g at this accelerometer full scale, Q16.16
  * (1000 / (mg/LSB), for example 16393.44 at +-2 g), rounded to nearest; 0 for an unknown @p fs.
  * Feed it to qahrs_bias_accel_finish().
