@@ -256,8 +256,9 @@ THF_COLD int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
     f->acc_shift = p;
     f->acc_r = (int32_t)(((uint64_t)1 << 56) / g);
     /* sample counts */
-    f->rest_n = (uint16_t)(((uint32_t)rate * 3 + (1UL << 16)) >> 17);        /* 1.5 s */
-    f->new_n = (uint16_t)(((uint32_t)(rate >> 4) * 20 + (1UL << 11)) >> 12); /* 20 s */
+    /* 0.5 s in samples, rounded; every other duration is a multiple of it: rest 1.5 s = 3,
+     * new field 20 s = 40, rejection 60 s = 120, learning 5 s = 10 (at most 60,000 samples) */
+    f->und_n = (uint16_t)(((uint32_t)rate + (1UL << 16)) >> 17);
     /* block: the power of two nearest (in log) to 1.8 s: 2^b with 1.8 rate in [2^(b-.5), 2^(b+.5))
      */
     rn = (uint32_t)(((uint64_t)(uint32_t)rate * 18 / 10) >> 16); /* samples in 1.8 s */
@@ -266,7 +267,7 @@ THF_COLD int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
     while ((uint64_t)rn * rn >= ((uint64_t)1 << (2 * f->block_shift + 1))) {
         f->block_shift++;
     }
-    f->rest_count = f->reject_count = f->cand_count = 0;
+    f->rest_count = f->reject_count = f->cand_count = f->und_count = 0;
     f->mag_shift = 0;
     f->flags = 0;
     if (s->mag_ref == QAHRS_THF_REF_LEARN) {
@@ -370,6 +371,7 @@ THF_COLD static void start_heading(qahrs_thf_t *f, const qahrs_vec3_t *mag)
     f->cand_count = 1;
     if (!(f->flags & F_LEARN)) {
         f->flags |= F_HAS_REF;
+        f->und_count = f->und_n; /* a trusted reference: undisturbed from the start */
     }
 }
 
@@ -387,10 +389,12 @@ static int32_t g24_of(int32_t g)
     return (int32_t)((uint32_t)g << 8);
 }
 
-/* deviation >> 8 to int16, saturated at +-16383 (so three squares fit) */
+/* deviation >> 8 to int16, saturated at -16384 .. 16383 (so three squares fit); the range test
+ * on the high word */
 static int16_t dev16(int32_t d)
 {
-    return d >= (16383L << 8) ? 16383 : (d <= -(16383L << 8) ? -16383 : (int16_t)(d >> 8));
+    int16_t h = (int16_t)((uint32_t)d >> 16);
+    return h >= 0x40 ? 16383 : (h < -0x40 ? -16384 : (int16_t)(d >> 8));
 }
 
 /* field (Q16.16, any unit) -> scaled Q2.14: v * 2^s, rounded, saturated at +-32767. For the
@@ -556,7 +560,8 @@ THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro,
                                        int32_t w[3])
 {
     const int32_t gr[3] = {gyro->x, gyro->y, gyro->z};
-    int16_t kr = f->k_rest; /* Q1.15 */
+    int16_t kr = f->k_rest;                      /* Q1.15 */
+    uint16_t rest_n = (uint16_t)(f->und_n * 3u); /* 1.5 s */
     int32_t dg = 0, da = 0;
     uint8_t still = (f->flags & F_BIAS) != 0, i;
     for (i = 0; i < 3; i++) {
@@ -581,13 +586,13 @@ THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro,
         f->rest_count = 0;
         f->bsum[0] = f->bsum[1] = f->bsum[2] = 0;
         f->flags &= (uint8_t)~F_REST;
-    } else if (++f->rest_count >= f->rest_n) {
+    } else if (++f->rest_count >= rest_n) {
         uint16_t nb = (uint16_t)(1U << f->block_shift);
         f->flags |= F_REST;
         for (i = 0; i < 3; i++) {
             f->bsum[i] += gr[i];
         }
-        if ((uint16_t)(f->rest_count - f->rest_n + 1) == nb) {
+        if ((uint16_t)(f->rest_count - rest_n + 1) == nb) {
             /* block mean, Q16.16 -> rad/s * 2^17, rounded */
             uint8_t sh = (uint8_t)(f->block_shift - 1); /* block_shift >= 4 */
             for (i = 0; i < 3; i++) {
@@ -611,6 +616,7 @@ static int16_t smooth16(int16_t y, int16_t x, int16_t k)
 /* 4. magnetic disturbance test; returns the heading gain to use (0 = no correction) */
 THF_NOINLINE static int32_t mag_gain(qahrs_thf_t *f, int32_t hq, int32_t v, const int32_t w[3])
 {
+    const uint16_t und_n = f->und_n;
     int32_t k = f->k_mag;
     int16_t h16, v16;
     uint8_t i;
@@ -624,7 +630,16 @@ THF_NOINLINE static int32_t mag_gain(qahrs_thf_t *f, int32_t hq, int32_t v, cons
     v16 = f->cur_v;
     hq = (int32_t)((uint32_t)(int32_t)h16 << 15); /* smoothed, back in Q3.29 */
     v = (int32_t)((uint32_t)(int32_t)v16 << 15);
+    /* consistent with the reference for 0.5 s in a row: undisturbed (VQF's minimum undisturbed
+     * time); until then still treated as disturbed */
     if ((f->flags & F_HAS_REF) && consistent(h16, v16, q14_of(f->ref_h), q14_of(f->ref_v))) {
+        if (f->und_count < und_n) {
+            f->und_count++;
+        }
+    } else {
+        f->und_count = 0;
+    }
+    if (f->und_count >= und_n) {
         f->flags &= (uint8_t)~F_DIST;
         f->reject_count = f->reject_count > 2 ? (uint16_t)(f->reject_count - 2) : 0;
         f->ref_h += qahrs_mul_q30_24(f->k_ref, hq - f->ref_h);
@@ -635,7 +650,7 @@ THF_NOINLINE static int32_t mag_gain(qahrs_thf_t *f, int32_t hq, int32_t v, cons
     f->flags |= F_DIST;
     if (!(f->flags & F_HAS_REF)) {
         k = 0;
-    } else if (f->reject_count < (uint16_t)(f->new_n * 3)) { /* 60 s */
+    } else if (f->reject_count < (uint16_t)(und_n * 120u)) { /* 60 s */
         f->reject_count++;
         k = 0;
     } else {
@@ -655,12 +670,13 @@ THF_NOINLINE static int32_t mag_gain(qahrs_thf_t *f, int32_t hq, int32_t v, cons
         f->cand_v = v16;
         f->cand_count = 1;
     }
-    if (f->cand_count >= ((f->flags & F_HAS_REF) ? f->new_n : (uint16_t)(f->new_n >> 2))) {
+    if (f->cand_count >= (uint16_t)(und_n * ((f->flags & F_HAS_REF) ? 40u : 10u))) {
         f->ref_h = hq;
         f->ref_v = v;
         f->flags = (uint8_t)((f->flags | F_HAS_REF) & ~F_DIST);
         f->reject_count = 0;
         f->cand_count = 0;
+        f->und_count = und_n;
         k = f->k_mag;
     }
     return k;

@@ -459,10 +459,7 @@ static void test_broad_fixed_matches_double(void **st)
     assert_true(worst <= 0.05);
 }
 
-/* Mean total RMSE over the nine trials. The issue's targets are printed beside the measured
- * figures; the asserted limits are the issue's where the design meets them and a regression guard
- * (measured + 0.03 deg) where it does not (first-sample 285.7 Hz: target 2.1, measured 2.285;
- * ~59.5 Hz: target 2.3, measured 2.38). */
+/* Mean total RMSE over the nine trials, asserted against the targets. */
 static void test_broad_accuracy(void **st)
 {
     static const struct {
@@ -471,10 +468,10 @@ static void test_broad_accuracy(void **st)
         double target, limit;
         const char *what;
     } cases[] = {
-        {1.0, 4, 2.1, 2.32, "285.7 Hz, first-sample reference"},
-        {1.0, 5, 2.7, 2.70, "285.7 Hz, learned reference"},
-        {2.4, 4, 2.3, 2.30, "~119 Hz, first-sample reference"},
-        {4.8, 4, 2.3, 2.41, "~59.5 Hz, first-sample reference"},
+        {1.0, 4, 2.1, 2.1, "285.7 Hz, first-sample reference"},
+        {1.0, 5, 2.7, 2.7, "285.7 Hz, learned reference"},
+        {2.4, 4, 2.3, 2.3, "~119 Hz, first-sample reference"},
+        {4.8, 4, 2.3, 2.3, "~59.5 Hz, first-sample reference"},
     };
     const char *dir = broad_or_skip();
     (void)st;

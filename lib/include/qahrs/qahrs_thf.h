@@ -19,7 +19,9 @@
  *     error. While the field's norm (10 %) or dip (10 deg) disagrees with the reference field the
  *     correction stops (at most 60 s, then half gain). The reference tracks an undisturbed field
  *     (tau 20 s) and is replaced by a new consistent field seen for 20 s of rotation faster than
- *     20 deg/s. The tests use the field smoothed with tau 0.05 s.
+ *     20 deg/s. The tests use the field smoothed with tau 0.05 s; after a disturbance the field
+ *     must agree for 0.5 s in a row before the correction resumes (VQF's minimum undisturbed
+ *     time; it keeps short spells of agreement inside a disturbance from pulling the heading).
  *  5. Normalisation of q.
  * k(tau) = 1 - exp(-dt/tau) is computed once by qahrs_thf_init. The thresholds are VQF's
  * published values (D. Laidig, T. Seel, "VQF: Highly accurate IMU orientation estimation with
@@ -40,12 +42,12 @@
  * 2 deg/s that lasts longer than 1.5 s with a still accelerometer is taken for bias, up to the
  * +-2 deg/s clip; set rest_bias = 0 where that matters (turntables).
  *
- * Measured (tests/thf, bench/fw/ops_fixed_thf.c): BROAD, nine trials, mean total RMSE 2.28 deg
- * at 285.7 Hz (first-sample or learned reference), 2.27 deg at ~119 Hz, 2.39 deg at ~59.5 Hz;
- * within 0.035 deg of the double-precision reference on every trial; the AVR build leaves a
- * state identical byte for byte to the host build's. ATmega328P at -O2 (worst case, cycles):
- * 9-axis update 12,906 (rest path; 12,698 otherwise), 6-axis 8,893, first update (initial
- * attitude) 18,069; with raw-count scaling and Euler angles 15,542; 128-byte state.
+ * Measured (tests/thf, bench/fw/ops_fixed_thf.c): BROAD, nine trials, mean total RMSE 2.02 deg
+ * at 285.7 Hz (first-sample or learned reference), 2.03 deg at ~119 Hz, 2.17 deg at ~59.5 Hz;
+ * within 0.015 deg of the double-precision reference on every trial and rate; the AVR build
+ * leaves a state identical byte for byte to the host build's. ATmega328P at -O2 (worst case,
+ * cycles): 9-axis update 12,852 (rest path; 12,642 otherwise), 6-axis 8,792, first update
+ * (initial attitude) 18,035; with raw-count scaling and Euler angles 15,486; 128-byte state.
  */
 #ifndef QAHRS_THF_H
 #define QAHRS_THF_H
@@ -99,7 +101,8 @@ typedef struct {
     uint16_t rest_count;         /**< still samples (minus completed blocks) */
     uint16_t reject_count;       /**< samples of heading rejection */
     uint16_t cand_count;         /**< samples the candidate field has been seen */
-    uint16_t rest_n, new_n;      /**< 1.5 s, 20 s in samples (60 s is 3 new_n) */
+    uint16_t und_n;              /**< 0.5 s in samples (1.5 s, 5 s, 20 s, 60 s: 3, 10, 40, 120 x) */
+    uint16_t und_count;          /**< samples in a row the field agreed with the reference */
     uint8_t block_shift;         /**< log2 of the rest block length */
     int8_t acc_shift;            /**< see acc_r */
     int8_t mag_shift;            /**< Q16.16 field << mag_shift (>> if negative) = scaled Q3.29 */

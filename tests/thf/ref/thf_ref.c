@@ -39,6 +39,7 @@ typedef THF_REAL real;
 #define MAG_NEW_FIRST   R(5.0)
 #define MAG_NEW_MIN_GYR (R(20.0) * DEG)
 #define MAG_CURRENT_TAU R(0.05) /* s, smoothing of the field for the tests */
+#define MAG_MIN_UNDIST  R(0.5)  /* s, consistent field needed before the correction resumes */
 
 static real gain(real tau, real dt)
 {
@@ -65,11 +66,14 @@ void THF_N(init)(THF_N(t) * f, const THF_N(settings_t) * s)
     f->k_mag = gain(s->tau_mag, f->dt);
     f->k_ref = gain(MAG_REF_TAU, f->dt);
     f->k_cur = gain(MAG_CURRENT_TAU, f->dt);
-    f->rest_n = lround((double)(REST_TIME * s->rate_hz));
+    /* every duration is a multiple of 0.5 s: counted as multiples of one rounded sample count
+     * (as the fixed-point filter does, whose state keeps only that count) */
+    f->und_n = lround((double)(MAG_MIN_UNDIST * s->rate_hz));
+    f->rest_n = lround((double)(REST_TIME / MAG_MIN_UNDIST)) * f->und_n;
     f->block_n = 1L << lround(log2((double)(BLOCK_TIME * s->rate_hz)));
-    f->reject_n = lround((double)(MAG_REJECT_TIME * s->rate_hz));
-    f->new_n = lround((double)(MAG_NEW_TIME * s->rate_hz));
-    f->first_n = lround((double)(MAG_NEW_FIRST * s->rate_hz));
+    f->reject_n = lround((double)(MAG_REJECT_TIME / MAG_MIN_UNDIST)) * f->und_n;
+    f->new_n = lround((double)(MAG_NEW_TIME / MAG_MIN_UNDIST)) * f->und_n;
+    f->first_n = lround((double)(MAG_NEW_FIRST / MAG_MIN_UNDIST)) * f->und_n;
     f->started = 0;
     f->q[0] = 1;
     f->q[1] = f->q[2] = f->q[3] = 0;
@@ -80,7 +84,7 @@ void THF_N(init)(THF_N(t) * f, const THF_N(settings_t) * s)
     f->rest = 0;
     f->has_ref = 0;
     f->disturbed = 0;
-    f->reject_count = f->cand_count = 0;
+    f->reject_count = f->cand_count = f->und_count = 0;
     f->ref_h = f->ref_v = f->cand_h = f->cand_v = 0;
 }
 
@@ -149,6 +153,7 @@ static void start(THF_N(t) * f, const real a[3], const real *m)
             f->cand_h = h, f->cand_v = me[2];
             f->cur_h = h, f->cur_v = me[2];
             f->has_ref = !f->s.learn_ref;
+            f->und_count = f->has_ref ? f->und_n : 0; /* a trusted reference: undisturbed */
             f->cand_count = 1;
         }
     }
@@ -252,7 +257,14 @@ void THF_N(update)(THF_N(t) * f, const real g[3], const real a[3], const real *m
         v = f->cur_v;
         if (hi > 0) {
             if (f->s.mag_rejection) {
+                /* consistent with the reference for 0.5 s in a row: undisturbed (VQF's
+                 * minimum undisturbed time); until then still treated as disturbed */
                 if (f->has_ref && consistent(h, v, f->ref_h, f->ref_v)) {
+                    f->und_count += f->und_count < f->und_n;
+                } else {
+                    f->und_count = 0;
+                }
+                if (f->und_count >= f->und_n && f->und_n > 0) {
                     f->disturbed = 0;
                     f->reject_count = f->reject_count > 2 ? f->reject_count - 2 : 0;
                     f->ref_h += f->k_ref * (h - f->ref_h);
@@ -283,6 +295,7 @@ void THF_N(update)(THF_N(t) * f, const real g[3], const real a[3], const real *m
                         f->disturbed = 0;
                         f->reject_count = 0;
                         f->cand_count = 0;
+                        f->und_count = f->und_n;
                         k = f->k_mag;
                     }
                 }

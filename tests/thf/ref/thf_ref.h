@@ -32,6 +32,7 @@ typedef struct {
 typedef struct {
     THF_N(settings_t) s;
     THF_REAL dt, k_rest, k_acc, k_mag, k_ref, k_cur;
+    long und_n; /* 0.5 s in samples; the other durations are multiples of it */
     long rest_n, block_n, reject_n, new_n, first_n;
     int started;
     THF_REAL q[4];
@@ -43,7 +44,7 @@ typedef struct {
     THF_REAL s1[2], s2[2];
     THF_REAL ref_h, ref_v, cand_h, cand_v, cur_h, cur_v; /* cur: smoothed field (tau 0.05 s) */
     int has_ref, disturbed;
-    long reject_count, cand_count;
+    long reject_count, cand_count, und_count; /* und: consistent samples in a row */
 } THF_N(t);
 
 void THF_N(default_settings)(THF_N(settings_t) * s, THF_REAL rate_hz);
