@@ -18,13 +18,16 @@
  *
  * Precision split (see qahrs_formats.h), chosen by measurement against the double reference
  * (tests/core/test_madgwick_precision.c):
- *  - The objective values f_g, f_b are formed in full Q2.30 precision (32-bit products of the
- *    Q2.30 attitude and the precisely normalised Q2.30 a, m). This is not optional: near
- *    convergence |f| is at the noise level and the normalised gradient direction is extremely
- *    sensitive to absolute errors in f (16-bit f gave 0.3 deg differences from double at
- *    beta 0.1; even rounding-sized noise on a double filter gives > 1 deg at beta 0.5, 59.5 Hz).
- *    Likewise |a|, |m| must be 1 to ~1e-8 (a length error leaves a radial residual that
- *    changes the normalised step).
+ *  - The objective values f_g, f_b need about 2^-22 absolute precision: near convergence |f| is
+ *    at the noise level and the normalised gradient direction is extremely sensitive to absolute
+ *    errors in f (16-bit f gave 0.3 deg differences from double at beta 0.1; even rounding-sized
+ *    noise on a double filter gives > 1 deg at beta 0.5, 59.5 Hz). The rows of R and the products
+ *    with m and b use the top 24 bits of each Q2.30 operand (qahrs_mul_q30_24, 9 byte products on
+ *    AVR instead of 16; rows 1 and 3 of R in one kernel, qahrs_quat_rows13): measured fixed vs
+ *    double max 0.023 deg (IMU) / 0.012 deg (MARG), against 0.014 / 0.010 with full 32-bit
+ *    products. The normalisation of a, m stays in full precision (|a|, |m| must be 1 to ~1e-8: a
+ *    length error leaves a radial residual that changes the normalised step; 24-bit products
+ *    there gave 0.031 deg), as does bz^2 under the square root.
  *  - The Jacobian products only shape a direction: u = f_g + bz f_b and v = bx f_b are block
  *    scaled (one power of two, rounded 13-bit mantissas) and multiplied with the Q1.15 copy of q
  *    in exact 16 x 16 products. The gradient step beta dt g/|g| uses rounded 14-bit mantissas and
@@ -34,7 +37,15 @@
  *    952 Hz, versus 34 LSB in Q16.16), q (x) theta uses 32 x 16 products with the Q1.15 q, and the
  *    state is renormalised every step (series or precise rsqrt, error < 12 LSB).
  *  - Nothing in the per-sample path divides or uses 64-bit arithmetic in C; products go through
- *    the qahrs_fixed.h primitives (AVR kernels from port/avr/kernels/).
+ *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
+ *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
+ *
+ * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory): MARG 14,060,
+ * IMU 8,209 cycles. Where the MARG time goes (bench_runner --profile madgwick_marg): 32 x 16
+ * products 16 % (32 calls: q (x) theta 12, u/v 6, gradient step 5, precise rsqrt 9), precise
+ * 32 x 32 products 12 % (a, m normalisation 6, renormalisation 6, bz^2, sqrt), the two precise
+ * unit vectors ~22 % in all, the rest is glue (block scaling, Jacobian sums, shifts). The
+ * small out-of-line helpers below keep avr-gcc's frames within its 64-byte displacement range.
  */
 #include "qahrs/qahrs_madgwick.h"
 
