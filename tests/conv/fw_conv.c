@@ -15,6 +15,7 @@
 #include "qahrs/qahrs_bias.h"
 
 static qahrs_magmodel_t mm;
+static qahrs_magmodel_raw_t mr;
 static qahrs_bias_acc_t acc;
 
 volatile uint8_t g_op;
@@ -124,6 +125,41 @@ int main(void)
             out[9] = b.range[2];
             out[10] = b.n;
             out[11] = b.up_axis;
+            break;
+        }
+        case 12: { /* fast units: build the scale for sensor in[3] (untimed), apply it (timed) */
+            int16_t raw[3] = {(int16_t)in[0], (int16_t)in[1], (int16_t)in[2]};
+            qahrs_units_scale_t sc = {0, 0, 0};
+            qahrs_vec3_t v = {0, 0, 0};
+            int rc = in[3] == 0   ? qahrs_units_scale_gyro((qahrs_gyro_fs_t)fs, &sc)
+                     : in[3] == 1 ? qahrs_units_scale_accel((qahrs_accel_fs_t)fs, &sc)
+                                  : qahrs_units_scale_mag((qahrs_mag_fs_t)fs, &sc);
+            if (rc == 0) {
+                QAHRS_AVRSIM_START();
+                qahrs_units_apply(&sc, raw, &v);
+                QAHRS_AVRSIM_STOP();
+            }
+            memcpy(out, &v, sizeof v);
+            out[3] = rc;
+            out[4] = sc.m;
+            out[5] = sc.half;
+            out[6] = sc.s;
+            break;
+        }
+        case 13: { /* raw-count model from the model of op 7 at full scale fs, untimed */
+            out[0] = qahrs_magmodel_raw_from_model(&mm, (qahrs_mag_fs_t)fs, &mr);
+            out[1] = mr.s;
+            memcpy(&out[2], mr.c, sizeof mr.c);
+            memcpy(&out[5], mr.r, sizeof mr.r);
+            break;
+        }
+        case 14: { /* apply it to raw counts */
+            int16_t raw[3] = {(int16_t)in[0], (int16_t)in[1], (int16_t)in[2]};
+            qahrs_vec3_t m;
+            QAHRS_AVRSIM_START();
+            qahrs_magmodel_apply_raw(&mr, raw, &m);
+            QAHRS_AVRSIM_STOP();
+            memcpy(out, &m, sizeof m);
             break;
         }
         default:

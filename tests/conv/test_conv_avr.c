@@ -257,6 +257,99 @@ static void test_magmodel_on_target_bit_exact_and_cycles(void **state)
     print_stats("magmodel_apply");
 }
 
+/* The per-sample fast paths: qahrs_units_apply for every full scale of the three sensors and
+ * qahrs_magmodel_apply_raw for several models at every magnetometer full scale, bit-exact with
+ * the host (including the constants the builders compute on the target). */
+static int16_t raw_input(int i, int j, int range)
+{
+    if (i < 8) { /* every sign pattern of full scale */
+        return (int16_t)((i >> j) & 1 ? 32767 : -32768);
+    }
+    double v = (urand() * 2.0 - 1.0) * range;
+    return (int16_t)(v > 32767 ? 32767 : v < -32768 ? -32768 : v);
+}
+
+static void test_fast_units_on_target_bit_exact_and_cycles(void **state)
+{
+    (void)state;
+    static const char *names[3] = {"units_apply gyro", "units_apply accel", "units_apply mag"};
+    static const uint8_t nfs[3] = {3, 4, 4};
+    for (int sensor = 0; sensor < 3; sensor++) {
+        qahrs_avrsim_stats_reset(sim);
+        for (uint8_t fs = 0; fs < nfs[sensor]; fs++) {
+            qahrs_units_scale_t sc;
+            int rc = sensor == 0   ? qahrs_units_scale_gyro((qahrs_gyro_fs_t)fs, &sc)
+                     : sensor == 1 ? qahrs_units_scale_accel((qahrs_accel_fs_t)fs, &sc)
+                                   : qahrs_units_scale_mag((qahrs_mag_fs_t)fs, &sc);
+            assert_int_equal(rc, QAHRS_OK);
+            for (int i = 0; i < 300; i++) {
+                int16_t r[3];
+                for (int j = 0; j < 3; j++)
+                    r[j] = raw_input(i, j, i % 3 == 0 ? 64 : 32768);
+                int32_t in[4] = {r[0], r[1], r[2], sensor}, out[7];
+                qahrs_vec3_t v;
+                request(12, fs, in, 4, out, 7);
+                qahrs_units_apply(&sc, r, &v);
+                assert_int_equal(out[3], QAHRS_OK);
+                assert_int_equal(out[4], sc.m);
+                assert_int_equal(out[5], sc.half);
+                assert_int_equal(out[6], sc.s);
+                assert_int_equal(out[0], v.x);
+                assert_int_equal(out[1], v.y);
+                assert_int_equal(out[2], v.z);
+            }
+        }
+        print_stats(names[sensor]);
+    }
+    /* an invalid full scale is an error on the target too */
+    int32_t in[4] = {1, 2, 3, 0}, out[4];
+    request(12, 3, in, 4, out, 4);
+    assert_int_equal(out[3], QAHRS_ERR_INVAL);
+}
+
+static void test_raw_magmodel_on_target_bit_exact_and_cycles(void **state)
+{
+    (void)state;
+    qahrs_avrsim_stats_reset(sim);
+    for (int m = 0; m < 8; m++) {
+        double scale = m == 0 ? 0.3 : m == 1 ? 3.5 : 0.6 + urand();
+        int32_t in[12], out[12];
+        for (int i = 0; i < 9; i++)
+            in[i] = f16(scale * ((i % 4 == 0) + 0.4 * (urand() - 0.5)));
+        for (int j = 0; j < 3; j++)
+            in[9 + j] = f16(urand() * 2.0 - 1.0);
+        qahrs_magmodel_t mm;
+        qahrs_vec3_t b = {in[9], in[10], in[11]};
+        int rc = qahrs_magmodel_from_magcal(&mm, in, &b);
+        request(7, 0, in, 12, out, 1);
+        assert_int_equal(out[0], rc);
+        for (uint8_t fs = 0; fs < 4; fs++) {
+            qahrs_magmodel_raw_t mr;
+            int rc2 = qahrs_magmodel_raw_from_model(&mm, (qahrs_mag_fs_t)fs, &mr);
+            request(13, fs, in, 0, out, 12);
+            assert_int_equal(out[0], rc2);
+            if (rc2 != QAHRS_OK)
+                continue;
+            assert_int_equal(out[1], mr.s);
+            assert_memory_equal(&out[2], mr.c, sizeof mr.c);
+            assert_memory_equal(&out[5], mr.r, sizeof mr.r); /* both little endian */
+            for (int k = 0; k < 150; k++) {
+                int16_t r[3];
+                for (int j = 0; j < 3; j++)
+                    r[j] = raw_input(k, j, k % 2 ? 5000 : 32768);
+                int32_t u[3] = {r[0], r[1], r[2]};
+                qahrs_vec3_t mv;
+                qahrs_magmodel_apply_raw(&mr, r, &mv);
+                request(14, 0, u, 3, out, 3);
+                assert_int_equal(out[0], mv.x);
+                assert_int_equal(out[1], mv.y);
+                assert_int_equal(out[2], mv.z);
+            }
+        }
+    }
+    print_stats("magmodel_apply_raw");
+}
+
 static void test_bias_on_target_bit_exact_and_cycles(void **state)
 {
     (void)state;
@@ -310,6 +403,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_euler_on_target_bit_exact_and_cycles),
         cmocka_unit_test(test_units_on_target_bit_exact_and_cycles),
         cmocka_unit_test(test_magmodel_on_target_bit_exact_and_cycles),
+        cmocka_unit_test(test_fast_units_on_target_bit_exact_and_cycles),
+        cmocka_unit_test(test_raw_magmodel_on_target_bit_exact_and_cycles),
         cmocka_unit_test(test_bias_on_target_bit_exact_and_cycles),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
