@@ -439,11 +439,9 @@ THF_NOINLINE static void quat15(const int32_t q[4], int16_t o[4])
 }
 
 /*
- * q += [0, p] (x) q (earth-frame small rotation by 2p, body = 0) or q += q (x) [0, p]
- * (body-frame, body = 1), with q in Q1.15 for the products (relative error < 3e-5 of the
- * increment). Zero components of p cost nothing.
+ * Quaternion increments with q in Q1.15 for the products (relative error < 3e-5 of the
+ * increment). q += q (x) [0, h]: the gyro step (body frame), all three components present.
  */
-/* q += q (x) [0, h]: the gyro step, all three components present */
 THF_NOINLINE static void qinc_body(int32_t q[4], const int16_t q15[4], const int32_t h[3])
 {
     q[0] -= qahrs_mul_q15x32(h[0], q15[1]) + qahrs_mul_q15x32(h[1], q15[2]) +
