@@ -165,8 +165,8 @@ THF_NOINLINE static int consistent(int16_t h, int16_t v, int16_t hr, int16_t vr)
     /* |dot| <= 1.1 |r|^2 here; saturate so the squares stay in range */
     dot = sat32(dot, 0x3FFFFFFFL);
     cross = sat32(cross, 0x3FFFFFFFL);
-    c2 = qahrs_mul_q30(cross, cross);
-    d2 = qahrs_mul_q30(dot, dot);
+    c2 = qahrs_mul_q30_24(cross, cross); /* 24-bit operands: ample for a threshold test */
+    d2 = qahrs_mul_q30_24(dot, dot);
     return c2 < qahrs_mul_q15x32(d2, TAN2_DIP_Q15);
 }
 

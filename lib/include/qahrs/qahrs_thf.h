@@ -46,8 +46,8 @@
  * at 285.7 Hz (first-sample or learned reference), 2.03 deg at ~119 Hz, 2.17 deg at ~59.5 Hz;
  * within 0.015 deg of the double-precision reference on every trial and rate; the AVR build
  * leaves a state identical byte for byte to the host build's. ATmega328P at -O2 (worst case,
- * cycles): 9-axis update 12,852 (rest path; 12,642 otherwise), 6-axis 8,792, first update
- * (initial attitude) 18,035; with raw-count scaling and Euler angles 15,486; 128-byte state.
+ * cycles): 9-axis update 12,763 (rest path; 12,554 otherwise), 6-axis 8,792, first update
+ * (initial attitude) 17,463; with raw-count scaling and Euler angles 15,397; 128-byte state.
  */
 #ifndef QAHRS_THF_H
 #define QAHRS_THF_H
