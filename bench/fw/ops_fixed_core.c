@@ -223,7 +223,7 @@ void bench_group_fixed_core(void)
 #endif
 #if BENCH_HAVE_MAGMODEL
     bench_run_op(PSTR("mag_calibrate|fixed|qahrs_magmodel,@libgcc"), cal_setup, cal_run);
-    bench_run_op(PSTR("mag_calibrate_raw|fixed|qahrs_magmodel,@libgcc"), cal_raw_setup, cal_raw_run);
+    bench_run_op(PSTR("mag_calibrate_raw|fixed|qahrs_magmodel,qahrs_magraw_avr,@libgcc"), cal_raw_setup, cal_raw_run);
 #else
     bench_missing(PSTR("mag_calibrate|fixed|qahrs_magmodel"));
 #endif
@@ -241,7 +241,7 @@ void bench_group_fixed_core(void)
 #else
     bench_missing(PSTR("quat_to_euler|fixed|qahrs_euler"));
 #endif
-#define PIPE_DESC "pipeline|fixed|qahrs_units,qahrs_magmodel,qahrs_madgwick,qahrs_euler,qahrs_vec," \
+#define PIPE_DESC "pipeline|fixed|qahrs_units,qahrs_magmodel,qahrs_magraw_avr,qahrs_madgwick,qahrs_euler,qahrs_vec," \
                   "qahrs_mul_avr,@libfixmath,@libgcc"
 #if BENCH_HAVE_UNITS && BENCH_HAVE_MAGMODEL && BENCH_HAVE_MADGWICK && BENCH_HAVE_EULER
     bench_run_op(PSTR(PIPE_DESC), pipeline_setup, pipeline_run);

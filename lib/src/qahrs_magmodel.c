@@ -4,6 +4,8 @@
  */
 #include "qahrs/qahrs_magmodel.h"
 
+#include <stddef.h>
+
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_fixed.h"
 
@@ -223,8 +225,8 @@ int qahrs_magmodel_raw_init(qahrs_magmodel_raw_t *raw, const fix16_t s[9], const
 }
 
 /* |r| <= 16383 and |raw| <= 32768: each product < 2^29, the sum of three < 1.5 2^29. */
-void qahrs_magmodel_apply_raw(const qahrs_magmodel_raw_t *mr, const int16_t raw[3],
-                              qahrs_vec3_t *out)
+void qahrs_magmodel_apply_raw_c(const qahrs_magmodel_raw_t *mr, const int16_t raw[3],
+                                qahrs_vec3_t *out)
 {
     const int16_t x = raw[0], y = raw[1], z = raw[2];
     const int16_t *r = mr->r;
@@ -246,3 +248,24 @@ void qahrs_magmodel_apply_raw(const qahrs_magmodel_raw_t *mr, const int16_t raw[
         o[i] = t - mr->c[i];
     }
 }
+
+#if defined(QAHRS_AVR_KERNELS)
+/* port/avr/kernels/qahrs_magraw_avr.S: bit-exact with qahrs_magmodel_apply_raw_c; it reads the
+ * struct by byte offsets (r at 0, s at 18, c at 19: avr-gcc does not pad). */
+void qahrs_magmodel_apply_raw_avr(const qahrs_magmodel_raw_t *mr, const int16_t *raw,
+                                  qahrs_vec3_t *out);
+_Static_assert(offsetof(qahrs_magmodel_raw_t, s) == 18 && offsetof(qahrs_magmodel_raw_t, c) == 19,
+               "qahrs_magraw_avr.S assumes this layout");
+
+void qahrs_magmodel_apply_raw(const qahrs_magmodel_raw_t *mr, const int16_t raw[3],
+                              qahrs_vec3_t *out)
+{
+    qahrs_magmodel_apply_raw_avr(mr, raw, out);
+}
+#else
+void qahrs_magmodel_apply_raw(const qahrs_magmodel_raw_t *mr, const int16_t raw[3],
+                              qahrs_vec3_t *out)
+{
+    qahrs_magmodel_apply_raw_c(mr, raw, out);
+}
+#endif

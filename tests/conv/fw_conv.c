@@ -162,6 +162,39 @@ int main(void)
             memcpy(out, &m, sizeof m);
             break;
         }
+        case 15: { /* kernel proof: in[0] vectors from an on-target xorshift (seed in[1]) through
+                    * qahrs_magmodel_apply_raw (AVR kernel) and qahrs_magmodel_apply_raw_c;
+                    * out[0] = mismatches, out[1..3] = the first mismatching input */
+            uint32_t x = (uint32_t)in[1] | 1u;
+            int32_t n = in[0], bad = 0;
+            for (int32_t k = 0; k < n; k++) {
+                int16_t raw[3];
+                qahrs_vec3_t a, b;
+                for (uint8_t j = 0; j < 3; j++) {
+                    x ^= x << 13;
+                    x ^= x >> 17;
+                    x ^= x << 5;
+                    uint8_t mode = (uint8_t)(k & 7);
+                    int16_t v = (int16_t)(x >> 8);
+                    raw[j] = mode == 0   ? ((x & 1) ? 32767 : -32768) /* full scale */
+                             : mode == 1 ? (int16_t)(v >> 10)             /* near zero */
+                             : mode == 2 ? (int16_t)(v >> 3)              /* earth field */
+                                         : v;
+                }
+                qahrs_magmodel_apply_raw(&mr, raw, &a);
+                qahrs_magmodel_apply_raw_c(&mr, raw, &b);
+                if (a.x != b.x || a.y != b.y || a.z != b.z) {
+                    if (bad == 0) {
+                        out[1] = raw[0];
+                        out[2] = raw[1];
+                        out[3] = raw[2];
+                    }
+                    bad++;
+                }
+            }
+            out[0] = bad;
+            break;
+        }
         default:
             break;
         }

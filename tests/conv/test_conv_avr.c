@@ -310,6 +310,7 @@ static void test_fast_units_on_target_bit_exact_and_cycles(void **state)
 static void test_raw_magmodel_on_target_bit_exact_and_cycles(void **state)
 {
     (void)state;
+    long kernel_vectors = 0;
     qahrs_avrsim_stats_reset(sim);
     for (int m = 0; m < 8; m++) {
         double scale = m == 0 ? 0.3 : m == 1 ? 3.5 : 0.6 + urand();
@@ -333,6 +334,15 @@ static void test_raw_magmodel_on_target_bit_exact_and_cycles(void **state)
             assert_int_equal(out[1], mr.s);
             assert_memory_equal(&out[2], mr.c, sizeof mr.c);
             assert_memory_equal(&out[5], mr.r, sizeof mr.r); /* both little endian */
+            /* the AVR kernel against the C reference on the target itself: 4000 vectors per
+             * model and full scale (8 x 4 x 4000 = 128k), extremes and small values included */
+            int32_t pin[2] = {4000, (int32_t)(0x9E3779B9u * (uint32_t)(m * 4 + fs + 1))};
+            request(15, 0, pin, 2, out, 4);
+            if (out[0] != 0)
+                printf("kernel mismatch: model %d fs %u raw %d %d %d (%d of 4000)\n", m, fs,
+                       out[1], out[2], out[3], out[0]);
+            assert_int_equal(out[0], 0);
+            kernel_vectors += 4000;
             for (int k = 0; k < 150; k++) {
                 int16_t r[3];
                 for (int j = 0; j < 3; j++)
@@ -348,6 +358,7 @@ static void test_raw_magmodel_on_target_bit_exact_and_cycles(void **state)
         }
     }
     print_stats("magmodel_apply_raw");
+    printf("magmodel_apply_raw AVR kernel == C reference on target: %ld vectors\n", kernel_vectors);
 }
 
 static void test_bias_on_target_bit_exact_and_cycles(void **state)

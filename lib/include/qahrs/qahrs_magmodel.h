@@ -111,6 +111,13 @@ int qahrs_magmodel_raw_init(qahrs_magmodel_raw_t *raw, const fix16_t s[9], const
 void qahrs_magmodel_apply_raw(const qahrs_magmodel_raw_t *mr, const int16_t raw[3],
                               qahrs_vec3_t *out);
 
+/**
+ * @brief Portable C definition of qahrs_magmodel_apply_raw() (the reference the AVR kernel
+ * port/avr/kernels/qahrs_magraw_avr.S is proved bit-exact against; same results everywhere).
+ */
+void qahrs_magmodel_apply_raw_c(const qahrs_magmodel_raw_t *mr, const int16_t raw[3],
+                                qahrs_vec3_t *out);
+
 #ifdef __cplusplus
 }
 #endif
