@@ -5,7 +5,8 @@
  * Ops: 0 stop, 1 qahrs_mul_q30_24, 2 qahrs_sumsq_q28 of {a_i, b_i, a_i+1, b_i+1}, first
  * 1 + (i mod 4) values, 3 qahrs_quat_rows13 of q = {a_i, b_i, a_i+1, b_i+1}: entry i mod 6,
  * 5 qahrs_block_scale16 of n_i = 1 + (i mod 6) values a_(i+t), bits = 1 + (i / 6) mod 15:
- * checksum sum_t (2t + 1) out_t (mod 2^32; any single wrong mantissa changes it).
+ * checksum sum_t (2t + 1) out_t (mod 2^32; any single wrong mantissa changes it),
+ * 6 qahrs_rsqrt_mant_fast(a_i | 2^30), 7 qahrs_rsqrt_mant(a_i | 2^30).
  */
 #include <stdint.h>
 
@@ -71,6 +72,14 @@ int main(void)
                     sum += (uint32_t)(2u * t + 1u) * (uint32_t)(int32_t)out[t];
                 }
                 r = (int32_t)sum;
+            } else if (op == 6) {
+                QAHRS_AVRSIM_START();
+                r = qahrs_rsqrt_mant_fast((uint32_t)a | 0x40000000u);
+                QAHRS_AVRSIM_STOP();
+            } else if (op == 7) {
+                QAHRS_AVRSIM_START();
+                r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);
+                QAHRS_AVRSIM_STOP();
             }
             g_r[i] = r;
         }

@@ -1,7 +1,7 @@
 /*
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
- * qahrs_block_avr.S), firmware built at the shipping
+ * qahrs_block_avr.S, qahrs_rsqrt_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -125,6 +125,12 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return qahrs_mul_q30_24_c(a[k], b[k]);
     }
     const uint8_t j = (uint8_t)(k + 1u < n ? k + 1u : 0u);
+    if (op == 6) { /* host build: the portable C reference */
+        return qahrs_rsqrt_mant_fast((uint32_t)a[k] | 0x40000000u);
+    }
+    if (op == 7) {
+        return qahrs_rsqrt_mant((uint32_t)a[k] | 0x40000000u);
+    }
     if (op == 5) {
         int32_t in[6];
         int16_t out[6];
@@ -242,6 +248,20 @@ static void test_block_scale16_bit_exact(void **state)
     check_op(5, "qahrs_block_scale16");
 }
 
+/* Reciprocal square root of mantissas m in [2^30, 2^32) (the operand stream with bit 30 set:
+ * every table segment, segment boundaries from the edge patterns, random fractions). */
+static void test_rsqrt_mant_fast_bit_exact(void **state)
+{
+    (void)state;
+    check_op(6, "qahrs_rsqrt_mant_fast");
+}
+
+static void test_rsqrt_mant_bit_exact(void **state)
+{
+    (void)state;
+    check_op(7, "qahrs_rsqrt_mant");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -254,6 +274,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sumsq_q28_bit_exact),
         cmocka_unit_test(test_quat_rows13_bit_exact),
         cmocka_unit_test(test_block_scale16_bit_exact),
+        cmocka_unit_test(test_rsqrt_mant_fast_bit_exact),
+        cmocka_unit_test(test_rsqrt_mant_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

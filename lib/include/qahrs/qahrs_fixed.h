@@ -64,6 +64,10 @@ void qahrs_quat_rows13_avr(const void *q, int32_t *r);
 /* Speed helper: block floating point to int16 (C reference qahrs_block_scale16_c, qahrs_vec.h). */
 void qahrs_block_scale16_avr(const int32_t *in, int16_t *out, uint8_t n, uint8_t bits);
 #define QAHRS_BLOCK_SCALE16_KERNEL(i, o, n, b) qahrs_block_scale16_avr((i), (o), (n), (b))
+/* Speed helpers: qahrs_rsqrt_mant_fast() / qahrs_rsqrt_mant() kernels (C in qahrs_vec.c). */
+uint16_t qahrs_rsqrt_mant_fast_avr(uint32_t m);
+int32_t qahrs_rsqrt_mant_avr(uint32_t m);
+#define QAHRS_RSQRT_MANT_KERNELS 1
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */
