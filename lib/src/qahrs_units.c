@@ -4,6 +4,8 @@
  */
 #include "qahrs/qahrs_units.h"
 
+#include <stddef.h>
+
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_fixed.h"
 #include "qahrs/qahrs_port.h"
@@ -184,7 +186,7 @@ static inline fix16_t scale1(int16_t raw, uint16_t m, uint16_t half, uint8_t s8)
     return (fix16_t)t;
 }
 
-void qahrs_units_apply(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out)
+void qahrs_units_apply_c(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out)
 {
     const uint16_t m = sc->m, half = sc->half;
     const uint8_t s8 = (uint8_t)(sc->s - 8u);
@@ -200,3 +202,21 @@ uint32_t qahrs_units_mag_k40(qahrs_mag_fs_t fs)
     }
     return QAHRS_PGM_READ_U32(&mag_k[fs]);
 }
+
+#if defined(QAHRS_AVR_KERNELS)
+/* port/avr/kernels/qahrs_units_avr.S: bit-exact with qahrs_units_apply_c; it reads the struct by
+ * byte offsets (m at 0, half at 2, s at 4: avr-gcc does not pad). */
+void qahrs_units_apply_avr(const qahrs_units_scale_t *sc, const int16_t *raw, qahrs_vec3_t *out);
+_Static_assert(offsetof(qahrs_units_scale_t, half) == 2 && offsetof(qahrs_units_scale_t, s) == 4,
+               "qahrs_units_avr.S assumes this layout");
+
+void qahrs_units_apply(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out)
+{
+    qahrs_units_apply_avr(sc, raw, out);
+}
+#else
+void qahrs_units_apply(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out)
+{
+    qahrs_units_apply_c(sc, raw, out);
+}
+#endif

@@ -195,6 +195,41 @@ int main(void)
             out[0] = bad;
             break;
         }
+        case 16: { /* kernel proof for qahrs_units_apply: sensor in[2], in[0] vectors from an
+                    * on-target xorshift (seed in[1]); out[0] = mismatches, out[1..3] the first */
+            qahrs_units_scale_t sc = {0, 0, 0};
+            int rc = in[2] == 0   ? qahrs_units_scale_gyro((qahrs_gyro_fs_t)fs, &sc)
+                     : in[2] == 1 ? qahrs_units_scale_accel((qahrs_accel_fs_t)fs, &sc)
+                                  : qahrs_units_scale_mag((qahrs_mag_fs_t)fs, &sc);
+            uint32_t x = (uint32_t)in[1] | 1u;
+            int32_t n = rc == 0 ? in[0] : 0, bad = 0;
+            for (int32_t k = 0; k < n; k++) {
+                int16_t raw[3];
+                qahrs_vec3_t a, b;
+                for (uint8_t j = 0; j < 3; j++) {
+                    x ^= x << 13;
+                    x ^= x >> 17;
+                    x ^= x << 5;
+                    uint8_t mode = (uint8_t)(k & 7);
+                    int16_t v = (int16_t)(x >> 8);
+                    raw[j] = mode == 0   ? ((x & 1) ? 32767 : -32768)
+                             : mode == 1 ? (int16_t)(v >> 10)
+                                         : v;
+                }
+                qahrs_units_apply(&sc, raw, &a);
+                qahrs_units_apply_c(&sc, raw, &b);
+                if (a.x != b.x || a.y != b.y || a.z != b.z) {
+                    if (bad == 0) {
+                        out[1] = raw[0];
+                        out[2] = raw[1];
+                        out[3] = raw[2];
+                    }
+                    bad++;
+                }
+            }
+            out[0] = rc == 0 ? bad : -1;
+            break;
+        }
         default:
             break;
         }

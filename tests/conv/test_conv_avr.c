@@ -273,6 +273,7 @@ static void test_fast_units_on_target_bit_exact_and_cycles(void **state)
 {
     (void)state;
     static const char *names[3] = {"units_apply gyro", "units_apply accel", "units_apply mag"};
+    long kernel_vectors = 0;
     static const uint8_t nfs[3] = {3, 4, 4};
     for (int sensor = 0; sensor < 3; sensor++) {
         qahrs_avrsim_stats_reset(sim);
@@ -282,6 +283,19 @@ static void test_fast_units_on_target_bit_exact_and_cycles(void **state)
                      : sensor == 1 ? qahrs_units_scale_accel((qahrs_accel_fs_t)fs, &sc)
                                    : qahrs_units_scale_mag((qahrs_mag_fs_t)fs, &sc);
             assert_int_equal(rc, QAHRS_OK);
+            /* the AVR kernel against the C reference on the target: 11 full scales x 11000 */
+            for (int part = 0; part < 4; part++) { /* 4 x 2750: within the cycle limit */
+                int32_t pin[3] = {2750,
+                                  (int32_t)(0x85EBCA6Bu * (uint32_t)(16 * sensor + 4 * fs + part + 1)),
+                                  sensor};
+                int32_t pout[4];
+                request(16, fs, pin, 3, pout, 4);
+                if (pout[0] != 0)
+                    printf("kernel mismatch: sensor %d fs %u raw %d %d %d (%d of 2750)\n",
+                           sensor, fs, pout[1], pout[2], pout[3], pout[0]);
+                assert_int_equal(pout[0], 0);
+                kernel_vectors += 2750;
+            }
             for (int i = 0; i < 300; i++) {
                 int16_t r[3];
                 for (int j = 0; j < 3; j++)
@@ -301,6 +315,7 @@ static void test_fast_units_on_target_bit_exact_and_cycles(void **state)
         }
         print_stats(names[sensor]);
     }
+    printf("units_apply AVR kernel == C reference on target: %ld vectors\n", kernel_vectors);
     /* an invalid full scale is an error on the target too */
     int32_t in[4] = {1, 2, 3, 0}, out[4];
     request(12, 3, in, 4, out, 4);

@@ -128,6 +128,12 @@ int qahrs_units_scale_mag(qahrs_mag_fs_t fs, qahrs_units_scale_t *sc);
 void qahrs_units_apply(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out);
 
 /**
+ * @brief Portable C definition of qahrs_units_apply() (the reference the AVR kernel
+ * port/avr/kernels/qahrs_units_avr.S is proved bit-exact against; same results everywhere).
+ */
+void qahrs_units_apply_c(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out);
+
+/**
  * @brief The exact constant behind the magnetometer conversion: K = round(k 2^40), k in gauss
  * per count (for building derived models such as qahrs_magmodel_raw_t).
  * @return K, or 0 for an unknown @p fs
