@@ -55,6 +55,20 @@ if(NOT QAHRS_AVR AND QAHRS_DEVELOPER)
     set(_avr_default OFF)
   endif()
   option(QAHRS_BUILD_AVR "Also cross-build the AVR parts (needs avr-gcc) and run simavr tests" ${_avr_default})
+  # CI sets QAHRS_REQUIRE_AVR=ON: a machine without the AVR toolchain or libsimavr then fails to
+  # configure instead of silently dropping every on-target test and cycle gate.
+  option(QAHRS_REQUIRE_AVR "Fail if the AVR toolchain or libsimavr is missing" OFF)
+  if(QAHRS_REQUIRE_AVR)
+    find_package(PkgConfig)
+    if(PkgConfig_FOUND)
+      pkg_check_modules(QAHRS_SIMAVR_CHECK QUIET simavr)
+    endif()
+    if(NOT QAHRS_AVR_GCC OR NOT QAHRS_BUILD_AVR OR NOT QAHRS_SIMAVR_CHECK_FOUND)
+      message(FATAL_ERROR "qahrs: QAHRS_REQUIRE_AVR is ON but avr-gcc (${QAHRS_AVR_GCC}), "
+                          "QAHRS_BUILD_AVR (${QAHRS_BUILD_AVR}) or pkg-config simavr "
+                          "(needs libsimavr-dev libelf-dev) is missing: run scripts/deps.sh")
+    endif()
+  endif()
   set(QAHRS_MCU atmega328p CACHE STRING "AVR part for the nested AVR build")
   set(F_CPU 16000000 CACHE STRING "AVR CPU clock in Hz for the nested AVR build")
   set(QAHRS_AVR_OPT -O2 CACHE STRING "AVR optimisation level (the shipping level)")

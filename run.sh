@@ -2,7 +2,7 @@
 # qahrs front door. On a fresh Debian 12 machine each command installs what is missing first.
 #   ./run.sh bench   build everything and print the simavr cycle benchmark report (main job)
 #   ./run.sh test    build everything and run all tests (host, simavr, BROAD accuracy)
-# Build directory: $QAHRS_BUILD_DIR (default: build).
+# Build directory: $QAHRS_BUILD_DIR (default: build); extra configure options: $QAHRS_CMAKE_ARGS.
 set -euo pipefail
 cd "$(dirname "$0")"
 cmd=${1:-test}
@@ -16,7 +16,7 @@ esac
 bash scripts/deps.sh
 B=${QAHRS_BUILD_DIR:-build}
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake -S . -B "$B" -G Ninja
+cmake -S . -B "$B" -G Ninja ${QAHRS_CMAKE_ARGS:-}
 cmake --build "$B" -j "$jobs"
 if [ "$cmd" = test ]; then
     ctest --test-dir "$B" --output-on-failure -j "$jobs"
