@@ -217,7 +217,7 @@ void bench_group_fixed_core(void)
 #endif
 #if BENCH_HAVE_UNITS
     bench_run_op(PSTR("units_scale|fixed|qahrs_units,@libgcc"), NULL, units_run);
-    bench_run_op(PSTR("units_fast|fixed|qahrs_units,@libgcc"), units_fast_setup, units_fast_run);
+    bench_run_op(PSTR("units_fast|fixed|qahrs_units,qahrs_units_avr,@libgcc"), units_fast_setup, units_fast_run);
 #else
     bench_missing(PSTR("units_scale|fixed|qahrs_units,@libgcc"));
 #endif
@@ -241,7 +241,7 @@ void bench_group_fixed_core(void)
 #else
     bench_missing(PSTR("quat_to_euler|fixed|qahrs_euler"));
 #endif
-#define PIPE_DESC "pipeline|fixed|qahrs_units,qahrs_magmodel,qahrs_magraw_avr,qahrs_madgwick,qahrs_euler,qahrs_vec," \
+#define PIPE_DESC "pipeline|fixed|qahrs_units,qahrs_units_avr,qahrs_magmodel,qahrs_magraw_avr,qahrs_madgwick,qahrs_euler,qahrs_vec," \
                   "qahrs_mul_avr,@libfixmath,@libgcc"
 #if BENCH_HAVE_UNITS && BENCH_HAVE_MAGMODEL && BENCH_HAVE_MADGWICK && BENCH_HAVE_EULER
     bench_run_op(PSTR(PIPE_DESC), pipeline_setup, pipeline_run);

@@ -138,7 +138,7 @@ fix16_t qahrs_units_accel_one_g_counts(qahrs_accel_fs_t fs)
     return (fix16_t)QAHRS_PGM_READ_U32(&accel_one_g[fs]);
 }
 
-/* m = round(K 2^(s - 24)) with the largest s <= 16 that keeps m <= 65535 (8 <= s for the apply). */
+/* m = round(K 2^(s - 24)) with the largest s <= 16 that keeps m <= 65535 (K < 2^31: s >= 9). */
 static int make_scale(const uint32_t *tab, uint8_t n, unsigned fs, qahrs_units_scale_t *sc)
 {
     uint32_t k;
@@ -147,7 +147,7 @@ static int make_scale(const uint32_t *tab, uint8_t n, unsigned fs, qahrs_units_s
         return QAHRS_ERR_INVAL;
     }
     k = QAHRS_PGM_READ_U32(&tab[fs]);
-    for (s = 16; s >= 8; s--) { /* the datasheet constants give 9..14 */
+    for (s = 16; s >= 9; s--) { /* the datasheet constants give 9..14; s = 9 always fits */
         uint8_t sh = (uint8_t)(24u - s);
         uint32_t m = sh == 0 ? k : ((k >> (sh - 1u)) + 1u) >> 1;
         if (m <= 65535u) {

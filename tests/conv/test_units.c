@@ -184,7 +184,7 @@ static void fast_sweep(const char *name, scale_fn mk, int fs, double per_lsb, co
     qahrs_units_scale_t sc;
     assert_int_equal(mk(fs, &sc), QAHRS_OK);
     assert_true(sc.m >= 32768u); /* normalised mantissa */
-    assert_true(sc.s >= 8 && sc.s <= 16);
+    assert_true(sc.s >= 9 && sc.s <= 16);
     double worst = 0, worst_exact = 0, worst_counts = 0;
     double bound_fs = 0.5 + 32768.0 * (ldexp(1.0, -(sc.s + 1)) + ldexp(1.0, -25));
     double fs_out = 32768.0 * per_lsb * 65536.0;

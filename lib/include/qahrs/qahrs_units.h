@@ -104,7 +104,7 @@ int qahrs_units_mag_q16(qahrs_mag_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec
 typedef struct {
     uint16_t m;    /**< mantissa, Q16.16 output LSB per count times 2^s */
     uint16_t half; /**< 2^(s-1), the rounding term */
-    uint8_t s;     /**< right shift, 8..16 */
+    uint8_t s;     /**< right shift, 9..16 */
 } qahrs_units_scale_t;
 
 /**

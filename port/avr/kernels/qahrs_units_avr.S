@@ -3,7 +3,8 @@
  * its portable reference qahrs_units_apply_c():
  *   out_i = floor((raw_i m + 2^(s-1)) / 2^s)        (raw signed 16 bit, m unsigned 16 bit)
  * The product is exact in 32 bits; the shift rounds half up by adding the bit shifted out last
- * (floor(x / 2^s) + bit_{s-1}(x) is the C form). s >= 9: one byte move, then s - 8 bit shifts.
+ * (floor(x / 2^s) + bit_{s-1}(x) is the C form). s in 9..16: the low byte is dropped and the
+ * remaining s - 8 bits are shifted by a multiplication with 2^(16 - s) (no bit loop).
  *
  * Signed x unsigned partial products: MULSU leaves bit 15 of the product in C; `sbc acc3, zero`
  * right after it sign-extends the 16-bit partial product. MULSU takes r16..r23 only.
@@ -17,9 +18,7 @@
  */
 
 #define ZERO r14
-#define CNT  r15
-#define TMP  r16
-#define BYT  r17
+#define F    r15  /* 2^(16 - s): the last n = s - 8 bits of the shift as a multiplication */
 #define AL r18
 #define AH r19
 #define ML r20
@@ -28,7 +27,16 @@
 #define A1 r23
 #define A2 r24
 #define A3 r25
+#define Q0 r18    /* (reuses AL:AH once the product is formed) */
+#define Q1 r19
+#define Q2 r16
+#define Q3 r17
+#define SG r22    /* (reuses A0) */
 
+/* One axis: x = raw * m (exact, A3..A0); y = x >> 8 (A3..A1, the dropped byte A0 is below the
+ * rounding bit since s >= 9); P = y * F = y * 2^(8-n): floor(y / 2^n) is P >> 8 and bit n-1 of y
+ * is bit 7 of P (the rounding bit). y's top byte is signed: its unsigned product is corrected by
+ * subtracting F from P's top byte. |P| < 2^31, so P's four bytes are exact. */
 .macro AXIS
     ld   AL, Z+
     ld   AH, Z+
@@ -45,30 +53,28 @@
     add  A1, r0
     adc  A2, r1
     adc  A3, ZERO
-    tst  BYT
-    breq 1f
-    mov  A0, A1
-    mov  A1, A2
-    mov  A2, A3
-    lsl  A3
-    sbc  A3, A3
-1:
-    mov  TMP, CNT
-2:
-    asr  A3
-    ror  A2
-    ror  A1
-    ror  A0
-    dec  TMP
-    brne 2b
-    adc  A0, ZERO
-    adc  A1, ZERO
-    adc  A2, ZERO
-    adc  A3, ZERO
-    st   X+, A0
-    st   X+, A1
-    st   X+, A2
-    st   X+, A3
+    mul  A1, F
+    movw Q0, r0
+    mul  A3, F
+    movw Q2, r0
+    mul  A2, F
+    add  Q1, r0
+    adc  Q2, r1
+    adc  Q3, ZERO
+    sbrc A3, 7
+    sub  Q3, F
+    mov  SG, Q3
+    lsl  SG
+    sbc  SG, SG            /* sign extension of the 24-bit result */
+    lsl  Q0                /* C = rounding bit */
+    adc  Q1, ZERO
+    adc  Q2, ZERO
+    adc  Q3, ZERO
+    adc  SG, ZERO
+    st   X+, Q1
+    st   X+, Q2
+    st   X+, Q3
+    st   X+, SG
 .endm
 
     .section .text.qahrs_units_apply_avr,"ax",@progbits
@@ -83,16 +89,18 @@ qahrs_units_apply_avr:
     movw r30, r24          /* Z = sc */
     ld   ML, Z
     ldd  MH, Z + 1
-    ldd  CNT, Z + 4        /* s, 8..16 */
+    ldd  r16, Z + 4        /* s, 9..16 */
     movw r30, r22          /* Z = raw */
     clr  ZERO
-    clr  BYT
-    ldi  TMP, 9
-    cp   CNT, TMP
-    brlo 3f
-    inc  BYT
-    ldi  TMP, 8
-    sub  CNT, TMP
+    ldi  r17, 1
+    mov  F, r17            /* F = 2^(16 - s) */
+    ldi  r17, 16
+    sub  r17, r16
+    breq 3f
+4:
+    lsl  F
+    dec  r17
+    brne 4b
 3:
     AXIS
     AXIS
