@@ -71,12 +71,16 @@ int qahrs_magmodel_apply(const qahrs_magmodel_t *mm, const qahrs_vec3_t *u, qahr
  * allows it, so the exact sum of three products never overflows) and c = S h (Q16.16 gauss):
  *   m_i = round((R_i0 raw_0 + R_i1 raw_1 + R_i2 raw_2) / 2^s) - c_i      (one rounding, half up)
  * Cost: nine 16 x 16 -> 32 products, no division, no per-call check (every int16 input is in
- * range: |m| < 2^29 / 2^s + |c|, checked when the model is built).
+ * range: |m| < 2^29 / 2^s + |c|, checked when the model is built). On AVR an assembly kernel
+ * (port/avr/kernels/qahrs_magraw_avr.S, bit-exact with qahrs_magmodel_apply_raw_c()): 434 cycles
+ * worst case on the bench trajectory (S from the simulator, +-4 gauss), against 1,633 for
+ * qahrs_units_mag() + qahrs_magmodel_apply(); 414..547 over the models of tests/conv/test_conv_avr.
  * Error against the double-precision m = S (k raw - h) with the S, h the model holds: at most
  * 2^-(s+1) |raw|_1 + 1 Q16.16 LSB (R rounding, final rounding, c rounding). R has 14 bits
- * for the largest element, so the relative error is about 2^-15 of |S| |u|: for S = I at
- * +-4 gauss, s = 10 and the bound is 48 LSB = 7.3e-4 gauss for all three axes at full scale,
- * 5e-5 gauss for an earth field of 0.5 gauss (tests/conv/test_magmodel.c measures it).
+ * for the largest element, so the relative error is at most about 2^-14 of max|S_ij| |u|_1: for
+ * S = I at +-4 gauss, s = 10 and the bound is 49 LSB = 7.5e-4 gauss with all three axes at full
+ * scale, 6 LSB = 1e-4 gauss for 0.5 gauss per axis (an earth field). tests/conv/test_magmodel.c
+ * measures 2.8e-4 gauss worst for |u| <= 0.6 gauss per axis over S up to 3.5 and every full scale.
  */
 typedef struct {
     int16_t r[9]; /**< S k 2^(16+s), row-major, |r| <= 16383 */

@@ -99,7 +99,9 @@ int qahrs_units_mag_q16(qahrs_mag_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec
  * 0.02 sensor counts); mag 4 / 8 / 12 / 16 gauss: s = 12 / 11 / 11 / 10, <= 4.6 / 8.6 / 8.6 /
  * 16.6 (at most 0.05 sensor counts). tests/conv/test_units.c checks every int16
  * count against double and prints the measured maxima. Use the exact functions above where
- * half an LSB matters (calibration), this one per sample.
+ * half an LSB matters (calibration), this one per sample. On AVR an assembly kernel
+ * (port/avr/kernels/qahrs_units_avr.S, bit-exact with qahrs_units_apply_c()) takes 209..229
+ * cycles per sensor (three axes), against ~330 for the exact functions.
  */
 typedef struct {
     uint16_t m;    /**< mantissa, Q16.16 output LSB per count times 2^s */
