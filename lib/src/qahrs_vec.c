@@ -226,6 +226,14 @@ int qahrs_quat_normalize(qahrs_quat_t *q)
     return QAHRS_OK;
 }
 
+/* On AVR an assembly kernel of the same steps (port/avr/kernels/qahrs_unit_avr.S, bit-exact
+ * with this C version: tests/core/test_core_kernels_avr). */
+#if defined(QAHRS_VEC3_UNIT_Q30_KERNEL)
+int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
+{
+    return qahrs_vec3_unit_q30_avr(v, u);
+}
+#else
 int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 {
     uint32_t c[3] = {(uint32_t)v->x, (uint32_t)v->y, (uint32_t)v->z};
@@ -277,6 +285,7 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
     }
     return QAHRS_OK;
 }
+#endif
 
 int qahrs_vec3_normalize(const qahrs_vec3_t *v, qahrs_vec3_t *out)
 {

@@ -6,7 +6,8 @@
  * 1 + (i mod 4) values, 3 qahrs_quat_rows13 of q = {a_i, b_i, a_i+1, b_i+1}: entry i mod 6,
  * 5 qahrs_block_scale16 of n_i = 1 + (i mod 6) values a_(i+t), bits = 1 + (i / 6) mod 15:
  * checksum sum_t (2t + 1) out_t (mod 2^32; any single wrong mantissa changes it),
- * 6 qahrs_rsqrt_mant_fast(a_i | 2^30), 7 qahrs_rsqrt_mant(a_i | 2^30).
+ * 6 qahrs_rsqrt_mant_fast(a_i | 2^30), 7 qahrs_rsqrt_mant(a_i | 2^30), 8 qahrs_vec3_unit_q30 of
+ * {a_i >> (b_i & 31), b_i, a_i+1 >> (b_i+1 & 31)}: checksum of u (odd weights) + 7 * status.
  */
 #include <stdint.h>
 
@@ -76,6 +77,16 @@ int main(void)
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant_fast((uint32_t)a | 0x40000000u);
                 QAHRS_AVRSIM_STOP();
+            } else if (op == 8) {
+                const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
+                const qahrs_vec3_t v = {a >> ((uint32_t)b & 31u), b,
+                                        g_a[j] >> ((uint32_t)g_b[j] & 31u)};
+                int32_t u[3];
+                QAHRS_AVRSIM_START();
+                const int rc = qahrs_vec3_unit_q30(&v, u);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
+                              7u * (uint32_t)rc);
             } else if (op == 7) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);

@@ -1,7 +1,8 @@
 /*
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
- * qahrs_block_avr.S, qahrs_rsqrt_avr.S), firmware built at the shipping
+ * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
+ * qahrs_unit_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -125,6 +126,14 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return qahrs_mul_q30_24_c(a[k], b[k]);
     }
     const uint8_t j = (uint8_t)(k + 1u < n ? k + 1u : 0u);
+    if (op == 8) { /* host build: the C function */
+        const qahrs_vec3_t v = {a[k] >> ((uint32_t)b[k] & 31u), b[k],
+                                a[j] >> ((uint32_t)b[j] & 31u)};
+        int32_t u[3];
+        const int rc = qahrs_vec3_unit_q30(&v, u);
+        return (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
+                         7u * (uint32_t)rc);
+    }
     if (op == 6) { /* host build: the portable C reference */
         return qahrs_rsqrt_mant_fast((uint32_t)a[k] | 0x40000000u);
     }
@@ -262,6 +271,15 @@ static void test_rsqrt_mant_bit_exact(void **state)
     check_op(7, "qahrs_rsqrt_mant");
 }
 
+/* Precise unit vector: components of every magnitude (the shifts spread the operand stream over
+ * all 32 bit lengths), zero vectors (status -3), INT32_MIN; checksum of the three components
+ * and the status. */
+static void test_vec3_unit_q30_bit_exact(void **state)
+{
+    (void)state;
+    check_op(8, "qahrs_vec3_unit_q30");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -276,6 +294,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_block_scale16_bit_exact),
         cmocka_unit_test(test_rsqrt_mant_fast_bit_exact),
         cmocka_unit_test(test_rsqrt_mant_bit_exact),
+        cmocka_unit_test(test_vec3_unit_q30_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

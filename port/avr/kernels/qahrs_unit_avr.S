@@ -1,0 +1,232 @@
+/*
+ * qahrs_unit_avr.S: AVR kernel for qahrs_vec3_unit_q30 (lib/src/qahrs_vec.c; the C function is
+ * the reference), the same steps without the C glue:
+ *   m = OR |v_i|; m == 0 -> u = 0, return QAHRS_ERR_DEGENERATE (-3);
+ *   z = clz(m); c_i = v_i >> 1 if z == 0, else v_i << (z - 1)   (largest |c| in [2^30, 2^31])
+ *   n28 = qahrs_sumsq_q28(c, 3)          (in [2^28, 3.01 2^30): clz(n28) is 0..3)
+ *   kk = qahrs_inv_norm_q30(n28): k = clz(n28) & ~1 (0 or 2), y = qahrs_rsqrt_mant(n28 << k),
+ *        kk = round(y / 2^(2 - k/2)) (half up)
+ *   u_i = qahrs_mul_q30(c_i, kk); return 0
+ * c is kept in u[] (the caller's output) between the steps; the products and rsqrt are the
+ * qahrs_sumsq_q28_avr, qahrs_rsqrt_mant_avr and qahrs_mul_q30_avr kernels. Bit-exact with the C
+ * version (checked in simavr by tests/core/test_core_kernels_avr).
+ *
+ * avr-gcc ABI: v in r25:r24, u in r23:r22; int result in r25:r24. r12..r15, r28, r29 pushed.
+ */
+
+    .section .text.qahrs_vec3_unit_q30_avr,"ax",@progbits
+    .global qahrs_vec3_unit_q30_avr
+    .type qahrs_vec3_unit_q30_avr, @function
+qahrs_vec3_unit_q30_avr:
+    push r12
+    push r13
+    push r14
+    push r15
+    push r28
+    push r29
+    movw r30, r24          /* Z = v */
+    movw r28, r22          /* Y = u */
+    /* m = OR |v_i| in r18..r21 */
+    clr  r18
+    clr  r19
+    movw r20, r18
+    ldi  r26, 3
+1:
+    ld   r22, Z+
+    ld   r23, Z+
+    ld   r24, Z+
+    ld   r25, Z+
+    sbrs r25, 7
+    rjmp 2f
+    com  r25
+    com  r24
+    com  r23
+    neg  r22
+    sbci r23, 0xFF
+    sbci r24, 0xFF
+    sbci r25, 0xFF
+2:
+    or   r18, r22
+    or   r19, r23
+    or   r20, r24
+    or   r21, r25
+    dec  r26
+    brne 1b
+    sbiw r30, 12           /* Z = v again */
+    /* z = clz(m) into r26: whole zero bytes, then the bits of the top non-zero byte */
+    clr  r26
+    tst  r21
+    brne 4f
+    ldi  r26, 8
+    mov  r21, r20
+    tst  r21
+    brne 4f
+    ldi  r26, 16
+    mov  r21, r19
+    tst  r21
+    brne 4f
+    ldi  r26, 24
+    mov  r21, r18
+    tst  r21
+    brne 4f
+    /* m == 0: u = 0, return -3 */
+    ldi  r26, 12
+3:
+    st   Y+, r1
+    dec  r26
+    brne 3b
+    ldi  r24, 0xFD
+    ldi  r25, 0xFF
+    rjmp 90f
+4:
+    sbrc r21, 7            /* bits: shift the top byte left until its bit 7 is set */
+    rjmp 5f
+    inc  r26
+    lsl  r21
+    rjmp 4b
+5:
+    /* c_i into u[i] */
+    ldi  r27, 3
+    tst  r26
+    brne 7f
+6:                         /* z == 0: c = v >> 1 */
+    ld   r22, Z+
+    ld   r23, Z+
+    ld   r24, Z+
+    ld   r25, Z+
+    asr  r25
+    ror  r24
+    ror  r23
+    ror  r22
+    st   Y+, r22
+    st   Y+, r23
+    st   Y+, r24
+    st   Y+, r25
+    dec  r27
+    brne 6b
+    rjmp 20f
+7:
+    dec  r26               /* k = z - 1: whole bytes r19, bits r20 */
+    mov  r19, r26
+    lsr  r19
+    lsr  r19
+    lsr  r19
+    mov  r20, r26
+    andi r20, 7
+8:
+    ld   r22, Z+
+    ld   r23, Z+
+    ld   r24, Z+
+    ld   r25, Z+
+    mov  r21, r19
+    tst  r21
+    breq 10f
+9:
+    mov  r25, r24          /* << 8 */
+    mov  r24, r23
+    mov  r23, r22
+    clr  r22
+    dec  r21
+    brne 9b
+10:
+    mov  r21, r20
+    tst  r21
+    breq 12f
+11:
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+    dec  r21
+    brne 11b
+12:
+    st   Y+, r22
+    st   Y+, r23
+    st   Y+, r24
+    st   Y+, r25
+    dec  r27
+    brne 8b
+20:
+    sbiw r28, 12           /* Y = u */
+    movw r24, r28          /* n28 = qahrs_sumsq_q28(u, 3) */
+    ldi  r22, 3
+    call qahrs_sumsq_q28_avr
+    /* k = 2 when n28 < 2^30 (clz 2 or 3): n28 << 2 */
+    clt
+    cpi  r25, 0x40
+    brsh 21f
+    set
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+21:
+    call qahrs_rsqrt_mant_avr   /* y (T flag is kept: the kernels do not touch SREG.T) */
+    brts 22f
+    asr  r25               /* k == 0: t = y >> 1 */
+    ror  r24
+    ror  r23
+    ror  r22
+22:
+    /* round(t / 2) = (t >> 1) + (t & 1) */
+    mov  r18, r22
+    andi r18, 1
+    asr  r25
+    ror  r24
+    ror  r23
+    ror  r22
+    add  r22, r18
+    adc  r23, r1
+    adc  r24, r1
+    adc  r25, r1
+    movw r12, r22          /* kk */
+    movw r14, r24
+    /* u_i = qahrs_mul_q30(c_i, kk) in place */
+    ldd  r22, Y+0
+    ldd  r23, Y+1
+    ldd  r24, Y+2
+    ldd  r25, Y+3
+    movw r18, r12
+    movw r20, r14
+    call qahrs_mul_q30_avr
+    std  Y+0, r22
+    std  Y+1, r23
+    std  Y+2, r24
+    std  Y+3, r25
+    ldd  r22, Y+4
+    ldd  r23, Y+5
+    ldd  r24, Y+6
+    ldd  r25, Y+7
+    movw r18, r12
+    movw r20, r14
+    call qahrs_mul_q30_avr
+    std  Y+4, r22
+    std  Y+5, r23
+    std  Y+6, r24
+    std  Y+7, r25
+    ldd  r22, Y+8
+    ldd  r23, Y+9
+    ldd  r24, Y+10
+    ldd  r25, Y+11
+    movw r18, r12
+    movw r20, r14
+    call qahrs_mul_q30_avr
+    std  Y+8, r22
+    std  Y+9, r23
+    std  Y+10, r24
+    std  Y+11, r25
+    clr  r24               /* QAHRS_OK */
+    clr  r25
+90:
+    pop  r29
+    pop  r28
+    pop  r15
+    pop  r14
+    pop  r13
+    pop  r12
+    ret
+    .size qahrs_vec3_unit_q30_avr, .-qahrs_vec3_unit_q30_avr
