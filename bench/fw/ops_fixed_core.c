@@ -217,32 +217,40 @@ void bench_group_fixed_core(void)
 #endif
 #if BENCH_HAVE_UNITS
     bench_run_op(PSTR("units_scale|fixed|qahrs_units,@libgcc"), NULL, units_run);
-    bench_run_op(PSTR("units_fast|fixed|qahrs_units,qahrs_units_avr,@libgcc"), units_fast_setup, units_fast_run);
+    bench_run_op(PSTR("units_fast|fixed|qahrs_units,qahrs_units_avr,@libgcc"), units_fast_setup,
+                 units_fast_run);
 #else
     bench_missing(PSTR("units_scale|fixed|qahrs_units,@libgcc"));
 #endif
 #if BENCH_HAVE_MAGMODEL
     bench_run_op(PSTR("mag_calibrate|fixed|qahrs_magmodel,@libgcc"), cal_setup, cal_run);
-    bench_run_op(PSTR("mag_calibrate_raw|fixed|qahrs_magmodel,qahrs_magraw_avr,@libgcc"), cal_raw_setup, cal_raw_run);
+    bench_run_op(PSTR("mag_calibrate_raw|fixed|qahrs_magmodel,qahrs_magraw_avr,@libgcc"),
+                 cal_raw_setup, cal_raw_run);
 #else
     bench_missing(PSTR("mag_calibrate|fixed|qahrs_magmodel"));
 #endif
 #if BENCH_HAVE_MADGWICK
-    bench_run_op(PSTR("madgwick_imu|fixed|qahrs_madgwick,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), filter_setup,
-                 imu_run);
-    bench_run_op(PSTR("madgwick_marg|fixed|qahrs_madgwick,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), filter_setup,
-                 marg_run);
+    bench_run_op(
+        PSTR("madgwick_imu|fixed|qahrs_madgwick,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"),
+        filter_setup, imu_run);
+    bench_run_op(
+        PSTR("madgwick_marg|fixed|qahrs_madgwick,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"),
+        filter_setup, marg_run);
 #else
     bench_missing(PSTR("madgwick_imu|fixed|qahrs_madgwick"));
     bench_missing(PSTR("madgwick_marg|fixed|qahrs_madgwick"));
 #endif
 #if BENCH_HAVE_EULER
-    bench_run_op(PSTR("quat_to_euler|fixed|qahrs_euler,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), NULL, euler_run);
+    bench_run_op(
+        PSTR("quat_to_euler|fixed|qahrs_euler,qahrs_vec,qahrs_mul_avr,@libfixmath,@libgcc"), NULL,
+        euler_run);
 #else
     bench_missing(PSTR("quat_to_euler|fixed|qahrs_euler"));
 #endif
-#define PIPE_DESC "pipeline|fixed|qahrs_units,qahrs_units_avr,qahrs_magmodel,qahrs_magraw_avr,qahrs_madgwick,qahrs_euler,qahrs_vec," \
-                  "qahrs_mul_avr,@libfixmath,@libgcc"
+#define PIPE_DESC                                                                                  \
+    "pipeline|fixed|qahrs_units,qahrs_units_avr,qahrs_magmodel,qahrs_magraw_avr,qahrs_madgwick,"   \
+    "qahrs_euler,qahrs_vec,"                                                                       \
+    "qahrs_mul_avr,@libfixmath,@libgcc"
 #if BENCH_HAVE_UNITS && BENCH_HAVE_MAGMODEL && BENCH_HAVE_MADGWICK && BENCH_HAVE_EULER
     bench_run_op(PSTR(PIPE_DESC), pipeline_setup, pipeline_run);
     bench_run_op(PSTR("pipeline_exact|fixed|qahrs_units,qahrs_magmodel,qahrs_madgwick,qahrs_euler,"

@@ -210,7 +210,8 @@ int qahrs_magmodel_raw_from_model(const qahrs_magmodel_t *mm, qahrs_mag_fs_t fs,
         raw->c[i] = (fix16_t)acc;
     }
     for (i = 0; i < 9; i++) {
-        raw->r[i] = (int16_t)round_shift64((int64_t)mm->m[i] * (int64_t)k, (int8_t)(mm->e + s - 39));
+        raw->r[i] =
+            (int16_t)round_shift64((int64_t)mm->m[i] * (int64_t)k, (int8_t)(mm->e + s - 39));
     }
     raw->s = (uint8_t)s;
     return QAHRS_OK;
@@ -231,7 +232,7 @@ void qahrs_magmodel_apply_raw_c(const qahrs_magmodel_raw_t *mr, const int16_t ra
     const int16_t x = raw[0], y = raw[1], z = raw[2];
     const int16_t *r = mr->r;
     const int32_t half = qahrs_shl32(1, (uint8_t)(mr->s - 1u));
-    const uint8_t byte = mr->s >= 8u;             /* shift a whole byte first (a move) */
+    const uint8_t byte = mr->s >= 8u; /* shift a whole byte first (a move) */
     const uint8_t bits = (uint8_t)(byte ? mr->s - 8u : mr->s); /* then bit by bit */
     fix16_t *o = &out->x;
     uint8_t i;

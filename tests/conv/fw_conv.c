@@ -177,8 +177,8 @@ int main(void)
                     uint8_t mode = (uint8_t)(k & 7);
                     int16_t v = (int16_t)(x >> 8);
                     raw[j] = mode == 0   ? ((x & 1) ? 32767 : -32768) /* full scale */
-                             : mode == 1 ? (int16_t)(v >> 10)             /* near zero */
-                             : mode == 2 ? (int16_t)(v >> 3)              /* earth field */
+                             : mode == 1 ? (int16_t)(v >> 10)         /* near zero */
+                             : mode == 2 ? (int16_t)(v >> 3)          /* earth field */
                                          : v;
                 }
                 qahrs_magmodel_apply_raw(&mr, raw, &a);

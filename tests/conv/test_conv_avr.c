@@ -285,14 +285,14 @@ static void test_fast_units_on_target_bit_exact_and_cycles(void **state)
             assert_int_equal(rc, QAHRS_OK);
             /* the AVR kernel against the C reference on the target: 11 full scales x 11000 */
             for (int part = 0; part < 4; part++) { /* 4 x 2750: within the cycle limit */
-                int32_t pin[3] = {2750,
-                                  (int32_t)(0x85EBCA6Bu * (uint32_t)(16 * sensor + 4 * fs + part + 1)),
-                                  sensor};
+                int32_t pin[3] = {
+                    2750, (int32_t)(0x85EBCA6Bu * (uint32_t)(16 * sensor + 4 * fs + part + 1)),
+                    sensor};
                 int32_t pout[4];
                 request(16, fs, pin, 3, pout, 4);
                 if (pout[0] != 0)
-                    printf("kernel mismatch: sensor %d fs %u raw %d %d %d (%d of 2750)\n",
-                           sensor, fs, pout[1], pout[2], pout[3], pout[0]);
+                    printf("kernel mismatch: sensor %d fs %u raw %d %d %d (%d of 2750)\n", sensor,
+                           fs, pout[1], pout[2], pout[3], pout[0]);
                 assert_int_equal(pout[0], 0);
                 kernel_vectors += 2750;
             }
@@ -354,8 +354,8 @@ static void test_raw_magmodel_on_target_bit_exact_and_cycles(void **state)
             int32_t pin[2] = {4000, (int32_t)(0x9E3779B9u * (uint32_t)(m * 4 + fs + 1))};
             request(15, 0, pin, 2, out, 4);
             if (out[0] != 0)
-                printf("kernel mismatch: model %d fs %u raw %d %d %d (%d of 4000)\n", m, fs,
-                       out[1], out[2], out[3], out[0]);
+                printf("kernel mismatch: model %d fs %u raw %d %d %d (%d of 4000)\n", m, fs, out[1],
+                       out[2], out[3], out[0]);
             assert_int_equal(out[0], 0);
             kernel_vectors += 4000;
             for (int k = 0; k < 150; k++) {

@@ -262,9 +262,10 @@ static void test_raw_model_matches_double_every_full_scale(void **state)
     printf("raw-count model vs double S (k raw - h): max error %.1f LSB = %.3g gauss (all counts, "
            "S up to 3.5, every full scale); %.1f LSB = %.3g gauss for |u| <= 0.6 gauss\n",
            worst, worst / 65536.0, worst_earth, worst_earth / 65536.0);
-    printf("  vs the two-step path (units_mag + apply): max difference %.1f LSB; vs the typed S, h: "
-           "%.3g of max|S_ij| (|u|_1 + |h|_1)\n",
-           worst_vs_two_step, worst_vs_input);
+    printf(
+        "  vs the two-step path (units_mag + apply): max difference %.1f LSB; vs the typed S, h: "
+        "%.3g of max|S_ij| (|u|_1 + |h|_1)\n",
+        worst_vs_two_step, worst_vs_input);
 }
 
 /* Every int16 count on every axis with the largest multipliers the model allows in every row
