@@ -476,9 +476,15 @@ int main(int argc, char **argv)
                 int wild = strcmp(bu->op, "*") == 0 || strcmp(bu->impl, "*") == 0;
                 if (o->missing) {
                     if (!wild) {
+                        int is_gate = strcmp(bu->mode, "gate") == 0;
+                        /* a gated op that was not measured is a failure, not a pass: the
+                           firmware lost it (renamed, not built, crashed), so nothing was checked */
+                        if (is_gate) {
+                            violations++;
+                        }
                         printf("  %-5s %-14s %-6s <= %7lu : missing (not measured)%s\n", bu->mode,
                                o->key, o->impl, bu->limit,
-                               strcmp(bu->mode, "target") == 0 ? ", not yet gated" : "");
+                               is_gate ? "  FAIL (gated op not measured)" : ", not yet gated");
                     }
                     continue;
                 }
@@ -504,6 +510,18 @@ int main(int argc, char **argv)
                 printf("  %-5s %-14s %-6s <= %7lu : %s%s\n", bu->mode, bu->op, bu->impl, bu->limit,
                        any ? "every measured op checked" : "no op matched",
                        bu->note[0] ? "" : "");
+            } else if (!any) {
+                /* a named budget that matches no op in any firmware: a typo or a renamed op
+                   would otherwise silently ungate it */
+                int is_gate = strcmp(bu->mode, "gate") == 0;
+                if (is_gate) {
+                    violations++;
+                }
+                printf("  %-5s %-14s %-6s <= %7lu : no such op in the bench%s\n", bu->mode, bu->op,
+                       bu->impl, bu->limit,
+                       is_gate ? "  FAIL (gate line names an op that was not run: misspelt or "
+                                 "renamed?)"
+                               : ", not measured");
             }
         }
         printf("  gate violations: %d\n", violations);
