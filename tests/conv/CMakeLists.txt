@@ -7,6 +7,11 @@ if(NOT QAHRS_AVR)
                           LABELS conv TIMEOUT 300)
     endif()
   endforeach()
+  # the raw-count pipeline (fast and exact paths) against the double twin on simulated data
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/test_pipeline.c" AND TARGET qahrs_sim AND TARGET qahrs_double)
+    qahrs_add_host_test(test_conv_pipeline SOURCES test_pipeline.c
+                        LIBS qahrs qahrs_double qahrs_sim PkgConfig::CMOCKA m LABELS conv TIMEOUT 300)
+  endif()
 endif()
 
 # On target: the same code in simavr at the shipping optimisation level, bit-exact with the host
