@@ -20,7 +20,7 @@ if(NOT QAHRS_AVR)
 
   # Input trajectory for the AVR bench, generated with the simulator at build time.
   add_executable(bench_gen gen/bench_gen.c)
-  target_link_libraries(bench_gen PRIVATE qahrs_sim qahrs_warnings)
+  target_link_libraries(bench_gen PRIVATE qahrs_sim qahrs qahrs_warnings)
   set(_traj "${CMAKE_CURRENT_BINARY_DIR}/bench_traj.h")
   add_custom_command(OUTPUT "${_traj}" COMMAND bench_gen "${_traj}" 256 DEPENDS bench_gen
                      COMMENT "bench: generating the PROGMEM trajectory (qahrs_sim)" VERBATIM)

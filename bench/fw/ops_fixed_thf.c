@@ -1,21 +1,20 @@
 /* Bench operations of the tilt-heading filter (qahrs_thf.h): the 9-axis and 6-axis update on the
  * bench trajectory, the update on the paths a plain trajectory does not reach (magnetic
- * disturbance with its candidate test; rest detection with bias block completion), the whole
- * per-sample pipeline (scale raw counts, update, Euler), and the first update after init, which
- * also computes the initial attitude (once per start; timed separately as thf_first_update, the
- * other ops run it untimed in their setup). */
+ * disturbance with its candidate test; rest detection with bias block completion), and the first
+ * update after init, which also computes the initial attitude (once per start; timed separately
+ * as thf_first_update, the other ops run it untimed in their setup). The whole per-sample pipeline
+ * with this filter is in ops_fixed_thf_pipeline.c (its own firmware: with the calibration it does
+ * not fit in 32 KB next to these ops). */
 #include <string.h>
 
 #include "bench.h"
 #include "bench_inputs.h"
-#include "qahrs/qahrs_euler.h"
+#include "bench_rest.h"
 #include "qahrs/qahrs_thf.h"
 #include "qahrs/qahrs_types.h"
-#include "qahrs/qahrs_units.h"
 
 static qahrs_thf_t thf;
 static qahrs_vec3_t tg, ta, tm;
-static qahrs_euler_t te;
 
 #define THF_COMPONENTS "qahrs_thf,qahrs_vec,qahrs_mul_avr,@libgcc"
 
@@ -76,18 +75,20 @@ static void disturbed_run(uint16_t i)
     bench_sink(&thf.q, sizeof thf.q);
 }
 
-/* still sensor (vector 0's accelerometer and field, zero rate) at 59.5 Hz: rest after 89 samples,
- * a 128-sample bias block completes within the 256 vectors */
+/* at 59.5 Hz: rest after 89 samples, a 128-sample bias block completes within the 256 vectors */
 static void rest_setup(void)
 {
     setup_rate(fix16_from_int(119) / 2);
 }
 
+/* a still sensor with noise (bench_rest.h), every vector different */
 static void rest_run(uint16_t i)
 {
-    (void)i;
-    load(0);
-    tg.x = tg.y = tg.z = 0;
+    int16_t g[3], a[3], m[3];
+    bench_rest_raw(i, g, a, m);
+    bench_q16_from_raw(g, BENCH_K24_GYRO, &tg.x);
+    bench_q16_from_raw(a, BENCH_K24_ACCEL, &ta.x);
+    bench_q16_from_raw(m, BENCH_K24_MAG, &tm.x);
     QAHRS_AVRSIM_START();
     qahrs_thf_update(&thf, &tg, &ta, &tm);
     QAHRS_AVRSIM_STOP();
@@ -107,21 +108,6 @@ static void first_run(uint16_t i)
     bench_sink(&thf.q, sizeof thf.q);
 }
 
-/* raw counts -> rad/s, g, gauss; update; Euler angles (the magnetometer calibration step is not
- * included until the calibration module has an apply function in the bench) */
-static void pipeline_run(uint16_t i)
-{
-    const bench_sample_t *s = bench_sample(i);
-    QAHRS_AVRSIM_START();
-    qahrs_units_gyro(QAHRS_GYRO_FS_500, s->g, &tg);
-    qahrs_units_accel(QAHRS_ACCEL_FS_4G, s->a, &ta);
-    qahrs_units_mag(QAHRS_MAG_FS_4GS, s->m, &tm);
-    qahrs_thf_update(&thf, &tg, &ta, &tm);
-    qahrs_quat_to_euler(&thf.q, &te);
-    QAHRS_AVRSIM_STOP();
-    bench_sink(&te, sizeof te);
-}
-
 void bench_group_fixed_thf(void);
 void bench_group_fixed_thf(void)
 {
@@ -130,8 +116,4 @@ void bench_group_fixed_thf(void)
     bench_run_op(PSTR("thf_marg_disturbed|fixed|" THF_COMPONENTS), setup, disturbed_run);
     bench_run_op(PSTR("thf_marg_rest|fixed|" THF_COMPONENTS), rest_setup, rest_run);
     bench_run_op(PSTR("thf_first_update|fixed|" THF_COMPONENTS), NULL, first_run);
-    bench_run_op(
-        PSTR("thf_pipeline|fixed|qahrs_units,qahrs_thf,qahrs_euler,qahrs_vec,qahrs_mul_avr,"
-             "@libfixmath,@libgcc"),
-        setup, pipeline_run);
 }

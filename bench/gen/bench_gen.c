@@ -8,6 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "qahrs/qahrs_error.h"
+#include "qahrs/qahrs_magmodel.h"
 #include "qahrs_sim.h"
 
 #define GYRO_LSB_DPS 0.0175  /* +-500 dps */
@@ -108,6 +110,31 @@ int main(int argc, char **argv)
             (long)floor(c.hard_iron_gauss[0] * 65536.0 + 0.5),
             (long)floor(c.hard_iron_gauss[1] * 65536.0 + 0.5),
             (long)floor(c.hard_iron_gauss[2] * 65536.0 + 0.5));
+    {
+        /* the raw-count model of the same calibration at +-4 gauss, built by the library here on
+           the host (integer code, bit-identical to the AVR build), as a device would load a stored
+           calibration: firmware too full for the builders uses it directly */
+        fix16_t sq[9];
+        qahrs_vec3_t hq;
+        qahrs_magmodel_raw_t mr;
+        for (int i = 0; i < 9; i++) {
+            sq[i] = (fix16_t)floor(sinv[i / 3][i % 3] * 65536.0 + 0.5);
+        }
+        hq.x = (fix16_t)floor(c.hard_iron_gauss[0] * 65536.0 + 0.5);
+        hq.y = (fix16_t)floor(c.hard_iron_gauss[1] * 65536.0 + 0.5);
+        hq.z = (fix16_t)floor(c.hard_iron_gauss[2] * 65536.0 + 0.5);
+        if (qahrs_magmodel_raw_init(&mr, sq, &hq, QAHRS_MAG_FS_4GS) != QAHRS_OK) {
+            fprintf(stderr, "bench_gen: qahrs_magmodel_raw_init failed\n");
+            return 1;
+        }
+        fprintf(f, "/* qahrs_magmodel_raw_t of the same, +-4 gauss (qahrs_magmodel_raw_init on the "
+                   "host) */\n#define BENCH_MAGCAL_RAW4 {{");
+        for (int i = 0; i < 9; i++) {
+            fprintf(f, "%d%s", mr.r[i], i == 8 ? "}, " : ", ");
+        }
+        fprintf(f, "%uu, {%ldL, %ldL, %ldL}}\n\n", (unsigned)mr.s, (long)mr.c[0], (long)mr.c[1],
+                (long)mr.c[2]);
+    }
     fprintf(f, "typedef struct {\n    int16_t g[3], a[3], m[3]; /* raw counts */\n"
                "} bench_sample_t;\n\n");
     fprintf(f, "#ifdef BENCH_TRAJ_DEFINE\n/* true attitude, Q1.15, w x y z (own array: dropped from firmware that does "
