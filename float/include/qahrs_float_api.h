@@ -80,10 +80,12 @@ int QAHRS_FLT_FN(units_accel)(int fs, const int16_t raw[3], QAHRS_FLT_R out[3]);
 /** @brief Mag counts to gauss; fs 0..3 = 4, 8, 12, 16 gauss (0.14, 0.29, 0.43, 0.58 mgauss/LSB). */
 int QAHRS_FLT_FN(units_mag)(int fs, const int16_t raw[3], QAHRS_FLT_R out[3]);
 
-/** @brief Units per LSB of a full-scale index (rad/s, g or gauss per count); 0 for a bad index. */
+/** @brief rad/s per gyro count of full-scale index @p fs (as units_gyro); 0 for a bad index. */
 QAHRS_FLT_R QAHRS_FLT_FN(units_gyro_per_lsb)(int fs);
-QAHRS_FLT_R QAHRS_FLT_FN(units_accel_per_lsb)(int fs); /**< @copydoc units_gyro_per_lsb */
-QAHRS_FLT_R QAHRS_FLT_FN(units_mag_per_lsb)(int fs);   /**< @copydoc units_gyro_per_lsb */
+/** @brief g per accel count of full-scale index @p fs (as units_accel); 0 for a bad index. */
+QAHRS_FLT_R QAHRS_FLT_FN(units_accel_per_lsb)(int fs);
+/** @brief Gauss per mag count of full-scale index @p fs (as units_mag); 0 for a bad index. */
+QAHRS_FLT_R QAHRS_FLT_FN(units_mag_per_lsb)(int fs);
 
 /** @brief Magnetometer model m = S (u - h): soft-iron matrix s (row-major) and hard-iron h. */
 typedef struct {
