@@ -154,6 +154,7 @@ static int make_scale(const uint32_t *tab, uint8_t n, unsigned fs, qahrs_units_s
             sc->m = (uint16_t)m;
             sc->s = s;
             sc->half = (uint16_t)(1u << (s - 1u));
+            sc->f = (uint8_t)(1u << (16u - s));
             return QAHRS_OK;
         }
     }
@@ -205,9 +206,10 @@ uint32_t qahrs_units_mag_k40(qahrs_mag_fs_t fs)
 
 #if defined(QAHRS_AVR_KERNELS)
 /* port/avr/kernels/qahrs_units_avr.S: bit-exact with qahrs_units_apply_c; it reads the struct by
- * byte offsets (m at 0, half at 2, s at 4: avr-gcc does not pad). */
+ * byte offsets (m at 0, half at 2, s at 4, f at 5: avr-gcc does not pad). */
 void qahrs_units_apply_avr(const qahrs_units_scale_t *sc, const int16_t *raw, qahrs_vec3_t *out);
-_Static_assert(offsetof(qahrs_units_scale_t, half) == 2 && offsetof(qahrs_units_scale_t, s) == 4,
+_Static_assert(offsetof(qahrs_units_scale_t, half) == 2 && offsetof(qahrs_units_scale_t, s) == 4 &&
+                   offsetof(qahrs_units_scale_t, f) == 5,
                "qahrs_units_avr.S assumes this layout");
 
 void qahrs_units_apply(const qahrs_units_scale_t *sc, const int16_t raw[3], qahrs_vec3_t *out)

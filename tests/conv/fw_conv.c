@@ -129,7 +129,7 @@ int main(void)
         }
         case 12: { /* fast units: build the scale for sensor in[3] (untimed), apply it (timed) */
             int16_t raw[3] = {(int16_t)in[0], (int16_t)in[1], (int16_t)in[2]};
-            qahrs_units_scale_t sc = {0, 0, 0};
+            qahrs_units_scale_t sc = {0, 0, 0, 0};
             qahrs_vec3_t v = {0, 0, 0};
             int rc = in[3] == 0   ? qahrs_units_scale_gyro((qahrs_gyro_fs_t)fs, &sc)
                      : in[3] == 1 ? qahrs_units_scale_accel((qahrs_accel_fs_t)fs, &sc)
@@ -144,6 +144,7 @@ int main(void)
             out[4] = sc.m;
             out[5] = sc.half;
             out[6] = sc.s;
+            out[7] = sc.f;
             break;
         }
         case 13: { /* raw-count model from the model of op 7 at full scale fs, untimed */
@@ -197,7 +198,7 @@ int main(void)
         }
         case 16: { /* kernel proof for qahrs_units_apply: sensor in[2], in[0] vectors from an
                     * on-target xorshift (seed in[1]); out[0] = mismatches, out[1..3] the first */
-            qahrs_units_scale_t sc = {0, 0, 0};
+            qahrs_units_scale_t sc = {0, 0, 0, 0};
             int rc = in[2] == 0   ? qahrs_units_scale_gyro((qahrs_gyro_fs_t)fs, &sc)
                      : in[2] == 1 ? qahrs_units_scale_accel((qahrs_accel_fs_t)fs, &sc)
                                   : qahrs_units_scale_mag((qahrs_mag_fs_t)fs, &sc);

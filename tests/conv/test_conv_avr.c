@@ -300,14 +300,15 @@ static void test_fast_units_on_target_bit_exact_and_cycles(void **state)
                 int16_t r[3];
                 for (int j = 0; j < 3; j++)
                     r[j] = raw_input(i, j, i % 3 == 0 ? 64 : 32768);
-                int32_t in[4] = {r[0], r[1], r[2], sensor}, out[7];
+                int32_t in[4] = {r[0], r[1], r[2], sensor}, out[8];
                 qahrs_vec3_t v;
-                request(12, fs, in, 4, out, 7);
+                request(12, fs, in, 4, out, 8);
                 qahrs_units_apply(&sc, r, &v);
                 assert_int_equal(out[3], QAHRS_OK);
                 assert_int_equal(out[4], sc.m);
                 assert_int_equal(out[5], sc.half);
                 assert_int_equal(out[6], sc.s);
+                assert_int_equal(out[7], sc.f);
                 assert_int_equal(out[0], v.x);
                 assert_int_equal(out[1], v.y);
                 assert_int_equal(out[2], v.z);

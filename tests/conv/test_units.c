@@ -185,6 +185,8 @@ static void fast_sweep(const char *name, scale_fn mk, int fs, double per_lsb, co
     assert_int_equal(mk(fs, &sc), QAHRS_OK);
     assert_true(sc.m >= 32768u); /* normalised mantissa */
     assert_true(sc.s >= 9 && sc.s <= 16);
+    assert_int_equal(sc.f, 1 << (16 - sc.s));
+    assert_int_equal(sc.half, 1 << (sc.s - 1));
     double worst = 0, worst_exact = 0, worst_counts = 0;
     double bound_fs = 0.5 + 32768.0 * (ldexp(1.0, -(sc.s + 1)) + ldexp(1.0, -25));
     double fs_out = 32768.0 * per_lsb * 65536.0;
@@ -230,7 +232,7 @@ static void test_fast_scaling_every_count_every_full_scale(void **state)
 static void test_fast_scaling_bad_full_scale_and_constants(void **state)
 {
     (void)state;
-    qahrs_units_scale_t sc = {7, 7, 7};
+    qahrs_units_scale_t sc = {7, 7, 7, 7};
     assert_int_equal(qahrs_units_scale_gyro((qahrs_gyro_fs_t)3, &sc), QAHRS_ERR_INVAL);
     assert_int_equal(qahrs_units_scale_accel((qahrs_accel_fs_t)4, &sc), QAHRS_ERR_INVAL);
     assert_int_equal(qahrs_units_scale_mag((qahrs_mag_fs_t)-1, &sc), QAHRS_ERR_INVAL);

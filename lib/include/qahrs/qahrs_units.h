@@ -100,13 +100,14 @@ int qahrs_units_mag_q16(qahrs_mag_fs_t fs, const qahrs_vec3_t *counts, qahrs_vec
  * 16.6 (at most 0.05 sensor counts). tests/conv/test_units.c checks every int16
  * count against double and prints the measured maxima. Use the exact functions above where
  * half an LSB matters (calibration), this one per sample. On AVR an assembly kernel
- * (port/avr/kernels/qahrs_units_avr.S, bit-exact with qahrs_units_apply_c()) takes 209..229
- * cycles per sensor (three axes), against ~330 for the exact functions.
+ * (port/avr/kernels/qahrs_units_avr.S, bit-exact with qahrs_units_apply_c()) takes 195 cycles
+ * per sensor (three axes, any input and full scale), against ~340 for the exact functions.
  */
 typedef struct {
     uint16_t m;    /**< mantissa, Q16.16 output LSB per count times 2^s */
     uint16_t half; /**< 2^(s-1), the rounding term */
     uint8_t s;     /**< right shift, 9..16 */
+    uint8_t f;     /**< 2^(16-s), 1..128 (the AVR kernel shifts by multiplying with it) */
 } qahrs_units_scale_t;
 
 /**

@@ -11,7 +11,7 @@
  *
  * void qahrs_units_apply_avr(const qahrs_units_scale_t *sc, const int16_t raw[3], fix16_t out[3]);
  * Layout on AVR (no padding, checked by a static assertion in the C file): m at 0, half at 2,
- * s at 4. avr-gcc ABI: sc in r25:r24, raw in r23:r22, out in r21:r20; r18..r27, r30, r31, r0
+ * s at 4, f = 2^(16-s) at 5. avr-gcc ABI: sc in r25:r24, raw in r23:r22, out in r21:r20; r18..r27, r30, r31, r0
  * call-clobbered, r1 zero on return.
  * Proved bit-exact in simavr: tests/conv/test_conv_avr (on-target comparison with the C reference
  * over 120k vectors per sensor family, and against the host build).
@@ -89,19 +89,9 @@ qahrs_units_apply_avr:
     movw r30, r24          /* Z = sc */
     ld   ML, Z
     ldd  MH, Z + 1
-    ldd  r16, Z + 4        /* s, 9..16 */
+    ldd  F, Z + 5          /* f = 2^(16 - s), s in 9..16 (the builder sets both) */
     movw r30, r22          /* Z = raw */
     clr  ZERO
-    ldi  r17, 1
-    mov  F, r17            /* F = 2^(16 - s) */
-    ldi  r17, 16
-    sub  r17, r16
-    breq 3f
-4:
-    lsl  F
-    dec  r17
-    brne 4b
-3:
     AXIS
     AXIS
     AXIS
