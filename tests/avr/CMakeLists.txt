@@ -33,6 +33,8 @@ else()
                           LIBS qahrs_avrsim qahrs qahrs_sim fixmath PkgConfig::CMOCKA m
                           ARGS "${_fw}/replay_fw.elf" LABELS avr TIMEOUT 300)
       set_property(TEST test_host_equals_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+      # exit 77 when the BROAD case was skipped (data absent): ctest shows "skipped"
+      set_tests_properties(test_host_equals_avr PROPERTIES SKIP_RETURN_CODE 77)
     endif()
   endif()
 endif()

@@ -18,6 +18,8 @@
 
 #include <cmocka.h>
 
+#include "../common/qahrs_test_broad.h"
+
 #include "qahrs/qahrs_euler.h"
 #include "qahrs/qahrs_madgwick.h"
 #include "qahrs_avrsim.h"
@@ -227,10 +229,8 @@ static void test_broad_trials_bit_identical(void **state)
     const char *dir = getenv("QAHRS_BROAD_DIR");
     DIR *d = dir && *dir ? opendir(dir) : NULL;
     if (!d) {
-        printf("SKIP: BROAD data not found (QAHRS_BROAD_DIR='%s'); the simulated trajectories "
-               "still run\n", dir ? dir : "");
-        skip();
-        return;
+        QAHRS_TEST_BROAD_ABSENT("QAHRS_BROAD_DIR='%s' is not a directory; the simulated "
+                                "trajectories still run", dir ? dir : "");
     }
     char *names[64];
     int nn = 0;
@@ -243,9 +243,7 @@ static void test_broad_trials_bit_identical(void **state)
     }
     closedir(d);
     if (nn == 0) {
-        printf("SKIP: no *.csv.gz in %s\n", dir);
-        skip();
-        return;
+        QAHRS_TEST_BROAD_ABSENT("no *.csv.gz in %s; the simulated trajectories still run", dir);
     }
     qsort(names, (size_t)nn, sizeof names[0], name_cmp);
     /* the first trial (30 s) and the first disturbed one (20 s) */
@@ -312,5 +310,5 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_broad_trials_bit_identical),
         cmocka_unit_test(test_simulated_trajectories_bit_identical),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return qahrs_test_broad_exit(cmocka_run_group_tests(tests, NULL, NULL));
 }

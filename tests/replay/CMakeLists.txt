@@ -7,4 +7,6 @@ if(NOT QAHRS_AVR)
                       LIBS qahrs_sim PkgConfig::CMOCKA m LABELS replay
                       ARGS $<TARGET_FILE:qahrs-replay>)
   add_dependencies(test_replay_cli qahrs-replay)
+  # exit 77 when the BROAD case was skipped (data absent): ctest shows "skipped"
+  set_tests_properties(test_replay_cli PROPERTIES SKIP_RETURN_CODE 77)
 endif()

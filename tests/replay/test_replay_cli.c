@@ -15,6 +15,8 @@
 
 #include <cmocka.h>
 
+#include "../common/qahrs_test_broad.h"
+
 #include "qahrs_sim.h"
 
 #define PI 3.14159265358979323846
@@ -274,8 +276,7 @@ static void test_broad_trial_through_a_pipe(void **state)
     snprintf(path, sizeof path, "%s/02_undisturbed_slow_rotation_B.csv.gz", broad ? broad : "");
     FILE *f = broad ? fopen(path, "rb") : NULL;
     if (!f) {
-        print_message("  SKIPPED: BROAD trial not found (%s)\n", path);
-        skip();
+        QAHRS_TEST_BROAD_ABSENT("trial not found (%s)", path);
     }
     fclose(f);
     /* BROAD has extra columns (truth with 'nan', movement): ignored. 2000 rows, period from t. */
@@ -478,5 +479,5 @@ int main(int argc, char **argv)
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)
         fprintf(stderr, "could not remove %s\n", dir);
-    return rc;
+    return qahrs_test_broad_exit(rc);
 }

@@ -25,6 +25,8 @@ endif()
 if(NOT QAHRS_AVR AND EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
   qahrs_add_host_test(test_thf SOURCES test_thf.c LIBS qahrs_thf_eval qahrs PkgConfig::CMOCKA m
                       TIMEOUT 300)
+  # exit 77 when the BROAD cases were skipped (data absent): ctest shows "skipped", not "passed"
+  set_tests_properties(test_thf PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 # On target: the same filter in simavr at the shipping optimisation level must leave a state
@@ -42,4 +44,5 @@ elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR AND EXISTS "${PROJECT_SOURCE_DIR}
   # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer is off for
   # this simavr runner only.
   set_property(TEST test_thf_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  set_tests_properties(test_thf_avr PROPERTIES SKIP_RETURN_CODE 77) # BROAD case skipped
 endif()

@@ -19,6 +19,8 @@
 
 #include <cmocka.h>
 
+#include "../common/qahrs_test_broad.h"
+
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_thf.h"
 #include "thf_broad.h"
@@ -423,7 +425,7 @@ static const char *broad_or_skip(void)
 {
     const char *d = thf_broad_dir();
     if (!d) {
-        printf("SKIP: BROAD data not found (set QAHRS_BROAD_DIR)\n");
+        QAHRS_TEST_BROAD_ABSENT("no %s in QAHRS_BROAD_DIR", thf_broad_trials[0]);
     }
     return d;
 }
@@ -434,9 +436,6 @@ static void test_broad_fixed_matches_double(void **st)
     const char *dir = broad_or_skip();
     double worst = 0;
     (void)st;
-    if (!dir) {
-        skip();
-    }
     printf("%-50s %9s %9s %9s %9s\n", "trial (total RMSE deg)", "dbl-first", "fix-first",
            "dbl-learn", "fix-learn");
     for (int t = 0; thf_broad_trials[t]; t++) {
@@ -475,9 +474,6 @@ static void test_broad_accuracy(void **st)
     };
     const char *dir = broad_or_skip();
     (void)st;
-    if (!dir) {
-        skip();
-    }
     for (size_t c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
         double sum = 0;
         int n = 0;
@@ -516,5 +512,5 @@ int main(void)
         cmocka_unit_test(test_broad_fixed_matches_double),
         cmocka_unit_test(test_broad_accuracy),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return qahrs_test_broad_exit(cmocka_run_group_tests(tests, NULL, NULL));
 }

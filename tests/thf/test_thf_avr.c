@@ -18,6 +18,8 @@
 
 #include <cmocka.h>
 
+#include "../common/qahrs_test_broad.h"
+
 #include "qahrs/qahrs_thf.h"
 #include "qahrs_avrsim.h"
 #include "thf_broad.h"
@@ -171,8 +173,7 @@ static void test_broad_bit_exact(void **st)
     const char *dir = thf_broad_dir();
     (void)st;
     if (!dir) {
-        printf("SKIP: BROAD data not found (set QAHRS_BROAD_DIR)\n");
-        skip();
+        QAHRS_TEST_BROAD_ABSENT("no %s in QAHRS_BROAD_DIR", thf_broad_trials[0]);
     }
     for (size_t r = 0; r < sizeof(runs) / sizeof(runs[0]); r++) {
         thf_trial_t t0, t;
@@ -215,5 +216,5 @@ int main(int argc, char **argv)
         return 2;
     }
     elf_path = argv[1];
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return qahrs_test_broad_exit(cmocka_run_group_tests(tests, setup, teardown));
 }

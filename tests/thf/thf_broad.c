@@ -28,7 +28,13 @@ const char *thf_broad_dir(void)
 {
     const char *d = getenv("QAHRS_BROAD_DIR");
     struct stat st;
+    char first[1024];
     if (!d || !*d || stat(d, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        return NULL;
+    }
+    /* a directory without the trials (e.g. an empty one) counts as absent too */
+    snprintf(first, sizeof(first), "%s/%s", d, thf_broad_trials[0]);
+    if (stat(first, &st) != 0) {
         return NULL;
     }
     return d;

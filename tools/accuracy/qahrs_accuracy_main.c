@@ -551,8 +551,15 @@ int main(int argc, char **argv)
     static char names[MAX_TRIALS][256];
     int nt = list_trials(o.dir, names, MAX_TRIALS);
     if (nt <= 0) {
+        const char *req = getenv("QAHRS_REQUIRE_BROAD");
+        if (req && strcmp(req, "1") == 0) {
+            printf("FAIL: QAHRS_REQUIRE_BROAD=1 but the BROAD data is absent: %s has no *.csv.gz "
+                   "trials (set QAHRS_BROAD_DIR or --broad-dir)\n",
+                   o.dir);
+            return 1;
+        }
         printf("SKIP: BROAD data not found: %s has no *.csv.gz trials (set QAHRS_BROAD_DIR or "
-               "--broad-dir)\n",
+               "--broad-dir; QAHRS_REQUIRE_BROAD=1 makes this a failure)\n",
                o.dir);
         return EXIT_SKIP;
     }
