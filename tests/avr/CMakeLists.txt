@@ -24,8 +24,18 @@ else()
     # libsimavr 1.6 leaks its IRQ tables (avr_init_irq, avr_irq_register_notify; nothing to free
     # them in its API): LeakSanitizer would fail every simavr runner, so it is off for these only.
     set_property(TEST test_avrsim_harness APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+    # The nested AVR build links the assembly kernels when port/avr/kernels/*.S exist and its
+    # option QAHRS_USE_AVR_KERNELS is ON (the default; the host does not pass it down): the test
+    # then fails unless the firmware really runs them (else it would compare C with C).
+    file(GLOB _kernel_sources "${PROJECT_SOURCE_DIR}/port/avr/kernels/*.S")
+    if(_kernel_sources AND (NOT DEFINED QAHRS_USE_AVR_KERNELS OR QAHRS_USE_AVR_KERNELS))
+      set(_expect_kernels 1)
+    else()
+      set(_expect_kernels 0)
+    endif()
     qahrs_add_host_test(test_kernels_avr SOURCES test_kernels_avr.c
-                        LIBS qahrs_avrsim qahrs fixmath PkgConfig::CMOCKA ARGS "${_fw}/kernels_fw.elf"
+                        LIBS qahrs_avrsim qahrs fixmath PkgConfig::CMOCKA
+                        ARGS "${_fw}/kernels_fw.elf" "--expect-kernels=${_expect_kernels}"
                         LABELS avr TIMEOUT 300)
     set_property(TEST test_kernels_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
     if(EXISTS "${PROJECT_SOURCE_DIR}/lib/src/qahrs_madgwick.c" AND TARGET qahrs_sim)

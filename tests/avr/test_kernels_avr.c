@@ -23,6 +23,7 @@
 #define NVEC 100000L
 
 static const char *elf_path;
+static int expect_kernels = -1; /* --expect-kernels=0/1: what g_kernels must be (-1: not checked) */
 static qahrs_avrsim_t *sim;
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
@@ -189,10 +190,19 @@ static int setup(void **state)
     if (qahrs_avrsim_expect(sim, 1000000, 1) != 0) {
         return -1;
     }
-    uint8_t k = 0;
-    qahrs_avrsim_read_sym(sim, "g_kernels", 0, &k, 1);
+    uint8_t k = 0xff;
+    if (qahrs_avrsim_read_sym(sim, "g_kernels", 0, &k, 1) != 0) {
+        fprintf(stderr, "firmware %s: no g_kernels symbol\n", elf_path);
+        return -1;
+    }
     printf("firmware %s: products %s\n", elf_path,
            k ? "AVR assembly kernels (QAHRS_AVR_KERNELS)" : "portable C (no kernels built)");
+    /* Comparing the C reference with itself proves nothing: the build says which one to expect. */
+    if (expect_kernels >= 0 && k != expect_kernels) {
+        fprintf(stderr, "FAIL: firmware built %s the AVR kernels, the build expects %s them\n",
+                k ? "with" : "without", expect_kernels ? "with" : "without");
+        return -1;
+    }
     return 0;
 }
 
@@ -227,10 +237,20 @@ static void test_mul16_bit_exact(void **s) { (void)s; check_fn(&fns[10]); }
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s kernels_fw.elf\n", argv[0]);
+        fprintf(stderr, "usage: %s kernels_fw.elf [--expect-kernels=0|1]\n", argv[0]);
         return 2;
     }
     elf_path = argv[1];
+    if (argc > 2) {
+        if (strcmp(argv[2], "--expect-kernels=1") == 0) {
+            expect_kernels = 1;
+        } else if (strcmp(argv[2], "--expect-kernels=0") == 0) {
+            expect_kernels = 0;
+        } else {
+            fprintf(stderr, "unknown argument '%s'\n", argv[2]);
+            return 2;
+        }
+    }
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mul_q30_bit_exact),
         cmocka_unit_test(test_mul_q16_bit_exact),
