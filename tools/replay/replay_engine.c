@@ -103,13 +103,32 @@ static int fail(qahrs_engine_t *e, const char *fmt, ...)
 
 /* ------------------------------------------------------------------ fixed point (lib/) */
 #if QAHRS_REPLAY_HAVE_FIXED || QAHRS_REPLAY_HAVE_THF_FIXED
+/* out-of-range hints name what the user can change: accelerometer and magnetometer can be rescaled
+ * (only their direction matters), the gyroscope cannot (its rate is integrated as is), the sample
+ * rate comes from the t column's step (or --rate/--dt) */
 static int to_fix16(qahrs_engine_t *e, double v, const char *what, fix16_t *out)
 {
-    if (!(fabs(v) < QAHRS_REPLAY_FIX16_MAX))
-        return fail(e,
-                    "%s value %g does not fit Q16.16 (|x| < %.0f); scale accelerometer/magnetometer "
-                    "with --accel-scale/--mag-scale (only their direction matters)",
-                    what, v, QAHRS_REPLAY_FIX16_MAX);
+    if (!(fabs(v) < QAHRS_REPLAY_FIX16_MAX)) {
+        if (strcmp(what, "gyroscope") == 0)
+            return fail(e,
+                        "gyroscope value %g does not fit Q16.16 (|x| < %.0f rad/s); the gyroscope "
+                        "cannot be rescaled (its rate is integrated as is): the gx..gz columns "
+                        "must be rad/s",
+                        v, QAHRS_REPLAY_FIX16_MAX);
+        if (strcmp(what, "sample rate") == 0)
+            return fail(e,
+                        "sample period %g s (the t step, or --rate/--dt) is a rate of %g Hz, which "
+                        "does not fit Q16.16 (< %.0f Hz): t must be in seconds and strictly "
+                        "increasing by the sample period",
+                        e->cfg.dt, v, QAHRS_REPLAY_FIX16_MAX);
+        if (strncmp(what, "accelerometer", 13) == 0 || strcmp(what, "magnetometer") == 0)
+            return fail(e,
+                        "%s value %g does not fit Q16.16 (|x| < %.0f); scale it with "
+                        "--accel-scale/--mag-scale (only its direction matters)",
+                        what, v, QAHRS_REPLAY_FIX16_MAX);
+        return fail(e, "%s value %g does not fit Q16.16 (|x| < %.0f)", what, v,
+                    QAHRS_REPLAY_FIX16_MAX);
+    }
     *out = (fix16_t)lrint(v * 65536.0);
     return 0;
 }
