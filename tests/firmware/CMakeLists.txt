@@ -30,7 +30,11 @@ if(NOT QAHRS_AVR)
       # The same tests on the build with lib/ at the shipping level -O2.
       add_test(NAME test_firmware_sim_o2
                COMMAND test_firmware_sim --skip-if-too-big "${_fwdir}/thesis_o2.elf")
-      set_tests_properties(test_firmware_sim_o2 PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware")
+      # Exit 77 (ctest: skipped, not passed) when thesis_o2.elf does not fit the part, or (for
+      # test_firmware_sim) when the -O2 vs -Os comparison could not run for that reason.
+      set_tests_properties(test_firmware_sim_o2 PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware"
+                           SKIP_RETURN_CODE 77)
+      set_tests_properties(test_firmware_sim PROPERTIES SKIP_RETURN_CODE 77)
       # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer would
       # fail every simavr runner, so leak detection is off for these tests only.
       set_property(TEST test_firmware_sim APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")

@@ -34,6 +34,8 @@ static double g_rate = 59.5;
 
 static const char *g_elf;
 static const char *g_elf_other; /* optional: the same firmware built at another -O level */
+static int g_other_too_big; /* g_elf_other given but too big for the part: not compared */
+static int g_skipped;       /* cases skipped: exit 77 (ctest SKIP_RETURN_CODE) when nothing failed */
 
 /* ---- trajectories ---- */
 
@@ -607,6 +609,10 @@ static void test_o2_and_os_builds_print_identical_attitudes(void **state)
 {
     (void)state;
     if (!g_elf_other) {
+        if (g_other_too_big) {
+            printf("SKIP: the -O2 build does not fit the part: no -O2 vs -Os comparison\n");
+            g_skipped++;
+        }
         skip();
     }
     g_rate = 59.5;
@@ -699,13 +705,15 @@ int main(int argc, char **argv)
     printf("firmware %s: %ld bytes of flash\n", g_elf, fl);
     if (fl > 32768) {
         /* larger than the ATmega328P: simavr cannot load it */
-        printf("%s: larger than the part's 32768 B of flash: %s\n", g_elf,
-               skip_if_too_big ? "skipped (this build is not flashed)" : "FAILED");
-        return skip_if_too_big ? 0 : 1;
+        printf("%s: larger than the part's 32768 B of flash (simavr cannot load it): %s\n", g_elf,
+               skip_if_too_big ? "SKIPPED, exit 77 (this build is not flashed)" : "FAILED");
+        return skip_if_too_big ? 77 : 1;
     }
     if (g_elf_other && flash_bytes(g_elf_other) > 32768) {
-        printf("%s is larger than 32768 B: the build comparison is skipped\n", g_elf_other);
+        printf("%s is larger than 32768 B: the build comparison is skipped (exit 77 at the end)\n",
+               g_elf_other);
         g_elf_other = NULL;
+        g_other_too_big = 1;
     }
     FILE *f = fopen(g_elf, "rb");
     if (!f) {
@@ -726,5 +734,10 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_loop_period_follows_every_odr),
         cmocka_unit_test(test_o2_and_os_builds_print_identical_attitudes),
     };
-    return cmocka_run_group_tests_name("firmware_sim", tests, NULL, NULL);
+    int failed = cmocka_run_group_tests_name("firmware_sim", tests, NULL, NULL);
+    if (failed == 0 && g_skipped) {
+        printf("%d case(s) skipped: exit 77 (ctest: skipped)\n", g_skipped);
+        return 77;
+    }
+    return failed;
 }
