@@ -262,6 +262,21 @@ static void test_fixed_rejects_values_outside_q16_16(void **state)
     }
     expect_bad("--impl fixed", HDR ROW0 "0.01,0,0,0,0,0,40000,1,0,-1\n", 3, "Q16.16");
     expect_bad("--impl fixed", HDR ROW0 "0.01,0,0,0,0,0,1,1,0,-32767.5\n", 3, "magnetometer");
+    /* the gyroscope cannot be rescaled: the hint must not offer --accel-scale/--mag-scale */
+    expect_bad("--impl fixed", HDR ROW0 "0.01,40000,0,0,0,0,1,1,0,-1\n", 3, "cannot be rescaled");
+    assert_null(strstr(err_text, "-scale"));
+    /* a t step too short for a Q16.16 rate is reported as a t step / sample period error, on the
+       first step (engine init, row 2) and later (Madgwick rate change, row 4), with both filters */
+    expect_bad("--impl fixed", HDR ROW0 "1e-13,0,0,0,0,0,1,1,0,-1\n", 2, "t step");
+    assert_non_null(strstr(err_text, "sample period 1e-13 s"));
+    expect_bad("--impl fixed",
+               HDR ROW0 "0.01,0,0,0,0,0,1,1,0,-1\n0.0100000000001,0,0,0,0,0,1,1,0,-1\n", 4,
+               "t step");
+    if (run("$R --impl fixed --filter thf --rate 100 probe.csv") == 0) {
+        expect_bad("--impl fixed --filter thf", HDR ROW0 "1e-13,0,0,0,0,0,1,1,0,-1\n", 2, "t step");
+    } else {
+        print_message("  thf fixed not run: %s\n", err_text);
+    }
     /* prescaling makes the same log usable */
     write_file("big.csv", HDR "0,0,0,0,0,0,40000,1000,0,-1000\n0.01,0,0,0,0,0,40000,1000,0,-1000\n");
     assert_int_equal(run("$R --impl fixed big.csv"), 1);
