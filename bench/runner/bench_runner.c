@@ -560,11 +560,13 @@ int main(int argc, char **argv)
             fprintf(f, "  ],\n  \"budgets_checked\": [\n");
             int first = 1;
             for (int b = 0; b < nbudgets; b++) {
+                int any = 0;
                 for (int i = 0; i < nops; i++) {
                     const op_t *o = &ops[i];
                     if (!budget_applies(&budgets[b], o)) {
                         continue;
                     }
+                    any = 1;
                     const char *res = o->missing ? "missing"
                                       : o->max <= budgets[b].limit ? "ok"
                                       : strcmp(budgets[b].mode, "gate") == 0 ? "fail"
@@ -573,6 +575,14 @@ int main(int argc, char **argv)
                                "\"mode\": \"%s\", \"measured_max\": %llu, \"result\": \"%s\"}",
                             first ? "" : ",\n", o->key, o->impl, budgets[b].limit, budgets[b].mode,
                             (unsigned long long)o->max, res);
+                    first = 0;
+                }
+                if (!any && strcmp(budgets[b].op, "*") != 0 && strcmp(budgets[b].impl, "*") != 0) {
+                    /* a named budget no op matched (a gate violation when mode is gate) */
+                    fprintf(f, "%s    {\"op\": \"%s\", \"impl\": \"%s\", \"max_cycles\": %lu, "
+                               "\"mode\": \"%s\", \"result\": \"no_such_op\"}",
+                            first ? "" : ",\n", budgets[b].op, budgets[b].impl, budgets[b].limit,
+                            budgets[b].mode);
                     first = 0;
                 }
             }
