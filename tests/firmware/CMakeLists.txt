@@ -48,12 +48,14 @@ if(NOT QAHRS_AVR)
                        $<TARGET_FILE:vlsm9ds1> ${_elf})
       set_tests_properties(test_vlsm9ds1_cli_trajectory_file PROPERTIES LABELS "avr;firmware"
         TIMEOUT 60 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0"
-        PASS_REGULAR_EXPRESSION "LSM9DS1 found.*calibrating gyro")
+        PASS_REGULAR_EXPRESSION "LSM9DS1 found.*calibrating gyro"
+        FAIL_REGULAR_EXPRESSION "AddressSanitizer|runtime error|LeakSanitizer")
       add_test(NAME test_vlsm9ds1_cli_absent_sensor
                COMMAND vlsm9ds1 --absent --duration 2.5 ${_elf})
       set_tests_properties(test_vlsm9ds1_cli_absent_sensor PROPERTIES LABELS "avr;firmware"
         TIMEOUT 60 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0"
-        PASS_REGULAR_EXPRESSION "LSM9DS1 not found.*Retrying.*LSM9DS1 not found")
+        PASS_REGULAR_EXPRESSION "LSM9DS1 not found.*Retrying.*LSM9DS1 not found"
+        FAIL_REGULAR_EXPRESSION "AddressSanitizer|runtime error|LeakSanitizer")
     endif()
   else()
     message(WARNING "qahrs: simavr/libelf or qahrs_sim missing: no virtual LSM9DS1, no firmware tests")

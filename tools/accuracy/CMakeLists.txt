@@ -36,5 +36,6 @@ if(NOT QAHRS_AVR)
                    --broad-dir "${QAHRS_BROAD_DIR}" --out-dir "${CMAKE_CURRENT_BINARY_DIR}/can_fail")
   set_tests_properties(accuracy_checks_can_fail PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
                        PASS_REGULAR_EXPRESSION "FAIL ref sanity.*FAIL marg +285.7 Hz fixed-ref"
+                       FAIL_REGULAR_EXPRESSION "AddressSanitizer|runtime error|LeakSanitizer"
                        LABELS "host;accuracy;broad")
 endif()
