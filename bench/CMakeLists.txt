@@ -55,6 +55,17 @@ if(NOT QAHRS_AVR)
     # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer off here.
     set_tests_properties(bench_gate PROPERTIES TIMEOUT 300 LABELS "avr;bench"
                          ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+    # The gate cannot be lost silently: a gate line naming no measured op (typo, renamed op) fails.
+    list(FIND _args --budgets _bi)
+    math(EXPR _bi "${_bi} + 1")
+    set(_typo_args ${_args})
+    list(REMOVE_AT _typo_args ${_bi})
+    list(INSERT _typo_args ${_bi} "${CMAKE_CURRENT_SOURCE_DIR}/runner/budgets_typo_test.txt")
+    list(FILTER _typo_args EXCLUDE REGEX "^--(json|csv)$|bench_report\\.(json|csv)$")
+    add_test(NAME bench_gate_fails_on_unknown_op COMMAND bench_runner ${_typo_args} --gate)
+    set_tests_properties(bench_gate_fails_on_unknown_op PROPERTIES TIMEOUT 300 LABELS "avr;bench"
+                         ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0"
+                         PASS_REGULAR_EXPRESSION "madgwick_mrag .*FAIL[^\n]*\n.*gate violations: 1\n")
   endif()
 else()
   set(_traj_dir "${QAHRS_HOST_BINARY_DIR}/bench")
