@@ -1,10 +1,15 @@
 /* Bench operations of the magnetometer calibration (qahrs_magcal): the per-sample costs that run
- * inside the sensor loop. The one-off solve (~3 M cycles) is measured by tests/magcal
- * (test_magcal_avr) instead: it runs outside the loop and would fail the per-call ODR gates. */
+ * inside the sensor loop. The one-off solve (~3.7 M cycles) is timed by tests/magcal
+ * (test_magcal_avr) instead: it runs outside the loop and would fail the per-call ODR gates. It
+ * is linked here (called untimed in the setup) so that the flash figure of this firmware is the
+ * whole module a calibrating firmware carries, not only its sampling half. */
 #include "bench.h"
 #include "qahrs/qahrs_magcal.h"
 
 static qahrs_magcal_t mc;
+static qahrs_magcal_work_t work;
+static qahrs_magcal_result_t res;
+static const qahrs_magcal_config_t cfg = QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS;
 static int16_t raw[3];
 static int rc;
 
@@ -12,6 +17,8 @@ static int rc;
 static void magcal_setup(void)
 {
     qahrs_magcal_start(&mc, 1);
+    rc = qahrs_magcal_solve(&mc, &cfg, &work, &res); /* untimed: no samples yet (degenerate) */
+    bench_sink(&rc, sizeof rc);
 }
 
 static void load(uint16_t i)
