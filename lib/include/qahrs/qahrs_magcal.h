@@ -59,10 +59,13 @@
  * ~0.33 k for a skipped one; solve ~3.7 M cycles (0.23 s), 263 bytes of stack plus the
  * 879-byte work area (transient, caller-provided: it may overlay any other buffer). Flash: on
  * AVR the file is compiled for size without inlining (and -mcall-prologues, lib/CMakeLists.txt),
- * except the sampling functions (-O2): the sampling half is ~2.6 KB, the whole object 19.7 KB,
- * 18.4 KB of it linked into a firmware that calibrates (libgcc's 64-bit helpers, ~0.9 KB, not
- * counted). NOT within the issue's 8 KB: the solve is ~16 KB of 64-bit integer code (avr-gcc 5.4
- * spends most of it moving 8-byte values into and out of the registers of each libgcc call).
+ * except the sampling functions (-O2): the sampling half is ~2.6 KB, the whole object 19.6 KB,
+ * 18.4 KB of it linked into a firmware that calibrates, plus 1.1 KB of libgcc 64-bit helpers
+ * (bench: bench_fixed_magcal.elf). NOT within the issue's 8 KB: the solve is ~16 KB of 64-bit
+ * integer code (avr-gcc 5.4 spends much of it moving 8-byte values into and out of the registers
+ * of each libgcc call). It does not fit next to the ~29 KB thesis firmware either:
+ * tests/magcal/magcal_device_fw.c is a separate calibration firmware (26.3 KB) that stores the
+ * EEPROM record (port/avr/magcal_store.h) the application loads at boot.
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
