@@ -65,7 +65,7 @@
  * integer code (avr-gcc 5.4 spends much of it moving 8-byte values into and out of the registers
  * of each libgcc call). It does not fit next to the ~29 KB thesis firmware either:
  * tests/magcal/magcal_device_fw.c is a separate calibration firmware (26.3 KB) that stores the
- * EEPROM record (port/avr/magcal_store.h) the application loads at boot.
+ * EEPROM record (port/avr/magcal_store.h) an application loads at boot (qahrs_avr_magcal_load).
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
