@@ -183,6 +183,14 @@ int32_t qahrs_inv_norm_q30(uint32_t n28)
     return qahrs_rshift_round32(y, (uint8_t)(2u - (k >> 1)));
 }
 
+/* On AVR an assembly kernel of the same steps (port/avr/kernels/qahrs_renorm_avr.S, bit-exact
+ * with this C version: tests/core/test_core_kernels_avr). */
+#if defined(QAHRS_QUAT_RENORMALIZE_KERNEL)
+void qahrs_quat_renormalize(qahrs_quat_t *q)
+{
+    qahrs_quat_renormalize_avr(q);
+}
+#else
 void qahrs_quat_renormalize(qahrs_quat_t *q)
 {
     int32_t *c = &q->w;
@@ -207,6 +215,7 @@ void qahrs_quat_renormalize(qahrs_quat_t *q)
         c[i] = qahrs_mul_q30(c4[i], kk);
     }
 }
+#endif
 
 int qahrs_quat_normalize(qahrs_quat_t *q)
 {

@@ -32,7 +32,7 @@ elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR)
   # Bit-exactness of the filter's speed kernels (port/avr/kernels/qahrs_mul24_avr.S) with their
   # C references, >= 100,000 vectors each (same leak note).
   qahrs_add_host_test(test_core_kernels_avr SOURCES test_core_kernels_avr.c
-                      LIBS qahrs qahrs_avrsim PkgConfig::CMOCKA
+                      LIBS qahrs qahrs_avrsim PkgConfig::CMOCKA m
                       ARGS "${QAHRS_AVR_BINARY_DIR}/tests/core/fw_core_kernels.elf"
                       LABELS "core;avr" TIMEOUT 300)
   set_property(TEST test_core_kernels_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")

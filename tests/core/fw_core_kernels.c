@@ -7,7 +7,8 @@
  * 5 qahrs_block_scale16 of n_i = 1 + (i mod 6) values a_(i+t), bits = 1 + (i / 6) mod 15:
  * checksum sum_t (2t + 1) out_t (mod 2^32; any single wrong mantissa changes it),
  * 6 qahrs_rsqrt_mant_fast(a_i | 2^30), 7 qahrs_rsqrt_mant(a_i | 2^30), 8 qahrs_vec3_unit_q30 of
- * {a_i >> (b_i & 31), b_i, a_i+1 >> (b_i+1 & 31)}: checksum of u (odd weights) + 7 * status.
+ * {a_i >> (b_i & 31), b_i, a_i+1 >> (b_i+1 & 31)}: checksum of u (odd weights) + 7 * status,
+ * 9 qahrs_quat_renormalize of {a_i, b_i, a_i+1, b_i+1}: checksum of q (odd weights).
  */
 #include <stdint.h>
 
@@ -87,6 +88,14 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
                               7u * (uint32_t)rc);
+            } else if (op == 9) {
+                const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
+                qahrs_quat_t q = {a, b, g_a[j], g_b[j]};
+                QAHRS_AVRSIM_START();
+                qahrs_quat_renormalize(&q);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                              7u * (uint32_t)q.z);
             } else if (op == 7) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);

@@ -2,7 +2,7 @@
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
  * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
- * qahrs_unit_avr.S), firmware built at the shipping
+ * qahrs_unit_avr.S, qahrs_renorm_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -13,6 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <math.h>
 #include <stdlib.h>
 #include <cmocka.h>
 
@@ -97,6 +98,36 @@ static const int32_t edges[] = {0,
                                 -(46341 << 15)};
 #define NEDGES ((long)(sizeof edges / sizeof edges[0]))
 
+/* Operands for the renormalisation: every pair (a, b) has a^2 + b^2 = (1 + eps) / 2 in Q2.30,
+ * so that each quaternion {a_k, b_k, a_k+1, b_k+1} has |q|^2 = 1 + eps (the series branch
+ * for |eps| < 2^-7), at the branch boundary, or far away (the precise branch, |q|^2 from 0.03,
+ * below the clamp at 1/4, to 2.9). */
+static void renorm_operands(long i, int32_t *a, int32_t *b)
+{
+    const double th = (double)rnd() / 4294967296.0 * 6.283185307179586;
+    double eps;
+    switch ((i >> 1) % 4) { /* vectors 2j, 2j + 1 share the case: q_2j has |q|^2 = 1 + eps */
+    case 0:
+        eps = ((double)rnd() / 4294967296.0 - 0.5) * 0.0156;
+        break; /* series */
+    case 1:
+        eps = ((double)rnd() / 4294967296.0 - 0.5) * 1e-5;
+        break; /* near 1 */
+    case 2:
+        eps = (double)rnd() / 4294967296.0 * 2.9 - 0.97;
+        break; /* far: 0.03 .. 2.9 */
+    default:
+        eps = (i & 8) ? 0.0078125 : -0.0078125;
+        break; /* branch edge */
+    }
+    const double r = sqrt(0.5 * (1.0 + eps)) * 1073741824.0;
+    *a = (int32_t)lround(r * cos(th));
+    *b = (int32_t)lround(r * sin(th));
+    if (i % 97 == 3) {
+        *a += (int32_t)(rnd() % 9) - 4; /* lattice neighbours of the boundary */
+    }
+}
+
 static void operands(long i, int32_t *a, int32_t *b)
 {
     if (i < NEDGES * NEDGES) {
@@ -133,6 +164,12 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         const int rc = qahrs_vec3_unit_q30(&v, u);
         return (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
                          7u * (uint32_t)rc);
+    }
+    if (op == 9) {
+        qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
+        qahrs_quat_renormalize(&q);
+        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                         7u * (uint32_t)q.z);
     }
     if (op == 6) { /* host build: the portable C reference */
         return qahrs_rsqrt_mant_fast((uint32_t)a[k] | 0x40000000u);
@@ -173,7 +210,11 @@ static void check_op(uint8_t op, const char *name)
     while (done < NVEC) {
         uint8_t n = (uint8_t)(NVEC - done < BATCH ? NVEC - done : BATCH);
         for (uint8_t k = 0; k < n; k++) {
-            operands(done + k, &a[k], &b[k]);
+            if (op == 9) {
+                renorm_operands(done + k, &a[k], &b[k]);
+            } else {
+                operands(done + k, &a[k], &b[k]);
+            }
         }
         assert_int_equal(qahrs_avrsim_write_sym(sim, "g_a", 0, a, 4u * n), 0);
         assert_int_equal(qahrs_avrsim_write_sym(sim, "g_b", 0, b, 4u * n), 0);
@@ -280,6 +321,14 @@ static void test_vec3_unit_q30_bit_exact(void **state)
     check_op(8, "qahrs_vec3_unit_q30");
 }
 
+/* Quaternion renormalisation: |q|^2 within 2^-7 of 1 (series branch, as in the filter), at
+ * the branch boundary and far from 1 (precise rsqrt branch). */
+static void test_quat_renormalize_bit_exact(void **state)
+{
+    (void)state;
+    check_op(9, "qahrs_quat_renormalize");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -295,6 +344,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_rsqrt_mant_fast_bit_exact),
         cmocka_unit_test(test_rsqrt_mant_bit_exact),
         cmocka_unit_test(test_vec3_unit_q30_bit_exact),
+        cmocka_unit_test(test_quat_renormalize_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

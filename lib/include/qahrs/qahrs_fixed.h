@@ -70,6 +70,8 @@ int32_t qahrs_rsqrt_mant_avr(uint32_t m);
 #define QAHRS_RSQRT_MANT_KERNELS 1
 int qahrs_vec3_unit_q30_avr(const void *v, int32_t *u); /* qahrs_vec3_unit_q30() kernel */
 #define QAHRS_VEC3_UNIT_Q30_KERNEL 1
+void qahrs_quat_renormalize_avr(void *q); /* qahrs_quat_renormalize() kernel */
+#define QAHRS_QUAT_RENORMALIZE_KERNEL 1
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */
