@@ -40,12 +40,14 @@
  *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
- * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory): MARG 14,060,
- * IMU 8,209 cycles. Where the MARG time goes (bench_runner --profile madgwick_marg): 32 x 16
- * products 16 % (32 calls: q (x) theta 12, u/v 6, gradient step 5, precise rsqrt 9), precise
- * 32 x 32 products 12 % (a, m normalisation 6, renormalisation 6, bz^2, sqrt), the two precise
- * unit vectors ~22 % in all, the rest is glue (block scaling, Jacobian sums, shifts). The
- * small out-of-line helpers below keep avr-gcc's frames within its 64-byte displacement range.
+ * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory): MARG 13,041,
+ * IMU 7,691 cycles. Where the MARG time goes (bench_runner --profile madgwick_marg): 32 x 16
+ * products 18 % (32 calls: q (x) theta 12, u/v 6, gradient step 5, precise rsqrt 9), precise
+ * 32 x 32 products 14 % (a, m normalisation 6, renormalisation 6, bz^2, sqrt), 24-bit products
+ * 6 %, block scaling 7 %, the C glue of this file ~25 % (objective, Jacobian sums, gyro
+ * increment). The vector helpers (unit vector, renormalisation, rsqrt, sums of squares, block
+ * scaling, rows of R) are AVR kernels; the small out-of-line helpers below keep avr-gcc's frames
+ * within its 64-byte displacement range.
  */
 #include "qahrs/qahrs_madgwick.h"
 
