@@ -23,11 +23,11 @@
  *     exactly on their mean and scaled; the noise bias of every moment is removed (adjusted
  *     least squares: Hermite-polynomial correction with the configured sensor noise; without it
  *     partial coverage biases the hard iron in proportion to noise^2: in a double-precision
- *     prototype, 2047 by-hand samples gave 2.7 deg median heading RMS without it, 0.35 with it); the 10-parameter quadric is
- *     fitted by least squares with the constant term fixed (the mean lies inside the ellipsoid),
- *     through a Cholesky factorisation of the equilibrated 10x10 moment matrix in Q2.30. Centre
- *     h, shape M = A/k, and the symmetric square root S of M (3x3 cyclic Jacobi
- *     eigen-decomposition, normalised to det 1) follow in Q12.20 / Q8.24 / Q2.30.
+ *     prototype, 2047 by-hand samples gave 2.7 deg median heading RMS without it, 0.35 with it);
+ *     the 10-parameter quadric is fitted by least squares with the constant term fixed (the mean
+ *     lies inside the ellipsoid), through a Cholesky factorisation of the equilibrated 10x10
+ *     moment matrix in Q2.30. Centre h, shape M = A/k, and the symmetric square root S of M (3x3
+ *     cyclic Jacobi eigen-decomposition, normalised to det 1) follow in Q12.20 / Q8.24 / Q2.30.
  *  3. Quality gate, from the solve itself:
  *     - QAHRS_ERR_MAGCAL_QUALITY ("disturbed"): RMS radial residual > 2x the expected noise
  *       (sensor noise and the 16-count reduction step), or field outside 0.15 .. 0.80 gauss;
