@@ -59,7 +59,7 @@ else()
   if(TARGET qahrs_vlsm9ds1 AND QAHRS_BUILD_AVR)
     set(_fw "${QAHRS_AVR_BINARY_DIR}/tests/magcal")
     qahrs_add_host_test(test_magcal_firmware SOURCES test_magcal_firmware.c
-                        LIBS qahrs_vlsm9ds1 qahrs qahrs_magcal_session PkgConfig::CMOCKA m
+                        LIBS qahrs_vlsm9ds1 qahrs_magcal_session PkgConfig::CMOCKA m
                         ARGS "${_fw}/magcal_device_fw.elf" "${_fw}/magcal_device_fw_corrupt.elf"
                         LABELS "avr;firmware" TIMEOUT 300)
     # libsimavr leaks (see above): LeakSanitizer off for this simavr runner too.
