@@ -230,7 +230,8 @@ static void test_broad_trials_bit_identical(void **state)
     DIR *d = dir && *dir ? opendir(dir) : NULL;
     if (!d) {
         QAHRS_TEST_BROAD_ABSENT("QAHRS_BROAD_DIR='%s' is not a directory; the simulated "
-                                "trajectories still run", dir ? dir : "");
+                                "trajectories still run",
+                                dir ? dir : "");
     }
     char *names[64];
     int nn = 0;

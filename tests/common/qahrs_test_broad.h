@@ -24,21 +24,21 @@ static inline int qahrs_test_broad_required(void)
     return r && strcmp(r, "1") == 0;
 }
 
-/* From inside a CMocka test, when the BROAD data is absent (`what`: a printf format and args
- * saying what was looked for). Does not return. */
-#define QAHRS_TEST_BROAD_ABSENT(...)                                                              \
-    do {                                                                                          \
-        printf("BROAD data absent: ");                                                            \
-        printf(__VA_ARGS__);                                                                      \
-        printf("\n");                                                                             \
-        if (qahrs_test_broad_required()) {                                                        \
-            fail_msg("QAHRS_REQUIRE_BROAD=1 but the BROAD data is absent (QAHRS_BROAD_DIR='%s')", \
-                     getenv("QAHRS_BROAD_DIR") ? getenv("QAHRS_BROAD_DIR") : "");                 \
-        }                                                                                         \
-        printf("SKIP (set QAHRS_BROAD_DIR to the trials; QAHRS_REQUIRE_BROAD=1 makes this a "     \
-               "failure)\n");                                                                     \
-        qahrs_test_broad_skips++;                                                                 \
-        skip();                                                                                   \
+/* From inside a CMocka test, when the BROAD data is absent (arguments: a printf format and its
+ * arguments saying what was looked for). Does not return. */
+#define QAHRS_TEST_BROAD_ABSENT(...)                                                               \
+    do {                                                                                           \
+        printf("BROAD data absent: ");                                                             \
+        printf(__VA_ARGS__);                                                                       \
+        printf("\n");                                                                              \
+        if (qahrs_test_broad_required()) {                                                         \
+            fail_msg("QAHRS_REQUIRE_BROAD=1 but the BROAD data is absent (QAHRS_BROAD_DIR='%s')",  \
+                     getenv("QAHRS_BROAD_DIR") ? getenv("QAHRS_BROAD_DIR") : "");                  \
+        }                                                                                          \
+        printf("SKIP (set QAHRS_BROAD_DIR to the trials; QAHRS_REQUIRE_BROAD=1 makes this a "      \
+               "failure)\n");                                                                      \
+        qahrs_test_broad_skips++;                                                                  \
+        skip();                                                                                    \
     } while (0)
 
 /* main()'s exit status from cmocka_run_group_tests()'s result. */

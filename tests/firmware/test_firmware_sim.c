@@ -34,8 +34,8 @@ static double g_rate = 59.5;
 
 static const char *g_elf;
 static const char *g_elf_other; /* optional: the same firmware built at another -O level */
-static int g_other_too_big; /* g_elf_other given but too big for the part: not compared */
-static int g_skipped;       /* cases skipped: exit 77 (ctest SKIP_RETURN_CODE) when nothing failed */
+static int g_other_too_big;     /* g_elf_other given but too big for the part: not compared */
+static int g_skipped; /* cases skipped: exit 77 (ctest SKIP_RETURN_CODE) when nothing failed */
 
 /* ---- trajectories ---- */
 
