@@ -615,23 +615,19 @@ static MC_NOINLINE int64_t noise_terms(const int64_t *mu, const int64_t s[3], ui
                 if (lower_corrected && la + lb + lc == 2u) {
                     m -= noise_terms(mu, s, la, lb, lc, 0u);
                 }
-                if (p == 1u) {
-                    int64_t sv = px ? s[0] : (py ? s[1] : s[2]);
-                    term = ((sv >> 16) * (m >> 24)) >> 16;
-                } else {
-                    /* p == 2 only at degree 4 with a degree-0 remainder (m = 1). */
-                    int64_t s1v, s2v;
-                    if (px == 2u) {
-                        s1v = s2v = s[0];
-                    } else if (py == 2u) {
-                        s1v = s2v = s[1];
-                    } else if (pz == 2u) {
-                        s1v = s2v = s[2];
-                    } else {
-                        s1v = px ? s[0] : s[1];
-                        s2v = pz ? s[2] : s[1];
+                {
+                    /* the axes of the p noise factors (p = 1, or 2 only at degree 4 with a
+                     * degree-0 remainder, m = 1) */
+                    uint8_t ax[2] = {0u, 0u}, na = 0u, e;
+                    const uint8_t pa[3] = {px, py, pz};
+                    uint8_t k;
+                    for (k = 0; k < 3u; k++) {
+                        for (e = 0; e < pa[k]; e++) {
+                            ax[na++ & 1u] = k;
+                        }
                     }
-                    term = ((s1v >> 16) * (s2v >> 16)) >> 24;
+                    term = (p == 1u) ? ((s[ax[0]] >> 16) * (m >> 24)) >> 16
+                                     : ((s[ax[0]] >> 16) * (s[ax[1]] >> 16)) >> 24;
                 }
                 acc += coef * term;
             }
