@@ -164,17 +164,6 @@ static void block13(const int32_t *in, int16_t *out, uint8_t n)
     qahrs_block_scale16(in, out, n, 13u);
 }
 
-/* g = J_z^T u (halved): the gradient of u . r3(q) over q; Q1.15 q, 16-bit u. */
-static void jz_t(const int16_t *q, const int16_t *u, int32_t *g)
-{
-    const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const int16_t u2x2 = (int16_t)(u[2] * 2);
-    g[0] = qahrs_mul16(x, u[1]) - qahrs_mul16(y, u[0]);
-    g[1] = qahrs_mul16(z, u[0]) + qahrs_mul16(w, u[1]) - qahrs_mul16(x, u2x2);
-    g[2] = qahrs_mul16(z, u[1]) - qahrs_mul16(w, u[0]) - qahrs_mul16(y, u2x2);
-    g[3] = qahrs_mul16(x, u[0]) + qahrs_mul16(y, u[1]);
-}
-
 /* IMU gradient step (beta dt grad f_g / |grad f_g|, Q2.30). Returns 0 if the gradient vanishes.
  * f_g is formed from the Q2.30 attitude and the Q2.30 unit accelerometer vector: near
  * convergence |f_g| is tiny and its direction must stay exact to the last bits; the Jacobian
@@ -194,7 +183,7 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
         return 0u;
     }
     block13(fg, u, 3);
-    jz_t(qs, u, g);
+    qahrs_quat_rows13_grad(qs, u, g, 0u); /* g = J_z^T u (halved) */
     if ((g[0] | g[1] | g[2] | g[3]) == 0) {
         return 0u;
     }
@@ -230,18 +219,6 @@ __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, cons
     }
 }
 
-/* g += J_x^T v (halved): the gradient of v . r1(q), r1 = [1 - 2(y^2 + z^2), 2(xy - wz),
- * 2(xz + wy)]; Q1.15 q, 16-bit v. */
-__attribute__((noinline)) static void jx_t_add(const int16_t *q, const int16_t *v, int32_t *g)
-{
-    const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const int16_t v0x2 = (int16_t)(v[0] * 2);
-    g[0] += qahrs_mul16(v[2], y) - qahrs_mul16(v[1], z);
-    g[1] += qahrs_mul16(v[1], y) + qahrs_mul16(v[2], z);
-    g[2] += qahrs_mul16(v[1], x) + qahrs_mul16(v[2], w) - qahrs_mul16(v0x2, y);
-    g[3] += qahrs_mul16(v[2], x) - qahrs_mul16(v[1], w) - qahrs_mul16(v0x2, z);
-}
-
 /* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */
 __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs,
                                                    const int32_t *a, const int32_t *m,
@@ -254,10 +231,8 @@ __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, co
     }
     int32_t g[4];
     int16_t uv[6];
-    block13(fv, uv, 6); /* one block scale: u = uv[0..2], v = uv[3..5] */
-    const int16_t *v = &uv[3];
-    jz_t(qs, uv, g);
-    jx_t_add(qs, v, g);
+    block13(fv, uv, 6);                    /* one block scale: u = uv[0..2], v = uv[3..5] */
+    qahrs_quat_rows13_grad(qs, uv, g, 1u); /* g = J_z^T u + J_x^T v (halved) */
     if ((g[0] | g[1] | g[2] | g[3]) == 0) {
         return 0u;
     }

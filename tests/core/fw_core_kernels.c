@@ -8,7 +8,9 @@
  * checksum sum_t (2t + 1) out_t (mod 2^32; any single wrong mantissa changes it),
  * 6 qahrs_rsqrt_mant_fast(a_i | 2^30), 7 qahrs_rsqrt_mant(a_i | 2^30), 8 qahrs_vec3_unit_q30 of
  * {a_i >> (b_i & 31), b_i, a_i+1 >> (b_i+1 & 31)}: checksum of u (odd weights) + 7 * status,
- * 9 qahrs_quat_renormalize of {a_i, b_i, a_i+1, b_i+1}: checksum of q (odd weights).
+ * 9 qahrs_quat_renormalize of {a_i, b_i, a_i+1, b_i+1}: checksum of q (odd weights),
+ * 10 qahrs_quat_rows13_grad with q = 16-bit halves of a_i, b_i, uv = halves of a_i+1, b_i+1,
+ * a_i+2, with_v = i & 1: checksum of g (odd weights).
  */
 #include <stdint.h>
 
@@ -96,6 +98,20 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                               7u * (uint32_t)q.z);
+            } else if (op == 10) {
+                const uint8_t j = (uint8_t)((i + 1u) % n), k = (uint8_t)((i + 2u) % n);
+                const int32_t aj = g_a[j], bj = g_b[j], ak = g_a[k];
+                const int16_t q[4] = {(int16_t)a, (int16_t)(a >> 16), (int16_t)b,
+                                      (int16_t)(b >> 16)};
+                const int16_t uv[6] = {(int16_t)aj, (int16_t)(aj >> 16),
+                                       (int16_t)bj, (int16_t)(bj >> 16),
+                                       (int16_t)ak, (int16_t)(ak >> 16)};
+                int32_t g[4];
+                QAHRS_AVRSIM_START();
+                qahrs_quat_rows13_grad(q, uv, g, (uint8_t)(i & 1u));
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)g[0] + 3u * (uint32_t)g[1] + 5u * (uint32_t)g[2] +
+                              7u * (uint32_t)g[3]);
             } else if (op == 7) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);

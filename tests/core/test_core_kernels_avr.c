@@ -2,7 +2,7 @@
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
  * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
- * qahrs_unit_avr.S, qahrs_renorm_avr.S), firmware built at the shipping
+ * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -164,6 +164,18 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         const int rc = qahrs_vec3_unit_q30(&v, u);
         return (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
                          7u * (uint32_t)rc);
+    }
+    if (op == 10) {
+        const unsigned j1 = (k + 1u) % n, k2 = (k + 2u) % n;
+        const int16_t q[4] = {(int16_t)a[k], (int16_t)(a[k] >> 16), (int16_t)b[k],
+                              (int16_t)(b[k] >> 16)};
+        const int16_t uv[6] = {(int16_t)a[j1], (int16_t)(a[j1] >> 16),
+                               (int16_t)b[j1], (int16_t)(b[j1] >> 16),
+                               (int16_t)a[k2], (int16_t)(a[k2] >> 16)};
+        int32_t g[4];
+        qahrs_quat_rows13_grad_c(q, uv, g, (uint8_t)(k & 1u));
+        return (int32_t)((uint32_t)g[0] + 3u * (uint32_t)g[1] + 5u * (uint32_t)g[2] +
+                         7u * (uint32_t)g[3]);
     }
     if (op == 9) {
         qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
@@ -329,6 +341,14 @@ static void test_quat_renormalize_bit_exact(void **state)
     check_op(9, "qahrs_quat_renormalize");
 }
 
+/* Jacobian products: full-range 16-bit q and u, v (INT16_MIN, byte patterns, random), with and
+ * without the J_x^T v part; checksum of the four sums. */
+static void test_quat_rows13_grad_bit_exact(void **state)
+{
+    (void)state;
+    check_op(10, "qahrs_quat_rows13_grad");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -345,6 +365,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_rsqrt_mant_bit_exact),
         cmocka_unit_test(test_vec3_unit_q30_bit_exact),
         cmocka_unit_test(test_quat_renormalize_bit_exact),
+        cmocka_unit_test(test_quat_rows13_grad_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -72,6 +72,8 @@ int qahrs_vec3_unit_q30_avr(const void *v, int32_t *u); /* qahrs_vec3_unit_q30()
 #define QAHRS_VEC3_UNIT_Q30_KERNEL 1
 void qahrs_quat_renormalize_avr(void *q); /* qahrs_quat_renormalize() kernel */
 #define QAHRS_QUAT_RENORMALIZE_KERNEL 1
+void qahrs_quat_rows13_grad_avr(const int16_t *q, const int16_t *uv, int32_t *g, uint8_t with_v);
+#define QAHRS_QUAT_ROWS13_GRAD_KERNEL(q, uv, g, f) qahrs_quat_rows13_grad_avr((q), (uv), (g), (f))
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */

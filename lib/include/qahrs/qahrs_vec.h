@@ -99,6 +99,44 @@ static inline void qahrs_block_scale16_c(const int32_t *in, int16_t *out, uint8_
 #endif
 
 /**
+ * @brief Halved gradient over q of u . r3(q) (+ v . r1(q) when with_v), the Madgwick Jacobian
+ * products J_z^T u (+ J_x^T v), from a Q1.15 q = [w x y z] and 16-bit uv = [u0 u1 u2 v0 v1 v2]
+ * (portable reference): exact sums of 16 x 16 products modulo 2^32 (the doubled 2 u2, 2 v0 are
+ * int16 products too):
+ * g0 = x u1 - y u0 (+ y v2 - z v1), g1 = z u0 + w u1 - x 2u2 (+ y v1 + z v2),
+ * g2 = z u1 - w u0 - y 2u2 (+ x v1 + w v2 - y 2v0), g3 = x u0 + y u1 (+ x v2 - w v1 - z 2v0).
+ * qahrs_quat_rows13_grad() is this, or on AVR a bit-exact kernel (port/avr/kernels/qahrs_jt_avr.S).
+ */
+static inline void qahrs_quat_rows13_grad_c(const int16_t q[4], const int16_t *uv, int32_t g[4],
+                                            uint8_t with_v)
+{
+    const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
+    const int16_t u2x2 = (int16_t)(uint16_t)((uint16_t)uv[2] << 1);
+#define QAHRS_M16U(a, b) ((uint32_t)qahrs_mul16((a), (b)))
+    uint32_t g0 = QAHRS_M16U(x, uv[1]) - QAHRS_M16U(y, uv[0]);
+    uint32_t g1 = QAHRS_M16U(z, uv[0]) + QAHRS_M16U(w, uv[1]) - QAHRS_M16U(x, u2x2);
+    uint32_t g2 = QAHRS_M16U(z, uv[1]) - QAHRS_M16U(w, uv[0]) - QAHRS_M16U(y, u2x2);
+    uint32_t g3 = QAHRS_M16U(x, uv[0]) + QAHRS_M16U(y, uv[1]);
+    if (with_v) { /* uv[3..5] are read only here: a u-only caller passes 3 values */
+        const int16_t v0x2 = (int16_t)(uint16_t)((uint16_t)uv[3] << 1);
+        g0 += QAHRS_M16U(y, uv[5]) - QAHRS_M16U(z, uv[4]);
+        g1 += QAHRS_M16U(y, uv[4]) + QAHRS_M16U(z, uv[5]);
+        g2 += QAHRS_M16U(x, uv[4]) + QAHRS_M16U(w, uv[5]) - QAHRS_M16U(y, v0x2);
+        g3 += QAHRS_M16U(x, uv[5]) - QAHRS_M16U(w, uv[4]) - QAHRS_M16U(z, v0x2);
+    }
+#undef QAHRS_M16U
+    g[0] = (int32_t)g0;
+    g[1] = (int32_t)g1;
+    g[2] = (int32_t)g2;
+    g[3] = (int32_t)g3;
+}
+#if defined(QAHRS_QUAT_ROWS13_GRAD_KERNEL)
+#define qahrs_quat_rows13_grad(q, uv, g, f) QAHRS_QUAT_ROWS13_GRAD_KERNEL((q), (uv), (g), (f))
+#else
+#define qahrs_quat_rows13_grad(q, uv, g, f) qahrs_quat_rows13_grad_c((q), (uv), (g), (f))
+#endif
+
+/**
  * @brief Portable reference of qahrs_sumsq_q28(): with |c_i| = h 2^16 + l (unsigned halves),
  * sum of h^2 + floor((h l + 2^14) / 2^15), modulo 2^32 (the l^2 / 2^32 term is dropped).
  * On AVR qahrs_sumsq_q28() is an assembly kernel bit-exact with this
