@@ -5,13 +5,14 @@
  *     out_i = low 16 bits of round(in_i / 2^s) (half up) for s > 0, of in_i * 2^-s for s <= 0.
  *
  * Pass 1 ORs the magnitudes; the bit length comes from the top non-zero byte. Pass 2 shifts each
- * value: s > 0 as t = in >> (s - 1) (byte moves for the multiple of 8, then single bits on a
- * 3-byte window: only bits 0..16 of t reach the result, which fits in 17 bits) and (t + 1) >> 1;
+ * value: s > 0 as t = in >> (s - 1) (byte moves for the multiple of 8, then the remaining bits
+ * by one multiply of the 3-byte window by 2^(8 - bits): only bits 0..16 of t reach the result,
+ * which fits in 17 bits) and (t + 1) >> 1;
  * s <= 0 as a left shift of the low word. Bit-exact with the C reference (checked in simavr by
  * tests/core/test_core_kernels_avr).
  *
  * avr-gcc ABI: in r25:r24, out r23:r22, n r20, bits r18. r16, r17, r28, r29 are pushed; r1 is
- * used as a loop counter and is zero again on return.
+ * used as a loop counter (and by the multiplies) and is zero again on return.
  */
 
 #define X0 r22
@@ -98,9 +99,12 @@ qahrs_block_scale16_avr:
     mov  S, X0
     movw r26, r30          /* X = in again */
     mov  r1, NCOPY
-    tst  S                 /* s <= 0: left shift */
-    breq 20f
-    brmi 20f
+    tst  S                 /* s <= 0: left shift (20: is beyond a branch's reach) */
+    breq 19f
+    brpl 18f
+19:
+    rjmp 20f
+18:
     /* s > 0: t = in >> (s - 1), out = (t + 1) >> 1 */
     mov  NBIT, S
     dec  NBIT
@@ -109,6 +113,20 @@ qahrs_block_scale16_avr:
     lsr  NB
     lsr  NB                /* (s - 1) >> 3 */
     andi NBIT, 7           /* (s - 1) & 7 */
+    /* the bit shift right by b = NBIT as a multiply by M = 2^(8 - b) (b > 0), high bytes kept;
+     * M = 0 marks b = 0. The multiplies clobber r1: the value counter moves to r31. */
+    mov  r31, r1
+    clr  r1
+    mov  TMP, NBIT
+    ldi  NBIT, 0
+    tst  TMP
+    breq 10f
+    ldi  NBIT, 1
+9:
+    lsl  NBIT              /* M = 2^(8 - b): shift 1 left 8 - b times */
+    inc  TMP
+    cpi  TMP, 8
+    brlo 9b
 10:
     ld   X0, X+
     ld   X1, X+
@@ -135,15 +153,22 @@ qahrs_block_scale16_avr:
     lsl  X3
     sbc  X2, X2
 13:
-    mov  TMP, NBIT
-    tst  TMP
+    tst  NBIT
     breq 15f
-14:
-    asr  X2
-    ror  X1
-    ror  X0
-    dec  TMP
-    brne 14b
+    clr  X3                /* zero (X3 is not part of the window) */
+    mul  X0, NBIT          /* [X2 X1 X0] * M: bytes 1..3 are the window >> b */
+    mov  r30, r1
+    mul  X1, NBIT
+    add  r30, r0
+    mov  X0, r1
+    adc  X0, X3
+    mov  TMP, X2
+    mulsu TMP, NBIT        /* signed top byte */
+    add  X0, r0
+    adc  r1, X3
+    mov  X1, X0
+    mov  X0, r30
+    mov  X2, r1
 15:
     subi X0, 0xFF          /* t + 1 */
     sbci X1, 0xFF
@@ -153,8 +178,9 @@ qahrs_block_scale16_avr:
     ror  X0
     st   Y+, X0
     st   Y+, X1
-    dec  r1
+    dec  r31
     brne 10b
+    clr  r1
     rjmp 30f
     /* s <= 0: out = low word of in << -s */
 20:
