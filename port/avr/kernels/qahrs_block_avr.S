@@ -155,20 +155,20 @@ qahrs_block_scale16_avr:
 13:
     tst  NBIT
     breq 15f
-    clr  X3                /* zero (X3 is not part of the window) */
-    mul  X0, NBIT          /* [X2 X1 X0] * M: bytes 1..3 are the window >> b */
+    /* [X2 X1 X0] * M, M = 2^k (k = 8 - b): bytes 1..3 are the window >> b. The high part of
+     * byte j * M (its top k bits) and the low part of byte j+1 * M (low k bits zero) do not
+     * overlap, so they combine by OR without carries; only bit 0 of the new top byte (bit 16
+     * of t) reaches the result, so the top byte may be multiplied unsigned. */
+    mul  X0, NBIT
     mov  r30, r1
     mul  X1, NBIT
-    add  r30, r0
-    mov  X0, r1
-    adc  X0, X3
-    mov  TMP, X2
-    mulsu TMP, NBIT        /* signed top byte */
-    add  X0, r0
-    adc  r1, X3
-    mov  X1, X0
-    mov  X0, r30
+    or   r30, r0
+    mov  X3, r1
+    mul  X2, NBIT
+    or   X3, r0
     mov  X2, r1
+    mov  X0, r30
+    mov  X1, X3
 15:
     subi X0, 0xFF          /* t + 1 */
     sbci X1, 0xFF
