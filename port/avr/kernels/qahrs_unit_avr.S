@@ -111,8 +111,15 @@ qahrs_vec3_unit_q30_avr:
     lsr  r19
     lsr  r19
     lsr  r19
-    mov  r20, r26
-    andi r20, 7
+    mov  r21, r26
+    andi r21, 7
+    ldi  r20, 1            /* the bits as a multiply by M = 2^bits (r20; bits 0: M = 1) */
+    tst  r21
+    breq 8f
+71:
+    lsl  r20
+    dec  r21
+    brne 71b
 8:
     ld   r22, Z+
     ld   r23, Z+
@@ -129,16 +136,21 @@ qahrs_vec3_unit_q30_avr:
     dec  r21
     brne 9b
 10:
-    mov  r21, r20
-    tst  r21
+    cpi  r20, 1
     breq 12f
-11:
-    lsl  r22
-    rol  r23
-    rol  r24
-    rol  r25
-    dec  r21
-    brne 11b
+    /* c * M: the low part of byte j * M (low bits zero) and the high part of byte j-1 * M (its
+     * top bits) do not overlap: combined by OR, no carries; the top byte's high part drops out */
+    mul  r25, r20
+    mov  r25, r0
+    mul  r24, r20
+    or   r25, r1
+    mov  r24, r0
+    mul  r23, r20
+    or   r24, r1
+    mov  r23, r0
+    mul  r22, r20
+    or   r23, r1
+    mov  r22, r0
 12:
     st   Y+, r22
     st   Y+, r23
@@ -146,6 +158,7 @@ qahrs_vec3_unit_q30_avr:
     st   Y+, r25
     dec  r27
     brne 8b
+    clr  r1                /* (the multiplies used it) */
 20:
     sbiw r28, 12           /* Y = u */
     movw r24, r28          /* n28 = qahrs_sumsq_q28(u, 3) */
