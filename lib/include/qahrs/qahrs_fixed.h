@@ -46,37 +46,46 @@ static inline int32_t qahrs_mul_q15x32_c(int32_t a, int16_t b)
 
 #if defined(QAHRS_AVR_KERNELS)
 /* Assembly kernels, bit-exact with the *_c references above (port/avr/kernels/). */
+/** @brief AVR kernel of qahrs_mul_q30_c() (Q2.30 product, round half up), bit-exact. */
 int32_t qahrs_mul_q30_avr(int32_t a, int32_t b);
+/** @brief AVR kernel of qahrs_mul_q16_c() (Q16.16 product, round half up), bit-exact. */
 int32_t qahrs_mul_q16_avr(int32_t a, int32_t b);
+/** @brief AVR kernel of qahrs_mul_q15x32_c() (32-bit x Q1.15, round half up), bit-exact. */
 int32_t qahrs_mul_q15x32_avr(int32_t a, int16_t b);
 #define qahrs_mul_q30(a, b)    qahrs_mul_q30_avr((a), (b))
 #define qahrs_mul_q16(a, b)    qahrs_mul_q16_avr((a), (b))
 #define qahrs_mul_q15x32(a, b) qahrs_mul_q15x32_avr((a), (b))
-/* Speed helper: 24-bit-operand Q2.30 product (C reference qahrs_mul_q30_24_c in qahrs_vec.h). */
+/** @brief Speed helper: 24-bit-operand Q2.30 product (C reference qahrs_mul_q30_24_c in
+ * qahrs_vec.h), bit-exact. */
 int32_t qahrs_mul_q30_24_avr(int32_t a, int32_t b);
 #define qahrs_mul_q30_24(a, b) qahrs_mul_q30_24_avr((a), (b))
-/* Speed helper: qahrs_sumsq_q28() kernel (C reference qahrs_sumsq_q28_c in qahrs_vec.h). */
+/** @brief Speed helper: qahrs_sumsq_q28() kernel (C reference qahrs_sumsq_q28_c, qahrs_vec.h). */
 uint32_t qahrs_sumsq_q28_avr(const int32_t *c, uint8_t n);
 #define QAHRS_SUMSQ_Q28_KERNEL(c, n) qahrs_sumsq_q28_avr((c), (n))
-/* Speed helper: rows 1 and 3 of R(q) (C reference qahrs_quat_rows13_c in qahrs_vec.h). */
+/** @brief Speed helper: rows 1 and 3 of R(q) (C reference qahrs_quat_rows13_c, qahrs_vec.h). */
 void qahrs_quat_rows13_avr(const void *q, int32_t *r);
 #define QAHRS_QUAT_ROWS13_KERNEL(q, r) qahrs_quat_rows13_avr((q), (r))
-/* Speed helper: block floating point to int16 (C reference qahrs_block_scale16_c, qahrs_vec.h). */
+/** @brief Speed helper: block floating point to int16 (C reference qahrs_block_scale16_c,
+ * qahrs_vec.h). */
 void qahrs_block_scale16_avr(const int32_t *in, int16_t *out, uint8_t n, uint8_t bits);
 #define QAHRS_BLOCK_SCALE16_KERNEL(i, o, n, b) qahrs_block_scale16_avr((i), (o), (n), (b))
-/* Speed helpers: qahrs_rsqrt_mant_fast() / qahrs_rsqrt_mant() kernels (C in qahrs_vec.c). */
+/** @brief AVR kernel of qahrs_rsqrt_mant_fast() (C in qahrs_vec.c), bit-exact. */
 uint16_t qahrs_rsqrt_mant_fast_avr(uint32_t m);
+/** @brief AVR kernel of qahrs_rsqrt_mant() (C in qahrs_vec.c), bit-exact. */
 int32_t qahrs_rsqrt_mant_avr(uint32_t m);
 #define QAHRS_RSQRT_MANT_KERNELS 1
-int qahrs_vec3_unit_q30_avr(const void *v, int32_t *u); /* qahrs_vec3_unit_q30() kernel */
+int qahrs_vec3_unit_q30_avr(const void *v, int32_t *u); /**< qahrs_vec3_unit_q30() kernel */
 #define QAHRS_VEC3_UNIT_Q30_KERNEL 1
-void qahrs_quat_renormalize_avr(void *q); /* qahrs_quat_renormalize() kernel */
+void qahrs_quat_renormalize_avr(void *q); /**< qahrs_quat_renormalize() kernel */
 #define QAHRS_QUAT_RENORMALIZE_KERNEL 1
+/** @brief Speed helper: AVR kernel of the Jacobian products J_z^T u + J_x^T v
+ * (qahrs_quat_rows13_grad, C reference in qahrs_vec.h), bit-exact. */
 void qahrs_quat_rows13_grad_avr(const int16_t *q, const int16_t *uv, int32_t *g, uint8_t with_v);
 #define QAHRS_QUAT_ROWS13_GRAD_KERNEL(q, uv, g, f) qahrs_quat_rows13_grad_avr((q), (uv), (g), (f))
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */
+/** @brief Inline AVR signed x unsigned 16 x 16 -> 32 product, bit-exact with qahrs_mul16su_c(). */
 static inline int32_t qahrs_mul16su_avr(int16_t a, uint16_t b)
 {
     int32_t r;
@@ -102,6 +111,7 @@ static inline int32_t qahrs_mul16su_avr(int16_t a, uint16_t b)
     return r;
 }
 
+/** @brief Inline AVR unsigned 16 x 16 -> 32 product, bit-exact with qahrs_mul16u_c(). */
 static inline uint32_t qahrs_mul16u_avr(uint16_t a, uint16_t b)
 {
     uint32_t r;
@@ -125,6 +135,7 @@ static inline uint32_t qahrs_mul16u_avr(uint16_t a, uint16_t b)
             : "r0");
     return r;
 }
+/** @brief Inline AVR signed 16 x 16 -> 32 product, bit-exact with qahrs_mul16(). */
 static inline int32_t qahrs_mul16_avr(int16_t a, int16_t b)
 {
     int32_t r;
