@@ -40,13 +40,13 @@
  *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
- * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory): MARG 13,041,
- * IMU 7,691 cycles. Where the MARG time goes (bench_runner --profile madgwick_marg): 32 x 16
+ * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory): MARG 12,363,
+ * IMU 7,508 cycles. Where the MARG time goes (bench_runner --profile madgwick_marg): 32 x 16
  * products 18 % (32 calls: q (x) theta 12, u/v 6, gradient step 5, precise rsqrt 9), precise
  * 32 x 32 products 14 % (a, m normalisation 6, renormalisation 6, bz^2, sqrt), 24-bit products
- * 6 %, block scaling 7 %, the C glue of this file ~25 % (objective, Jacobian sums, gyro
+ * 6 %, block scaling 6 %, the C glue of this file ~20 % (objective, gradient step, gyro
  * increment). The vector helpers (unit vector, renormalisation, rsqrt, sums of squares, block
- * scaling, rows of R) are AVR kernels; the small out-of-line helpers below keep avr-gcc's frames
+ * scaling, rows of R, Jacobian products) are AVR kernels; the small out-of-line helpers below keep avr-gcc's frames
  * within its 64-byte displacement range.
  */
 #include "qahrs/qahrs_madgwick.h"
