@@ -146,14 +146,15 @@ static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
     for (uint8_t i = 0; i < 4u; i++) {
         s2 += (uint32_t)qahrs_mul16(c[i], c[i]); /* [2^26, 2^30) */
     }
-    uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu); /* 2 or 4 */
+    /* k = 2 or 4; 0 only when all four |c_i| are exactly 2^14 (s2 = 2^30) */
+    uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu);
     uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
     /* |c| = sqrt(s2) = sqrt(mm / 2^32) 2^(16 - k/2)  =>  1/|c| = y 2^(k/2 - 31);
      * step_i = c_i beta dt / |c| = mul_q15x32(kq, c_i) 2^(k/2), kq = beta dt y / 2^16 */
     int32_t kq = qahrs_mul_q15x32(bdt, (int16_t)(y >> 1));
     for (uint8_t i = 0; i < 4u; i++) {
         int32_t p = qahrs_mul_q15x32(kq, c[i]);
-        step[i] = k == 2u ? p * 2 : p * 4;
+        step[i] = k == 2u ? p * 2 : (k == 0u ? p : p * 4);
     }
 }
 
