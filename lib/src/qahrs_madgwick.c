@@ -40,8 +40,8 @@
  *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
- * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory): MARG 12,363,
- * IMU 7,508 cycles. Where the MARG time goes (bench_runner --profile madgwick_marg): 32 x 16
+ * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory): MARG 12,374,
+ * IMU 7,519 cycles. Where the MARG time goes (bench_runner --profile madgwick_marg): 32 x 16
  * products 18 % (32 calls: q (x) theta 12, u/v 6, gradient step 5, precise rsqrt 9), precise
  * 32 x 32 products 14 % (a, m normalisation 6, renormalisation 6, bz^2, sqrt), 24-bit products
  * 6 %, block scaling 6 %, the C glue of this file ~20 % (objective, gradient step, gyro
