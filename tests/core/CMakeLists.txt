@@ -31,9 +31,18 @@ elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR)
   set_property(TEST test_core_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   # Bit-exactness of the filter's speed kernels (port/avr/kernels/qahrs_mul24_avr.S) with their
   # C references, >= 100,000 vectors each (same leak note).
+  # The nested AVR build links the assembly kernels when port/avr/kernels/*.S exist and its
+  # QAHRS_USE_AVR_KERNELS is ON (default): the test then fails unless the firmware runs them.
+  file(GLOB _core_kernel_sources "${PROJECT_SOURCE_DIR}/port/avr/kernels/*.S")
+  if(_core_kernel_sources AND (NOT DEFINED QAHRS_USE_AVR_KERNELS OR QAHRS_USE_AVR_KERNELS))
+    set(_core_expect_kernels 1)
+  else()
+    set(_core_expect_kernels 0)
+  endif()
   qahrs_add_host_test(test_core_kernels_avr SOURCES test_core_kernels_avr.c
                       LIBS qahrs qahrs_avrsim PkgConfig::CMOCKA m
                       ARGS "${QAHRS_AVR_BINARY_DIR}/tests/core/fw_core_kernels.elf"
+                           "--expect-kernels=${_core_expect_kernels}"
                       LABELS "core;avr" TIMEOUT 300)
   set_property(TEST test_core_kernels_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 endif()

@@ -60,7 +60,12 @@ int main(void)
                 QAHRS_AVRSIM_START();
                 qahrs_quat_rows13(&q, rr);
                 QAHRS_AVRSIM_STOP();
-                r = rr[i % 6u];
+                /* all six entries, weighted (mod 2^32), as the host computes them */
+                uint32_t sum = 0;
+                for (uint8_t t = 0; t < 6u; t++) {
+                    sum += (uint32_t)(2u * t + 1u) * (uint32_t)rr[t];
+                }
+                r = (int32_t)sum;
             } else if (op == 5) {
                 int32_t in[6];
                 int16_t out[6];

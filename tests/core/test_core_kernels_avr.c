@@ -13,6 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 #include <math.h>
 #include <stdlib.h>
 #include <cmocka.h>
@@ -24,6 +25,7 @@
 #define NVEC  120000L
 
 static const char *elf_path;
+static int expect_kernels = -1; /* --expect-kernels=0/1: what g_kernels must be (-1: unchecked) */
 static qahrs_avrsim_t *sim;
 
 static uint64_t rng_state;
@@ -207,7 +209,11 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         const qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
         int32_t r[6];
         qahrs_quat_rows13_c(&q, r);
-        return r[k % 6u];
+        uint32_t sum = 0;
+        for (unsigned t = 0; t < 6u; t++) {
+            sum += (uint32_t)(2u * t + 1u) * (uint32_t)r[t];
+        }
+        return (int32_t)sum;
     }
     const int32_t v[4] = {a[k], b[k], a[j], b[j]};
     return (int32_t)qahrs_sumsq_q28_c(v, (uint8_t)(1u + (k & 3u)));
@@ -276,10 +282,19 @@ static int setup(void **state)
     if (!sim || qahrs_avrsim_expect(sim, 1000000, 1) != 0) {
         return -1;
     }
-    uint8_t k = 0;
-    qahrs_avrsim_read_sym(sim, "g_kernels", 0, &k, 1);
+    uint8_t k = 0xff;
+    if (qahrs_avrsim_read_sym(sim, "g_kernels", 0, &k, 1) != 0) {
+        fprintf(stderr, "firmware %s: no g_kernels symbol\n", elf_path);
+        return -1;
+    }
     printf("  firmware %s: %s\n", elf_path,
            k ? "AVR assembly kernels (QAHRS_AVR_KERNELS)" : "portable C (no kernels built)");
+    /* Comparing the C reference with itself proves nothing: the build says which to expect. */
+    if (expect_kernels >= 0 && k != expect_kernels) {
+        fprintf(stderr, "FAIL: firmware built %s the AVR kernels, the build expects %s them\n",
+                k ? "with" : "without", expect_kernels ? "with" : "without");
+        return -1;
+    }
     return 0;
 }
 
@@ -292,8 +307,8 @@ static int teardown(void **state)
     return 0;
 }
 
-/* Rows of R(q): each of the 6 entries is compared on 20,000 quaternions (entry k mod 6 of
- * vector k): edge components (+-1, +-2^30, INT32 extremes, byte patterns) and random ones, all
+/* Rows of R(q): all 6 entries of every quaternion, as a weighted sum mod 2^32 (a wrong entry
+ * changes it unless errors cancel exactly): edge components (+-1, +-2^30, INT32 extremes, byte patterns) and random ones, all
  * wrap-around cases of the modulo-2^32 definition included. */
 static void test_quat_rows13_bit_exact(void **state)
 {
@@ -352,10 +367,20 @@ static void test_quat_rows13_grad_bit_exact(void **state)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s fw_core_kernels.elf\n", argv[0]);
+        fprintf(stderr, "usage: %s fw_core_kernels.elf [--expect-kernels=0|1]\n", argv[0]);
         return 2;
     }
     elf_path = argv[1];
+    if (argc > 2) {
+        if (strcmp(argv[2], "--expect-kernels=1") == 0) {
+            expect_kernels = 1;
+        } else if (strcmp(argv[2], "--expect-kernels=0") == 0) {
+            expect_kernels = 0;
+        } else {
+            fprintf(stderr, "unknown argument '%s'\n", argv[2]);
+            return 2;
+        }
+    }
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mul_q30_24_bit_exact),
         cmocka_unit_test(test_sumsq_q28_bit_exact),
