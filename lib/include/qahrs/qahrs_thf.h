@@ -47,7 +47,8 @@
  * within 0.015 deg of the double-precision reference on every trial and rate; the AVR build
  * leaves a state identical byte for byte to the host build's. ATmega328P at -O2 (worst case,
  * cycles): 9-axis update 12,763 (rest path; 12,554 otherwise), 6-axis 8,792, first update
- * (initial attitude) 17,463; with raw-count scaling and Euler angles 15,397; 128-byte state.
+ * (initial attitude) 16,703; whole pipeline (raw-count scaling, magnetometer calibration, update,
+ * Euler angles) 15,498 on its worst (rest) path (bench, 2026-12-13); 128-byte state.
  */
 #ifndef QAHRS_THF_H
 #define QAHRS_THF_H
