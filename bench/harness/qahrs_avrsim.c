@@ -539,3 +539,32 @@ uint16_t qahrs_avrsim_sp(const qahrs_avrsim_t *s)
 {
     return get_sp(s->avr);
 }
+
+int qahrs_avrsim_parse_expect_kernels(const char *arg, int *expect)
+{
+    if (strcmp(arg, "--expect-kernels=1") == 0) {
+        *expect = 1;
+    } else if (strcmp(arg, "--expect-kernels=0") == 0) {
+        *expect = 0;
+    } else {
+        return -1;
+    }
+    return 0;
+}
+
+int qahrs_avrsim_check_kernels(const qahrs_avrsim_t *s, int expect, const char *elf_path)
+{
+    uint8_t k = 0xff;
+    if (qahrs_avrsim_read_sym(s, "g_kernels", 0, &k, 1) != 0) {
+        fprintf(stderr, "firmware %s: no g_kernels symbol\n", elf_path);
+        return -1;
+    }
+    printf("firmware %s: %s\n", elf_path,
+           k ? "AVR assembly kernels (QAHRS_AVR_KERNELS)" : "portable C (no kernels built)");
+    if (expect >= 0 && k != expect) {
+        fprintf(stderr, "FAIL: firmware built %s the AVR kernels, the build expects %s them\n",
+                k ? "with" : "without", expect ? "with" : "without");
+        return -1;
+    }
+    return 0;
+}

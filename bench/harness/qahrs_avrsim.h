@@ -136,6 +136,20 @@ size_t qahrs_avrsim_profile_get(const qahrs_avrsim_t *s, qahrs_avrsim_fnprof_t *
 /** @brief Current stack pointer. */
 uint16_t qahrs_avrsim_sp(const qahrs_avrsim_t *s);
 
+/**
+ * @brief Parse a test runner's "--expect-kernels=0|1" argument.
+ * @return 0 and *expect set, or -1 for any other argument.
+ */
+int qahrs_avrsim_parse_expect_kernels(const char *arg, int *expect);
+
+/**
+ * @brief Check the firmware's `g_kernels` byte (1: built with the AVR assembly kernels) against
+ * what the build expects (expect < 0: not checked). A bit-exactness test whose firmware ran the
+ * portable C would compare the C reference with itself: this makes such a run fail.
+ * Prints which arithmetic the firmware runs. @return 0 if as expected, -1 otherwise.
+ */
+int qahrs_avrsim_check_kernels(const qahrs_avrsim_t *s, int expect, const char *elf_path);
+
 /** @brief Little-endian helpers (the AVR is little-endian, so is x86; these keep code portable). */
 static inline int32_t qahrs_avrsim_i32(const uint8_t *p)
 {

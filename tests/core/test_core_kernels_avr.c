@@ -282,17 +282,8 @@ static int setup(void **state)
     if (!sim || qahrs_avrsim_expect(sim, 1000000, 1) != 0) {
         return -1;
     }
-    uint8_t k = 0xff;
-    if (qahrs_avrsim_read_sym(sim, "g_kernels", 0, &k, 1) != 0) {
-        fprintf(stderr, "firmware %s: no g_kernels symbol\n", elf_path);
-        return -1;
-    }
-    printf("  firmware %s: %s\n", elf_path,
-           k ? "AVR assembly kernels (QAHRS_AVR_KERNELS)" : "portable C (no kernels built)");
     /* Comparing the C reference with itself proves nothing: the build says which to expect. */
-    if (expect_kernels >= 0 && k != expect_kernels) {
-        fprintf(stderr, "FAIL: firmware built %s the AVR kernels, the build expects %s them\n",
-                k ? "with" : "without", expect_kernels ? "with" : "without");
+    if (qahrs_avrsim_check_kernels(sim, expect_kernels, elf_path) != 0) {
         return -1;
     }
     return 0;
@@ -371,15 +362,9 @@ int main(int argc, char **argv)
         return 2;
     }
     elf_path = argv[1];
-    if (argc > 2) {
-        if (strcmp(argv[2], "--expect-kernels=1") == 0) {
-            expect_kernels = 1;
-        } else if (strcmp(argv[2], "--expect-kernels=0") == 0) {
-            expect_kernels = 0;
-        } else {
-            fprintf(stderr, "unknown argument '%s'\n", argv[2]);
-            return 2;
-        }
+    if (argc > 2 && qahrs_avrsim_parse_expect_kernels(argv[2], &expect_kernels) != 0) {
+        fprintf(stderr, "unknown argument '%s'\n", argv[2]);
+        return 2;
     }
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mul_q30_24_bit_exact),
