@@ -19,6 +19,15 @@
 
 #include "qahrs/qahrs_port.h"
 
+#include <math.h>
+
+/* No fused multiply-add in the float solve (bit-exact with avr-libc, which has none). */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
+#endif
+
 /* The solve is long straight integer code used once: keep its helpers out of line (code size on
  * 8-bit targets, where every inlined 64-bit operation costs ~100 bytes). */
 #if defined(__GNUC__)
@@ -57,16 +66,6 @@ static uint8_t phi_e(uint8_t i, uint8_t axis)
     return QAHRS_PGM_READ_U8(&phi_exp[i][axis]);
 }
 
-static uint8_t phi_deg(uint8_t i)
-{
-    return (uint8_t)(phi_e(i, 0) + phi_e(i, 1) + phi_e(i, 2));
-}
-
-static uint64_t abs64(int64_t v)
-{
-    return v < 0 ? (uint64_t)0 - (uint64_t)v : (uint64_t)v;
-}
-
 /* floor(sqrt(v)), bit by bit from the top (small code; the solve calls it ~100 times) */
 MC_NOINLINE static uint32_t isqrt64(uint64_t v)
 {
@@ -80,58 +79,6 @@ MC_NOINLINE static uint32_t isqrt64(uint64_t v)
         bit >>= 1;
     }
     return res;
-}
-
-#define SAT64 ((int64_t)1 << 62)
-
-/*
- * round(num * 2^q / den). The quotient is formed with the numerator normalised up to 62 bits and
- * the denominator shifted down only as far as needed, so the relative error stays below 2^-22
- * (2^-31 in all calls whose result is small). den == 0 saturates.
- */
-MC_NOINLINE static int64_t div_q(int64_t num, int64_t den, int8_t q)
-{
-    uint64_t n = abs64(num);
-    uint64_t d = abs64(den);
-    uint8_t neg = (uint8_t)((num < 0) != (den < 0));
-    uint64_t r;
-    /* byte steps first (same result as the bit loops, fewer 64-bit shifts) */
-    while (q >= 8 && n < ((uint64_t)1 << 54)) {
-        n <<= 8;
-        q = (int8_t)(q - 8);
-    }
-    while (q > 0 && n < ((uint64_t)1 << 62)) {
-        n <<= 1;
-        q--;
-    }
-    while (q >= 8) {
-        d >>= 8;
-        q = (int8_t)(q - 8);
-    }
-    while (q > 0) {
-        d >>= 1;
-        q--;
-    }
-    while (q <= -8 && d < ((uint64_t)1 << 54)) {
-        d <<= 8;
-        q = (int8_t)(q + 8);
-    }
-    while (q < 0) {
-        if (d < ((uint64_t)1 << 62)) {
-            d <<= 1;
-        } else {
-            n >>= 1;
-        }
-        q++;
-    }
-    if (d == 0u) {
-        return neg ? -SAT64 : SAT64;
-    }
-    r = (n + (d >> 1)) / d;
-    if (r > (uint64_t)SAT64) {
-        r = (uint64_t)SAT64;
-    }
-    return neg ? -(int64_t)r : (int64_t)r;
 }
 
 MC_NOINLINE static int32_t sat32(int64_t v)
@@ -149,42 +96,6 @@ MC_NOINLINE static int32_t sat32(int64_t v)
 MC_NOINLINE static int64_t rshr(int64_t v, uint8_t s)
 {
     return (v + ((int64_t)1 << (s - 1u))) >> s;
-}
-
-/* (int64) a * b, out of line (a 64-bit product inline costs ~60 bytes per use on 8-bit targets) */
-static MC_NOINLINE int64_t m64(int32_t a, int32_t b)
-{
-    return (int64_t)a * b;
-}
-
-/* sat32(round((a b + c d) / 2^s)) */
-static MC_NOINLINE int32_t dot2sh(int32_t a, int32_t b, int32_t c, int32_t d, uint8_t s)
-{
-    return sat32(rshr(m64(a, b) + m64(c, d), s));
-}
-
-/* sum_i a[i] b[i * stride], i < 3, exact */
-static MC_NOINLINE int64_t dot3(const int32_t *a, const int32_t *b, uint8_t stride)
-{
-    return m64(a[0], b[0]) + m64(a[1], b[stride]) + m64(a[2], b[2u * stride]);
-}
-
-/* sat32(round(sum_i a[i] b[i * stride] / 2^s)), i < 3 */
-static MC_NOINLINE int32_t dot3sh(const int32_t *a, const int32_t *b, uint8_t stride, uint8_t s)
-{
-    return sat32(rshr(dot3(a, b, stride), s));
-}
-
-/* sat32(round(a * b / 2^s)) */
-static MC_NOINLINE int32_t mulsh(int32_t a, int32_t b, uint8_t s)
-{
-    return sat32(rshr(m64(a, b), s));
-}
-
-/* sat32(div_q(num, den, q)) */
-static MC_NOINLINE int32_t dq32(int64_t num, int64_t den, int8_t q)
-{
-    return sat32(div_q(num, den, q));
 }
 
 static int32_t abs32(int32_t v)
@@ -207,7 +118,6 @@ static void mono_axes(uint8_t m, uint8_t *p, uint8_t *q)
         }
     }
 }
-
 /* ---------------------------------------------------------------- sampling */
 
 int qahrs_magcal_start(qahrs_magcal_t *mc, uint16_t min_step)
@@ -495,7 +405,7 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
     return QAHRS_OK;
 }
 
-/* ---------------------------------------------------------------- moments */
+/* ---------------------------------------------------------------- moments (exact, integer) */
 
 static int64_t sum_get(const qahrs_magcal_sum64_t *sm)
 {
@@ -523,16 +433,12 @@ static int64_t raw_sum(const qahrs_magcal_t *mc, uint8_t a, uint8_t b, uint8_t c
 static const uint8_t binom_t[5][5] QAHRS_PROGMEM = {
     {1, 0, 0, 0, 0}, {1, 1, 0, 0, 0}, {1, 2, 1, 0, 0}, {1, 3, 3, 1, 0}, {1, 4, 6, 4, 1}};
 
-static int64_t binom(uint8_t n, uint8_t k)
+/* binom(n, k) (-c)^(n-k) */
+static MC_NOINLINE int64_t bterm(uint8_t n, uint8_t k, int16_t c)
 {
-    return (int64_t)QAHRS_PGM_READ_U8(&binom_t[n][k]);
-}
-
-static int64_t ipow(int64_t b, uint8_t e)
-{
-    int64_t r = 1;
-    while (e--) {
-        r *= b;
+    int64_t r = (int64_t)QAHRS_PGM_READ_U8(&binom_t[n][k]);
+    while (n-- > k) {
+        r *= -(int64_t)c;
     }
     return r;
 }
@@ -544,48 +450,94 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
     int64_t acc = 0;
     uint8_t i, j, l;
     for (i = 0; i <= a; i++) {
-        int64_t ci = binom(a, i) * ipow(-(int64_t)cen[0], (uint8_t)(a - i));
+        int64_t ci = bterm(a, i, cen[0]);
         for (j = 0; j <= b; j++) {
-            int64_t cj = ci * binom(b, j) * ipow(-(int64_t)cen[1], (uint8_t)(b - j));
+            int64_t cj = ci * bterm(b, j, cen[1]);
             for (l = 0; l <= c; l++) {
-                int64_t cl = cj * binom(c, l) * ipow(-(int64_t)cen[2], (uint8_t)(c - l));
-                acc += cl * raw_sum(mc, i, j, l);
+                acc += cj * bterm(c, l, cen[2]) * raw_sum(mc, i, j, l);
             }
         }
     }
     return acc;
 }
 
-/* mu = S / (n * 2^(k*deg)) in Q56; requires 56 - k*deg in [4, 50] for deg >= 1. */
-MC_NOINLINE static int64_t to_q56(int64_t s, uint16_t n, uint8_t shift_bits)
+/* ---------------------------------------------------------------- software floating point */
+
+/*
+ * The one-off solve runs in single-precision float (avr-libc on AVR; issue 7 allows float for
+ * it, not for the sample path): the 64-bit fixed-point solve it replaces was ~16 KB of inline
+ * 64-bit code on 8-bit targets, this one is about a third of that and twice as fast. The float
+ * part is isolated here: the streamed sums are exact integers, re-centred exactly in int64, and
+ * only then converted; every result leaves through f_to() (saturated, never NaN).
+ * Bit-exact with the host: only +, -, *, / (IEEE round-to-nearest in avr-libc and on SSE hosts),
+ * exact int -> float conversions, frexpf/ldexpf, and an integer square root (f_sqrt) are used;
+ * no libm function that rounds. Hosts must evaluate float in float (FLT_EVAL_METHOD 0, not x87)
+ * without fused multiply-add (contraction is switched off below); test_magcal_avr checks it.
+ */
+typedef float mf;
+
+static MC_NOINLINE mf f_i(int64_t v)
 {
-    uint8_t sh = (uint8_t)(56u - shift_bits);
-    int64_t q = s / (int64_t)n;
-    int64_t r = s % (int64_t)n;
-    int64_t lim = ((int64_t)1 << 61) >> sh;
-    if (q >= lim || q <= -lim) {
-        return q > 0 ? SAT64 : -SAT64; /* pathological spread: rejected later */
+    return (float)v;
+}
+#define f_mul(a, b) ((a) * (b))
+#define f_add(a, b) ((a) + (b))
+#define f_sub(a, b) ((a) - (b))
+/* a / b; b = 0 gives +-1e30 (or 0 for 0 / 0): never NaN */
+static MC_NOINLINE mf f_div(mf a, mf b)
+{
+    if (b == 0.0f) {
+        return a == 0.0f ? 0.0f : a < 0.0f ? -1e30f : 1e30f;
     }
-    return q * ((int64_t)1 << sh) + (r * ((int64_t)1 << sh)) / (int64_t)n;
+    return a / b;
+}
+#define f_neg(a) (-(a))
+#define f_lt(a, b) ((a) < (b))
+static MC_NOINLINE mf f_abs(mf a) { return a < 0.0f ? -a : a; }
+static MC_NOINLINE mf f_ldexp(mf a, int8_t k) { return ldexpf(a, k); }
+static MC_NOINLINE mf f_sqrt(mf a)
+{
+    int e;
+    uint32_t m;
+    if (a <= 0.0f) {
+        return 0.0f;
+    }
+    m = (uint32_t)ldexpf(frexpf(a, &e), 24); /* [2^23, 2^24) */
+    if (e & 1) {
+        m <<= 1;
+        e--;
+    }
+    return ldexpf((float)isqrt64((uint64_t)m << 24), e / 2 - 24);
+}
+static MC_NOINLINE int32_t f_to(mf a, int8_t q)
+{
+    float x = ldexpf(a, q);
+    if (!(x < 2147483520.0f)) {
+        return INT32_MAX; /* also NaN */
+    }
+    if (x <= -2147483520.0f) {
+        return -INT32_MAX;
+    }
+    return (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
 }
 
-MC_NOINLINE static int64_t mu_raw(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t k,
-                                  uint8_t a, uint8_t b, uint8_t c)
+/* a . b over 3 entries, b with a stride */
+static MC_NOINLINE mf f_dot3(const mf *a, const mf *b, uint8_t stride)
 {
-    uint8_t d = (uint8_t)(a + b + c);
-    if (d == 0u) {
-        return (int64_t)1 << 56;
-    }
-    return to_q56(centred_sum(mc, cen, a, b, c), mc->n, (uint8_t)(k * d));
+    mf acc = f_mul(a[0], b[0]);
+    acc = f_add(acc, f_mul(a[1], b[stride]));
+    return f_add(acc, f_mul(a[2], b[2u * stride]));
 }
+
+/* ---------------------------------------------------------------- noise correction */
 
 /* Probabilists' Hermite coefficients: H_a(x) = sum_p hc[a][p] s^p x^(a-2p). */
 static const int8_t hermite_t[5][3] QAHRS_PROGMEM = {
     {1, 0, 0}, {1, 0, 0}, {1, -1, 0}, {1, -3, 0}, {1, -6, 3}};
 
-static int64_t hermite(uint8_t a, uint8_t p)
+static int8_t hermite(uint8_t a, uint8_t p)
 {
-    return (int64_t)(int8_t)QAHRS_PGM_READ_U8(&hermite_t[a][p]);
+    return (int8_t)QAHRS_PGM_READ_U8(&hermite_t[a][p]);
 }
 
 /*
@@ -593,43 +545,35 @@ static int64_t hermite(uint8_t a, uint8_t p)
  * estimate of the noise-free moment for Gaussian noise of variance s per axis: adjusted least
  * squares) is the raw moment plus this sum of the Hermite terms with at least one factor s.
  * It reads moments of lower degree from mu: raw ones (lower_corrected = 0), or corrected ones
- * (lower_corrected = 1; the raw degree-2 values are then rebuilt exactly).
+ * (lower_corrected = 1; the raw degree-2 values are then rebuilt).
  */
-static MC_NOINLINE int64_t noise_terms(const int64_t *mu, const int64_t s[3], uint8_t a, uint8_t b,
-                                       uint8_t c, uint8_t lower_corrected)
+static MC_NOINLINE mf noise_terms(const mf *mu, const mf s[3], uint8_t a, uint8_t b, uint8_t c,
+                                  uint8_t lower_corrected)
 {
-    int64_t acc = 0;
+    mf acc = f_i(0);
     uint8_t px, py, pz;
     for (px = 0; 2u * px <= a; px++) {
         for (py = 0; 2u * py <= b; py++) {
             for (pz = 0; 2u * pz <= c; pz++) {
-                int64_t coef = hermite(a, px) * hermite(b, py) * hermite(c, pz);
-                uint8_t p = (uint8_t)(px + py + pz);
+                int8_t coef =
+                    (int8_t)(hermite(a, px) * hermite(b, py) * hermite(c, pz)); /* |coef| <= 9 */
                 uint8_t la = (uint8_t)(a - 2u * px), lb = (uint8_t)(b - 2u * py);
                 uint8_t lc = (uint8_t)(c - 2u * pz);
-                int64_t m, term;
-                if (coef == 0 || p == 0u) {
+                mf m, term;
+                if (coef == 0 || px + py + pz == 0) {
                     continue;
                 }
                 m = mu[mono_idx(la, lb, lc)];
                 if (lower_corrected && la + lb + lc == 2u) {
-                    m -= noise_terms(mu, s, la, lb, lc, 0u);
+                    m = f_sub(m, noise_terms(mu, s, la, lb, lc, 0u));
                 }
-                {
-                    /* the axes of the p noise factors (p = 1, or 2 only at degree 4 with a
-                     * degree-0 remainder, m = 1) */
-                    uint8_t ax[2] = {0u, 0u}, na = 0u, e;
-                    const uint8_t pa[3] = {px, py, pz};
-                    uint8_t k;
-                    for (k = 0; k < 3u; k++) {
-                        for (e = 0; e < pa[k]; e++) {
-                            ax[na++ & 1u] = k;
-                        }
-                    }
-                    term = (p == 1u) ? ((s[ax[0]] >> 16) * (m >> 24)) >> 16
-                                     : ((s[ax[0]] >> 16) * (s[ax[1]] >> 16)) >> 24;
+                /* one noise factor (axis of the first nonzero p), or two (degree 4, remainder
+                 * of degree 0: then m = 1 and the second factor is the axis of the last p) */
+                term = f_mul(s[px ? 0 : py ? 1 : 2], m);
+                if (px + py + pz == 2) {
+                    term = f_mul(s[pz ? 2 : py ? 1 : 0], f_mul(s[px ? 0 : py ? 1 : 2], m));
                 }
-                acc += coef * term;
+                acc = f_add(acc, f_mul(f_i(coef), term));
             }
         }
     }
@@ -643,46 +587,43 @@ static uint8_t lidx(uint8_t i, uint8_t j)
 
 /* ---------------------------------------------------------------- 3x3 symmetric eigen */
 
-/* (x, y) <- (c x - s y, s x + c y), c and s in Q30 */
-static MC_NOINLINE void rot2(int32_t *x, int32_t *y, int32_t c, int32_t s)
+/* (x, y) <- (c x - s y, s x + c y) */
+static MC_NOINLINE void rot2(mf *x, mf *y, mf c, mf s)
 {
-    int32_t a = *x, b = *y;
-    *x = dot2sh(c, a, -s, b, 30);
-    *y = dot2sh(s, a, c, b, 30);
+    mf a = *x, b = *y;
+    *x = f_sub(f_mul(c, a), f_mul(s, b));
+    *y = f_add(f_mul(s, a), f_mul(c, b));
 }
 
-/* Cyclic Jacobi: m (Q24, symmetric, |m| < 2^29) becomes diagonal, v (Q30) its eigenvectors. */
-static MC_NOINLINE void jacobi3(int32_t m[3][3], int32_t v[3][3])
+/* Cyclic Jacobi: m (symmetric) becomes diagonal (off-diagonal below 2^-40 of the diagonal), v its
+ * eigenvectors (columns). */
+static MC_NOINLINE void jacobi3(mf m[3][3], mf v[3][3])
 {
     uint8_t sweep, r, i;
     for (i = 0; i < 9u; i++) {
-        v[i / 3u][i % 3u] = (i % 4u == 0u) ? QAHRS_Q30_ONE : 0;
+        v[i / 3u][i % 3u] = f_i(i % 4u == 0u);
     }
     for (sweep = 0; sweep < 8u; sweep++) {
         uint8_t changed = 0u;
         for (r = 0; r < 3u; r++) {
             uint8_t p = (uint8_t)(r >> 1), q = (uint8_t)(r == 0u ? 1u : 2u);
             uint8_t o = (uint8_t)(3u - p - q);
-            int32_t apq = m[p][q];
-            int64_t alpha, beta;
-            int32_t t, c, s, tapq;
-            if (apq == 0) {
+            mf apq = m[p][q];
+            mf alpha, beta, t, c, s, tapq;
+            if (f_lt(f_ldexp(f_abs(apq), 40), f_add(f_abs(m[p][p]), f_abs(m[q][q])))) {
                 continue;
             }
             changed = 1u;
-            alpha = (int64_t)m[q][q] - m[p][p];
-            beta = 2 * (int64_t)apq;
-            t = dq32(alpha >= 0 ? beta : -beta,
-                     (int64_t)abs64(alpha) +
-                         (int64_t)isqrt64((uint64_t)(alpha * alpha) + (uint64_t)(beta * beta)),
-                     30);
-            c = dq32((int64_t)1 << 30, (int64_t)isqrt64(((uint64_t)1 << 60) + (uint64_t)m64(t, t)),
-                     30);
-            s = mulsh(t, c, 30);
-            tapq = mulsh(t, apq, 30);
-            m[p][p] -= tapq;
-            m[q][q] += tapq;
-            m[p][q] = m[q][p] = 0;
+            alpha = f_sub(m[q][q], m[p][p]);
+            beta = f_ldexp(apq, 1);
+            t = f_div(alpha >= 0 ? beta : f_neg(beta),
+                      f_add(f_abs(alpha), f_sqrt(f_add(f_mul(alpha, alpha), f_mul(beta, beta)))));
+            c = f_div(f_i(1), f_sqrt(f_add(f_i(1), f_mul(t, t))));
+            s = f_mul(t, c);
+            tapq = f_mul(t, apq);
+            m[p][p] = f_sub(m[p][p], tapq);
+            m[q][q] = f_add(m[q][q], tapq);
+            m[p][q] = m[q][p] = f_i(0);
             rot2(&m[o][p], &m[o][q], c, s);
             m[p][o] = m[o][p];
             m[q][o] = m[o][q];
@@ -700,21 +641,20 @@ static MC_NOINLINE void jacobi3(int32_t m[3][3], int32_t v[3][3])
 
 typedef qahrs_magcal_geo_t mc_geo_t; /* what the stages of the solve pass on */
 
-static int64_t pack_mu(const qahrs_magcal_work_t *w, uint8_t i, uint8_t j)
+static uint8_t pack_idx(uint8_t i, uint8_t j)
 {
-    return w
-        ->mu[mono_idx((uint8_t)(phi_e(i, 0) + phi_e(j, 0)), (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
-                      (uint8_t)(phi_e(i, 2) + phi_e(j, 2)))];
+    return mono_idx((uint8_t)(phi_e(i, 0) + phi_e(j, 0)), (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
+                    (uint8_t)(phi_e(i, 2) + phi_e(j, 2)));
 }
 
-/* 1. centre, scale, raw moments (Q56), noise correction (adjusted least squares). */
+/* 1. centre, raw moments of v = u - mean, noise correction (adjusted least squares). */
 static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                                   qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     int64_t r2 = 0;
-    int64_t *s_v = g->s_v;
     uint8_t i, aa, bb, cc;
     int8_t deg;
+    mf nn = f_i(mc->n);
     for (i = 0; i < 3u; i++) {
         int32_t s = mc->s1[i];
         int32_t hn = (int32_t)(mc->n / 2u);
@@ -724,81 +664,58 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
         r2 += centred_sum(mc, g->cen, (uint8_t)(i == 0u ? 2u : 0u), (uint8_t)(i == 1u ? 2u : 0u),
                           (uint8_t)(i == 2u ? 2u : 0u));
     }
-    r2 /= (int64_t)mc->n;
     if (r2 <= 0) {
         return QAHRS_ERR_DEGENERATE;
-    }
-    g->k = 6u;
-    while (((int64_t)1 << (2u * g->k)) < 16 * r2) {
-        g->k++;
     }
     for (aa = 0; aa <= 4u; aa++) {
         for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
             for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
-                w->mu[mono_idx(aa, bb, cc)] = mu_raw(mc, g->cen, g->k, aa, bb, cc);
+                w->mu[mono_idx(aa, bb, cc)] = f_div(f_i(centred_sum(mc, g->cen, aa, bb, cc)), nn);
             }
         }
     }
-    {
-        /* noise variance per axis in u^2, Q32: sigma^2 / 16^2 + 1/12 (reduction step) */
-        uint64_t lsb2 = (uint64_t)cfg->lsb_ugauss * cfg->lsb_ugauss;
-        for (i = 0; i < 3u; i++) {
-            uint64_t n2 = (uint64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i];
-            int64_t su = (int64_t)((n2 << 24) / lsb2) + (int64_t)(((uint64_t)1 << 32) / 12u);
-            s_v[i] = (2u * g->k <= 24u) ? su << (24u - 2u * g->k) : su >> (2u * g->k - 24u);
-        }
+    /* noise variance per axis in u^2: sigma^2 / (16 lsb)^2 + 1/12 (the reduction step) */
+    for (i = 0; i < 3u; i++) {
+        g->s_v[i] = f_add(f_div(f_i((int64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]),
+                                f_i((int64_t)cfg->lsb_ugauss * cfg->lsb_ugauss * 256)),
+                          f_div(f_i(1), f_i(12)));
     }
     /* in place, top degree first: a corrected moment reads raw moments of lower degree only */
     for (deg = 4; deg >= 2; deg--) {
         for (aa = 0; aa <= (uint8_t)deg; aa++) {
             for (bb = 0; (uint8_t)(aa + bb) <= (uint8_t)deg; bb++) {
                 cc = (uint8_t)(deg - aa - bb);
-                w->mu[mono_idx(aa, bb, cc)] += noise_terms(w->mu, g->s_v, aa, bb, cc, 0u);
+                i = mono_idx(aa, bb, cc);
+                w->mu[i] = f_add(w->mu[i], noise_terms(w->mu, g->s_v, aa, bb, cc, 0u));
             }
         }
     }
     return QAHRS_OK;
 }
 
-/* 2. equilibrate (unit diagonal) and Cholesky-factor the 10x10 moment matrix (Q30). */
-static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, int64_t *e2corr)
+/* 2. Cholesky factor of the 10x10 moment matrix; the last pivot is the residual. */
+static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, mf *e2corr)
 {
     uint8_t i, j, m;
-    for (i = 0; i < 10u; i++) {
-        int64_t dd = pack_mu(w, i, i);
-        if (dd <= 0) {
-            return QAHRS_ERR_DEGENERATE;
-        }
-        w->d[i] = (int32_t)isqrt64((uint64_t)dd);
-        if (w->d[i] == 0) {
-            return QAHRS_ERR_DEGENERATE;
-        }
-    }
     for (j = 0; j < 10u; j++) {
         for (i = j; i < 10u; i++) {
-            int64_t psi = div_q(pack_mu(w, i, j), m64(w->d[i], w->d[j]), 30);
-            int64_t acc;
-            if (psi > 2 * (int64_t)QAHRS_Q30_ONE || psi < -2 * (int64_t)QAHRS_Q30_ONE) {
-                return QAHRS_ERR_DEGENERATE;
-            }
-            acc = psi * ((int64_t)1 << 30);
+            mf acc = w->mu[pack_idx(i, j)];
             for (m = 0; m < j; m++) {
-                acc -= m64(w->l[lidx(i, m)], w->l[lidx(j, m)]);
+                acc = f_sub(acc, f_mul(w->l[lidx(i, m)], w->l[lidx(j, m)]));
             }
             if (i == j) {
                 if (j < 9u) {
-                    /* pivot^2 below 2^-26: the samples do not span the quadric (planar,
-                     * collinear or identical data). */
-                    if (acc < ((int64_t)1 << 34)) {
+                    /* pivot^2 below 2^-26 of the diagonal moment (or the diagonal <= 0): the
+                     * samples do not span the quadric (planar, collinear or identical data). */
+                    if (f_lt(f_ldexp(acc, 26), w->mu[pack_idx(j, j)]) || acc <= 0) {
                         return QAHRS_ERR_DEGENERATE;
                     }
-                    w->l[lidx(j, j)] = (int32_t)isqrt64((uint64_t)acc);
+                    w->l[lidx(j, j)] = f_sqrt(acc);
                 } else {
-                    w->l[lidx(j, j)] = 0; /* not needed: the constant is fixed */
-                    *e2corr = acc;        /* noise-corrected algebraic residual, Q60 */
+                    *e2corr = acc; /* noise-corrected mean squared algebraic residual */
                 }
             } else {
-                w->l[lidx(i, j)] = dq32(acc, w->l[lidx(j, j)], 0);
+                w->l[lidx(i, j)] = f_div(acc, w->l[lidx(j, j)]);
             }
         }
     }
@@ -806,23 +723,17 @@ static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, int64_t *e2corr)
 }
 
 /* 3. quadric with the constant fixed to 1: back substitution in L^T theta = (0, .., l99). */
-static MC_NOINLINE int st_quadric(qahrs_magcal_work_t *w)
+static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w)
 {
     uint8_t i, j;
-    w->theta[9] = (int32_t)1 << 24;
+    w->theta[9] = f_i(1);
     for (i = 9u; i-- > 0u;) {
-        int64_t acc = 0;
-        int64_t t;
+        mf acc = f_i(0);
         for (j = (uint8_t)(i + 1u); j < 10u; j++) {
-            acc += ((int64_t)w->l[lidx(j, i)] * w->theta[j]) >> 6; /* Q48 */
+            acc = f_add(acc, f_mul(w->l[lidx(j, i)], w->theta[j]));
         }
-        t = -div_q(acc, w->l[lidx(i, i)], 6);
-        if (t >= ((int64_t)1 << 30) || t <= -((int64_t)1 << 30)) {
-            return QAHRS_ERR_MAGCAL_COVERAGE;
-        }
-        w->theta[i] = (int32_t)t;
+        w->theta[i] = f_neg(f_div(acc, w->l[lidx(i, i)]));
     }
-    return QAHRS_OK;
 }
 
 /* 4. measured residual = corrected residual + noise part (raw minus corrected moments). */
@@ -830,18 +741,15 @@ static MC_NOINLINE void st_residual(const qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i, j;
     for (i = 0; i < 10u; i++) {
-        int64_t ti = 0;
         for (j = 0; j < 10u; j++) {
-            uint8_t ea = (uint8_t)(phi_e(i, 0) + phi_e(j, 0));
-            uint8_t eb = (uint8_t)(phi_e(i, 1) + phi_e(j, 1));
-            uint8_t ec = (uint8_t)(phi_e(i, 2) + phi_e(j, 2));
-            int64_t dmu = -noise_terms(w->mu, g->s_v, ea, eb, ec, 1u);         /* raw - corrected */
-            ti += (int64_t)dq32(dmu, m64(w->d[i], w->d[j]), 30) * w->theta[j]; /* Q54 */
+            mf dmu = noise_terms(w->mu, g->s_v, (uint8_t)(phi_e(i, 0) + phi_e(j, 0)),
+                                 (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
+                                 (uint8_t)(phi_e(i, 2) + phi_e(j, 2)), 1u); /* corrected - raw */
+            g->e2 = f_sub(g->e2, f_mul(f_mul(dmu, w->theta[j]), w->theta[i]));
         }
-        g->e2 += rshr(ti, 24) * w->theta[i];
     }
     if (g->e2 < 0) {
-        g->e2 = 0;
+        g->e2 = f_i(0);
     }
 }
 
@@ -851,60 +759,39 @@ static const uint8_t adj_t[6][5] QAHRS_PROGMEM = {
     {0, 4, 8, 5, 5}, {1, 2, 5, 1, 8}, {2, 1, 5, 2, 4},
     {4, 0, 8, 2, 2}, {5, 1, 2, 0, 5}, {8, 0, 4, 1, 1}};
 
+static mf adj_rd(const mc_geo_t *g, uint8_t m, uint8_t k)
+{
+    return g->a[QAHRS_PGM_READ_U8(&adj_t[m][k])];
+}
+
 static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i, m;
-    int64_t kk = 0;
-    for (i = 0; i < 10u; i++) {
-        int64_t t = div_q(w->theta[i], (int64_t)w->d[i] << (2u * phi_deg(i)), 24);
-        if (t >= ((int64_t)1 << 30) || t <= -((int64_t)1 << 30)) {
-            return QAHRS_ERR_MAGCAL_COVERAGE;
-        }
-        g->tw[i] = (int32_t)t;
-    }
-    for (m = 0; m < 9u; m++) {
-        /* |A| < 32, |b| < 256 (Q20), else far from a sphere: rotate more */
-        if (abs32(g->tw[m]) >= ((int32_t)1 << (m < 6u ? 25 : 28))) {
-            return QAHRS_ERR_MAGCAL_COVERAGE;
-        }
-    }
+    mf kk;
     for (m = 0; m < 6u; m++) {
         uint8_t p, q;
         mono_axes(m, &p, &q);
-        g->a[p * 3u + q] = g->a[q * 3u + p] = (p == q) ? g->tw[m] : g->tw[m] / 2;
+        g->a[p * 3u + q] = g->a[q * 3u + p] = (p == q) ? w->theta[m] : f_ldexp(w->theta[m], -1);
     }
     for (m = 0; m < 6u; m++) {
         uint8_t tg = QAHRS_PGM_READ_U8(&adj_t[m][0]);
-        int64_t x =
-            m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][1])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][2])]) -
-            m64(g->a[QAHRS_PGM_READ_U8(&adj_t[m][3])], g->a[QAHRS_PGM_READ_U8(&adj_t[m][4])]);
-        g->adj[tg] = g->adj[(tg % 3u) * 3u + tg / 3u] = sat32(rshr(x, 20));
+        g->adj[tg] = g->adj[(tg % 3u) * 3u + tg / 3u] =
+            f_sub(f_mul(adj_rd(g, m, 1), adj_rd(g, m, 2)), f_mul(adj_rd(g, m, 3), adj_rd(g, m, 4)));
     }
-    g->det = dot3(g->a, g->adj, 3u); /* Q40 */
+    g->det = f_dot3(g->a, g->adj, 3u);
     if (g->det == 0) {
         return QAHRS_ERR_MAGCAL_COVERAGE;
     }
+    for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2 */
+        g->h[i] = f_neg(f_div(f_dot3(&g->adj[i * 3u], &w->theta[6], 1u), f_ldexp(g->det, 1)));
+    }
+    kk = f_i(-1); /* k = h'Ah - c */
     for (i = 0; i < 3u; i++) {
-        int64_t num = dot3(&g->adj[i * 3u], &g->tw[6], 1u); /* Q40 */
-        g->h[i] = dq32(-num, 2 * g->det, 20);               /* h = -A^-1 b / 2 */
-        if (abs32(g->h[i]) >= ((int32_t)1 << 28)) {
-            return QAHRS_ERR_MAGCAL_COVERAGE;
-        }
+        kk = f_add(kk, f_mul(f_dot3(&g->a[i * 3u], g->h, 1u), g->h[i]));
     }
-    for (i = 0; i < 3u; i++) {
-        kk += rshr(dot3(&g->a[i * 3u], g->h, 1u), 20) * g->h[i];
-    }
-    kk = rshr(kk, 20) - ((int64_t)1 << 20); /* k = h'Ah - c */
-    if (kk == 0 || kk >= ((int64_t)1 << 31) || kk <= -((int64_t)1 << 31)) {
-        return QAHRS_ERR_MAGCAL_COVERAGE;
-    }
-    g->kk = (int32_t)kk;
+    g->kk = kk;
     for (i = 0; i < 9u; i++) {
-        int32_t t = dq32(g->a[i], kk, 24);
-        if (abs32(t) >= ((int32_t)1 << 29)) {
-            return QAHRS_ERR_MAGCAL_COVERAGE;
-        }
-        g->mm[i / 3u][i % 3u] = t;
+        g->mm[i / 3u][i % 3u] = f_div(g->a[i], kk);
     }
     jacobi3(g->mm, g->v);
     for (i = 0; i < 3u; i++) {
@@ -915,256 +802,185 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     return QAHRS_OK;
 }
 
-/* Forward substitution L z = g over the leading 9x9 block; returns sum z^2 (Q40), g, z Q20. */
-static MC_NOINLINE int64_t fwd_norm2(const int32_t *l, const int64_t gv[9], int64_t z[9])
+/* 6. shape: axis ratio, det-1 square root S, radius */
+static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
 {
-    int64_t n2 = 0;
-    uint8_t i, j;
-    const int64_t zmax = (int64_t)1 << 29;
+    mf lam_min, lam_max, prod, gi[3];
+    uint8_t i, m;
+    lam_min = lam_max = prod = g->mm[0][0];
+    for (i = 1; i < 3u; i++) {
+        if (f_lt(g->mm[i][i], lam_min)) {
+            lam_min = g->mm[i][i];
+        }
+        if (f_lt(lam_max, g->mm[i][i])) {
+            lam_max = g->mm[i][i];
+        }
+        prod = f_mul(prod, g->mm[i][i]);
+    }
+    res->axis_ratio = f_to(f_sqrt(f_div(lam_max, lam_min)), 16);
+    /* cube root of det M by Newton from above */
+    g->cb = lam_max;
+    for (i = 0; i < 80u; i++) {
+        mf nx = f_div(f_add(f_ldexp(g->cb, 1), f_div(prod, f_mul(g->cb, g->cb))), f_i(3));
+        if (!f_lt(nx, g->cb)) {
+            break;
+        }
+        g->cb = nx;
+    }
+    for (i = 0; i < 3u; i++) {
+        gi[i] = f_sqrt(f_div(g->mm[i][i], g->cb));
+    }
     for (i = 0; i < 9u; i++) {
-        int64_t acc = gv[i];
-        for (j = 0; j < i; j++) {
-            acc -= rshr((int64_t)l[lidx(i, j)] * z[j], 30);
+        mf acc = f_i(0);
+        for (m = 0; m < 3u; m++) {
+            acc = f_add(acc, f_mul(f_mul(g->v[i / 3u][m], gi[m]), g->v[i % 3u][m]));
         }
-        z[i] = div_q(acc, l[lidx(i, i)], 30);
-        if (z[i] > zmax) {
-            z[i] = zmax;
-        } else if (z[i] < -zmax) {
-            z[i] = -zmax;
-        }
-        n2 += z[i] * z[i];
+        res->s[i / 3u][i % 3u] = f_to(acc, 30);
     }
-    return n2;
+    g->rw = f_div(f_i(1), f_sqrt(g->cb)); /* radius, u units */
 }
 
-/* sigma (Q20) of gv . theta_w per unit of sqrt(e2 / n); gv over the 9 free parameters, Q20. */
-static MC_NOINLINE int32_t unc_sigma(qahrs_magcal_work_t *w)
+/* 7. field, offset in counts, residual and noise in mgauss */
+static MC_NOINLINE void st_scale(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                                 mc_geo_t *g, qahrs_magcal_result_t *res)
 {
-    uint8_t m;
-    int64_t *gv = w->unc.gv;
-    for (m = 0; m < 9u; m++) {
-        gv[m] = div_q(gv[m], (int64_t)w->d[m] << (2u * phi_deg(m)), 28);
-    }
-    return (int32_t)isqrt64((uint64_t)fwd_norm2(w->l, gv, w->unc.z));
-}
-
-/* normalise a Q30 3-vector in place (a zero vector stays zero) */
-static MC_NOINLINE void unit30(int32_t v[3])
-{
-    int32_t mx = 0, len;
     uint8_t i;
+    mf nsum = f_i(0);
+    mf lsb = f_div(f_i(cfg->lsb_ugauss), f_i(1000)); /* mgauss per count */
+    mf fld = f_mul(f_ldexp(g->rw, 4), lsb);             /* mgauss */
+    res->field_gauss = f_to(f_div(fld, f_i(1000)), 16);
     for (i = 0; i < 3u; i++) {
-        if (abs32(v[i]) > mx) {
-            mx = abs32(v[i]);
+        res->h[i] = f_to(f_add(f_i((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]),
+                               f_ldexp(g->h[i], 4)),
+                         16);
+        nsum = f_add(nsum, f_i((int64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]));
+    }
+    g->se = f_sqrt(g->e2); /* RMS algebraic residual */
+    /* radial RMS / R = se / (2 |k|) */
+    res->rms_mgauss = f_to(f_div(f_mul(fld, g->se), f_ldexp(f_abs(g->kk), 1)), 16);
+    /* (16 lsb)^2 / 12 per axis */
+    nsum = f_add(f_div(nsum, f_i(3)), f_i((int64_t)cfg->lsb_ugauss * cfg->lsb_ugauss * 64 / 3));
+    res->noise_mgauss = f_to(f_div(f_sqrt(nsum), f_i(1000)), 16);
+}
+
+/*
+ * 8. Predicted uncertainty: cov(theta) = e2/n * (L L^T)^-1 over the 9 free parameters, propagated
+ * linearly to the centre and to the shape matrix, in a frame (p1, p2, c) where c points from the
+ * ellipsoid centre to the mean of the samples. With partial coverage (a cap of directions, as in
+ * a by-hand session) the offset along c and the scale along c are the poorly determined ones, and
+ * they matter least for heading (c is close to the field direction in the attitudes that were
+ * covered). The gate uses the across-c figures; the along-c ones are reported.
+ *
+ * Both are sigmas of a linear function gv . theta: the soft-iron entry pa' A pb has gradient
+ * (pa_p pb_q + pa_q pb_p) / 2 over the quadratic parameters (p, q the axes of the monomial) and
+ * 0 over the linear ones; the centre along f, f' h with h = -A^-1 b / 2, has (up to the sign)
+ * the same form with pa = A^-1 f, pb = h, plus pa_p / 2 over the linear parameters.
+ */
+static const uint8_t soft_t[6][2] QAHRS_PROGMEM = {{0, 0}, {1, 1}, {0, 1}, {0, 2}, {1, 2}, {2, 2}};
+
+/* sigma of gv . theta per unit of sqrt(e2 / n): |L^-1 gv| (forward substitution, 9x9 block) */
+static MC_NOINLINE mf unc_sigma(qahrs_magcal_work_t *w, const mf *pa, const mf *pb, uint8_t lin)
+{
+    mf *z = w->unc.z;
+    mf n2 = f_i(0);
+    uint8_t i, j, p, q;
+    for (i = 0; i < 9u; i++) {
+        mf acc;
+        mono_axes(i, &p, &q);
+        if (i < 6u) {
+            acc = f_ldexp(f_add(f_mul(pa[p], pb[q]), f_mul(pa[q], pb[p])), -1);
+        } else {
+            acc = lin ? f_ldexp(pa[p], -1) : f_i(0);
         }
+        for (j = 0; j < i; j++) {
+            acc = f_sub(acc, f_mul(w->l[lidx(i, j)], z[j]));
+        }
+        z[i] = f_div(acc, w->l[lidx(i, i)]);
+        n2 = f_add(n2, f_mul(z[i], z[i]));
     }
-    if (mx == 0) {
-        return;
-    }
-    for (i = 0; i < 3u; i++) {
-        v[i] = dq32(v[i], mx, 30); /* |v| <= 2^30 */
-    }
-    len = (int32_t)isqrt64((uint64_t)dot3(v, v, 1u));
-    for (i = 0; i < 3u; i++) {
-        v[i] = dq32(v[i], len, 30);
+    return f_sqrt(n2);
+}
+
+/* normalise a 3-vector in place (a zero vector stays zero) */
+static MC_NOINLINE void unit3(mf v[3])
+{
+    mf len = f_sqrt(f_dot3(v, v, 1u));
+    uint8_t i;
+    if (len != 0) {
+        for (i = 0; i < 3u; i++) {
+            v[i] = f_div(v[i], len);
+        }
     }
 }
 
-/* c = unit(a x b), Q30 */
-static MC_NOINLINE void cross_unit(const int32_t a[3], const int32_t b[3], int32_t c[3])
+/* c = unit(a x b) */
+static MC_NOINLINE void cross_unit(const mf a[3], const mf b[3], mf c[3])
 {
     uint8_t i;
     for (i = 0; i < 3u; i++) {
         uint8_t j = (uint8_t)((i + 1u) % 3u), k = (uint8_t)((i + 2u) % 3u);
-        c[i] = dot2sh(a[j], b[k], -a[k], b[j], 30);
+        c[i] = f_sub(f_mul(a[j], b[k]), f_mul(a[k], b[j]));
     }
-    unit30(c);
-}
-
-/*
- * 6. Predicted uncertainty: cov(theta_eq) = e2/n * (L L^T)^-1, propagated linearly to the centre
- * and to the shape matrix, in a frame (p1, p2, c) where c points from the ellipsoid centre to the
- * mean of the samples. With partial coverage (a cap of directions, as in a by-hand session) the
- * offset along c and the scale along c are the poorly determined ones, and they matter least for
- * heading (c is close to the field direction in the attitudes that were covered). The gate uses
- * the across-c figures; the along-c ones are reported.
- */
-static const uint8_t soft_t[6][2] QAHRS_PROGMEM = {{0, 0}, {1, 1}, {0, 1}, {0, 2}, {1, 2}, {2, 2}};
-
-/* 6a. A^-1, dh/dtheta and the frame (p1, p2, c). */
-static MC_NOINLINE void unc_frame(qahrs_magcal_work_t *w)
-{
-    const mc_geo_t *g = &w->geo;
-    int32_t(*gh)[9] = w->unc.gh;
-    int32_t(*fr)[3] = w->unc.fr; /* rows p1, p2, c, Q30 */
-    int32_t *ainv = w->unc.ainv;
-    int64_t hlen2;
-    uint8_t i, j, m, p, q;
-    for (i = 0; i < 9u; i++) {
-        ainv[i] = dq32(g->adj[i], g->det, 40);
-    }
-    for (j = 0; j < 3u; j++) {
-        /* dh_j/dtheta_w = -A^-1 (dA h + db / 2) */
-        for (m = 0; m < 9u; m++) {
-            mono_axes(m, &p, &q);
-            if (m < 6u) {
-                gh[j][m] = -dot2sh(ainv[j * 3u + p], g->h[q], ainv[j * 3u + q], g->h[p], 21);
-            } else {
-                gh[j][m] = -ainv[j * 3u + p] / 2;
-            }
-        }
-    }
-    hlen2 = dot3(g->h, g->h, 1u);
-    /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
-    for (i = 0; i < 3u; i++) {
-        fr[2][i] = (hlen2 < (m64(g->rw, g->rw) >> 20)) ? (i == 2u ? QAHRS_Q30_ONE : 0) : -g->h[i];
-    }
-    unit30(fr[2]);
-    {
-        int32_t e[3] = {0, 0, 0};
-        uint8_t kmin = 0;
-        for (i = 1; i < 3u; i++) {
-            if (abs32(fr[2][i]) < abs32(fr[2][kmin])) {
-                kmin = i;
-            }
-        }
-        e[kmin] = QAHRS_Q30_ONE;
-        cross_unit(e, fr[2], fr[0]);
-        cross_unit(fr[2], fr[0], fr[1]);
-    }
-}
-
-/* 6b. sigma of the hard iron (soft = 0: offset along p1, p2, c) or of the soft iron (soft = 1:
- * the entries p1p1, p2p2, p1p2, p1c, p2c, cc of the shape); sig[0] the largest across c, sig[1]
- * the one along c (the last). */
-static MC_NOINLINE void unc_sigmas(qahrs_magcal_work_t *w, uint8_t soft, int32_t sig[2])
-{
-    int32_t(*fr)[3] = w->unc.fr;
-    int64_t *gv = w->unc.gv;
-    uint8_t j, m, p, q;
-    uint8_t last = soft ? 5u : 2u;
-    sig[0] = 0;
-    for (j = 0; j <= last; j++) {
-        int32_t s;
-        for (m = 0; m < 9u; m++) {
-            if (!soft) {
-                gv[m] = dot3sh(fr[j], &w->unc.gh[0][m], 9u, 30);
-            } else {
-                const int32_t *pa = fr[QAHRS_PGM_READ_U8(&soft_t[j][0])];
-                const int32_t *pb = fr[QAHRS_PGM_READ_U8(&soft_t[j][1])];
-                mono_axes(m, &p, &q);
-                gv[m] = (m < 6u) ? dot2sh(pa[p], pb[q], pa[q], pb[p], 41) : 0;
-            }
-        }
-        s = unc_sigma(w);
-        if (j == last) {
-            sig[1] = s;
-        } else if (s > sig[0]) {
-            sig[0] = s;
-        }
-    }
+    unit3(c);
 }
 
 static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_work_t *w,
                                        qahrs_magcal_result_t *res)
 {
-    const mc_geo_t *g = &w->geo;
-    int32_t sig[2][2]; /* [hard|soft][max across, along] */
+    mc_geo_t *g = &w->geo;
+    mf(*fr)[3] = w->unc.fr; /* rows p1, p2, c */
+    mf *q = w->unc.q;
+    mf sig[2][2] = {{0, 0}, {0, 0}}; /* [hard|soft][max across, along] */
+    mf den[2];
     fix16_t *out[2][2];
-    uint8_t i, j;
-    int64_t se = (int64_t)isqrt64((uint64_t)g->e2);        /* RMS algebraic residual, Q27 */
-    int64_t sqn = (int64_t)isqrt64((uint64_t)mc->n << 32); /* sqrt(n), Q16 */
-    int64_t den[2];
-    unc_frame(w);
-    unc_sigmas(w, 0u, sig[0]);
-    unc_sigmas(w, 1u, sig[1]);
-    /* pct (Q16) = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft] */
-    den[0] = rshr(sqn * g->rw, 24);                                  /* Q16 */
-    den[1] = rshr(sqn * 2 * rshr(m64(abs32(g->kk), g->cb), 24), 20); /* Q16 */
+    uint8_t i, j, kmin = 0;
+    /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
+    for (i = 0; i < 3u; i++) {
+        fr[2][i] = f_lt(f_dot3(g->h, g->h, 1u), f_ldexp(f_mul(g->rw, g->rw), -12))
+                       ? f_i(i == 2u)
+                       : f_neg(g->h[i]);
+        fr[0][i] = f_i(0);
+    }
+    unit3(fr[2]);
+    for (i = 1; i < 3u; i++) {
+        if (f_lt(f_abs(fr[2][i]), f_abs(fr[2][kmin]))) {
+            kmin = i;
+        }
+    }
+    fr[1][0] = fr[1][1] = fr[1][2] = f_i(0);
+    fr[1][kmin] = f_i(1);
+    cross_unit(fr[1], fr[2], fr[0]);
+    cross_unit(fr[2], fr[0], fr[1]);
+    for (j = 0; j < 9u; j++) {
+        mf s;
+        uint8_t soft = (uint8_t)(j >= 3u), last = (uint8_t)(j == 2u || j == 8u);
+        if (!soft) { /* centre along fr[j]: pa = A^-1 fr[j] */
+            for (i = 0; i < 3u; i++) {
+                q[i] = f_div(f_dot3(&g->adj[i * 3u], fr[j], 1u), g->det);
+            }
+            s = unc_sigma(w, q, g->h, 1u);
+        } else {
+            s = unc_sigma(w, fr[QAHRS_PGM_READ_U8(&soft_t[j - 3u][0])],
+                          fr[QAHRS_PGM_READ_U8(&soft_t[j - 3u][1])], 0u);
+        }
+        if (last) {
+            sig[soft][1] = s;
+        } else if (f_lt(sig[soft][0], s)) {
+            sig[soft][0] = s;
+        }
+    }
+    /* pct = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft], lam_A = |k| cb
+     * the geometric-mean eigenvalue of A */
+    den[0] = f_mul(f_sqrt(f_i(mc->n)), g->rw);
+    den[1] = f_mul(f_sqrt(f_i(mc->n)), f_ldexp(f_mul(f_abs(g->kk), g->cb), 1));
     out[0][0] = &res->hard_unc_pct;
     out[0][1] = &res->hard_unc_axial_pct;
     out[1][0] = &res->soft_unc_pct;
     out[1][1] = &res->soft_unc_axial_pct;
     for (i = 0; i < 2u; i++) {
         for (j = 0; j < 2u; j++) {
-            *out[i][j] = sat32(100 * div_q(se * sig[i][j], den[i], -15)); /* Q27 Q20 / Q16 */
+            *out[i][j] = f_to(f_div(f_mul(f_mul(g->se, sig[i][j]), f_i(100)), den[i]), 16);
         }
-    }
-}
-
-/* 7. shape: axis ratio, det-1 square root S, radius */
-static MC_NOINLINE int st_shape(qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
-{
-    mc_geo_t *g = &w->geo;
-    int32_t lam_min, lam_max, gi[3];
-    int64_t prod;
-    uint8_t i, m;
-    lam_min = lam_max = g->mm[0][0];
-    for (i = 1; i < 3u; i++) {
-        if (g->mm[i][i] < lam_min) {
-            lam_min = g->mm[i][i];
-        }
-        if (g->mm[i][i] > lam_max) {
-            lam_max = g->mm[i][i];
-        }
-    }
-    res->axis_ratio = (fix16_t)isqrt64((uint64_t)div_q(lam_max, lam_min, 32));
-    prod = rshr(rshr(m64(g->mm[0][0], g->mm[1][1]), 24) * g->mm[2][2], 24);
-    if (prod <= 0) {
-        return QAHRS_ERR_MAGCAL_COVERAGE;
-    }
-    /* cube root by Newton from above */
-    g->cb = lam_max;
-    for (i = 0; i < 60u; i++) {
-        int32_t nx =
-            (int32_t)((2 * (int64_t)g->cb + div_q(prod, rshr(m64(g->cb, g->cb), 24), 24)) / 3);
-        if (nx >= g->cb) {
-            break;
-        }
-        g->cb = nx;
-    }
-    for (i = 0; i < 3u; i++) {
-        int64_t ratio = div_q(g->mm[i][i], g->cb, 30);
-        if (ratio >= ((int64_t)1 << 32)) {
-            ratio = ((int64_t)1 << 32) - 1;
-        }
-        gi[i] = sat32((int64_t)isqrt64((uint64_t)ratio << 30));
-    }
-    for (i = 0; i < 9u; i++) {
-        int64_t acc = 0;
-        for (m = 0; m < 3u; m++) {
-            acc += (int64_t)mulsh(g->v[i / 3u][m], gi[m], 30) * g->v[i % 3u][m];
-        }
-        res->s[i / 3u][i % 3u] = sat32(rshr(acc, 30));
-    }
-    g->rw = dq32((int64_t)1 << 24, (int64_t)isqrt64((uint64_t)g->cb << 24), 24); /* Q24 */
-    return QAHRS_OK;
-}
-
-/* 8. field, offset in counts, residual and noise in mgauss */
-static MC_NOINLINE void st_scale(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                                 const qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
-{
-    const mc_geo_t *g = &w->geo;
-    int64_t fq16;
-    uint8_t i, j;
-    fq16 = ((((int64_t)g->rw * cfg->lsb_ugauss) << (g->k + 2u)) >> 8) / 1000000;
-    res->field_gauss = sat32(fq16);
-    for (i = 0; i < 3u; i++) {
-        res->h[i] = sat32(((int64_t)mc->r0[i] + 16 * (int64_t)g->cen[i]) * 65536 +
-                          (int64_t)g->h[i] * ((int64_t)1 << (g->k - 2u)));
-    }
-    {
-        int64_t se = (int64_t)isqrt64((uint64_t)g->e2);         /* Q27 */
-        int64_t rel = div_q(se, 2 * (int64_t)abs32(g->kk), 17); /* radial / R, Q24 */
-        uint64_t nsum = 0;
-        uint64_t qstep = 16u * (uint64_t)cfg->lsb_ugauss;
-        res->rms_mgauss = sat32(rshr(fq16 * rel, 24) * 1000);
-        for (j = 0; j < 3u; j++) {
-            nsum += (uint64_t)cfg->noise_ugauss[j] * cfg->noise_ugauss[j];
-        }
-        res->noise_mgauss =
-            sat32(((int64_t)isqrt64(nsum / 3u + qstep * qstep / 12u) * 65536) / 1000);
     }
 }
 
@@ -1200,23 +1016,17 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (rc == QAHRS_OK) {
         rc = st_factor(w, &g->e2);
     }
-    if (rc == QAHRS_OK) {
-        rc = st_quadric(w);
-    }
     if (rc != QAHRS_OK) {
         return rc;
     }
-    g->e2 >>= 6; /* Q60 -> Q54 */
+    st_quadric(w);
     st_residual(w, g);
     rc = st_geometry(w, g);
     if (rc != QAHRS_OK) {
         return rc;
     }
-    rc = st_shape(w, res);
-    if (rc != QAHRS_OK) {
-        return rc;
-    }
-    st_scale(mc, cfg, w, res);
+    st_shape(g, res);
+    st_scale(mc, cfg, g, res);
     st_uncertainty(mc, w, res);
     /* 9. gate */
     if (res->rms_mgauss > 2 * res->noise_mgauss || res->field_gauss < (fix16_t)9830 /* 0.15 */ ||

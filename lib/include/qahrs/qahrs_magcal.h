@@ -12,7 +12,8 @@
  * vectors: corrected = (u - b) * A with A = S (symmetric) and b = lsb * h (gauss); see
  * qahrs_magcal_to_matlab().
  *
- * How it works (everything integer, no float/double, bit-exact on every target):
+ * How it works (the sample path is integer only; the one-off solve is single-precision float,
+ * bit-exact between avr-libc and IEEE hosts, see qahrs_magcal.c):
  *  1. Sampling, qahrs_magcal_add() (or its two halves qahrs_magcal_offer() + _finish()): a
  *     reading is accepted when it moved at least `min_step` counts on some axis since the last
  *     accepted one (dwelling in one orientation would weight it). It is centred on the first
@@ -20,14 +21,14 @@
  *     x^a y^b z^c (a+b+c <= 4) are accumulated: degree 1..2 in int32, degree 3..4 as 64-bit sums
  *     kept in two 32-bit words. The sums are exact and independent of sample order.
  *  2. Solve, qahrs_magcal_solve() (once, outside the sample loop): the sums are re-centred
- *     exactly on their mean and scaled; the noise bias of every moment is removed (adjusted
+ *     exactly on their mean (int64) and converted to float; the noise bias of every moment is removed (adjusted
  *     least squares: Hermite-polynomial correction with the configured sensor noise; without it
  *     partial coverage biases the hard iron in proportion to noise^2: in a double-precision
  *     prototype, 2047 by-hand samples gave 2.7 deg median heading RMS without it, 0.35 with it);
  *     the 10-parameter quadric is fitted by least squares with the constant term fixed (the mean
- *     lies inside the ellipsoid), through a Cholesky factorisation of the equilibrated 10x10
- *     moment matrix in Q2.30. Centre h, shape M = A/k, and the symmetric square root S of M (3x3
- *     cyclic Jacobi eigen-decomposition, normalised to det 1) follow in Q12.20 / Q8.24 / Q2.30.
+ *     lies inside the ellipsoid), through a Cholesky factorisation of the 10x10 moment
+ *     matrix. Centre h, shape M = A/k, and the symmetric square root S of M (3x3 cyclic Jacobi
+ *     eigen-decomposition, normalised to det 1) follow; results leave as Q16.16 / Q2.30.
  *  3. Quality gate, from the solve itself:
  *     - QAHRS_ERR_MAGCAL_QUALITY ("disturbed"): RMS radial residual > 2x the expected noise
  *       (sensor noise and the 16-count reduction step), or field outside 0.15 .. 0.80 gauss;
@@ -141,47 +142,46 @@ typedef struct {
     uint32_t bins;        /**< visited bins (bit mask) */
 } qahrs_magcal_progress_t;
 
+/** @brief Internal: a number of the solve's software floating point, value = m * 2^e (|m| in
+ * [2^29, 2^30) or 0); integer arithmetic only, bit-exact on every target (qahrs_magcal.c). */
+typedef float qahrs_magcal_f_t;
+
 /** @brief Internal: geometry of the fit (part of qahrs_magcal_work_t; fields not API). */
 typedef struct {
-    int32_t tw[10];   /* quadric in w coordinates, Q20 */
-    int32_t a[9];     /* A, Q20 */
-    int32_t adj[9];   /* adjugate of A, Q20 */
-    int32_t h[3];     /* centre in w, Q20 */
-    int32_t mm[3][3]; /* M = A / k, then its eigenvalues, Q24 */
-    int32_t v[3][3];  /* eigenvectors, Q30 */
-    int64_t s_v[3];   /* noise variance per axis, Q56 */
-    int64_t e2;       /* measured mean squared algebraic residual, Q54 */
-    int64_t det;      /* det A, Q40 */
-    int32_t kk;       /* k = h'Ah - 1, Q20 */
-    int32_t cb;       /* cube root of det M, Q24 */
-    int32_t rw;       /* radius in w, Q24 */
-    int16_t cen[3];   /* integer mean of u */
-    uint8_t k;        /* v = (u - cen) / 2^k */
+    qahrs_magcal_f_t a[9];     /* A (quadric v'Av + b'v + 1 = 0, v = u - cen) */
+    qahrs_magcal_f_t adj[9];   /* adjugate of A */
+    qahrs_magcal_f_t h[3];     /* centre in v */
+    qahrs_magcal_f_t mm[3][3]; /* M = A / k, then its eigenvalues */
+    qahrs_magcal_f_t v[3][3];  /* eigenvectors */
+    qahrs_magcal_f_t s_v[3];   /* noise variance per axis, u^2 */
+    qahrs_magcal_f_t e2;       /* measured mean squared algebraic residual */
+    qahrs_magcal_f_t se;       /* its square root */
+    qahrs_magcal_f_t det;      /* det A */
+    qahrs_magcal_f_t kk;       /* k = h'Ah - 1 */
+    qahrs_magcal_f_t cb;       /* cube root of det M */
+    qahrs_magcal_f_t rw;       /* radius, u units */
+    int16_t cen[3];            /* integer mean of u */
 } qahrs_magcal_geo_t;
 
 /** @brief Internal: scratch of the uncertainty stage (part of qahrs_magcal_work_t). */
 typedef struct {
-    int64_t gv[9];    /* gradient, Q20 */
-    int64_t z[9];     /* forward substitution, Q20 */
-    int32_t gh[3][9]; /* d h / d theta, Q20 */
-    int32_t fr[3][3]; /* frame p1, p2, c, Q30 */
-    int32_t ainv[9];  /* A^-1, Q20 */
+    qahrs_magcal_f_t fr[3][3]; /* frame p1, p2, c */
+    qahrs_magcal_f_t q[3];     /* A^-1 times a frame vector */
+    qahrs_magcal_f_t z[9];     /* forward substitution */
 } qahrs_magcal_unc_t;
 
 /**
- * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, 879 bytes on AVR: it may
- * overlay any buffer not in use while the solve runs; big arrays live here, not on the stack,
- * which also keeps the 8-bit code small).
+ * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, 751 bytes on AVR: it may
+ * overlay any buffer not in use while the solve runs; big arrays live here, not on the stack).
  */
 typedef struct {
     union {
-        int64_t mu[35];         /**< centred, scaled, noise-corrected moments, Q8.56 (stages 1-4) */
-        qahrs_magcal_unc_t unc; /**< internal, uncertainty stage (after the moments are done) */
+        qahrs_magcal_f_t mu[35]; /**< centred, noise-corrected moments (stages 1-4) */
+        qahrs_magcal_unc_t unc;  /**< internal, uncertainty stage (after the moments are done) */
     };
-    int32_t l[55];          /**< Cholesky factor, packed lower triangle, Q2.30 */
-    int32_t d[10];          /**< equilibration: sqrt of the diagonal moments, Q36.28 */
-    int32_t theta[10];      /**< quadric in equilibrated coordinates, Q8.24 */
-    qahrs_magcal_geo_t geo; /**< internal */
+    qahrs_magcal_f_t l[55];     /**< Cholesky factor, packed lower triangle */
+    qahrs_magcal_f_t theta[10]; /**< quadric (constant term 1) */
+    qahrs_magcal_geo_t geo;     /**< internal */
 } qahrs_magcal_work_t;
 
 /** @brief Result of a solve; every field is finite and filled whenever the fit got that far. */
