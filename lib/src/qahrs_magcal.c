@@ -476,10 +476,11 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
  */
 typedef float mf;
 
-static MC_NOINLINE mf f_i(int64_t v)
+static MC_NOINLINE mf f_i64(int64_t v)
 {
     return (float)v;
 }
+#define f_i(v) ((float)(int32_t)(v))
 #define f_mul(a, b) ((a) * (b))
 #define f_add(a, b) ((a) + (b))
 #define f_sub(a, b) ((a) - (b))
@@ -550,7 +551,7 @@ static int8_t hermite(uint8_t a, uint8_t p)
 static MC_NOINLINE mf noise_terms(const mf *mu, const mf s[3], uint8_t a, uint8_t b, uint8_t c,
                                   uint8_t lower_corrected)
 {
-    mf acc = f_i(0);
+    mf acc = 0.0f;
     uint8_t px, py, pz;
     for (px = 0; 2u * px <= a; px++) {
         for (py = 0; 2u * py <= b; py++) {
@@ -618,12 +619,12 @@ static MC_NOINLINE void jacobi3(mf m[3][3], mf v[3][3])
             beta = f_ldexp(apq, 1);
             t = f_div(alpha >= 0 ? beta : f_neg(beta),
                       f_add(f_abs(alpha), f_sqrt(f_add(f_mul(alpha, alpha), f_mul(beta, beta)))));
-            c = f_div(f_i(1), f_sqrt(f_add(f_i(1), f_mul(t, t))));
+            c = f_div(1.0f, f_sqrt(f_add(1.0f, f_mul(t, t))));
             s = f_mul(t, c);
             tapq = f_mul(t, apq);
             m[p][p] = f_sub(m[p][p], tapq);
             m[q][q] = f_add(m[q][q], tapq);
-            m[p][q] = m[q][p] = f_i(0);
+            m[p][q] = m[q][p] = 0.0f;
             rot2(&m[o][p], &m[o][q], c, s);
             m[p][o] = m[o][p];
             m[q][o] = m[o][q];
@@ -670,15 +671,15 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
     for (aa = 0; aa <= 4u; aa++) {
         for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
             for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
-                w->mu[mono_idx(aa, bb, cc)] = f_div(f_i(centred_sum(mc, g->cen, aa, bb, cc)), nn);
+                w->mu[mono_idx(aa, bb, cc)] = f_div(f_i64(centred_sum(mc, g->cen, aa, bb, cc)), nn);
             }
         }
     }
     /* noise variance per axis in u^2: sigma^2 / (16 lsb)^2 + 1/12 (the reduction step) */
     for (i = 0; i < 3u; i++) {
-        g->s_v[i] = f_add(f_div(f_i((int64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]),
-                                f_i((int64_t)cfg->lsb_ugauss * cfg->lsb_ugauss * 256)),
-                          f_div(f_i(1), f_i(12)));
+        g->s_v[i] = f_add(f_div(f_i64((int64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]),
+                                f_i64((int64_t)cfg->lsb_ugauss * cfg->lsb_ugauss * 256)),
+                          f_div(1.0f, 12.0f));
     }
     /* in place, top degree first: a corrected moment reads raw moments of lower degree only */
     for (deg = 4; deg >= 2; deg--) {
@@ -726,9 +727,9 @@ static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, mf *e2corr)
 static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w)
 {
     uint8_t i, j;
-    w->theta[9] = f_i(1);
+    w->theta[9] = 1.0f;
     for (i = 9u; i-- > 0u;) {
-        mf acc = f_i(0);
+        mf acc = 0.0f;
         for (j = (uint8_t)(i + 1u); j < 10u; j++) {
             acc = f_add(acc, f_mul(w->l[lidx(j, i)], w->theta[j]));
         }
@@ -749,7 +750,7 @@ static MC_NOINLINE void st_residual(const qahrs_magcal_work_t *w, mc_geo_t *g)
         }
     }
     if (g->e2 < 0) {
-        g->e2 = f_i(0);
+        g->e2 = 0.0f;
     }
 }
 
@@ -785,7 +786,7 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2 */
         g->h[i] = f_neg(f_div(f_dot3(&g->adj[i * 3u], &w->theta[6], 1u), f_ldexp(g->det, 1)));
     }
-    kk = f_i(-1); /* k = h'Ah - c */
+    kk = -1.0f; /* k = h'Ah - c */
     for (i = 0; i < 3u; i++) {
         kk = f_add(kk, f_mul(f_dot3(&g->a[i * 3u], g->h, 1u), g->h[i]));
     }
@@ -821,7 +822,7 @@ static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
     /* cube root of det M by Newton from above */
     g->cb = lam_max;
     for (i = 0; i < 80u; i++) {
-        mf nx = f_div(f_add(f_ldexp(g->cb, 1), f_div(prod, f_mul(g->cb, g->cb))), f_i(3));
+        mf nx = f_div(f_add(f_ldexp(g->cb, 1), f_div(prod, f_mul(g->cb, g->cb))), 3.0f);
         if (!f_lt(nx, g->cb)) {
             break;
         }
@@ -831,13 +832,13 @@ static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
         gi[i] = f_sqrt(f_div(g->mm[i][i], g->cb));
     }
     for (i = 0; i < 9u; i++) {
-        mf acc = f_i(0);
+        mf acc = 0.0f;
         for (m = 0; m < 3u; m++) {
             acc = f_add(acc, f_mul(f_mul(g->v[i / 3u][m], gi[m]), g->v[i % 3u][m]));
         }
         res->s[i / 3u][i % 3u] = f_to(acc, 30);
     }
-    g->rw = f_div(f_i(1), f_sqrt(g->cb)); /* radius, u units */
+    g->rw = f_div(1.0f, f_sqrt(g->cb)); /* radius, u units */
 }
 
 /* 7. field, offset in counts, residual and noise in mgauss */
@@ -845,22 +846,22 @@ static MC_NOINLINE void st_scale(const qahrs_magcal_t *mc, const qahrs_magcal_co
                                  mc_geo_t *g, qahrs_magcal_result_t *res)
 {
     uint8_t i;
-    mf nsum = f_i(0);
-    mf lsb = f_div(f_i(cfg->lsb_ugauss), f_i(1000)); /* mgauss per count */
+    mf nsum = 0.0f;
+    mf lsb = f_div(f_i(cfg->lsb_ugauss), 1000.0f); /* mgauss per count */
     mf fld = f_mul(f_ldexp(g->rw, 4), lsb);             /* mgauss */
-    res->field_gauss = f_to(f_div(fld, f_i(1000)), 16);
+    res->field_gauss = f_to(f_div(fld, 1000.0f), 16);
     for (i = 0; i < 3u; i++) {
         res->h[i] = f_to(f_add(f_i((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]),
                                f_ldexp(g->h[i], 4)),
                          16);
-        nsum = f_add(nsum, f_i((int64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]));
+        nsum = f_add(nsum, f_i64((int64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]));
     }
     g->se = f_sqrt(g->e2); /* RMS algebraic residual */
     /* radial RMS / R = se / (2 |k|) */
     res->rms_mgauss = f_to(f_div(f_mul(fld, g->se), f_ldexp(f_abs(g->kk), 1)), 16);
     /* (16 lsb)^2 / 12 per axis */
-    nsum = f_add(f_div(nsum, f_i(3)), f_i((int64_t)cfg->lsb_ugauss * cfg->lsb_ugauss * 64 / 3));
-    res->noise_mgauss = f_to(f_div(f_sqrt(nsum), f_i(1000)), 16);
+    nsum = f_add(f_div(nsum, 3.0f), f_i64((int64_t)cfg->lsb_ugauss * cfg->lsb_ugauss * 64 / 3));
+    res->noise_mgauss = f_to(f_div(f_sqrt(nsum), 1000.0f), 16);
 }
 
 /*
@@ -882,7 +883,7 @@ static const uint8_t soft_t[6][2] QAHRS_PROGMEM = {{0, 0}, {1, 1}, {0, 1}, {0, 2
 static MC_NOINLINE mf unc_sigma(qahrs_magcal_work_t *w, const mf *pa, const mf *pb, uint8_t lin)
 {
     mf *z = w->unc.z;
-    mf n2 = f_i(0);
+    mf n2 = 0.0f;
     uint8_t i, j, p, q;
     for (i = 0; i < 9u; i++) {
         mf acc;
@@ -890,7 +891,7 @@ static MC_NOINLINE mf unc_sigma(qahrs_magcal_work_t *w, const mf *pa, const mf *
         if (i < 6u) {
             acc = f_ldexp(f_add(f_mul(pa[p], pb[q]), f_mul(pa[q], pb[p])), -1);
         } else {
-            acc = lin ? f_ldexp(pa[p], -1) : f_i(0);
+            acc = lin ? f_ldexp(pa[p], -1) : 0.0f;
         }
         for (j = 0; j < i; j++) {
             acc = f_sub(acc, f_mul(w->l[lidx(i, j)], z[j]));
@@ -939,7 +940,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
         fr[2][i] = f_lt(f_dot3(g->h, g->h, 1u), f_ldexp(f_mul(g->rw, g->rw), -12))
                        ? f_i(i == 2u)
                        : f_neg(g->h[i]);
-        fr[0][i] = f_i(0);
+        fr[0][i] = 0.0f;
     }
     unit3(fr[2]);
     for (i = 1; i < 3u; i++) {
@@ -947,8 +948,8 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
             kmin = i;
         }
     }
-    fr[1][0] = fr[1][1] = fr[1][2] = f_i(0);
-    fr[1][kmin] = f_i(1);
+    fr[1][0] = fr[1][1] = fr[1][2] = 0.0f;
+    fr[1][kmin] = 1.0f;
     cross_unit(fr[1], fr[2], fr[0]);
     cross_unit(fr[2], fr[0], fr[1]);
     for (j = 0; j < 9u; j++) {
@@ -979,7 +980,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
     out[1][1] = &res->soft_unc_axial_pct;
     for (i = 0; i < 2u; i++) {
         for (j = 0; j < 2u; j++) {
-            *out[i][j] = f_to(f_div(f_mul(f_mul(g->se, sig[i][j]), f_i(100)), den[i]), 16);
+            *out[i][j] = f_to(f_div(f_mul(f_mul(g->se, sig[i][j]), 100.0f), den[i]), 16);
         }
     }
 }

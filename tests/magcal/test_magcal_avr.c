@@ -190,6 +190,46 @@ static void test_full_session_on_target(void **state)
     report_targets(&f);
 }
 
+/*
+ * The solve is single-precision float (avr-libc on target, IEEE float on the host): the result
+ * must still be bit-identical. More sessions of every shape (accepted ones and each gate
+ * outcome), each compared byte for byte by run_session().
+ */
+static void test_solve_bit_exact_sessions(void **state)
+{
+    static const struct {
+        ms_session_t ses;
+        uint64_t seed;
+    } cases[] = {
+        {{MS_HAND, 30, 80, 4800, 0}, 3002}, {{MS_HAND, 30, 80, 4800, 0}, 3003},
+        {{MS_HAND, 30, 40, 2400, 0}, 3004}, {{MS_FULL, 0, 80, 200, 0}, 1002},
+        {{MS_FULL, 0, 80, 2100, 0}, 1003},  {{MS_HAND, 10, 80, 4800, 0}, 4001},
+        {{MS_FLAT, 0, 80, 4800, 0}, 5001},  {{MS_FULL, 0, 80, 2100, 0.08}, 6001},
+    };
+    int counts[8] = {0};
+    size_t i;
+    avr_figs_t f;
+    (void)state;
+    for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        run_session(&cases[i].ses, cases[i].seed, 0, &f);
+        counts[f.rc == QAHRS_OK                    ? 0
+               : f.rc == QAHRS_ERR_DEGENERATE      ? 1
+               : f.rc == QAHRS_ERR_MAGCAL_COVERAGE ? 2
+               : f.rc == QAHRS_ERR_MAGCAL_QUALITY  ? 3
+                                                   : 4]++;
+        if (f.solve > 4500000u) {
+            printf("[magcal-avr] session %u: solve %llu cycles above 4.5 M\n", (unsigned)i,
+                   (unsigned long long)f.solve);
+        }
+        assert_true(f.solve <= 4500000u);
+    }
+    printf("[magcal-avr] %u more sessions bit-exact with the host (result codes: ok %d, "
+           "degenerate %d, coverage %d, quality %d, other %d)\n",
+           (unsigned)(sizeof cases / sizeof cases[0]), counts[0], counts[1], counts[2], counts[3],
+           counts[4]);
+    assert_int_equal(counts[4], 0);
+}
+
 /* Module flash and static RAM from the link map: input sections of qahrs_magcal.c.obj. */
 static void test_module_size(void **state)
 {
@@ -332,6 +372,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_module_size),
         cmocka_unit_test(test_hand_session_on_target),
         cmocka_unit_test(test_full_session_on_target),
+        cmocka_unit_test(test_solve_bit_exact_sessions),
         cmocka_unit_test(test_eeprom_store_on_target),
     };
     if (argc < 4) {
