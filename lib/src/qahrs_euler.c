@@ -30,7 +30,11 @@
 #include "qahrs/qahrs_fixed.h"
 #include "qahrs/qahrs_port.h"
 
-#if defined(__GNUC__)
+#if defined(__GNUC__) && defined(__OPTIMIZE_SIZE__)
+/* built for size (-Os: the thesis firmware's lib/): the helpers stay functions (same bits) */
+#define QAHRS_NOINLINE __attribute__((noinline))
+#define QAHRS_INLINE   __attribute__((noinline))
+#elif defined(__GNUC__)
 #define QAHRS_NOINLINE __attribute__((noinline))
 #define QAHRS_INLINE   inline __attribute__((always_inline))
 #else

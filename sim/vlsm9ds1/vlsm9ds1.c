@@ -10,6 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <avr_eeprom.h>
 #include <avr_ioport.h>
 #include <avr_spi.h>
 #include <avr_uart.h>
@@ -614,6 +615,26 @@ long vlsm9ds1_served(const vlsm9ds1_t *v, size_t n)
 uint8_t vlsm9ds1_avr_data(const vlsm9ds1_t *v, uint16_t addr)
 {
     return addr <= v->avr->ramend ? v->avr->data[addr] : 0;
+}
+
+int vlsm9ds1_eeprom(vlsm9ds1_t *v, uint16_t addr, uint8_t *buf, uint16_t n, int write)
+{
+    avr_eeprom_desc_t d;
+    d.ee = buf;
+    d.offset = addr;
+    d.size = n;
+    if ((uint32_t)addr + n > (uint32_t)v->avr->e2end + 1u) {
+        return -1;
+    }
+    if (write) {
+        return avr_ioctl(v->avr, AVR_IOCTL_EEPROM_SET, &d) == 0 ? 0 : -1;
+    }
+    d.ee = NULL; /* simavr then returns a pointer into its EEPROM */
+    if (avr_ioctl(v->avr, AVR_IOCTL_EEPROM_GET, &d) != 0 || d.ee == NULL) {
+        return -1;
+    }
+    memcpy(buf, d.ee, n);
+    return 0;
 }
 
 uint8_t vlsm9ds1_reg(const vlsm9ds1_t *v, int die, uint8_t reg)

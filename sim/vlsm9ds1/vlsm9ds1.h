@@ -84,6 +84,13 @@ long vlsm9ds1_served(const vlsm9ds1_t *v, size_t n);
 /** @brief A byte of the AVR's data space (I/O registers at 0x20.., SRAM at 0x100..). */
 uint8_t vlsm9ds1_avr_data(const vlsm9ds1_t *v, uint16_t addr);
 
+/**
+ * @brief Read (write = 0) or write (write = 1) n bytes of the AVR's EEPROM at addr (the EEPROM
+ * persists across the firmware's resets; write before running to preload a record).
+ * @return 0, or -1 when the range is outside the EEPROM
+ */
+int vlsm9ds1_eeprom(vlsm9ds1_t *v, uint16_t addr, uint8_t *buf, uint16_t n, int write);
+
 /** @brief A register of the model (die 0 = accel/gyro, 1 = magnetometer). */
 uint8_t vlsm9ds1_reg(const vlsm9ds1_t *v, int die, uint8_t reg);
 

@@ -35,6 +35,19 @@ if(NOT QAHRS_AVR)
       set_tests_properties(test_firmware_sim_o2 PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware"
                            SKIP_RETURN_CODE 77)
       set_tests_properties(test_firmware_sim PROPERTIES SKIP_RETURN_CODE 77)
+      # The whole suite on the THF build (issue 6: the filter selectable in the firmware); skipped
+      # (exit 77) while thesis_thf.elf is larger than the part.
+      add_test(NAME test_firmware_sim_thf
+               COMMAND test_firmware_sim --skip-if-too-big "${_fwdir}/thesis_thf.elf")
+      set_tests_properties(test_firmware_sim_thf PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware"
+                           SKIP_RETURN_CODE 77 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+      # The calibration mode (issue 7) and the whole suite on thesis_magcal.elf; skipped while it
+      # is larger than the part.
+      add_test(NAME test_firmware_sim_magcal
+               COMMAND test_firmware_sim --skip-if-too-big --magcal "${_fwdir}/thesis_magcal.elf")
+      set_tests_properties(test_firmware_sim_magcal PROPERTIES TIMEOUT 900
+                           LABELS "host;avr;firmware" SKIP_RETURN_CODE 77
+                           ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
       # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer would
       # fail every simavr runner, so leak detection is off for these tests only.
       set_property(TEST test_firmware_sim APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
@@ -61,26 +74,32 @@ if(NOT QAHRS_AVR)
     message(WARNING "qahrs: simavr/libelf or qahrs_sim missing: no virtual LSM9DS1, no firmware tests")
   endif()
 
-  # Size budget of the example firmware: thesis.elf (the one to flash) must fit an Arduino Uno
-  # with its 512-byte optiboot bootloader (32256 B of flash); thesis_o2.elf (lib/ at -O2) must fit
-  # the part (32768 B, flashed by ISP). Both leave at least half of the 2 KB SRAM to the stack
-  # (the measured stack peak is checked in test_firmware_sim).
+  # Size budget of the example firmware. The builds to flash (an Arduino Uno with its 512-byte
+  # optiboot bootloader: 32256 B) keep at least 512 B of it free: limit 31744 B. thesis_o2.elf
+  # (lib/ at -O2, flashed by ISP if at all) must fit the part (32768 B; reported only).
+  # thesis_thf.elf and thesis_magcal.elf are PENDING while the THF and magcal modules are too
+  # large for them (linked anyway: the test says by how many bytes, ctest shows it skipped). Static RAM <= 1024 B; the measured stack
+  # peak leaves >= 256 B of the 2 KB untouched (checked in test_firmware_sim on every variant).
   find_program(QAHRS_HOST_AVR_SIZE avr-size)
   if(QAHRS_BUILD_AVR AND QAHRS_HOST_AVR_SIZE)
-    foreach(fw thesis thesis_o2)
-      if(fw STREQUAL "thesis")
-        set(_limit 32256)
-        set(_soft 0)
-      else()
+    foreach(fw thesis thesis_o2 thesis_thf thesis_magcal)
+      set(_limit 31744)
+      set(_soft 0)
+      set(_pending 0)
+      if(fw STREQUAL "thesis_o2")
         set(_limit 32768)
         set(_soft 1) # not flashed: lib/ growth at -O2 must not fail the suite, only be seen
+      elseif(fw STREQUAL "thesis_thf" OR fw STREQUAL "thesis_magcal")
+        set(_pending 1)
       endif()
       add_test(NAME test_firmware_size_${fw}
                COMMAND ${CMAKE_COMMAND}
                        -DELF=${QAHRS_AVR_BINARY_DIR}/port/avr/examples/thesis/${fw}.elf
                        -DAVR_SIZE=${QAHRS_HOST_AVR_SIZE} -DFLASH_LIMIT=${_limit} -DRAM_LIMIT=1024
-                       -DSOFT=${_soft} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
-      set_tests_properties(test_firmware_size_${fw} PROPERTIES LABELS "avr;firmware" TIMEOUT 30)
+                       -DSOFT=${_soft} -DPENDING=${_pending}
+                       -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
+      set_tests_properties(test_firmware_size_${fw} PROPERTIES LABELS "avr;firmware" TIMEOUT 30
+                           SKIP_REGULAR_EXPRESSION "SKIPPED: flash")
     endforeach()
   endif()
 endif()

@@ -6,6 +6,9 @@
  *    runtime setting of the same binary, as on the bench);
  *  - no sensor, a wrong WHO_AM_I, a dead magnetometer: a clear message, retried, no hang;
  *  - motion during the still calibration is detected and reported.
+ * With --magcal (a build with APP_MAGCAL=1), also the calibration mode: blank and corrupt EEPROM
+ * reported at boot; a by-hand session, the record stored and loaded after a reboot, and the
+ * heading within 1 deg of the truth afterwards.
  * The trajectory is made by qahrs_sim with noise, gyro bias and the hard/soft-iron distortion
  * that the firmware's app_config.h calibration undoes (S_dist = APP_MAG_SOFT^-1).
  */
@@ -24,6 +27,7 @@
 #include <unistd.h>
 
 #include "app_config.h"
+#include "qahrs/qahrs_magcal.h"
 #include "qahrs_sim.h"
 #include "vlsm9ds1.h"
 
@@ -657,6 +661,296 @@ static void test_o2_and_os_builds_print_identical_attitudes(void **state)
     free(traj);
 }
 
+/* ---- magnetometer calibration mode (thesis_magcal.elf, issue 7) ---- */
+
+/* An iron distortion unlike app_config.h's (which the firmware uses until it has calibrated):
+ * symmetric soft iron with 8-15 % scale and coupling, hard iron of about the field's size. */
+static void other_iron(qahrs_sim_config_t *c)
+{
+    static const double w[3][3] = {{1.12, 0.06, -0.04}, {0.06, 0.91, 0.05}, {-0.04, 0.05, 1.08}};
+    static const double h[3] = {0.21, -0.34, 0.17};
+    sensor_errors(c);
+    c->mag_noise_gauss = 0.0035; /* LSM9DS1-like (3.2 / 4.1 mgauss) */
+    memcpy(c->soft_iron, w, sizeof w);
+    memcpy(c->hard_iron_gauss, h, sizeof h);
+}
+
+/* still (gyro calibration, level), a by-hand calibration session, then multi-axis motion, each
+ * segment starting where the previous one ends */
+static qahrs_sim_sample_t *make_magcal_traj(double t_still, double t_hand, double t_move,
+                                            size_t *n_hand_end, size_t *n_out)
+{
+    const qahrs_sim_scenario_t kind[3] = {QAHRS_SIM_STATIC, QAHRS_SIM_HAND_ROTATION,
+                                          QAHRS_SIM_MULTI_AXIS};
+    const double len[3] = {t_still, t_hand, t_move};
+    qahrs_sim_sample_t *all = NULL;
+    size_t n = 0;
+    qahrs_sim_quat_t q = {1, 0, 0, 0};
+    for (int k = 0; k < 3; k++) {
+        qahrs_sim_config_t c;
+        qahrs_sim_default_config(&c, kind[k], RATE, len[k]);
+        other_iron(&c);
+        c.seed = 31u + (uint32_t)k;
+        c.q0 = q;
+        size_t m = qahrs_sim_count(&c);
+        all = realloc(all, (n + m) * sizeof *all);
+        assert_non_null(all);
+        assert_int_equal(qahrs_sim_generate(&c, all + n, m), (long)m);
+        for (size_t i = 0; i < m; i++) {
+            all[n + i].t = (double)(n + i) / RATE;
+        }
+        n += m;
+        q = all[n - 1].q;
+        if (k == 1) {
+            *n_hand_end = n;
+        }
+    }
+    *n_out = n;
+    return all;
+}
+
+static void qrot(qahrs_sim_quat_t q, const double v[3], double out[3])
+{
+    /* v_E = q v_S q* */
+    qahrs_sim_quat_t p = {0, v[0], v[1], v[2]};
+    qahrs_sim_quat_t qc = {q.w, -q.x, -q.y, -q.z};
+    qahrs_sim_quat_t r = qahrs_sim_qmul(q, qahrs_sim_qmul(p, qc));
+    out[0] = r.x;
+    out[1] = r.y;
+    out[2] = r.z;
+}
+
+/* Heading RMS (deg) of the device's calibration m = S (raw - h) against the true distortion,
+ * with the true attitude for tilt compensation: headings 0..350 step 10 at level and at 30 deg
+ * roll or pitch either way, noise-free readings (0.14 mgauss counts, not rounded). */
+static double cal_heading_rms(const qahrs_sim_config_t *c, const double S[3][3],
+                              const double h_counts[3])
+{
+    const double dip = c->dip_deg * DEG;
+    const double be[3] = {c->field_gauss * cos(dip), 0.0, -c->field_gauss * sin(dip)};
+    const double tilt[5][2] = {{0, 0}, {30, 0}, {-30, 0}, {0, 30}, {0, -30}};
+    double sum2 = 0;
+    int n = 0;
+    for (int t = 0; t < 5; t++) {
+        for (int yd = 0; yd < 360; yd += 10) {
+            qahrs_sim_quat_t q = euler_to_quat(tilt[t][0] * DEG, tilt[t][1] * DEG, yd * DEG);
+            qahrs_sim_quat_t qc = {q.w, -q.x, -q.y, -q.z};
+            double bs[3], raw[3], m[3], me[3];
+            qrot(qc, be, bs); /* earth field in the sensor frame */
+            for (int i = 0; i < 3; i++) {
+                raw[i] = (c->soft_iron[i][0] * bs[0] + c->soft_iron[i][1] * bs[1] +
+                          c->soft_iron[i][2] * bs[2] + c->hard_iron_gauss[i]) /
+                             0.00014 -
+                         h_counts[i];
+            }
+            for (int i = 0; i < 3; i++) {
+                m[i] = S[i][0] * raw[0] + S[i][1] * raw[1] + S[i][2] * raw[2];
+            }
+            qrot(q, m, me); /* back to the earth frame with the true attitude */
+            double e = atan2(me[1], me[0]) / DEG; /* the true field points along +x (north) */
+            sum2 += e * e;
+            n++;
+        }
+    }
+    return sqrt(sum2 / n);
+}
+
+static int parse_m_line(const char *u, double S[3][3], double h[3])
+{
+    const char *p = strstr(u, "M S ");
+    if (!p) {
+        return -1;
+    }
+    return sscanf(p, "M S %lf %lf %lf %lf %lf %lf %lf %lf %lf h %lf %lf %lf", &S[0][0], &S[0][1],
+                  &S[0][2], &S[1][0], &S[1][1], &S[1][2], &S[2][0], &S[2][1], &S[2][2], &h[0],
+                  &h[1], &h[2]) == 12
+               ? 0
+               : -1;
+}
+
+static double wrap180(double a)
+{
+    while (a > 180.0) {
+        a -= 360.0;
+    }
+    while (a < -180.0) {
+        a += 360.0;
+    }
+    return a;
+}
+
+static void test_magcal_blank_eeprom_reported_at_boot(void **state)
+{
+    (void)state;
+    size_t n;
+    g_rate = 59.5;
+    qahrs_sim_sample_t *traj = make_traj(QAHRS_SIM_STATIC, 3.0, 1.0, &n);
+    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    const char *m = run_until_line(v, "# magcal: no stored calibration", 0, 2.0);
+    if (!m) {
+        dump_tail(v, 1000);
+    }
+    assert_non_null(m);
+    const char *eol = strchr(m, '\r');
+    printf("  %.*s\n", eol ? (int)(eol - m) : 80, m);
+    assert_non_null(strstr(m, "(EEPROM blank)"));
+    vlsm9ds1_close(v);
+    free(traj);
+}
+
+/* A bad CRC in the stored record: reported at boot, the app_config.h calibration stays. */
+static void test_magcal_bad_crc_reported_at_boot(void **state)
+{
+    (void)state;
+    size_t n;
+    g_rate = 59.5;
+    qahrs_sim_sample_t *traj = make_traj(QAHRS_SIM_STATIC, 3.0, 1.0, &n);
+    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    /* a valid record (identity S, zero h, gate passed) with one payload byte flipped */
+    qahrs_magcal_result_t r;
+    memset(&r, 0, sizeof r);
+    r.s[0][0] = r.s[1][1] = r.s[2][2] = (int32_t)1 << 30;
+    r.field_gauss = 1 << 15;
+    r.valid = 1;
+    uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES];
+    assert_int_equal(qahrs_magcal_record_pack(&r, 140, rec), 0);
+    rec[20] ^= 0x01u;
+    assert_int_equal(vlsm9ds1_eeprom(v, 0, rec, sizeof rec, 1), 0);
+    const char *m = run_until_line(v, "# magcal: no stored calibration", 0, 2.0);
+    if (!m) {
+        dump_tail(v, 1000);
+    }
+    assert_non_null(m);
+    const char *eol = strchr(m, '\r');
+    printf("  %.*s\n", eol ? (int)(eol - m) : 80, m);
+    assert_non_null(strstr(m, "bad CRC"));
+    assert_null(strstr(vlsm9ds1_uart(v, NULL), "M S "));
+    vlsm9ds1_close(v);
+    free(traj);
+}
+
+/* The whole flow: boot (no record), still calibration, "magcal", 120 s of by-hand rotation with
+ * progress lines, "magcal end", the solve on the device, the record in EEPROM; then the device's
+ * calibration against the true distortion and the printed heading during multi-axis motion
+ * against the truth (both within 1 deg RMS); then "reboot": the record is loaded at boot. */
+static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
+{
+    (void)state;
+    const double t_still = 22.0, t_hand = 120.0, t_move = 40.0;
+    size_t n, n_hand_end;
+    g_rate = 59.5;
+    qahrs_sim_sample_t *traj = make_magcal_traj(t_still, t_hand, t_move, &n_hand_end, &n);
+    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    assert_non_null(run_until_line(v, "# running", 0, t_still));
+    size_t from;
+    vlsm9ds1_uart(v, &from);
+    vlsm9ds1_send(v, "magcal\n");
+    assert_non_null(run_until_line(v, "# magcal: calibration mode", from, t_still + 1.0));
+    double t_start = vlsm9ds1_time(v);
+    /* rotate until the end of the hand segment (the session may end by itself before) */
+    assert_int_equal(vlsm9ds1_run(v, (double)n_hand_end / RATE - 0.5), 0);
+    const char *u = vlsm9ds1_uart(v, NULL);
+    size_t progress = count(u + from, "# magcal: progress n=");
+    if (!strstr(u + from, "# magcal: solving")) {
+        vlsm9ds1_send(v, "magcal end\n");
+    }
+    const char *res = run_until_line(v, "# magcal: result", from, (double)n_hand_end / RATE + 2.0);
+    if (!res) {
+        dump_tail(v, 2000);
+    }
+    assert_non_null(res);
+    const char *eol = strchr(res, '\r');
+    printf("  session from t = %.1f s: %zu progress lines; %.*s\n", t_start, progress,
+           eol ? (int)(eol - res) : 120, res);
+    assert_true(progress >= 5);
+    assert_non_null(strstr(res, " ok"));
+    assert_non_null(run_until_line(v, "# magcal: stored in EEPROM", from, vlsm9ds1_time(v) + 1.0));
+
+    /* the device's calibration against the true distortion */
+    double S[3][3], h[3];
+    u = vlsm9ds1_uart(v, NULL);
+    assert_int_equal(parse_m_line(u + from, S, h), 0);
+    qahrs_sim_config_t c;
+    qahrs_sim_default_config(&c, QAHRS_SIM_STATIC, RATE, 1.0);
+    other_iron(&c);
+    double rms_cal = cal_heading_rms(&c, S, h);
+    printf("  device calibration vs true distortion: heading RMS %.3f deg (level and 30 deg "
+           "tilts, all headings)\n",
+           rms_cal);
+    assert_true(rms_cal < 1.0);
+
+    /* the record in EEPROM, read back and checked on the host */
+    uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES];
+    qahrs_magcal_result_t r;
+    uint16_t lsb = 0;
+    assert_int_equal(vlsm9ds1_eeprom(v, 0, rec, sizeof rec, 0), 0);
+    assert_int_equal(qahrs_magcal_record_unpack(rec, &r, &lsb), 0);
+    assert_int_equal(lsb, 140);
+    assert_int_equal(r.valid, 1);
+    for (int i = 0; i < 3; i++) {
+        assert_true(fabs(r.h[i] / 65536.0 - h[i]) <= 0.5);
+        for (int j = 0; j < 3; j++) {
+            assert_true(fabs(r.s[i][j] / 1073741824.0 - S[i][j]) < 2e-5);
+        }
+    }
+
+    /* the printed heading during the motion that follows, after 10 s of convergence */
+    assert_int_equal(vlsm9ds1_run(v, (double)n / RATE - 0.5), 0);
+    u = vlsm9ds1_uart(v, NULL);
+    double sum2 = 0, worst = 0;
+    long used = 0;
+    for (const char *p = u + from; (p = strstr(p, "\nA ")) != NULL;) {
+        long k;
+        double ro, pi, ya;
+        p++;
+        if (sscanf(p, "A %ld %lf %lf %lf", &k, &ro, &pi, &ya) != 4) {
+            continue;
+        }
+        long idx = vlsm9ds1_served(v, (size_t)k);
+        assert_true(idx >= 0);
+        if ((size_t)idx < n_hand_end + (size_t)(10.0 * RATE)) {
+            continue;
+        }
+        const qahrs_sim_quat_t q = traj[idx].q;
+        double yaw_true =
+            atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z)) / DEG;
+        double e = fabs(wrap180(ya - yaw_true));
+        sum2 += e * e;
+        used++;
+        worst = fmax(worst, e);
+    }
+    double rms_head = used ? sqrt(sum2 / (double)used) : 99.0;
+    printf("  heading printed during %ld s of multi-axis motion after the session: RMS %.3f deg, "
+           "max %.3f deg (%ld lines)\n",
+           (long)(t_move - 10.0), rms_head, worst, used);
+    assert_true(used > 5.0 * (t_move - 12.0));
+    assert_true(rms_head < 1.0);
+
+    /* reboot: the stored record is loaded at boot */
+    vlsm9ds1_uart(v, &from);
+    vlsm9ds1_send(v, "reboot\n");
+    const char *ld = run_until_line(v, "# magcal: calibration loaded from EEPROM", from,
+                                    vlsm9ds1_time(v) + 4.0);
+    if (!ld) {
+        dump_tail(v, 1500);
+    }
+    assert_non_null(ld);
+    double S2[3][3], h2[3];
+    assert_non_null(run_until_line(v, "M S ", from, vlsm9ds1_time(v) + 1.0));
+    assert_int_equal(parse_m_line(vlsm9ds1_uart(v, NULL) + from, S2, h2), 0);
+    printf("  after the reboot: record loaded, S and h as stored\n");
+    assert_memory_equal(S, S2, sizeof S);
+    assert_memory_equal(h, h2, sizeof h);
+    vlsm9ds1_close(v);
+    free(traj);
+}
+
 /* Bytes of flash an ELF occupies (loadable segments below the data space at 0x800000). */
 static long flash_bytes(const char *path)
 {
@@ -690,12 +984,18 @@ static long flash_bytes(const char *path)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s thesis.elf [thesis_small.elf]\n", argv[0]);
+        fprintf(stderr, "usage: %s [--skip-if-too-big] [--magcal] thesis.elf [thesis_o2.elf]\n",
+                argv[0]);
         return 2;
     }
-    int skip_if_too_big = 0;
+    int skip_if_too_big = 0, magcal = 0;
     if (argc > 2 && strcmp(argv[1], "--skip-if-too-big") == 0) {
         skip_if_too_big = 1;
+        argv++;
+        argc--;
+    }
+    if (argc > 2 && strcmp(argv[1], "--magcal") == 0) {
+        magcal = 1; /* the firmware has the calibration mode (APP_MAGCAL=1): its tests too */
         argv++;
         argc--;
     }
@@ -706,7 +1006,7 @@ int main(int argc, char **argv)
     if (fl > 32768) {
         /* larger than the ATmega328P: simavr cannot load it */
         printf("%s: larger than the part's 32768 B of flash (simavr cannot load it): %s\n", g_elf,
-               skip_if_too_big ? "SKIPPED, exit 77 (this build is not flashed)" : "FAILED");
+               skip_if_too_big ? "SKIPPED, exit 77" : "FAILED");
         return skip_if_too_big ? 77 : 1;
     }
     if (g_elf_other && flash_bytes(g_elf_other) > 32768) {
@@ -734,7 +1034,16 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_loop_period_follows_every_odr),
         cmocka_unit_test(test_o2_and_os_builds_print_identical_attitudes),
     };
-    int failed = cmocka_run_group_tests_name("firmware_sim", tests, NULL, NULL);
+    const struct CMUnitTest magcal_tests[] = {
+        cmocka_unit_test(test_magcal_blank_eeprom_reported_at_boot),
+        cmocka_unit_test(test_magcal_bad_crc_reported_at_boot),
+        cmocka_unit_test(test_magcal_session_stored_loaded_heading_within_1deg),
+    };
+    int failed = 0;
+    if (magcal) {
+        failed += cmocka_run_group_tests_name("firmware_sim_magcal", magcal_tests, NULL, NULL);
+    }
+    failed += cmocka_run_group_tests_name("firmware_sim", tests, NULL, NULL);
     if (failed == 0 && g_skipped) {
         printf("%d case(s) skipped: exit 77 (ctest: skipped)\n", g_skipped);
         return 77;

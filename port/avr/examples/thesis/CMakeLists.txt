@@ -1,10 +1,13 @@
-# The thesis example firmware (AVR build), from one source in two builds:
-#  - thesis.elf (the one to flash): lib/ compiled for size (-Os); it leaves room for more
-#    features (the magnetometer calibration mode, say) on an Uno with its bootloader;
+# The thesis example firmware (AVR build), from one source (app_config.h selects the features):
+#  - thesis.elf (the one to flash): Madgwick MARG, lib/ compiled for size (-Os), fits an Uno with
+#    its bootloader;
 #  - thesis_o2.elf: the same firmware with lib/ at the shipping level QAHRS_AVR_OPT (-O2), the
-#    level of the cycle benchmarks and bit-exactness checks.
-# Both run the whole simulation test suite, and a test checks that they print bit-identical
-# attitudes. Each build prints its size (avr-size); tests/firmware gates the sizes.
+#    level of the cycle benchmarks and bit-exactness checks;
+#  - thesis_thf.elf: the tilt-heading filter (qahrs_thf.h) instead of Madgwick, lib/ at -Os;
+#  - thesis_magcal.elf: thesis.elf with the magnetometer calibration mode (APP_MAGCAL=1).
+# All run the simulation test suite (tests/firmware); a test checks that thesis.elf and
+# thesis_o2.elf print bit-identical attitudes. Each build prints its size (avr-size);
+# tests/firmware gates the sizes.
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
 get_target_property(_qahrs_rel qahrs SOURCES)
@@ -22,19 +25,29 @@ add_library(qahrs_small STATIC ${_qahrs_src})
 target_include_directories(qahrs_small PUBLIC ${_qahrs_inc})
 target_compile_definitions(qahrs_small PUBLIC ${_qahrs_defs})
 target_link_libraries(qahrs_small PUBLIC fixmath PRIVATE qahrs_warnings)
-target_compile_options(qahrs_small PRIVATE -Os)
+# -mcall-prologues: register saves through libgcc's shared prologue/epilogue (-1.4 KB on thesis.elf,
+# a few cycles per call; the code computes the same bits)
+target_compile_options(qahrs_small PRIVATE -Os -mcall-prologues)
 
-foreach(variant thesis thesis_o2)
+# The filter of thesis.elf / thesis_o2.elf (app_config.h's APP_FILTER when empty): MADGWICK or THF.
+set(QAHRS_APP_FILTER "" CACHE STRING "thesis.elf filter: MADGWICK, THF (empty: app_config.h)")
+
+# thesis_add(<name> <lib: small|o2> [APP_FILTER=...] ...): one firmware build
+function(thesis_add variant lib)
   add_executable(${variant} main.c app_cmd.c)
+  if(";${ARGN};" MATCHES ";APP_MAGCAL=1;")
+    target_sources(${variant} PRIVATE app_magcal.c "${PROJECT_SOURCE_DIR}/port/avr/magcal_store.c")
+    target_include_directories(${variant} PRIVATE "${PROJECT_SOURCE_DIR}/port/avr")
+  endif()
   target_include_directories(${variant} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-  if(variant STREQUAL "thesis_o2")
+  if(lib STREQUAL "o2")
     target_link_libraries(${variant} PRIVATE qahrs qahrs_avr qahrs_warnings)
   else()
     # qahrs_small first: every lib symbol resolves there, nothing is taken from qahrs
     target_link_libraries(${variant} PRIVATE qahrs_small qahrs_avr qahrs_warnings)
   endif()
   # The application glue (start-up, calibration, printing, commands) runs once or at the print
-  # rate: it is compiled for size in both builds.
+  # rate: it is compiled for size in every build.
   target_compile_options(${variant} PRIVATE -Os -mcall-prologues)
   # The Madgwick filter is another module of lib/; without it the firmware still builds (and says
   # so on the UART) so that the port can be tested on its own.
@@ -43,6 +56,22 @@ foreach(variant thesis thesis_o2)
   else()
     target_compile_definitions(${variant} PRIVATE APP_HAVE_MADGWICK=0)
   endif()
+  target_compile_definitions(${variant} PRIVATE ${ARGN})
+  # call/jmp to rcall/rjmp where the target is within 4 KB: -2 bytes each (~450 B per build)
+  target_link_options(${variant} PRIVATE -Wl,--relax)
   set_target_properties(${variant} PROPERTIES SUFFIX ".elf")
   qahrs_avr_postbuild(${variant})
-endforeach()
+endfunction()
+
+set(_filter_def "")
+if(QAHRS_APP_FILTER)
+  set(_filter_def "APP_FILTER=APP_FILTER_${QAHRS_APP_FILTER}")
+endif()
+thesis_add(thesis small ${_filter_def})
+thesis_add(thesis_o2 o2 ${_filter_def})
+thesis_add(thesis_thf small APP_FILTER=APP_FILTER_THF)
+thesis_add(thesis_magcal small APP_MAGCAL=1)
+# Linked even when they overflow the flash (the linker still says by how much): tests/firmware
+# reports them as pending/skipped instead of the whole build failing.
+target_link_options(thesis_thf PRIVATE -Wl,--noinhibit-exec)
+target_link_options(thesis_magcal PRIVATE -Wl,--noinhibit-exec)

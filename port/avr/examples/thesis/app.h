@@ -26,4 +26,11 @@ int app_set_mag_calibration(const int16_t hard_counts[3], const fix16_t soft[9])
 /** @brief The calibration in use (either pointer may be NULL). */
 void app_get_mag_calibration(int16_t hard_counts[3], fix16_t soft[9]);
 
+/**
+ * @brief 1: zero the sensor's hard-iron offset registers (raw readings then include the hard
+ * iron, as a calibration session needs) and subtract the hard iron in software instead, so that
+ * the attitude output goes on unchanged; 0: back to the offset registers.
+ */
+void app_mag_offset_in_software(uint8_t on);
+
 #endif /* APP_H */

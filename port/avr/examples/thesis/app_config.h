@@ -75,12 +75,38 @@
 #define APP_MAG_SOFT_ZY 0.015
 #define APP_MAG_SOFT_ZZ 0.990
 
+/* ---- magnetometer calibration mode (issue 7) ---- */
+/** 1: the "magcal" serial command (on-device hard/soft-iron calibration, qahrs_magcal.h), the
+ * result stored in EEPROM and loaded at boot (app_magcal.h); CMake builds it as
+ * thesis_magcal.elf. 0: the app_config.h calibration only. */
+#ifndef APP_MAGCAL
+#define APP_MAGCAL 0
+#endif
+/** Accepted samples at which a session ends by itself ("magcal end" ends it earlier); by hand,
+ * about 1000 give a heading RMS around 0.4 deg (qahrs_magcal.h). */
+#define APP_MAGCAL_SAMPLES 1500u
+
 /* ---- filter ---- */
+/** The attitude filter: APP_FILTER_MADGWICK (the thesis' filter, default) or APP_FILTER_THF (the
+ * tilt-heading filter, qahrs_thf.h: rest-phase gyro bias, magnetic disturbance rejection). A
+ * compile-time choice (one filter's code in flash): CMake builds thesis.elf (Madgwick) and
+ * thesis_thf.elf (THF); -DAPP_FILTER=... (or the CMake cache variable QAHRS_APP_FILTER, which
+ * sets it for thesis.elf / thesis_o2.elf) selects it for a build of your own. */
+#define APP_FILTER_MADGWICK 0
+#define APP_FILTER_THF      1
+#ifndef APP_FILTER
+#define APP_FILTER APP_FILTER_MADGWICK
+#endif
 /** Madgwick gain in rad/s after the warm-up, and during the warm-up (fast convergence from the
  * identity start). */
 #define APP_BETA        0.10
 #define APP_BETA_WARMUP 2.5
 #define APP_WARMUP_MS   3000
+/** THF time constants in s: inclination (each of its two low-pass sections) and heading
+ * correction (the library's defaults; the THF starts from the first sample's attitude, no
+ * warm-up). */
+#define APP_THF_TAU_ACC 2.0
+#define APP_THF_TAU_MAG 9.0
 
 /* ---- output ---- */
 /** Attitude line period in ms. */

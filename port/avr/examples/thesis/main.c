@@ -28,13 +28,18 @@
 #include "app.h"
 #include "app_cmd.h"
 #include "app_config.h"
+#if APP_MAGCAL
+#include "app_magcal.h"
+#endif
 #include "qahrs/qahrs_bias.h"
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_euler.h"
 #include "qahrs/qahrs_fixed.h"
 #include "qahrs/qahrs_lsm9ds1.h"
 #include "qahrs/qahrs_units.h"
-#if APP_HAVE_MADGWICK
+#if APP_FILTER == APP_FILTER_THF
+#include "qahrs/qahrs_thf.h"
+#elif APP_HAVE_MADGWICK
 #include "qahrs/qahrs_madgwick.h"
 #endif
 #include "qahrs_avr.h"
@@ -71,6 +76,7 @@ qahrs_lsm9ds1_t app_dev;
 static qahrs_lsm9ds1_odr_t odr = APP_ODR;
 static uint8_t out_sel = APP_OUT_DEFAULT;
 static uint8_t want_cal;
+static uint8_t mag_sw_offset;   /* 1: hard iron subtracted in software (offset registers 0) */
 static uint8_t sensor_ready;    /* the sensor is configured and the loop timer runs */
 static uint32_t nsamples;       /* gyro samples read since reset (printed as n) */
 static uint16_t late;           /* ticks skipped: no fresh sample in time */
@@ -79,8 +85,14 @@ static uint32_t sensor_period;  /* measured CPU cycles per sensor sample (0: use
 static qahrs_vec3_t gyro_bias;  /* rad/s */
 static qahrs_vec3_t accel_bias; /* g */
 static raw_t last_raw;
-#if APP_HAVE_MADGWICK
+#if APP_FILTER == APP_FILTER_THF
+static qahrs_thf_t filt;
+#define HAVE_FILTER 1
+#elif APP_HAVE_MADGWICK
 static qahrs_madgwick_t filt;
+#define HAVE_FILTER 1
+#else
+#define HAVE_FILTER 0
 #endif
 
 static void puts_P(const char *s)
@@ -213,13 +225,14 @@ static void wait_ms_polling(uint16_t ms)
 
 static void sensor_start(void)
 {
+    static const int16_t zero[3] = {0, 0, 0};
     qahrs_lsm9ds1_config_t c;
     int err;
     for (;;) {
         sensor_config(&c);
         err = qahrs_lsm9ds1_init(&app_dev, &qahrs_avr_hal, &c);
         if (err == QAHRS_OK) {
-            err = qahrs_lsm9ds1_set_mag_offset(&app_dev, mag_hard_counts);
+            err = qahrs_lsm9ds1_set_mag_offset(&app_dev, mag_sw_offset ? zero : mag_hard_counts);
         }
         if (err == QAHRS_OK) {
             break;
@@ -482,17 +495,61 @@ static int calibrate(void)
 
 /* ---- filter ---- */
 
+#if APP_FILTER == APP_FILTER_THF
+/* (Re)start the THF at the current sample rate: it takes its attitude from the next sample
+ * (accelerometer up, field heading), so a rate change costs no convergence time. */
+static void filter_start(void)
+{
+    qahrs_thf_settings_t s = qahrs_thf_default_settings;
+    s.sample_rate_hz = sample_rate_hz();
+    s.accel_one_g = F16(1);
+    s.tau_acc_s = F16(APP_THF_TAU_ACC);
+    s.tau_mag_s = F16(APP_THF_TAU_MAG);
+    (void)qahrs_thf_init(&filt, &s);
+}
+
+/* the sample rate changed (odr command) */
+static void filter_rate_changed(void)
+{
+    filter_start();
+}
+
+#define filter_update(g, a, m) qahrs_thf_update(&filt, g, a, m)
+#define filter_quat()          qahrs_thf_quat(&filt)
+#elif APP_HAVE_MADGWICK
 static void filter_settings(fix16_t beta)
 {
-#if APP_HAVE_MADGWICK
     qahrs_madgwick_settings_t s;
     s.beta = beta;
     s.sample_rate_hz = sample_rate_hz();
     (void)qahrs_madgwick_set_settings(&filt, &s);
-#else
-    (void)beta;
-#endif
 }
+
+/* from the identity with the warm-up gain (fast convergence) */
+static void filter_start(void)
+{
+    qahrs_madgwick_settings_t s;
+    s.beta = F16(APP_BETA_WARMUP);
+    s.sample_rate_hz = sample_rate_hz();
+    (void)qahrs_madgwick_init(&filt, &s);
+}
+
+static void filter_rate_changed(void)
+{
+    filter_settings(F16(APP_BETA));
+}
+
+#define filter_update(g, a, m) qahrs_madgwick_update_marg(&filt, g, a, m)
+#define filter_quat()          qahrs_madgwick_quat(&filt)
+#else
+static void filter_start(void)
+{
+}
+
+static void filter_rate_changed(void)
+{
+}
+#endif
 
 static void to_units(const raw_t *r, qahrs_vec3_t *g, qahrs_vec3_t *a, qahrs_vec3_t *m)
 {
@@ -505,7 +562,16 @@ static void to_units(const raw_t *r, qahrs_vec3_t *g, qahrs_vec3_t *a, qahrs_vec
     a->x -= accel_bias.x;
     a->y -= accel_bias.y;
     a->z -= accel_bias.z;
-    (void)qahrs_units_mag(APP_MAG_FS, r->m, &mg); /* hard iron already removed by the sensor */
+    if (mag_sw_offset) { /* calibration session: the offset registers are 0 */
+        int16_t c[3];
+        uint8_t i;
+        for (i = 0; i < 3; i++) {
+            c[i] = (int16_t)(r->m[i] - mag_hard_counts[i]);
+        }
+        (void)qahrs_units_mag(APP_MAG_FS, c, &mg);
+    } else {
+        (void)qahrs_units_mag(APP_MAG_FS, r->m, &mg); /* hard iron removed by the sensor */
+    }
     m->x = qahrs_mul_q16(mag_soft[0], mg.x) + qahrs_mul_q16(mag_soft[1], mg.y) +
            qahrs_mul_q16(mag_soft[2], mg.z);
     m->y = qahrs_mul_q16(mag_soft[3], mg.x) + qahrs_mul_q16(mag_soft[4], mg.y) +
@@ -523,7 +589,17 @@ int app_set_mag_calibration(const int16_t hard_counts[3], const fix16_t soft[9])
     for (i = 0; i < 3; i++) {
         mag_hard_counts[i] = hard_counts[i];
     }
-    return sensor_ready ? qahrs_lsm9ds1_set_mag_offset(&app_dev, mag_hard_counts) : QAHRS_OK;
+    return sensor_ready && !mag_sw_offset ? qahrs_lsm9ds1_set_mag_offset(&app_dev, mag_hard_counts)
+                                           : QAHRS_OK;
+}
+
+void app_mag_offset_in_software(uint8_t on)
+{
+    static const int16_t zero[3] = {0, 0, 0};
+    mag_sw_offset = on;
+    if (sensor_ready) {
+        (void)qahrs_lsm9ds1_set_mag_offset(&app_dev, on ? zero : mag_hard_counts);
+    }
 }
 
 void app_get_mag_calibration(int16_t hard_counts[3], fix16_t soft[9])
@@ -559,8 +635,8 @@ static void print_temp_value(void)
 static void print_outputs(void)
 {
     uint8_t k;
-#if APP_HAVE_MADGWICK
-    const qahrs_quat_t *q = qahrs_madgwick_quat(&filt);
+#if HAVE_FILTER
+    const qahrs_quat_t *q = filter_quat();
     if (out_sel & OUT_EULER) {
         qahrs_euler_t e;
         qahrs_quat_to_euler_deg(q, &e);
@@ -656,7 +732,7 @@ static void cmd_odr(const char *args)
         puts_P(PSTR("# odr: sensor write failed\r\n"));
     }
     measure_odr();
-    filter_settings(F16(APP_BETA));
+    filter_rate_changed();
     loop_sync();
     puts_P(PSTR("# odr "));
     qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
@@ -695,17 +771,28 @@ static const char name_odr[] PROGMEM = "odr";
 static const char name_out[] PROGMEM = "out";
 static const char name_cal[] PROGMEM = "cal";
 static const char name_stat[] PROGMEM = "stat";
+#if APP_MAGCAL
+static const char name_magcal[] PROGMEM = "magcal";
+static const char name_reboot[] PROGMEM = "reboot";
+#endif
 
 const app_cmd_t app_cmds[] = {
-    {name_help, cmd_help}, {name_odr, cmd_odr},   {name_out, cmd_out},
-    {name_cal, cmd_cal},   {name_stat, cmd_stat},
+    {name_help, cmd_help},     {name_odr, cmd_odr},          {name_out, cmd_out},
+    {name_cal, cmd_cal},       {name_stat, cmd_stat},
+#if APP_MAGCAL
+    {name_magcal, app_magcal_cmd}, {name_reboot, app_magcal_reboot},
+#endif
 };
 const uint8_t app_ncmds = sizeof(app_cmds) / sizeof(app_cmds[0]);
 
 static void cmd_help(const char *args)
 {
     (void)args;
-    puts_P(PSTR("# commands: odr <14.9|59.5|119|238|476|952>, out <a|q|r|t...>, cal, stat\r\n"));
+    puts_P(PSTR("# commands: odr <14.9|59.5|119|238|476|952>, out <a|q|r|t...>, cal, stat"));
+#if APP_MAGCAL
+    puts_P(PSTR(", magcal [end|stop], reboot"));
+#endif
+    nl();
 }
 
 /* ---- main ---- */
@@ -714,33 +801,37 @@ int main(void)
 {
     uint32_t t_print, t_status, t_ovr_msg, t_id;
     uint16_t ovr_reported = 0;
+#if APP_FILTER == APP_FILTER_MADGWICK && APP_HAVE_MADGWICK
     uint16_t warm;
+#endif
     qahrs_avr_tick_init();
     qahrs_avr_uart_init(APP_BAUD);
     (void)qahrs_avr_spi_init(APP_SPI_DIV);
+#if APP_FILTER == APP_FILTER_THF
+    puts_P(PSTR("\r\n# qahrs thesis example: LSM9DS1 + fixed-point tilt-heading filter (THF)\r\n"));
+#else
     puts_P(PSTR("\r\n# qahrs thesis example: LSM9DS1 + fixed-point Madgwick MARG\r\n"));
+#endif
     if (qahrs_avr_reset_cause() & _BV(WDRF)) {
         puts_P(PSTR("# NOTE: restarted by the watchdog (something blocked for 2 s)\r\n"));
     }
     qahrs_avr_wdt_start(); /* last resort: every wait in this firmware is bounded */
-#if !APP_HAVE_MADGWICK
+#if !HAVE_FILTER
     puts_P(PSTR("# NOTE: built without the Madgwick filter (qahrs_madgwick.c missing)\r\n"));
 #endif
     wait_ms_polling(APP_BOOT_CMD_MS);
     sensor_start();
+#if APP_MAGCAL
+    app_magcal_boot();
+#endif
     while (calibrate() != QAHRS_OK) {
         wait_ms_polling(500);
     }
-#if APP_HAVE_MADGWICK
-    {
-        qahrs_madgwick_settings_t s;
-        s.beta = F16(APP_BETA_WARMUP);
-        s.sample_rate_hz = sample_rate_hz();
-        (void)qahrs_madgwick_init(&filt, &s);
-    }
-#endif
+    filter_start();
+#if APP_FILTER == APP_FILTER_MADGWICK && APP_HAVE_MADGWICK
     /* warm-up length in samples (not ms: the filter's behaviour must not depend on code speed) */
     warm = (uint16_t)((uint32_t)APP_WARMUP_MS * qahrs_lsm9ds1_odr_tenths_hz(odr) / 10000u);
+#endif
     puts_P(PSTR("# running at "));
     qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
     puts_P(PSTR(" Hz\r\n"));
@@ -770,13 +861,20 @@ int main(void)
             continue;
         }
         to_units(&last_raw, &g, &a, &m);
-#if APP_HAVE_MADGWICK
-        qahrs_madgwick_update_marg(&filt, &g, &a, &m);
+#if HAVE_FILTER
+        filter_update(&g, &a, &m);
+#endif
+#if APP_MAGCAL
+        if (app_magcal_tick(last_raw.m)) { /* the solve ran: about 0.3 s without samples */
+            loop_sync();
+        }
 #endif
         t = now_ms();
+#if APP_FILTER == APP_FILTER_MADGWICK && APP_HAVE_MADGWICK
         if (warm != 0 && --warm == 0) {
             filter_settings(F16(APP_BETA));
         }
+#endif
         if ((uint32_t)(t - t_print) >= APP_PRINT_MS) {
             t_print = t;
             print_outputs();

@@ -1,0 +1,190 @@
+/*
+ * Magnetometer calibration mode of the example firmware (see app_magcal.h): qahrs_magcal on the
+ * raw magnetometer counts read by the main loop, the result stored in EEPROM (magcal_store.c)
+ * and loaded at boot. Only built with APP_MAGCAL=1.
+ *
+ * RAM: the 264-byte session state is static; the solve's 879-byte work area lives on the stack
+ * of solve() only while it runs (nothing else deep is on the stack then: the main loop calls it),
+ * so it costs no static RAM; the measured stack peak (status line) includes it.
+ */
+#include "app_magcal.h"
+
+#include <avr/eeprom.h>
+#include <avr/pgmspace.h>
+#include <string.h>
+
+#include "app.h"
+#include "app_config.h"
+#include "magcal_store.h"
+#include "qahrs/qahrs_error.h"
+#include "qahrs/qahrs_magcal.h"
+#include "qahrs_avr.h"
+
+/* sensitivity of the configured full scale in micro-gauss per count */
+#define LSB_UGAUSS                                                                                 \
+    (APP_MAG_FS == QAHRS_MAG_FS_4GS    ? 140u                                                      \
+     : APP_MAG_FS == QAHRS_MAG_FS_8GS  ? 290u                                                      \
+     : APP_MAG_FS == QAHRS_MAG_FS_12GS ? 430u                                                      \
+                                       : 580u)
+
+static qahrs_magcal_t mc;
+static uint8_t state; /* 0 idle, 1 sampling, 2 solve requested */
+static uint16_t next_progress;
+
+static void say(const char *s)
+{
+    qahrs_avr_uart_puts_P(s);
+}
+
+static void say_q16(const char *name, fix16_t v, uint8_t dec)
+{
+    say(name);
+    qahrs_avr_uart_put_q16(v, dec);
+}
+
+/* The calibration in the firmware's form: hard iron rounded to counts (offset registers), S from
+ * Q2.30 to Q16.16 (rounded), then printed as the "M" line. */
+static void use_result(const qahrs_magcal_result_t *r)
+{
+    int16_t hard[3];
+    fix16_t soft[9];
+    uint8_t i;
+    for (i = 0; i < 9u; i++) {
+        soft[i] = (fix16_t)((r->s[i / 3u][i % 3u] + 8192) >> 14);
+    }
+    for (i = 0; i < 3u; i++) {
+        hard[i] = (int16_t)((r->h[i] + 32768L) >> 16);
+    }
+    (void)app_set_mag_calibration(hard, soft);
+    say(PSTR("M S"));
+    for (i = 0; i < 9u; i++) {
+        say_q16(PSTR(" "), soft[i], 5);
+    }
+    say(PSTR(" h"));
+    for (i = 0; i < 3u; i++) {
+        qahrs_avr_uart_putc(' ');
+        qahrs_avr_uart_put_i32(hard[i]);
+    }
+    say(PSTR("\r\n"));
+}
+
+void app_magcal_boot(void)
+{
+    qahrs_magcal_result_t r;
+    uint16_t lsb = 0;
+    int rc = qahrs_avr_magcal_load(&r, &lsb);
+    if (rc == QAHRS_OK && r.valid && lsb == LSB_UGAUSS) {
+        say(PSTR("# magcal: calibration loaded from EEPROM\r\n"));
+        use_result(&r);
+        return;
+    }
+    say(PSTR("# magcal: no stored calibration ("));
+    say(rc != QAHRS_OK
+            ? (eeprom_read_byte((const uint8_t *)(uintptr_t)QAHRS_AVR_MAGCAL_EEPROM_ADDR) == 0xFFu
+                   ? PSTR("EEPROM blank")
+                   : PSTR("record corrupt: bad CRC or version"))
+            : PSTR("record for another full scale or not valid"));
+    say(PSTR("): using app_config.h\r\n"));
+}
+
+/* The solve, with its work area on the stack (879 bytes, only while it runs). */
+static __attribute__((noinline)) void solve(void)
+{
+    static const qahrs_magcal_config_t cfg = {LSB_UGAUSS, {3200u, 3200u, 4100u}};
+    qahrs_magcal_work_t work;
+    qahrs_magcal_result_t r;
+    int rc;
+    memset(&r, 0, sizeof r); /* printed even when the solve stops early */
+    say(PSTR("# magcal: solving\r\n"));
+    qahrs_avr_wdt_kick();
+    rc = qahrs_magcal_solve(&mc, &cfg, &work, &r);
+    qahrs_avr_wdt_kick();
+    app_mag_offset_in_software(0); /* back to the offset registers (the old or the new values) */
+    say(PSTR("# magcal: result rc="));
+    qahrs_avr_uart_put_i32(rc);
+    say(rc == QAHRS_OK                    ? PSTR(" ok")
+        : rc == QAHRS_ERR_MAGCAL_COVERAGE ? PSTR(" rotate more")
+        : rc == QAHRS_ERR_MAGCAL_QUALITY  ? PSTR(" disturbed")
+                                          : PSTR(" too few or degenerate samples"));
+    say_q16(PSTR(" field="), r.field_gauss, 4);
+    say_q16(PSTR(" rms_mG="), r.rms_mgauss, 2);
+    say_q16(PSTR(" unc_hard%="), r.hard_unc_pct, 2);
+    say_q16(PSTR(" unc_soft%="), r.soft_unc_pct, 2);
+    say_q16(PSTR(" axis_ratio="), r.axis_ratio, 3);
+    say(PSTR("\r\n"));
+    if (rc != QAHRS_OK) {
+        say(PSTR("# magcal: not stored; the previous calibration stays\r\n"));
+        return;
+    }
+    use_result(&r);
+    if (qahrs_avr_magcal_save(&r, LSB_UGAUSS) == QAHRS_OK) {
+        say(PSTR("# magcal: stored in EEPROM\r\n"));
+    }
+}
+
+uint8_t app_magcal_tick(const int16_t raw_mag[3])
+{
+    qahrs_magcal_progress_t p;
+    if (state == 0u) {
+        return 0;
+    }
+    if (state == 1u) {
+        /* offer() now, finish() (degree 4) on a later tick: a sample never costs more than
+         * about half of the add in one loop iteration */
+        if (qahrs_magcal_finish(&mc) == 0) {
+            (void)qahrs_magcal_offer(&mc, raw_mag);
+            return 0;
+        }
+        (void)qahrs_magcal_progress(&mc, &p);
+        if (p.accepted >= next_progress || p.full) {
+            say(PSTR("# magcal: progress n="));
+            qahrs_avr_uart_put_i32(p.accepted);
+            say(PSTR(" coverage="));
+            qahrs_avr_uart_put_i32(p.coverage_pct);
+            say(PSTR("%\r\n"));
+            next_progress = (uint16_t)(next_progress + 100u);
+        }
+        if (p.accepted < APP_MAGCAL_SAMPLES && !p.full) {
+            return 0;
+        }
+    }
+    (void)qahrs_magcal_finish(&mc); /* a sample offered last tick */
+    state = 0;
+    solve();
+    return 1;
+}
+
+void app_magcal_cmd(const char *args)
+{
+    if (args[0] == 'e') { /* end */
+        if (state == 1u) {
+            state = 2;
+        }
+        return;
+    }
+    if (args[0] == 's') { /* stop */
+        if (state != 0u) {
+            state = 0;
+            app_mag_offset_in_software(0);
+            say(PSTR("# magcal: stopped; the previous calibration stays\r\n"));
+        }
+        return;
+    }
+    /* raw readings must include the hard iron: the offset registers are zeroed and the firmware
+     * removes the offset in software until the session ends */
+    app_mag_offset_in_software(1);
+    (void)qahrs_magcal_start(&mc, 0);
+    next_progress = 100u;
+    state = 1;
+    say(PSTR("# magcal: calibration mode: rotate the board through all headings, tilting it; "
+             "'magcal end' to finish\r\n"));
+}
+
+void app_magcal_reboot(const char *args)
+{
+    (void)args;
+    say(PSTR("# rebooting\r\n"));
+    qahrs_avr_uart_flush();
+    for (;;) { /* the watchdog (2 s) resets */
+    }
+}
