@@ -55,32 +55,6 @@ static uint8_t mono_idx(uint8_t a, uint8_t b, uint8_t c)
     return (uint8_t)((d * (d + 1u) * (d + 2u)) / 6u + (uint8_t)((e * (e + 1u)) / 2u) + c);
 }
 
-/* Exponents of the 10 quadric monomials: x2 y2 z2 xy xz yz x y z 1 (constant last). */
-static const uint8_t phi_exp[10][3] QAHRS_PROGMEM = {
-    {2, 0, 0}, {0, 2, 0}, {0, 0, 2}, {1, 1, 0}, {1, 0, 1},
-    {0, 1, 1}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, 0},
-};
-
-static uint8_t phi_e(uint8_t i, uint8_t axis)
-{
-    return QAHRS_PGM_READ_U8(&phi_exp[i][axis]);
-}
-
-/* floor(sqrt(v)), bit by bit from the top (small code; the solve calls it ~100 times) */
-MC_NOINLINE static uint32_t isqrt64(uint64_t v)
-{
-    uint32_t res = 0;
-    uint32_t bit = (uint32_t)1 << 31;
-    while (bit != 0u) {
-        uint32_t c = res | bit;
-        if ((uint64_t)c * c <= v) {
-            res = c;
-        }
-        bit >>= 1;
-    }
-    return res;
-}
-
 MC_NOINLINE static int32_t sat32(int64_t v)
 {
     if (v > INT32_MAX) {
@@ -103,21 +77,6 @@ static int32_t abs32(int32_t v)
     return v < 0 ? -v : v;
 }
 
-/* The two axes (p <= q) of quadratic monomial m (0..5) or the axis of linear monomial m (6..8). */
-static void mono_axes(uint8_t m, uint8_t *p, uint8_t *q)
-{
-    uint8_t ax;
-    *p = 3u;
-    *q = 3u;
-    for (ax = 0; ax < 3u; ax++) {
-        if (phi_e(m, ax) != 0u) {
-            if (*p == 3u) {
-                *p = ax;
-            }
-            *q = ax;
-        }
-    }
-}
 /* ---------------------------------------------------------------- sampling */
 
 int qahrs_magcal_start(qahrs_magcal_t *mc, uint16_t min_step)
@@ -461,60 +420,59 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
     return acc;
 }
 
-/* ---------------------------------------------------------------- software floating point */
+/* ---------------------------------------------------------------- float helpers */
 
 /*
  * The one-off solve runs in single-precision float (avr-libc on AVR; issue 7 allows float for
  * it, not for the sample path): the 64-bit fixed-point solve it replaces was ~16 KB of inline
- * 64-bit code on 8-bit targets, this one is about a third of that and twice as fast. The float
- * part is isolated here: the streamed sums are exact integers, re-centred exactly in int64, and
- * only then converted; every result leaves through f_to() (saturated, never NaN).
+ * 64-bit code on 8-bit targets. The float part is isolated here: the streamed sums are exact
+ * integers, re-centred exactly in int64 and only then converted; every result leaves through
+ * to_fix() (saturated, never NaN).
  * Bit-exact with the host: only +, -, *, / (IEEE round-to-nearest in avr-libc and on SSE hosts),
- * exact int -> float conversions, frexpf/ldexpf, and an integer square root (f_sqrt) are used;
- * no libm function that rounds. Hosts must evaluate float in float (FLT_EVAL_METHOD 0, not x87)
- * without fused multiply-add (contraction is switched off below); test_magcal_avr checks it.
+ * exact conversions, frexpf/ldexpf (exact) and comparisons are used: no libm function that
+ * rounds (the square root is Newton's iteration in those operations). Hosts must evaluate float
+ * in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction is switched off
+ * above); test_magcal_avr checks the results byte for byte on 10 sessions.
  */
-typedef float mf;
 
-static MC_NOINLINE mf f_i64(int64_t v)
-{
-    return (float)v;
-}
-#define f_i(v) ((float)(int32_t)(v))
-#define f_mul(a, b) ((a) * (b))
-#define f_add(a, b) ((a) + (b))
-#define f_sub(a, b) ((a) - (b))
 /* a / b; b = 0 gives +-1e30 (or 0 for 0 / 0): never NaN */
-static MC_NOINLINE mf f_div(mf a, mf b)
+static MC_NOINLINE float fdiv(float a, float b)
 {
     if (b == 0.0f) {
         return a == 0.0f ? 0.0f : a < 0.0f ? -1e30f : 1e30f;
     }
     return a / b;
 }
-#define f_neg(a) (-(a))
-#define f_lt(a, b) ((a) < (b))
-static MC_NOINLINE mf f_abs(mf a) { return a < 0.0f ? -a : a; }
-static MC_NOINLINE mf f_ldexp(mf a, int8_t k) { return ldexpf(a, k); }
-static MC_NOINLINE mf f_sqrt(mf a)
+
+static MC_NOINLINE float fabs_(float a)
+{
+    return a < 0.0f ? -a : a;
+}
+
+/* sqrt(a) (0 for a <= 0): start within a factor sqrt(2) (exponent halved), then 6 Newton steps
+ * (relative error 0.41 -> 0.06 -> 2e-3 -> 1e-6 -> below 1 ulp) */
+static MC_NOINLINE float fsqrt(float a)
 {
     int e;
-    uint32_t m;
-    if (a <= 0.0f) {
+    uint8_t i;
+    float x;
+    if (!(a > 0.0f)) {
         return 0.0f;
     }
-    m = (uint32_t)ldexpf(frexpf(a, &e), 24); /* [2^23, 2^24) */
-    if (e & 1) {
-        m <<= 1;
-        e--;
+    (void)frexpf(a, &e);
+    x = ldexpf(1.0f, e / 2);
+    for (i = 0; i < 6u; i++) {
+        x = 0.5f * (x + a / x);
     }
-    return ldexpf((float)isqrt64((uint64_t)m << 24), e / 2 - 24);
+    return x;
 }
-static MC_NOINLINE int32_t f_to(mf a, int8_t q)
+
+/* round(a 2^q), saturated to +-INT32_MAX (NaN gives INT32_MAX) */
+static MC_NOINLINE int32_t to_fix(float a, int8_t q)
 {
     float x = ldexpf(a, q);
     if (!(x < 2147483520.0f)) {
-        return INT32_MAX; /* also NaN */
+        return INT32_MAX;
     }
     if (x <= -2147483520.0f) {
         return -INT32_MAX;
@@ -523,62 +481,22 @@ static MC_NOINLINE int32_t f_to(mf a, int8_t q)
 }
 
 /* a . b over 3 entries, b with a stride */
-static MC_NOINLINE mf f_dot3(const mf *a, const mf *b, uint8_t stride)
+static MC_NOINLINE float dot3(const float *a, const float *b, uint8_t stride)
 {
-    mf acc = f_mul(a[0], b[0]);
-    acc = f_add(acc, f_mul(a[1], b[stride]));
-    return f_add(acc, f_mul(a[2], b[2u * stride]));
+    return a[0] * b[0] + a[1] * b[stride] + a[2] * b[2u * stride];
 }
 
-/* ---------------------------------------------------------------- noise correction */
-
-/* Probabilists' Hermite coefficients: H_a(x) = sum_p hc[a][p] s^p x^(a-2p). */
-static const int8_t hermite_t[5][3] QAHRS_PROGMEM = {
-    {1, 0, 0}, {1, 0, 0}, {1, -1, 0}, {1, -3, 0}, {1, -6, 3}};
-
-static int8_t hermite(uint8_t a, uint8_t p)
+/* (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
+static MC_NOINLINE void rot3(float *x, float *y, uint8_t stride, float c, float s)
 {
-    return (int8_t)QAHRS_PGM_READ_U8(&hermite_t[a][p]);
-}
-
-/*
- * Noise part of the noise-corrected moment: the average of H_a(x) H_b(y) H_c(z) (an unbiased
- * estimate of the noise-free moment for Gaussian noise of variance s per axis: adjusted least
- * squares) is the raw moment plus this sum of the Hermite terms with at least one factor s.
- * It reads moments of lower degree from mu: raw ones (lower_corrected = 0), or corrected ones
- * (lower_corrected = 1; the raw degree-2 values are then rebuilt).
- */
-static MC_NOINLINE mf noise_terms(const mf *mu, const mf s[3], uint8_t a, uint8_t b, uint8_t c,
-                                  uint8_t lower_corrected)
-{
-    mf acc = 0.0f;
-    uint8_t px, py, pz;
-    for (px = 0; 2u * px <= a; px++) {
-        for (py = 0; 2u * py <= b; py++) {
-            for (pz = 0; 2u * pz <= c; pz++) {
-                int8_t coef =
-                    (int8_t)(hermite(a, px) * hermite(b, py) * hermite(c, pz)); /* |coef| <= 9 */
-                uint8_t la = (uint8_t)(a - 2u * px), lb = (uint8_t)(b - 2u * py);
-                uint8_t lc = (uint8_t)(c - 2u * pz);
-                mf m, term;
-                if (coef == 0 || px + py + pz == 0) {
-                    continue;
-                }
-                m = mu[mono_idx(la, lb, lc)];
-                if (lower_corrected && la + lb + lc == 2u) {
-                    m = f_sub(m, noise_terms(mu, s, la, lb, lc, 0u));
-                }
-                /* one noise factor (axis of the first nonzero p), or two (degree 4, remainder
-                 * of degree 0: then m = 1 and the second factor is the axis of the last p) */
-                term = f_mul(s[px ? 0 : py ? 1 : 2], m);
-                if (px + py + pz == 2) {
-                    term = f_mul(s[pz ? 2 : py ? 1 : 0], f_mul(s[px ? 0 : py ? 1 : 2], m));
-                }
-                acc = f_add(acc, f_mul(f_i(coef), term));
-            }
-        }
+    uint8_t i;
+    for (i = 0; i < 3u; i++) {
+        float a = *x, b = *y;
+        *x = c * a - s * b;
+        *y = s * a + c * b;
+        x += stride;
+        y += stride;
     }
-    return acc;
 }
 
 static uint8_t lidx(uint8_t i, uint8_t j)
@@ -586,51 +504,180 @@ static uint8_t lidx(uint8_t i, uint8_t j)
     return (uint8_t)((i * (i + 1u)) / 2u + j);
 }
 
-/* ---------------------------------------------------------------- 3x3 symmetric eigen */
+/* ---------------------------------------------------------------- solve */
 
-/* (x, y) <- (c x - s y, s x + c y) */
-static MC_NOINLINE void rot2(mf *x, mf *y, mf c, mf s)
+typedef qahrs_magcal_geo_t mc_geo_t; /* what the stages of the solve pass on */
+
+/*
+ * Quadric monomials phi: x2 y2 z2 xy xz yz x y z 1 (constant last). Moment matrix entry (i, j)
+ * is the moment of phi_i phi_j: its index, for i >= j at lidx(i, j).
+ */
+static const uint8_t pack_t[55] QAHRS_PROGMEM = {
+    20, 23, 30, 25, 32, 34, 21, 26, 28, 23, 22, 27, 29, 24, 25, 24, 31, 33, 27,
+    28, 32, 10, 13, 15, 11, 12, 14, 4,  11, 16, 18, 13, 14, 17, 5,  7,  12, 17,
+    19, 14, 15, 18, 6,  8,  9,  4,  7,  9,  5,  6,  8,  1,  2,  3,  0};
+
+static uint8_t pack_idx(uint8_t i, uint8_t j)
 {
-    mf a = *x, b = *y;
-    *x = f_sub(f_mul(c, a), f_mul(s, b));
-    *y = f_add(f_mul(s, a), f_mul(c, b));
+    return QAHRS_PGM_READ_U8(&pack_t[i >= j ? lidx(i, j) : lidx(j, i)]);
 }
 
-/* Cyclic Jacobi: m (symmetric) becomes diagonal (off-diagonal below 2^-40 of the diagonal), v its
- * eigenvectors (columns). */
-static MC_NOINLINE void jacobi3(mf m[3][3], mf v[3][3])
+/* Axes (p | q << 2) of the quadratic monomials x2 y2 z2 xy xz yz; the linear ones are 6 + p. */
+static const uint8_t axes_t[6] QAHRS_PROGMEM = {0x0, 0x5, 0xA, 0x4, 0x8, 0x9};
+
+static uint8_t axis_p(uint8_t m)
+{
+    return m < 6u ? (uint8_t)(QAHRS_PGM_READ_U8(&axes_t[m]) & 3u) : (uint8_t)(m - 6u);
+}
+
+static uint8_t axis_q(uint8_t m)
+{
+    return (uint8_t)(QAHRS_PGM_READ_U8(&axes_t[m]) >> 2);
+}
+
+/*
+ * Noise correction (adjusted least squares): the mean of H_a(x) H_b(y) H_c(z) (probabilists'
+ * Hermite polynomials with the noise variance s per axis: H2 = x^2 - s, H3 = x^3 - 3 s x,
+ * H4 = x^4 - 6 s x^2 + 3 s^2) is an unbiased estimate of the noise-free moment x^a y^b z^c for
+ * Gaussian noise. Expanded, corrected = raw + sum of coef * s_ax1 * s_ax2 * raw[lower] over these
+ * 36 terms {moment, lower moment, coef, ax1 | ax2 << 2} (axis 3: the factor 1), generated from
+ * the Hermite coefficients (graded monomial order, see the top of this file).
+ */
+static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
+    {9, 0, -1, 0x0e},  {19, 3, -3, 0x0e}, {34, 9, -6, 0x0e}, {34, 0, 3, 0x0a}, {18, 2, -1, 0x0e},
+    {33, 8, -3, 0x0e}, {7, 0, -1, 0x0d},  {17, 3, -1, 0x0d}, {32, 7, -1, 0x0e}, {32, 9, -1, 0x0d},
+    {32, 0, 1, 0x09},  {16, 2, -3, 0x0d}, {31, 8, -3, 0x0d}, {30, 7, -6, 0x0d}, {30, 0, 3, 0x05},
+    {15, 1, -1, 0x0e}, {29, 6, -3, 0x0e}, {28, 5, -1, 0x0e}, {13, 1, -1, 0x0d}, {27, 6, -1, 0x0d},
+    {26, 5, -3, 0x0d}, {4, 0, -1, 0x0c},  {12, 3, -1, 0x0c}, {25, 4, -1, 0x0e}, {25, 9, -1, 0x0c},
+    {25, 0, 1, 0x08},  {11, 2, -1, 0x0c}, {24, 8, -1, 0x0c}, {23, 4, -1, 0x0d}, {23, 7, -1, 0x0c},
+    {23, 0, 1, 0x04},  {10, 1, -3, 0x0c}, {22, 6, -3, 0x0c}, {21, 5, -3, 0x0c}, {20, 4, -6, 0x0c},
+    {20, 0, 3, 0x00}};
+
+/* 1. centre, moments of v = u - mean, noise correction. */
+static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                                  qahrs_magcal_work_t *w, mc_geo_t *g)
+{
+    int64_t r2 = 0;
+    uint8_t i, aa, bb, cc;
+    float *s_v = g->s_v;
+    for (i = 0; i < 3u; i++) {
+        int32_t s = mc->s1[i];
+        int32_t hn = (int32_t)(mc->n / 2u);
+        g->cen[i] = (int16_t)(s >= 0 ? (s + hn) / (int32_t)mc->n : -((-s + hn) / (int32_t)mc->n));
+    }
+    for (aa = 0; aa <= 4u; aa++) {
+        for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
+            for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
+                int64_t sum = centred_sum(mc, g->cen, aa, bb, cc);
+                i = mono_idx(aa, bb, cc);
+                if (i == 4u || i == 7u || i == 9u) {
+                    r2 += sum; /* xx, yy, zz */
+                }
+                w->mu[i] = (float)sum / (float)mc->n;
+                w->nz[i] = 0.0f;
+            }
+        }
+    }
+    if (r2 <= 0) {
+        return QAHRS_ERR_DEGENERATE;
+    }
+    /* noise variance per axis in u^2: sigma^2 / (16 lsb)^2 + 1/12 (the reduction step) */
+    for (i = 0; i < 3u; i++) {
+        s_v[i] = (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]) /
+                     ((float)((uint32_t)cfg->lsb_ugauss * cfg->lsb_ugauss) * 256.0f) +
+                 1.0f / 12.0f;
+    }
+    s_v[3] = 1.0f;
+    for (i = 0; i < 36u; i++) {
+        uint8_t ax = (uint8_t)QAHRS_PGM_READ_U8(&noise_t[i][3]);
+        w->nz[(uint8_t)QAHRS_PGM_READ_U8(&noise_t[i][0])] +=
+            (float)(int8_t)QAHRS_PGM_READ_U8(&noise_t[i][2]) * s_v[ax & 3u] * s_v[ax >> 2] *
+            w->mu[(uint8_t)QAHRS_PGM_READ_U8(&noise_t[i][1])];
+    }
+    for (i = 0; i < 35u; i++) {
+        w->mu[i] += w->nz[i];
+    }
+    return QAHRS_OK;
+}
+
+/* 2. Cholesky factor of the 10x10 moment matrix; the last pivot is the residual. */
+static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
+{
+    uint8_t i, j, m;
+    for (j = 0; j < 10u; j++) {
+        for (i = j; i < 10u; i++) {
+            float acc = w->mu[pack_idx(i, j)];
+            for (m = 0; m < j; m++) {
+                acc -= w->l[lidx(i, m)] * w->l[lidx(j, m)];
+            }
+            if (i == j) {
+                /* pivot^2 below 2^-26 of the diagonal moment (or <= 0): the samples do not span
+                 * the quadric (planar, collinear or identical data) */
+                if (j < 9u && !(acc * 67108864.0f > w->mu[pack_idx(j, j)] && acc > 0.0f)) {
+                    return QAHRS_ERR_DEGENERATE;
+                }
+                w->l[lidx(j, j)] = fsqrt(acc);
+                *e2corr = acc; /* the last: noise-corrected mean squared algebraic residual */
+            } else {
+                w->l[lidx(i, j)] = fdiv(acc, w->l[lidx(j, j)]);
+            }
+        }
+    }
+    return QAHRS_OK;
+}
+
+/* 3. quadric with the constant fixed to 1: back substitution in L^T theta = (0, .., l99);
+ * 4. measured residual = corrected residual + noise part (raw minus corrected moments). */
+static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
+{
+    uint8_t i, j;
+    float *th = w->theta;
+    th[9] = 1.0f;
+    for (i = 9u; i-- > 0u;) {
+        float acc = 0.0f;
+        for (j = (uint8_t)(i + 1u); j < 10u; j++) {
+            acc += w->l[lidx(j, i)] * th[j];
+        }
+        th[i] = -fdiv(acc, w->l[lidx(i, i)]);
+    }
+    for (i = 0; i < 10u; i++) {
+        for (j = 0; j < 10u; j++) {
+            g->e2 -= w->nz[pack_idx(i, j)] * th[i] * th[j];
+        }
+    }
+    if (!(g->e2 > 0.0f)) {
+        g->e2 = 0.0f;
+    }
+}
+
+/* 5. cyclic Jacobi: m (symmetric, row-major) becomes diagonal (off-diagonal below 2^-40 of the
+ * diagonal), v (row-major) its eigenvectors (columns). */
+static MC_NOINLINE void jacobi3(float *m, float *v)
 {
     uint8_t sweep, r, i;
     for (i = 0; i < 9u; i++) {
-        v[i / 3u][i % 3u] = f_i(i % 4u == 0u);
+        v[i] = (i % 4u == 0u) ? 1.0f : 0.0f;
     }
     for (sweep = 0; sweep < 8u; sweep++) {
         uint8_t changed = 0u;
         for (r = 0; r < 3u; r++) {
             uint8_t p = (uint8_t)(r >> 1), q = (uint8_t)(r == 0u ? 1u : 2u);
-            uint8_t o = (uint8_t)(3u - p - q);
-            mf apq = m[p][q];
-            mf alpha, beta, t, c, s, tapq;
-            if (f_lt(f_ldexp(f_abs(apq), 40), f_add(f_abs(m[p][p]), f_abs(m[q][q])))) {
+            float apq = m[p * 3u + q];
+            float alpha, beta, t, c;
+            if (fabs_(apq) * 1099511627776.0f /* 2^40 */ < fabs_(m[p * 4u]) + fabs_(m[q * 4u])) {
                 continue;
             }
             changed = 1u;
-            alpha = f_sub(m[q][q], m[p][p]);
-            beta = f_ldexp(apq, 1);
-            t = f_div(alpha >= 0 ? beta : f_neg(beta),
-                      f_add(f_abs(alpha), f_sqrt(f_add(f_mul(alpha, alpha), f_mul(beta, beta)))));
-            c = f_div(1.0f, f_sqrt(f_add(1.0f, f_mul(t, t))));
-            s = f_mul(t, c);
-            tapq = f_mul(t, apq);
-            m[p][p] = f_sub(m[p][p], tapq);
-            m[q][q] = f_add(m[q][q], tapq);
-            m[p][q] = m[q][p] = 0.0f;
-            rot2(&m[o][p], &m[o][q], c, s);
-            m[p][o] = m[o][p];
-            m[q][o] = m[o][q];
-            for (i = 0; i < 3u; i++) {
-                rot2(&v[i][p], &v[i][q], c, s);
-            }
+            alpha = m[q * 4u] - m[p * 4u];
+            beta = 2.0f * apq;
+            t = fdiv(alpha >= 0.0f ? beta : -beta,
+                     fabs_(alpha) + fsqrt(alpha * alpha + beta * beta));
+            c = fdiv(1.0f, fsqrt(1.0f + t * t));
+            /* m <- J' m J, v <- v J: columns, then rows of m */
+            rot3(&m[p], &m[q], 3u, c, t * c);
+            rot3(&m[p * 3u], &m[q * 3u], 1u, c, t * c);
+            rot3(&v[p], &v[q], 3u, c, t * c);
+            m[p * 3u + q] = m[q * 3u + p] = 0.0f;
         }
         if (!changed) {
             break;
@@ -638,234 +685,106 @@ static MC_NOINLINE void jacobi3(mf m[3][3], mf v[3][3])
     }
 }
 
-/* ---------------------------------------------------------------- solve */
-
-typedef qahrs_magcal_geo_t mc_geo_t; /* what the stages of the solve pass on */
-
-static uint8_t pack_idx(uint8_t i, uint8_t j)
-{
-    return mono_idx((uint8_t)(phi_e(i, 0) + phi_e(j, 0)), (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
-                    (uint8_t)(phi_e(i, 2) + phi_e(j, 2)));
-}
-
-/* 1. centre, raw moments of v = u - mean, noise correction (adjusted least squares). */
-static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                                  qahrs_magcal_work_t *w, mc_geo_t *g)
-{
-    int64_t r2 = 0;
-    uint8_t i, aa, bb, cc;
-    int8_t deg;
-    mf nn = f_i(mc->n);
-    for (i = 0; i < 3u; i++) {
-        int32_t s = mc->s1[i];
-        int32_t hn = (int32_t)(mc->n / 2u);
-        g->cen[i] = (int16_t)(s >= 0 ? (s + hn) / (int32_t)mc->n : -((-s + hn) / (int32_t)mc->n));
-    }
-    for (i = 0; i < 3u; i++) {
-        r2 += centred_sum(mc, g->cen, (uint8_t)(i == 0u ? 2u : 0u), (uint8_t)(i == 1u ? 2u : 0u),
-                          (uint8_t)(i == 2u ? 2u : 0u));
-    }
-    if (r2 <= 0) {
-        return QAHRS_ERR_DEGENERATE;
-    }
-    for (aa = 0; aa <= 4u; aa++) {
-        for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
-            for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
-                w->mu[mono_idx(aa, bb, cc)] = f_div(f_i64(centred_sum(mc, g->cen, aa, bb, cc)), nn);
-            }
-        }
-    }
-    /* noise variance per axis in u^2: sigma^2 / (16 lsb)^2 + 1/12 (the reduction step) */
-    for (i = 0; i < 3u; i++) {
-        g->s_v[i] = f_add(f_div(f_i64((int64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]),
-                                f_i64((int64_t)cfg->lsb_ugauss * cfg->lsb_ugauss * 256)),
-                          f_div(1.0f, 12.0f));
-    }
-    /* in place, top degree first: a corrected moment reads raw moments of lower degree only */
-    for (deg = 4; deg >= 2; deg--) {
-        for (aa = 0; aa <= (uint8_t)deg; aa++) {
-            for (bb = 0; (uint8_t)(aa + bb) <= (uint8_t)deg; bb++) {
-                cc = (uint8_t)(deg - aa - bb);
-                i = mono_idx(aa, bb, cc);
-                w->mu[i] = f_add(w->mu[i], noise_terms(w->mu, g->s_v, aa, bb, cc, 0u));
-            }
-        }
-    }
-    return QAHRS_OK;
-}
-
-/* 2. Cholesky factor of the 10x10 moment matrix; the last pivot is the residual. */
-static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, mf *e2corr)
-{
-    uint8_t i, j, m;
-    for (j = 0; j < 10u; j++) {
-        for (i = j; i < 10u; i++) {
-            mf acc = w->mu[pack_idx(i, j)];
-            for (m = 0; m < j; m++) {
-                acc = f_sub(acc, f_mul(w->l[lidx(i, m)], w->l[lidx(j, m)]));
-            }
-            if (i == j) {
-                if (j < 9u) {
-                    /* pivot^2 below 2^-26 of the diagonal moment (or the diagonal <= 0): the
-                     * samples do not span the quadric (planar, collinear or identical data). */
-                    if (f_lt(f_ldexp(acc, 26), w->mu[pack_idx(j, j)]) || acc <= 0) {
-                        return QAHRS_ERR_DEGENERATE;
-                    }
-                    w->l[lidx(j, j)] = f_sqrt(acc);
-                } else {
-                    *e2corr = acc; /* noise-corrected mean squared algebraic residual */
-                }
-            } else {
-                w->l[lidx(i, j)] = f_div(acc, w->l[lidx(j, j)]);
-            }
-        }
-    }
-    return QAHRS_OK;
-}
-
-/* 3. quadric with the constant fixed to 1: back substitution in L^T theta = (0, .., l99). */
-static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w)
-{
-    uint8_t i, j;
-    w->theta[9] = 1.0f;
-    for (i = 9u; i-- > 0u;) {
-        mf acc = 0.0f;
-        for (j = (uint8_t)(i + 1u); j < 10u; j++) {
-            acc = f_add(acc, f_mul(w->l[lidx(j, i)], w->theta[j]));
-        }
-        w->theta[i] = f_neg(f_div(acc, w->l[lidx(i, i)]));
-    }
-}
-
-/* 4. measured residual = corrected residual + noise part (raw minus corrected moments). */
-static MC_NOINLINE void st_residual(const qahrs_magcal_work_t *w, mc_geo_t *g)
-{
-    uint8_t i, j;
-    for (i = 0; i < 10u; i++) {
-        for (j = 0; j < 10u; j++) {
-            mf dmu = noise_terms(w->mu, g->s_v, (uint8_t)(phi_e(i, 0) + phi_e(j, 0)),
-                                 (uint8_t)(phi_e(i, 1) + phi_e(j, 1)),
-                                 (uint8_t)(phi_e(i, 2) + phi_e(j, 2)), 1u); /* corrected - raw */
-            g->e2 = f_sub(g->e2, f_mul(f_mul(dmu, w->theta[j]), w->theta[i]));
-        }
-    }
-    if (g->e2 < 0) {
-        g->e2 = 0.0f;
-    }
-}
-
-/* 5. centre, shape, eigen-decomposition. */
-static const uint8_t adj_t[6][5] QAHRS_PROGMEM = {
-    /* target, a*b - c*d over the row-major A */
-    {0, 4, 8, 5, 5}, {1, 2, 5, 1, 8}, {2, 1, 5, 2, 4},
-    {4, 0, 8, 2, 2}, {5, 1, 2, 0, 5}, {8, 0, 4, 1, 1}};
-
-static mf adj_rd(const mc_geo_t *g, uint8_t m, uint8_t k)
-{
-    return g->a[QAHRS_PGM_READ_U8(&adj_t[m][k])];
-}
-
+/* 6. centre, shape, eigen-decomposition. */
 static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 {
-    uint8_t i, m;
-    mf kk;
-    for (m = 0; m < 6u; m++) {
-        uint8_t p, q;
-        mono_axes(m, &p, &q);
-        g->a[p * 3u + q] = g->a[q * 3u + p] = (p == q) ? w->theta[m] : f_ldexp(w->theta[m], -1);
+    uint8_t i;
+    float kk = -1.0f; /* k = h'Ah - c */
+    float *a = g->a;
+    for (i = 0; i < 6u; i++) {
+        uint8_t p = axis_p(i), q = axis_q(i);
+        a[p * 3u + q] = a[q * 3u + p] = (p == q) ? w->theta[i] : 0.5f * w->theta[i];
     }
-    for (m = 0; m < 6u; m++) {
-        uint8_t tg = QAHRS_PGM_READ_U8(&adj_t[m][0]);
-        g->adj[tg] = g->adj[(tg % 3u) * 3u + tg / 3u] =
-            f_sub(f_mul(adj_rd(g, m, 1), adj_rd(g, m, 2)), f_mul(adj_rd(g, m, 3), adj_rd(g, m, 4)));
+    for (i = 0; i < 9u; i++) { /* adjugate (symmetric A), cyclic cofactors */
+        uint8_t r1 = (uint8_t)(((i / 3u) + 1u) % 3u), r2 = (uint8_t)(((i / 3u) + 2u) % 3u);
+        uint8_t c1 = (uint8_t)(((i % 3u) + 1u) % 3u), c2 = (uint8_t)(((i % 3u) + 2u) % 3u);
+        g->adj[i] = a[r1 * 3u + c1] * a[r2 * 3u + c2] - a[r1 * 3u + c2] * a[r2 * 3u + c1];
     }
-    g->det = f_dot3(g->a, g->adj, 3u);
-    if (g->det == 0) {
+    g->det = dot3(a, g->adj, 3u);
+    if (g->det == 0.0f) {
         return QAHRS_ERR_MAGCAL_COVERAGE;
     }
     for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2 */
-        g->h[i] = f_neg(f_div(f_dot3(&g->adj[i * 3u], &w->theta[6], 1u), f_ldexp(g->det, 1)));
+        g->h[i] = -fdiv(dot3(&g->adj[i * 3u], &w->theta[6], 1u), 2.0f * g->det);
     }
-    kk = -1.0f; /* k = h'Ah - c */
     for (i = 0; i < 3u; i++) {
-        kk = f_add(kk, f_mul(f_dot3(&g->a[i * 3u], g->h, 1u), g->h[i]));
+        kk += dot3(&a[i * 3u], g->h, 1u) * g->h[i];
     }
     g->kk = kk;
     for (i = 0; i < 9u; i++) {
-        g->mm[i / 3u][i % 3u] = f_div(g->a[i], kk);
+        g->mm[i] = fdiv(a[i], kk);
     }
     jacobi3(g->mm, g->v);
     for (i = 0; i < 3u; i++) {
-        if (g->mm[i][i] <= 0) {
+        if (!(g->mm[i * 4u] > 0.0f) || !(g->mm[i * 4u] < 1e30f)) {
             return QAHRS_ERR_MAGCAL_COVERAGE; /* not an ellipsoid */
         }
     }
     return QAHRS_OK;
 }
 
-/* 6. shape: axis ratio, det-1 square root S, radius */
+/* 7. shape: axis ratio, det-1 square root S, radius */
 static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
 {
-    mf lam_min, lam_max, prod, gi[3];
+    float lam_min, lam_max, prod, gi[3];
     uint8_t i, m;
-    lam_min = lam_max = prod = g->mm[0][0];
+    lam_min = lam_max = prod = g->mm[0];
     for (i = 1; i < 3u; i++) {
-        if (f_lt(g->mm[i][i], lam_min)) {
-            lam_min = g->mm[i][i];
+        float l = g->mm[i * 4u];
+        if (l < lam_min) {
+            lam_min = l;
         }
-        if (f_lt(lam_max, g->mm[i][i])) {
-            lam_max = g->mm[i][i];
+        if (l > lam_max) {
+            lam_max = l;
         }
-        prod = f_mul(prod, g->mm[i][i]);
+        prod *= l;
     }
-    res->axis_ratio = f_to(f_sqrt(f_div(lam_max, lam_min)), 16);
+    res->axis_ratio = to_fix(fsqrt(lam_max / lam_min), 16);
     /* cube root of det M by Newton from above */
     g->cb = lam_max;
     for (i = 0; i < 80u; i++) {
-        mf nx = f_div(f_add(f_ldexp(g->cb, 1), f_div(prod, f_mul(g->cb, g->cb))), 3.0f);
-        if (!f_lt(nx, g->cb)) {
+        float nx = (2.0f * g->cb + fdiv(prod, g->cb * g->cb)) / 3.0f;
+        if (!(nx < g->cb)) {
             break;
         }
         g->cb = nx;
     }
     for (i = 0; i < 3u; i++) {
-        gi[i] = f_sqrt(f_div(g->mm[i][i], g->cb));
+        gi[i] = fsqrt(fdiv(g->mm[i * 4u], g->cb));
     }
     for (i = 0; i < 9u; i++) {
-        mf acc = 0.0f;
+        float acc = 0.0f;
         for (m = 0; m < 3u; m++) {
-            acc = f_add(acc, f_mul(f_mul(g->v[i / 3u][m], gi[m]), g->v[i % 3u][m]));
+            acc += g->v[(i / 3u) * 3u + m] * gi[m] * g->v[(i % 3u) * 3u + m];
         }
-        res->s[i / 3u][i % 3u] = f_to(acc, 30);
+        res->s[i / 3u][i % 3u] = to_fix(acc, 30);
     }
-    g->rw = f_div(1.0f, f_sqrt(g->cb)); /* radius, u units */
+    g->rw = fdiv(1.0f, fsqrt(g->cb)); /* radius, u units */
 }
 
-/* 7. field, offset in counts, residual and noise in mgauss */
+/* 8. field, offset in counts, residual and noise in mgauss */
 static MC_NOINLINE void st_scale(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                                  mc_geo_t *g, qahrs_magcal_result_t *res)
 {
     uint8_t i;
-    mf nsum = 0.0f;
-    mf lsb = f_div(f_i(cfg->lsb_ugauss), 1000.0f); /* mgauss per count */
-    mf fld = f_mul(f_ldexp(g->rw, 4), lsb);             /* mgauss */
-    res->field_gauss = f_to(f_div(fld, 1000.0f), 16);
+    float nsum = 0.0f;
+    float lsb = (float)cfg->lsb_ugauss;
+    float fld = g->rw * 16.0f * lsb / 1000.0f; /* mgauss */
+    res->field_gauss = to_fix(fld / 1000.0f, 16);
     for (i = 0; i < 3u; i++) {
-        res->h[i] = f_to(f_add(f_i((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]),
-                               f_ldexp(g->h[i], 4)),
-                         16);
-        nsum = f_add(nsum, f_i64((int64_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]));
+        res->h[i] = to_fix((float)((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]) + 16.0f * g->h[i],
+                           16);
+        nsum += (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]);
     }
-    g->se = f_sqrt(g->e2); /* RMS algebraic residual */
+    g->se = fsqrt(g->e2); /* RMS algebraic residual */
     /* radial RMS / R = se / (2 |k|) */
-    res->rms_mgauss = f_to(f_div(f_mul(fld, g->se), f_ldexp(f_abs(g->kk), 1)), 16);
-    /* (16 lsb)^2 / 12 per axis */
-    nsum = f_add(f_div(nsum, 3.0f), f_i64((int64_t)cfg->lsb_ugauss * cfg->lsb_ugauss * 64 / 3));
-    res->noise_mgauss = f_to(f_div(f_sqrt(nsum), 1000.0f), 16);
+    res->rms_mgauss = to_fix(fdiv(fld * g->se, 2.0f * fabs_(g->kk)), 16);
+    /* plus (16 lsb)^2 / 12 per axis, ugauss^2 */
+    res->noise_mgauss = to_fix(fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) / 1000.0f, 16);
 }
 
 /*
- * 8. Predicted uncertainty: cov(theta) = e2/n * (L L^T)^-1 over the 9 free parameters, propagated
+ * 9. Predicted uncertainty: cov(theta) = e2/n * (L L^T)^-1 over the 9 free parameters, propagated
  * linearly to the centre and to the shape matrix, in a frame (p1, p2, c) where c points from the
  * ellipsoid centre to the mean of the samples. With partial coverage (a cap of directions, as in
  * a by-hand session) the offset along c and the scale along c are the poorly determined ones, and
@@ -877,50 +796,50 @@ static MC_NOINLINE void st_scale(const qahrs_magcal_t *mc, const qahrs_magcal_co
  * 0 over the linear ones; the centre along f, f' h with h = -A^-1 b / 2, has (up to the sign)
  * the same form with pa = A^-1 f, pb = h, plus pa_p / 2 over the linear parameters.
  */
-static const uint8_t soft_t[6][2] QAHRS_PROGMEM = {{0, 0}, {1, 1}, {0, 1}, {0, 2}, {1, 2}, {2, 2}};
+static const uint8_t soft_t[6] QAHRS_PROGMEM = {0x0, 0x5, 0x4, 0x8, 0x9, 0xA}; /* p | q << 2 */
 
 /* sigma of gv . theta per unit of sqrt(e2 / n): |L^-1 gv| (forward substitution, 9x9 block) */
-static MC_NOINLINE mf unc_sigma(qahrs_magcal_work_t *w, const mf *pa, const mf *pb, uint8_t lin)
+static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, const float *pb,
+                                   uint8_t lin)
 {
-    mf *z = w->unc.z;
-    mf n2 = 0.0f;
-    uint8_t i, j, p, q;
+    float *z = w->unc.z;
+    float n2 = 0.0f;
+    uint8_t i, j;
     for (i = 0; i < 9u; i++) {
-        mf acc;
-        mono_axes(i, &p, &q);
+        uint8_t p = axis_p(i);
+        float acc = 0.0f;
         if (i < 6u) {
-            acc = f_ldexp(f_add(f_mul(pa[p], pb[q]), f_mul(pa[q], pb[p])), -1);
-        } else {
-            acc = lin ? f_ldexp(pa[p], -1) : 0.0f;
+            uint8_t q = axis_q(i);
+            acc = 0.5f * (pa[p] * pb[q] + pa[q] * pb[p]);
+        } else if (lin) {
+            acc = 0.5f * pa[p];
         }
         for (j = 0; j < i; j++) {
-            acc = f_sub(acc, f_mul(w->l[lidx(i, j)], z[j]));
+            acc -= w->l[lidx(i, j)] * z[j];
         }
-        z[i] = f_div(acc, w->l[lidx(i, i)]);
-        n2 = f_add(n2, f_mul(z[i], z[i]));
+        z[i] = fdiv(acc, w->l[lidx(i, i)]);
+        n2 += z[i] * z[i];
     }
-    return f_sqrt(n2);
+    return fsqrt(n2);
 }
 
 /* normalise a 3-vector in place (a zero vector stays zero) */
-static MC_NOINLINE void unit3(mf v[3])
+static MC_NOINLINE void unit3(float *v)
 {
-    mf len = f_sqrt(f_dot3(v, v, 1u));
+    float len = fsqrt(dot3(v, v, 1u));
     uint8_t i;
-    if (len != 0) {
-        for (i = 0; i < 3u; i++) {
-            v[i] = f_div(v[i], len);
-        }
+    for (i = 0; i < 3u; i++) {
+        v[i] = fdiv(v[i], len);
     }
 }
 
 /* c = unit(a x b) */
-static MC_NOINLINE void cross_unit(const mf a[3], const mf b[3], mf c[3])
+static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
 {
     uint8_t i;
     for (i = 0; i < 3u; i++) {
         uint8_t j = (uint8_t)((i + 1u) % 3u), k = (uint8_t)((i + 2u) % 3u);
-        c[i] = f_sub(f_mul(a[j], b[k]), f_mul(a[k], b[j]));
+        c[i] = a[j] * b[k] - a[k] * b[j];
     }
     unit3(c);
 }
@@ -929,60 +848,54 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
                                        qahrs_magcal_result_t *res)
 {
     mc_geo_t *g = &w->geo;
-    mf(*fr)[3] = w->unc.fr; /* rows p1, p2, c */
-    mf *q = w->unc.q;
-    mf sig[2][2] = {{0, 0}, {0, 0}}; /* [hard|soft][max across, along] */
-    mf den[2];
-    fix16_t *out[2][2];
+    float *fr = w->unc.fr; /* rows p1, p2, c */
+    float *q = w->unc.q;
+    float sig[4] = {0.0f, 0.0f, 0.0f, 0.0f}; /* hard across, soft across, hard along, soft along */
+    float ph, ps;
     uint8_t i, j, kmin = 0;
     /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
-    for (i = 0; i < 3u; i++) {
-        fr[2][i] = f_lt(f_dot3(g->h, g->h, 1u), f_ldexp(f_mul(g->rw, g->rw), -12))
-                       ? f_i(i == 2u)
-                       : f_neg(g->h[i]);
-        fr[0][i] = 0.0f;
+    uint8_t centred = dot3(g->h, g->h, 1u) < g->rw * g->rw * (1.0f / 4096.0f);
+    for (i = 0; i < 6u; i++) {
+        fr[i] = 0.0f;
     }
-    unit3(fr[2]);
+    for (i = 0; i < 3u; i++) {
+        fr[6u + i] = centred ? (i == 2u ? 1.0f : 0.0f) : -g->h[i];
+    }
+    unit3(&fr[6]);
     for (i = 1; i < 3u; i++) {
-        if (f_lt(f_abs(fr[2][i]), f_abs(fr[2][kmin]))) {
+        if (fabs_(fr[6u + i]) < fabs_(fr[6u + kmin])) {
             kmin = i;
         }
     }
-    fr[1][0] = fr[1][1] = fr[1][2] = 0.0f;
-    fr[1][kmin] = 1.0f;
-    cross_unit(fr[1], fr[2], fr[0]);
-    cross_unit(fr[2], fr[0], fr[1]);
+    fr[3u + kmin] = 1.0f;
+    cross_unit(&fr[3], &fr[6], &fr[0]);
+    cross_unit(&fr[6], &fr[0], &fr[3]);
     for (j = 0; j < 9u; j++) {
-        mf s;
-        uint8_t soft = (uint8_t)(j >= 3u), last = (uint8_t)(j == 2u || j == 8u);
+        float s;
+        uint8_t soft = (uint8_t)(j >= 3u);
         if (!soft) { /* centre along fr[j]: pa = A^-1 fr[j] */
             for (i = 0; i < 3u; i++) {
-                q[i] = f_div(f_dot3(&g->adj[i * 3u], fr[j], 1u), g->det);
+                q[i] = fdiv(dot3(&g->adj[i * 3u], &fr[j * 3u], 1u), g->det);
             }
             s = unc_sigma(w, q, g->h, 1u);
         } else {
-            s = unc_sigma(w, fr[QAHRS_PGM_READ_U8(&soft_t[j - 3u][0])],
-                          fr[QAHRS_PGM_READ_U8(&soft_t[j - 3u][1])], 0u);
+            uint8_t pq = QAHRS_PGM_READ_U8(&soft_t[j - 3u]);
+            s = unc_sigma(w, &fr[(pq & 3u) * 3u], &fr[(pq >> 2) * 3u], 0u);
         }
-        if (last) {
-            sig[soft][1] = s;
-        } else if (f_lt(sig[soft][0], s)) {
-            sig[soft][0] = s;
+        if (j == 2u || j == 8u) {
+            sig[2u + soft] = s;
+        } else if (s > sig[soft]) {
+            sig[soft] = s;
         }
     }
     /* pct = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft], lam_A = |k| cb
      * the geometric-mean eigenvalue of A */
-    den[0] = f_mul(f_sqrt(f_i(mc->n)), g->rw);
-    den[1] = f_mul(f_sqrt(f_i(mc->n)), f_ldexp(f_mul(f_abs(g->kk), g->cb), 1));
-    out[0][0] = &res->hard_unc_pct;
-    out[0][1] = &res->hard_unc_axial_pct;
-    out[1][0] = &res->soft_unc_pct;
-    out[1][1] = &res->soft_unc_axial_pct;
-    for (i = 0; i < 2u; i++) {
-        for (j = 0; j < 2u; j++) {
-            *out[i][j] = f_to(f_div(f_mul(f_mul(g->se, sig[i][j]), 100.0f), den[i]), 16);
-        }
-    }
+    ph = fdiv(100.0f * g->se, fsqrt((float)mc->n) * g->rw);
+    ps = fdiv(50.0f * g->se, fsqrt((float)mc->n) * fabs_(g->kk) * g->cb);
+    res->hard_unc_pct = to_fix(sig[0] * ph, 16);
+    res->soft_unc_pct = to_fix(sig[1] * ps, 16);
+    res->hard_unc_axial_pct = to_fix(sig[2] * ph, 16);
+    res->soft_unc_axial_pct = to_fix(sig[3] * ps, 16);
 }
 
 int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
@@ -1020,8 +933,7 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (rc != QAHRS_OK) {
         return rc;
     }
-    st_quadric(w);
-    st_residual(w, g);
+    st_quadric(w, g);
     rc = st_geometry(w, g);
     if (rc != QAHRS_OK) {
         return rc;
@@ -1029,7 +941,7 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     st_shape(g, res);
     st_scale(mc, cfg, g, res);
     st_uncertainty(mc, w, res);
-    /* 9. gate */
+    /* 10. gate */
     if (res->rms_mgauss > 2 * res->noise_mgauss || res->field_gauss < (fix16_t)9830 /* 0.15 */ ||
         res->field_gauss > (fix16_t)52429 /* 0.80 */) {
         rc = QAHRS_ERR_MAGCAL_QUALITY;

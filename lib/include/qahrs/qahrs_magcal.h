@@ -142,46 +142,46 @@ typedef struct {
     uint32_t bins;        /**< visited bins (bit mask) */
 } qahrs_magcal_progress_t;
 
-/** @brief Internal: a number of the solve's software floating point, value = m * 2^e (|m| in
- * [2^29, 2^30) or 0); integer arithmetic only, bit-exact on every target (qahrs_magcal.c). */
-typedef float qahrs_magcal_f_t;
-
 /** @brief Internal: geometry of the fit (part of qahrs_magcal_work_t; fields not API). */
 typedef struct {
-    qahrs_magcal_f_t a[9];     /* A (quadric v'Av + b'v + 1 = 0, v = u - cen) */
-    qahrs_magcal_f_t adj[9];   /* adjugate of A */
-    qahrs_magcal_f_t h[3];     /* centre in v */
-    qahrs_magcal_f_t mm[3][3]; /* M = A / k, then its eigenvalues */
-    qahrs_magcal_f_t v[3][3];  /* eigenvectors */
-    qahrs_magcal_f_t s_v[3];   /* noise variance per axis, u^2 */
-    qahrs_magcal_f_t e2;       /* measured mean squared algebraic residual */
-    qahrs_magcal_f_t se;       /* its square root */
-    qahrs_magcal_f_t det;      /* det A */
-    qahrs_magcal_f_t kk;       /* k = h'Ah - 1 */
-    qahrs_magcal_f_t cb;       /* cube root of det M */
-    qahrs_magcal_f_t rw;       /* radius, u units */
-    int16_t cen[3];            /* integer mean of u */
+    float a[9];   /* A (quadric v'Av + b'v + 1 = 0, v = u - cen), row-major */
+    float adj[9]; /* adjugate of A */
+    float h[3];   /* centre in v */
+    float mm[9];  /* M = A / k, then its eigenvalues (diagonal) */
+    float v[9];   /* eigenvectors (columns) */
+    float s_v[4]; /* noise variance per axis, u^2 (and 1) */
+    float e2;     /* measured mean squared algebraic residual */
+    float se;     /* its square root */
+    float det;    /* det A */
+    float kk;     /* k = h'Ah - 1 */
+    float cb;     /* cube root of det M */
+    float rw;     /* radius, u units */
+    int16_t cen[3]; /* integer mean of u */
 } qahrs_magcal_geo_t;
 
 /** @brief Internal: scratch of the uncertainty stage (part of qahrs_magcal_work_t). */
 typedef struct {
-    qahrs_magcal_f_t fr[3][3]; /* frame p1, p2, c */
-    qahrs_magcal_f_t q[3];     /* A^-1 times a frame vector */
-    qahrs_magcal_f_t z[9];     /* forward substitution */
+    float fr[9]; /* frame p1, p2, c (rows) */
+    float q[3];  /* A^-1 times a frame vector */
+    float z[9];  /* forward substitution */
 } qahrs_magcal_unc_t;
 
 /**
- * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, 751 bytes on AVR: it may
- * overlay any buffer not in use while the solve runs; big arrays live here, not on the stack).
+ * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, WORKBYTES bytes on AVR: it
+ * may overlay any buffer not in use while the solve runs; big arrays live here, not on the stack).
+ * The solve computes in float (isolated in qahrs_magcal.c; the sample path is integer).
  */
 typedef struct {
     union {
-        qahrs_magcal_f_t mu[35]; /**< centred, noise-corrected moments (stages 1-4) */
-        qahrs_magcal_unc_t unc;  /**< internal, uncertainty stage (after the moments are done) */
+        struct {
+            float mu[35]; /**< centred, noise-corrected moments (stages 1-4) */
+            float nz[35]; /**< their noise corrections (corrected - raw) */
+        };
+        qahrs_magcal_unc_t unc; /**< internal, uncertainty stage (after the moments are done) */
     };
-    qahrs_magcal_f_t l[55];     /**< Cholesky factor, packed lower triangle */
-    qahrs_magcal_f_t theta[10]; /**< quadric (constant term 1) */
-    qahrs_magcal_geo_t geo;     /**< internal */
+    float l[55];            /**< Cholesky factor, packed lower triangle */
+    float theta[10];        /**< quadric (constant term 1) */
+    qahrs_magcal_geo_t geo; /**< internal */
 } qahrs_magcal_work_t;
 
 /** @brief Result of a solve; every field is finite and filled whenever the fit got that far. */
