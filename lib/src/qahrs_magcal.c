@@ -366,26 +366,33 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 
 /* ---------------------------------------------------------------- moments (exact, integer) */
 
-static int64_t sum_get(const qahrs_magcal_sum64_t *sm)
+/* raw sum of monomial i (graded index) */
+static MC_NOINLINE int64_t raw_sum(const qahrs_magcal_t *mc, uint8_t i)
 {
-    return (int64_t)sm->hi * ((int64_t)1 << 32) + (int64_t)sm->lo;
-}
-
-static int64_t raw_sum(const qahrs_magcal_t *mc, uint8_t a, uint8_t b, uint8_t c)
-{
-    uint8_t d = (uint8_t)(a + b + c);
-    uint8_t pos = (uint8_t)(mono_idx(a, b, c) - mono_idx(d, 0, 0));
-    switch (d) {
-    case 0:
+    const qahrs_magcal_sum64_t *sm;
+    if (i == 0u) {
         return (int64_t)mc->n;
-    case 1:
-        return (int64_t)mc->s1[pos];
-    case 2:
-        return (int64_t)mc->s2[pos];
-    case 3:
-        return sum_get(&mc->s3[pos]);
-    default:
-        return sum_get(&mc->s4[pos]);
+    }
+    if (i < 4u) {
+        return (int64_t)mc->s1[i - 1u];
+    }
+    if (i < 10u) {
+        return (int64_t)mc->s2[i - 4u];
+    }
+    sm = (i < 20u) ? &mc->s3[i - 10u] : &mc->s4[i - 20u];
+    {
+#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
+    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+        /* the two words are the int64's (C11 union punning; no 64-bit shift on 8-bit targets) */
+        union {
+            qahrs_magcal_sum64_t s;
+            int64_t v;
+        } pun;
+        pun.s = *sm;
+        return pun.v;
+#else
+        return (int64_t)sm->hi * ((int64_t)1 << 32) + (int64_t)sm->lo;
+#endif
     }
 }
 
@@ -413,7 +420,7 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
         for (j = 0; j <= b; j++) {
             int64_t cj = ci * bterm(b, j, cen[1]);
             for (l = 0; l <= c; l++) {
-                acc += cj * bterm(c, l, cen[2]) * raw_sum(mc, i, j, l);
+                acc += cj * bterm(c, l, cen[2]) * raw_sum(mc, mono_idx(i, j, l));
             }
         }
     }
@@ -484,6 +491,16 @@ static MC_NOINLINE int32_t to_fix(float a, int8_t q)
 static MC_NOINLINE float dot3(const float *a, const float *b, uint8_t stride)
 {
     return a[0] * b[0] + a[1] * b[stride] + a[2] * b[2u * stride];
+}
+
+/* sum a[i] b[i], i < n */
+static MC_NOINLINE float dotn(const float *a, const float *b, uint8_t n)
+{
+    float acc = 0.0f;
+    while (n-- > 0u) {
+        acc += *a++ * *b++;
+    }
+    return acc;
 }
 
 /* (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
@@ -557,28 +574,24 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
 static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                                   qahrs_magcal_work_t *w, mc_geo_t *g)
 {
-    int64_t r2 = 0;
     uint8_t i, aa, bb, cc;
     float *s_v = g->s_v;
-    for (i = 0; i < 3u; i++) {
-        int32_t s = mc->s1[i];
-        int32_t hn = (int32_t)(mc->n / 2u);
-        g->cen[i] = (int16_t)(s >= 0 ? (s + hn) / (int32_t)mc->n : -((-s + hn) / (int32_t)mc->n));
+    for (i = 0; i < 3u; i++) { /* round(mean), |u| <= 1023: the dividend stays positive */
+        g->cen[i] = (int16_t)((int16_t)(((uint32_t)(mc->s1[i] + 1024 * (int32_t)mc->n) +
+                                         mc->n / 2u) /
+                                        mc->n) -
+                              1024);
     }
     for (aa = 0; aa <= 4u; aa++) {
         for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
             for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
-                int64_t sum = centred_sum(mc, g->cen, aa, bb, cc);
                 i = mono_idx(aa, bb, cc);
-                if (i == 4u || i == 7u || i == 9u) {
-                    r2 += sum; /* xx, yy, zz */
-                }
-                w->mu[i] = (float)sum / (float)mc->n;
+                w->mu[i] = (float)centred_sum(mc, g->cen, aa, bb, cc) / (float)mc->n;
                 w->nz[i] = 0.0f;
             }
         }
     }
-    if (r2 <= 0) {
+    if (!(w->mu[4] + w->mu[7] + w->mu[9] > 0.0f)) { /* xx + yy + zz: all samples equal */
         return QAHRS_ERR_DEGENERATE;
     }
     /* noise variance per axis in u^2: sigma^2 / (16 lsb)^2 + 1/12 (the reduction step) */
@@ -603,13 +616,10 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
 /* 2. Cholesky factor of the 10x10 moment matrix; the last pivot is the residual. */
 static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
 {
-    uint8_t i, j, m;
+    uint8_t i, j;
     for (j = 0; j < 10u; j++) {
         for (i = j; i < 10u; i++) {
-            float acc = w->mu[pack_idx(i, j)];
-            for (m = 0; m < j; m++) {
-                acc -= w->l[lidx(i, m)] * w->l[lidx(j, m)];
-            }
+            float acc = w->mu[pack_idx(i, j)] - dotn(&w->l[lidx(i, 0)], &w->l[lidx(j, 0)], j);
             if (i == j) {
                 /* pivot^2 below 2^-26 of the diagonal moment (or <= 0): the samples do not span
                  * the quadric (planar, collinear or identical data) */
@@ -685,38 +695,27 @@ static MC_NOINLINE void jacobi3(float *m, float *v)
     }
 }
 
-/* 6. centre, shape, eigen-decomposition. */
+/* 6. eigen-decomposition A = V diag(lam_A) V', centre, k and the eigenvalues of M = A / k. */
 static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i;
     float kk = -1.0f; /* k = h'Ah - c */
+    float t[3];
     float *a = g->a;
     for (i = 0; i < 6u; i++) {
         uint8_t p = axis_p(i), q = axis_q(i);
         a[p * 3u + q] = a[q * 3u + p] = (p == q) ? w->theta[i] : 0.5f * w->theta[i];
     }
-    for (i = 0; i < 9u; i++) { /* adjugate (symmetric A), cyclic cofactors */
-        uint8_t r1 = (uint8_t)(((i / 3u) + 1u) % 3u), r2 = (uint8_t)(((i / 3u) + 2u) % 3u);
-        uint8_t c1 = (uint8_t)(((i % 3u) + 1u) % 3u), c2 = (uint8_t)(((i % 3u) + 2u) % 3u);
-        g->adj[i] = a[r1 * 3u + c1] * a[r2 * 3u + c2] - a[r1 * 3u + c2] * a[r2 * 3u + c1];
-    }
-    g->det = dot3(a, g->adj, 3u);
-    if (g->det == 0.0f) {
-        return QAHRS_ERR_MAGCAL_COVERAGE;
-    }
-    for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2 */
-        g->h[i] = -fdiv(dot3(&g->adj[i * 3u], &w->theta[6], 1u), 2.0f * g->det);
-    }
-    for (i = 0; i < 3u; i++) {
-        kk += dot3(&a[i * 3u], g->h, 1u) * g->h[i];
+    jacobi3(a, g->v);
+    for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2, in the eigenbasis: t = V'h */
+        t[i] = -fdiv(dot3(&w->theta[6], &g->v[i], 3u), 2.0f * a[i * 4u]);
+        kk += a[i * 4u] * t[i] * t[i];
     }
     g->kk = kk;
-    for (i = 0; i < 9u; i++) {
-        g->mm[i] = fdiv(a[i], kk);
-    }
-    jacobi3(g->mm, g->v);
     for (i = 0; i < 3u; i++) {
-        if (!(g->mm[i * 4u] > 0.0f) || !(g->mm[i * 4u] < 1e30f)) {
+        g->h[i] = dot3(&g->v[i * 3u], t, 1u);
+        g->lam[i] = fdiv(a[i * 4u], kk);
+        if (!(g->lam[i] > 0.0f) || !(g->lam[i] < 1e30f)) {
             return QAHRS_ERR_MAGCAL_COVERAGE; /* not an ellipsoid */
         }
     }
@@ -728,9 +727,9 @@ static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
 {
     float lam_min, lam_max, prod, gi[3];
     uint8_t i, m;
-    lam_min = lam_max = prod = g->mm[0];
+    lam_min = lam_max = prod = g->lam[0];
     for (i = 1; i < 3u; i++) {
-        float l = g->mm[i * 4u];
+        float l = g->lam[i];
         if (l < lam_min) {
             lam_min = l;
         }
@@ -750,7 +749,7 @@ static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
         g->cb = nx;
     }
     for (i = 0; i < 3u; i++) {
-        gi[i] = fsqrt(fdiv(g->mm[i * 4u], g->cb));
+        gi[i] = fsqrt(fdiv(g->lam[i], g->cb));
     }
     for (i = 0; i < 9u; i++) {
         float acc = 0.0f;
@@ -804,7 +803,7 @@ static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, cons
 {
     float *z = w->unc.z;
     float n2 = 0.0f;
-    uint8_t i, j;
+    uint8_t i;
     for (i = 0; i < 9u; i++) {
         uint8_t p = axis_p(i);
         float acc = 0.0f;
@@ -814,10 +813,7 @@ static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, cons
         } else if (lin) {
             acc = 0.5f * pa[p];
         }
-        for (j = 0; j < i; j++) {
-            acc -= w->l[lidx(i, j)] * z[j];
-        }
-        z[i] = fdiv(acc, w->l[lidx(i, i)]);
+        z[i] = fdiv(acc - dotn(&w->l[lidx(i, 0)], z, i), w->l[lidx(i, i)]);
         n2 += z[i] * z[i];
     }
     return fsqrt(n2);
@@ -874,8 +870,12 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
         float s;
         uint8_t soft = (uint8_t)(j >= 3u);
         if (!soft) { /* centre along fr[j]: pa = A^-1 fr[j] */
+            float t[3];
+            for (i = 0; i < 3u; i++) { /* V diag(1 / lam_A) V' f */
+                t[i] = fdiv(dot3(&fr[j * 3u], &g->v[i], 3u), g->a[i * 4u]);
+            }
             for (i = 0; i < 3u; i++) {
-                q[i] = fdiv(dot3(&g->adj[i * 3u], &fr[j * 3u], 1u), g->det);
+                q[i] = dot3(&g->v[i * 3u], t, 1u);
             }
             s = unc_sigma(w, q, g->h, 1u);
         } else {

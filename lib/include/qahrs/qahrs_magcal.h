@@ -142,21 +142,21 @@ typedef struct {
     uint32_t bins;        /**< visited bins (bit mask) */
 } qahrs_magcal_progress_t;
 
-/** @brief Internal: geometry of the fit (part of qahrs_magcal_work_t; fields not API). */
+/** @brief Internal: geometry of the fit (part of qahrs_magcal_work_t; fields not API). The scalars
+ * come first (8-bit targets reach the first 64 bytes of a structure with displacement loads). */
 typedef struct {
-    float a[9];   /* A (quadric v'Av + b'v + 1 = 0, v = u - cen), row-major */
-    float adj[9]; /* adjugate of A */
-    float h[3];   /* centre in v */
-    float mm[9];  /* M = A / k, then its eigenvalues (diagonal) */
-    float v[9];   /* eigenvectors (columns) */
-    float s_v[4]; /* noise variance per axis, u^2 (and 1) */
-    float e2;     /* measured mean squared algebraic residual */
-    float se;     /* its square root */
-    float det;    /* det A */
-    float kk;     /* k = h'Ah - 1 */
-    float cb;     /* cube root of det M */
-    float rw;     /* radius, u units */
+    float e2;       /* measured mean squared algebraic residual */
+    float se;       /* its square root */
+    float kk;       /* k = h'Ah - 1 */
+    float cb;       /* cube root of det M */
+    float rw;       /* radius, u units */
+    float h[3];     /* centre in v */
+    float lam[3];   /* eigenvalues of M = A / k */
+    float s_v[4];   /* noise variance per axis, u^2 (and 1) */
     int16_t cen[3]; /* integer mean of u */
+    float a[9];     /* A (quadric v'Av + b'v + 1 = 0, v = u - cen), row-major; then its
+                       eigenvalues (diagonal) */
+    float v[9];     /* eigenvectors of A (columns) */
 } qahrs_magcal_geo_t;
 
 /** @brief Internal: scratch of the uncertainty stage (part of qahrs_magcal_work_t). */
