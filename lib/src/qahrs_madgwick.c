@@ -244,58 +244,45 @@ static int32_t clamp_gyro(int32_t w, int32_t lim)
     return w > lim ? lim : (w < -lim ? -lim : w);
 }
 
-/* q <- normalise(q + q (x) [0, w dt/2] - step) */
-static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, const int16_t *qs,
+/* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The twelve
+ * 32 x 16 products, the step and the sums are one kernel (qahrs_quat_add_dtheta). */
+static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, qahrs_dtheta_t *d,
                       const int32_t *step)
 {
     const int32_t lim = f->aux[0], hdt = f->half_dt_q;
-    const int32_t tx = qahrs_mul_q16(clamp_gyro(gyro->x, lim), hdt); /* Q2.30 rad */
-    const int32_t ty = qahrs_mul_q16(clamp_gyro(gyro->y, lim), hdt);
-    const int32_t tz = qahrs_mul_q16(clamp_gyro(gyro->z, lim), hdt);
-    const int16_t w = qs[0], x = qs[1], y = qs[2], z = qs[3];
-    int32_t dw = -(qahrs_mul_q15x32(tx, x) + qahrs_mul_q15x32(ty, y) + qahrs_mul_q15x32(tz, z));
-    int32_t dx = qahrs_mul_q15x32(tx, w) + qahrs_mul_q15x32(tz, y) - qahrs_mul_q15x32(ty, z);
-    int32_t dy = qahrs_mul_q15x32(ty, w) - qahrs_mul_q15x32(tz, x) + qahrs_mul_q15x32(tx, z);
-    int32_t dz = qahrs_mul_q15x32(tz, w) + qahrs_mul_q15x32(ty, x) - qahrs_mul_q15x32(tx, y);
-    if (step != NULL) {
-        dw -= step[0];
-        dx -= step[1];
-        dy -= step[2];
-        dz -= step[3];
-    }
-    f->q.w += dw;
-    f->q.x += dx;
-    f->q.y += dy;
-    f->q.z += dz;
+    d->t[0] = qahrs_mul_q16(clamp_gyro(gyro->x, lim), hdt); /* Q2.30 rad */
+    d->t[1] = qahrs_mul_q16(clamp_gyro(gyro->y, lim), hdt);
+    d->t[2] = qahrs_mul_q16(clamp_gyro(gyro->z, lim), hdt);
+    qahrs_quat_add_dtheta(&f->q, d, step);
     qahrs_quat_renormalize(&f->q);
 }
 
 void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                const qahrs_vec3_t *accel)
 {
-    int16_t qs[4];
+    qahrs_dtheta_t d;
     int32_t a[3], step[4];
     uint8_t have = 0;
-    qahrs_quat_to_q15(&f->q, qs);
+    qahrs_quat_to_q15(&f->q, d.qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_q30(accel, a) == QAHRS_OK) {
-        have = grad_imu(f, qs, a, step);
+        have = grad_imu(f, d.qs, a, step);
     }
-    integrate(f, gyro, qs, have ? step : NULL);
+    integrate(f, gyro, &d, have ? step : NULL);
 }
 
 void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                 const qahrs_vec3_t *accel, const qahrs_vec3_t *mag)
 {
-    int16_t qs[4];
+    qahrs_dtheta_t d;
     int32_t a[3], m[3], step[4];
     uint8_t have = 0;
-    qahrs_quat_to_q15(&f->q, qs);
+    qahrs_quat_to_q15(&f->q, d.qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_q30(accel, a) == QAHRS_OK) {
         if (qahrs_vec3_unit_q30(mag, m) == QAHRS_OK) {
-            have = grad_marg(f, qs, a, m, step);
+            have = grad_marg(f, d.qs, a, m, step);
         } else {
-            have = grad_imu(f, qs, a, step);
+            have = grad_imu(f, d.qs, a, step);
         }
     }
-    integrate(f, gyro, qs, have ? step : NULL);
+    integrate(f, gyro, &d, have ? step : NULL);
 }

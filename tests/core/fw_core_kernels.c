@@ -10,7 +10,10 @@
  * {a_i >> (b_i & 31), b_i, a_i+1 >> (b_i+1 & 31)}: checksum of u (odd weights) + 7 * status,
  * 9 qahrs_quat_renormalize of {a_i, b_i, a_i+1, b_i+1}: checksum of q (odd weights),
  * 10 qahrs_quat_rows13_grad with q = 16-bit halves of a_i, b_i, uv = halves of a_i+1, b_i+1,
- * a_i+2, with_v = i & 1: checksum of g (odd weights).
+ * a_i+2, with_v = i & 1: checksum of g (odd weights),
+ * 11 qahrs_quat_add_dtheta with q = {a_i, b_i, a_i+1, b_i+1}, t = {a_i+2, b_i+2, a_i+3},
+ * qs = 16-bit halves of b_i+3, a_i+4, step = {b_i+4, a_i+5, b_i+5, a_i+6} when i & 1, else
+ * NULL: checksum of q (odd weights).
  */
 #include <stdint.h>
 
@@ -117,6 +120,21 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)g[0] + 3u * (uint32_t)g[1] + 5u * (uint32_t)g[2] +
                               7u * (uint32_t)g[3]);
+            } else if (op == 11) {
+#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
+                qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
+                const int32_t qh = g_b[KFW_AT(3u)], qh2 = g_a[KFW_AT(4u)];
+                const qahrs_dtheta_t d = {{g_a[KFW_AT(2u)], g_b[KFW_AT(2u)], g_a[KFW_AT(3u)]},
+                                          {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                           (int16_t)(qh2 >> 16)}};
+                const int32_t st[4] = {g_b[KFW_AT(4u)], g_a[KFW_AT(5u)], g_b[KFW_AT(5u)],
+                                       g_a[KFW_AT(6u)]};
+#undef KFW_AT
+                QAHRS_AVRSIM_START();
+                qahrs_quat_add_dtheta(&q, &d, (i & 1u) ? st : NULL);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                              7u * (uint32_t)q.z);
             } else if (op == 7) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);

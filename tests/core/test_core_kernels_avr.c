@@ -2,7 +2,7 @@
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
  * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
- * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S), firmware built at the shipping
+ * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S, qahrs_dtheta_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -179,6 +179,19 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return (int32_t)((uint32_t)g[0] + 3u * (uint32_t)g[1] + 5u * (uint32_t)g[2] +
                          7u * (uint32_t)g[3]);
     }
+    if (op == 11) {
+#define AT(m) ((k + (m)) % n)
+        qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
+        const int32_t qh = b[AT(3u)], qh2 = a[AT(4u)];
+        const qahrs_dtheta_t d = {{a[AT(2u)], b[AT(2u)], a[AT(3u)]},
+                                  {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                   (int16_t)(qh2 >> 16)}};
+        const int32_t st[4] = {b[AT(4u)], a[AT(5u)], b[AT(5u)], a[AT(6u)]};
+#undef AT
+        qahrs_quat_add_dtheta_c(&q, &d, (k & 1u) ? st : NULL);
+        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                         7u * (uint32_t)q.z);
+    }
     if (op == 9) {
         qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
         qahrs_quat_renormalize(&q);
@@ -228,10 +241,15 @@ static void check_op(uint8_t op, const char *name)
     while (done < NVEC) {
         uint8_t n = (uint8_t)(NVEC - done < BATCH ? NVEC - done : BATCH);
         for (uint8_t k = 0; k < n; k++) {
+            const long i = done + k;
             if (op == 9) {
-                renorm_operands(done + k, &a[k], &b[k]);
+                renorm_operands(i, &a[k], &b[k]);
+            } else if (op == 11 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 45000) {
+                /* t = m 2^15 + 2^14 times an odd qs is an exact rounding tie of the product */
+                a[k] = (int32_t)((rnd() & 0xFFFF8000u) | 0x4000u);
+                b[k] = (int32_t)(rnd() | 0x00010001u);
             } else {
-                operands(done + k, &a[k], &b[k]);
+                operands(i, &a[k], &b[k]);
             }
         }
         assert_int_equal(qahrs_avrsim_write_sym(sim, "g_a", 0, a, 4u * n), 0);
@@ -355,6 +373,16 @@ static void test_quat_rows13_grad_bit_exact(void **state)
     check_op(10, "qahrs_quat_rows13_grad");
 }
 
+/* Gyro increment of the integration: full-range int32 t and q, 16-bit qs (INT16_MIN, byte
+ * patterns, random) from the operand stream, with and without the step; checksum of the four
+ * updated components. Each of the twelve products sees edge x edge, edge x random, rounding ties
+ * (t with bit 14 patterns) and random operands. */
+static void test_quat_add_dtheta_bit_exact(void **state)
+{
+    (void)state;
+    check_op(11, "qahrs_quat_add_dtheta");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -376,6 +404,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_vec3_unit_q30_bit_exact),
         cmocka_unit_test(test_quat_renormalize_bit_exact),
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
+        cmocka_unit_test(test_quat_add_dtheta_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

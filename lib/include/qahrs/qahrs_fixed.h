@@ -83,6 +83,11 @@ void qahrs_quat_renormalize_avr(void *q); /**< qahrs_quat_renormalize() kernel *
 void qahrs_quat_rows13_grad_avr(const int16_t *q, const int16_t *uv, int32_t *g, uint8_t with_v);
 #define QAHRS_QUAT_ROWS13_GRAD_KERNEL(q, uv, g, f) qahrs_quat_rows13_grad_avr((q), (uv), (g), (f))
 
+/** @brief Speed helper: AVR kernel of the gyro increment q += qs (x) [0, t] - step
+ * (qahrs_quat_add_dtheta, C reference in qahrs_vec.h), bit-exact. */
+void qahrs_quat_add_dtheta_avr(void *q, const void *in, const int32_t *step);
+#define QAHRS_QUAT_ADD_DTHETA_KERNEL(q, in, s) qahrs_quat_add_dtheta_avr((q), (in), (s))
+
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */
 /** @brief Inline AVR signed x unsigned 16 x 16 -> 32 product, bit-exact with qahrs_mul16su_c(). */

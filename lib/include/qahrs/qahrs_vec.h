@@ -19,6 +19,8 @@
 #ifndef QAHRS_VEC_H
 #define QAHRS_VEC_H
 
+#include <stddef.h>
+
 #include "qahrs/qahrs_types.h"
 
 #ifdef __cplusplus
@@ -134,6 +136,48 @@ static inline void qahrs_quat_rows13_grad_c(const int16_t q[4], const int16_t *u
 #define qahrs_quat_rows13_grad(q, uv, g, f) QAHRS_QUAT_ROWS13_GRAD_KERNEL((q), (uv), (g), (f))
 #else
 #define qahrs_quat_rows13_grad(q, uv, g, f) qahrs_quat_rows13_grad_c((q), (uv), (g), (f))
+#endif
+
+/** @brief Input of qahrs_quat_add_dtheta(): the rotation increment and the Q1.15 attitude copy. */
+typedef struct {
+    int32_t t[3];  /**< half rotation angle w dt / 2 per axis (Q2.30 rad) */
+    int16_t qs[4]; /**< q as Q1.15 (w, x, y, z), e.g. from qahrs_quat_to_q15() */
+} qahrs_dtheta_t;
+
+/**
+ * @brief Gyro increment of the quaternion integration (portable reference):
+ * q += qs (x) [0, t] - step, modulo 2^32 per component, every product
+ * qahrs_mul_q15x32(t_j, qs_k) rounded on its own (step may be NULL: no step):
+ * dw = -(tx x + ty y + tz z), dx = tx w + tz y - ty z, dy = ty w - tz x + tx z,
+ * dz = tz w + ty x - tx y. qahrs_quat_add_dtheta() is this, or on AVR a bit-exact kernel
+ * (port/avr/kernels/qahrs_dtheta_avr.S).
+ */
+static inline void qahrs_quat_add_dtheta_c(qahrs_quat_t *q, const qahrs_dtheta_t *in,
+                                           const int32_t *step)
+{
+    const int32_t tx = in->t[0], ty = in->t[1], tz = in->t[2];
+    const int16_t w = in->qs[0], x = in->qs[1], y = in->qs[2], z = in->qs[3];
+#define QAHRS_M15U(a, b) ((uint32_t)qahrs_mul_q15x32((a), (b)))
+    uint32_t dw = 0u - QAHRS_M15U(tx, x) - QAHRS_M15U(ty, y) - QAHRS_M15U(tz, z);
+    uint32_t dx = QAHRS_M15U(tx, w) + QAHRS_M15U(tz, y) - QAHRS_M15U(ty, z);
+    uint32_t dy = QAHRS_M15U(ty, w) - QAHRS_M15U(tz, x) + QAHRS_M15U(tx, z);
+    uint32_t dz = QAHRS_M15U(tz, w) + QAHRS_M15U(ty, x) - QAHRS_M15U(tx, y);
+#undef QAHRS_M15U
+    if (step != NULL) {
+        dw -= (uint32_t)step[0];
+        dx -= (uint32_t)step[1];
+        dy -= (uint32_t)step[2];
+        dz -= (uint32_t)step[3];
+    }
+    q->w = (int32_t)((uint32_t)q->w + dw);
+    q->x = (int32_t)((uint32_t)q->x + dx);
+    q->y = (int32_t)((uint32_t)q->y + dy);
+    q->z = (int32_t)((uint32_t)q->z + dz);
+}
+#if defined(QAHRS_QUAT_ADD_DTHETA_KERNEL)
+#define qahrs_quat_add_dtheta(q, in, s) QAHRS_QUAT_ADD_DTHETA_KERNEL((q), (in), (s))
+#else
+#define qahrs_quat_add_dtheta(q, in, s) qahrs_quat_add_dtheta_c((q), (in), (s))
 #endif
 
 /**
