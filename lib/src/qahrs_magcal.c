@@ -442,19 +442,15 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
  * above); test_magcal_avr checks the results byte for byte on 10 sessions.
  */
 
-/* a / b; b = 0 gives +-1e30 (or 0 for 0 / 0): never NaN */
-static MC_NOINLINE float fdiv(float a, float b)
-{
-    if (b == 0.0f) {
-        return a == 0.0f ? 0.0f : a < 0.0f ? -1e30f : 1e30f;
-    }
-    return a / b;
-}
-
-static MC_NOINLINE float fabs_(float a)
+/* |a| (one instruction on AVR with the builtin) */
+#if defined(__GNUC__)
+#define fabs_(a) __builtin_fabsf(a)
+#else
+static float fabs_(float a)
 {
     return a < 0.0f ? -a : a;
 }
+#endif
 
 /* sqrt(a) (0 for a <= 0): start within a factor sqrt(2) (exponent halved), then 6 Newton steps
  * (relative error 0.41 -> 0.06 -> 2e-3 -> 1e-6 -> below 1 ulp) */
@@ -629,7 +625,7 @@ static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
                 w->l[lidx(j, j)] = fsqrt(acc);
                 *e2corr = acc; /* the last: noise-corrected mean squared algebraic residual */
             } else {
-                w->l[lidx(i, j)] = fdiv(acc, w->l[lidx(j, j)]);
+                w->l[lidx(i, j)] = acc / w->l[lidx(j, j)];
             }
         }
     }
@@ -648,7 +644,7 @@ static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
         for (j = (uint8_t)(i + 1u); j < 10u; j++) {
             acc += w->l[lidx(j, i)] * th[j];
         }
-        th[i] = -fdiv(acc, w->l[lidx(i, i)]);
+        th[i] = -acc / w->l[lidx(i, i)];
     }
     for (i = 0; i < 10u; i++) {
         for (j = 0; j < 10u; j++) {
@@ -660,38 +656,29 @@ static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
     }
 }
 
-/* 5. cyclic Jacobi: m (symmetric, row-major) becomes diagonal (off-diagonal below 2^-40 of the
- * diagonal), v (row-major) its eigenvectors (columns). */
+/* 5. cyclic Jacobi: m (symmetric, row-major) becomes diagonal, v (row-major) its eigenvectors
+ * (columns). Six sweeps (a 3x3 converges to float precision in three or four; later rotations
+ * are identities or ulp-sized). */
 static MC_NOINLINE void jacobi3(float *m, float *v)
 {
-    uint8_t sweep, r, i;
+    uint8_t r, i;
     for (i = 0; i < 9u; i++) {
         v[i] = (i % 4u == 0u) ? 1.0f : 0.0f;
     }
-    for (sweep = 0; sweep < 8u; sweep++) {
-        uint8_t changed = 0u;
-        for (r = 0; r < 3u; r++) {
-            uint8_t p = (uint8_t)(r >> 1), q = (uint8_t)(r == 0u ? 1u : 2u);
-            float apq = m[p * 3u + q];
-            float alpha, beta, t, c;
-            if (fabs_(apq) * 1099511627776.0f /* 2^40 */ < fabs_(m[p * 4u]) + fabs_(m[q * 4u])) {
-                continue;
-            }
-            changed = 1u;
-            alpha = m[q * 4u] - m[p * 4u];
-            beta = 2.0f * apq;
-            t = fdiv(alpha >= 0.0f ? beta : -beta,
-                     fabs_(alpha) + fsqrt(alpha * alpha + beta * beta));
-            c = fdiv(1.0f, fsqrt(1.0f + t * t));
-            /* m <- J' m J, v <- v J: columns, then rows of m */
-            rot3(&m[p], &m[q], 3u, c, t * c);
-            rot3(&m[p * 3u], &m[q * 3u], 1u, c, t * c);
-            rot3(&v[p], &v[q], 3u, c, t * c);
-            m[p * 3u + q] = m[q * 3u + p] = 0.0f;
+    for (r = 0; r < 18u; r++) {
+        uint8_t p = (uint8_t)(r % 3u == 2u), q = (uint8_t)(r % 3u == 0u ? 1u : 2u);
+        float apq = m[p * 3u + q];
+        float alpha = m[q * 4u] - m[p * 4u], beta = 2.0f * apq, t, c;
+        if (apq == 0.0f) {
+            continue;
         }
-        if (!changed) {
-            break;
-        }
+        t = (alpha >= 0.0f ? beta : -beta) / (fabs_(alpha) + fsqrt(alpha * alpha + beta * beta));
+        c = 1.0f / fsqrt(1.0f + t * t);
+        /* m <- J' m J, v <- v J: columns, then rows of m */
+        rot3(&m[p], &m[q], 3u, c, t * c);
+        rot3(&m[p * 3u], &m[q * 3u], 1u, c, t * c);
+        rot3(&v[p], &v[q], 3u, c, t * c);
+        m[p * 3u + q] = m[q * 3u + p] = 0.0f;
     }
 }
 
@@ -708,13 +695,13 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     }
     jacobi3(a, g->v);
     for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2, in the eigenbasis: t = V'h */
-        t[i] = -fdiv(dot3(&w->theta[6], &g->v[i], 3u), 2.0f * a[i * 4u]);
+        t[i] = -dot3(&w->theta[6], &g->v[i], 3u) / (2.0f * a[i * 4u]);
         kk += a[i * 4u] * t[i] * t[i];
     }
     g->kk = kk;
     for (i = 0; i < 3u; i++) {
         g->h[i] = dot3(&g->v[i * 3u], t, 1u);
-        g->lam[i] = fdiv(a[i * 4u], kk);
+        g->lam[i] = a[i * 4u] / kk;
         if (!(g->lam[i] > 0.0f) || !(g->lam[i] < 1e30f)) {
             return QAHRS_ERR_MAGCAL_COVERAGE; /* not an ellipsoid */
         }
@@ -742,14 +729,14 @@ static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
     /* cube root of det M by Newton from above */
     g->cb = lam_max;
     for (i = 0; i < 80u; i++) {
-        float nx = (2.0f * g->cb + fdiv(prod, g->cb * g->cb)) / 3.0f;
+        float nx = (2.0f * g->cb + prod / (g->cb * g->cb)) / 3.0f;
         if (!(nx < g->cb)) {
             break;
         }
         g->cb = nx;
     }
     for (i = 0; i < 3u; i++) {
-        gi[i] = fsqrt(fdiv(g->lam[i], g->cb));
+        gi[i] = fsqrt(g->lam[i] / g->cb);
     }
     for (i = 0; i < 9u; i++) {
         float acc = 0.0f;
@@ -758,7 +745,7 @@ static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
         }
         res->s[i / 3u][i % 3u] = to_fix(acc, 30);
     }
-    g->rw = fdiv(1.0f, fsqrt(g->cb)); /* radius, u units */
+    g->rw = 1.0f / fsqrt(g->cb); /* radius, u units */
 }
 
 /* 8. field, offset in counts, residual and noise in mgauss */
@@ -777,7 +764,7 @@ static MC_NOINLINE void st_scale(const qahrs_magcal_t *mc, const qahrs_magcal_co
     }
     g->se = fsqrt(g->e2); /* RMS algebraic residual */
     /* radial RMS / R = se / (2 |k|) */
-    res->rms_mgauss = to_fix(fdiv(fld * g->se, 2.0f * fabs_(g->kk)), 16);
+    res->rms_mgauss = to_fix(fld * g->se / (2.0f * fabs_(g->kk)), 16);
     /* plus (16 lsb)^2 / 12 per axis, ugauss^2 */
     res->noise_mgauss = to_fix(fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) / 1000.0f, 16);
 }
@@ -813,7 +800,7 @@ static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, cons
         } else if (lin) {
             acc = 0.5f * pa[p];
         }
-        z[i] = fdiv(acc - dotn(&w->l[lidx(i, 0)], z, i), w->l[lidx(i, i)]);
+        z[i] = (acc - dotn(&w->l[lidx(i, 0)], z, i)) / w->l[lidx(i, i)];
         n2 += z[i] * z[i];
     }
     return fsqrt(n2);
@@ -824,8 +811,8 @@ static MC_NOINLINE void unit3(float *v)
 {
     float len = fsqrt(dot3(v, v, 1u));
     uint8_t i;
-    for (i = 0; i < 3u; i++) {
-        v[i] = fdiv(v[i], len);
+    for (i = 0; i < 3u && len > 0.0f; i++) {
+        v[i] /= len;
     }
 }
 
@@ -872,7 +859,7 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
         if (!soft) { /* centre along fr[j]: pa = A^-1 fr[j] */
             float t[3];
             for (i = 0; i < 3u; i++) { /* V diag(1 / lam_A) V' f */
-                t[i] = fdiv(dot3(&fr[j * 3u], &g->v[i], 3u), g->a[i * 4u]);
+                t[i] = dot3(&fr[j * 3u], &g->v[i], 3u) / g->a[i * 4u];
             }
             for (i = 0; i < 3u; i++) {
                 q[i] = dot3(&g->v[i * 3u], t, 1u);
@@ -890,8 +877,8 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
     }
     /* pct = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft], lam_A = |k| cb
      * the geometric-mean eigenvalue of A */
-    ph = fdiv(100.0f * g->se, fsqrt((float)mc->n) * g->rw);
-    ps = fdiv(50.0f * g->se, fsqrt((float)mc->n) * fabs_(g->kk) * g->cb);
+    ph = 100.0f * g->se / (fsqrt((float)mc->n) * g->rw);
+    ps = 50.0f * g->se / (fsqrt((float)mc->n) * fabs_(g->kk) * g->cb);
     res->hard_unc_pct = to_fix(sig[0] * ph, 16);
     res->soft_unc_pct = to_fix(sig[1] * ps, 16);
     res->hard_unc_axial_pct = to_fix(sig[2] * ph, 16);
