@@ -434,7 +434,7 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
  * it, not for the sample path): the 64-bit fixed-point solve it replaces was ~16 KB of inline
  * 64-bit code on 8-bit targets. The float part is isolated here: the streamed sums are exact
  * integers, re-centred exactly in int64 and only then converted; every result leaves through
- * to_fix() (saturated, never NaN).
+ * put_fix() (saturated, never NaN).
  * Bit-exact with the host: only +, -, *, / (IEEE round-to-nearest in avr-libc and on SSE hosts),
  * exact conversions, frexpf/ldexpf (exact) and comparisons are used: no libm function that
  * rounds (the square root is Newton's iteration in those operations). Hosts must evaluate float
@@ -470,17 +470,17 @@ static MC_NOINLINE float fsqrt(float a)
     return x;
 }
 
-/* round(a 2^q), saturated to +-INT32_MAX (NaN gives INT32_MAX) */
-static MC_NOINLINE int32_t to_fix(float a, int8_t q)
+/* *dst = round(a 2^q), saturated to +-INT32_MAX (NaN gives INT32_MAX) */
+static MC_NOINLINE void put_fix(int32_t *dst, float a, int8_t q)
 {
     float x = ldexpf(a, q);
-    if (!(x < 2147483520.0f)) {
-        return INT32_MAX;
-    }
+    int32_t r = INT32_MAX;
     if (x <= -2147483520.0f) {
-        return -INT32_MAX;
+        r = -INT32_MAX;
+    } else if (x < 2147483520.0f) {
+        r = (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
     }
-    return (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
+    *dst = r;
 }
 
 /* a . b over 3 entries, b with a stride */
@@ -709,66 +709,6 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     return QAHRS_OK;
 }
 
-/* 7. shape: axis ratio, det-1 square root S, radius */
-static MC_NOINLINE void st_shape(mc_geo_t *g, qahrs_magcal_result_t *res)
-{
-    float lam_min, lam_max, prod, gi[3];
-    uint8_t i, m;
-    lam_min = lam_max = prod = g->lam[0];
-    for (i = 1; i < 3u; i++) {
-        float l = g->lam[i];
-        if (l < lam_min) {
-            lam_min = l;
-        }
-        if (l > lam_max) {
-            lam_max = l;
-        }
-        prod *= l;
-    }
-    res->axis_ratio = to_fix(fsqrt(lam_max / lam_min), 16);
-    /* cube root of det M by Newton from above */
-    g->cb = lam_max;
-    for (i = 0; i < 80u; i++) {
-        float nx = (2.0f * g->cb + prod / (g->cb * g->cb)) / 3.0f;
-        if (!(nx < g->cb)) {
-            break;
-        }
-        g->cb = nx;
-    }
-    for (i = 0; i < 3u; i++) {
-        gi[i] = fsqrt(g->lam[i] / g->cb);
-    }
-    for (i = 0; i < 9u; i++) {
-        float acc = 0.0f;
-        for (m = 0; m < 3u; m++) {
-            acc += g->v[(i / 3u) * 3u + m] * gi[m] * g->v[(i % 3u) * 3u + m];
-        }
-        res->s[i / 3u][i % 3u] = to_fix(acc, 30);
-    }
-    g->rw = 1.0f / fsqrt(g->cb); /* radius, u units */
-}
-
-/* 8. field, offset in counts, residual and noise in mgauss */
-static MC_NOINLINE void st_scale(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                                 mc_geo_t *g, qahrs_magcal_result_t *res)
-{
-    uint8_t i;
-    float nsum = 0.0f;
-    float lsb = (float)cfg->lsb_ugauss;
-    float fld = g->rw * 16.0f * lsb / 1000.0f; /* mgauss */
-    res->field_gauss = to_fix(fld / 1000.0f, 16);
-    for (i = 0; i < 3u; i++) {
-        res->h[i] = to_fix((float)((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]) + 16.0f * g->h[i],
-                           16);
-        nsum += (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]);
-    }
-    g->se = fsqrt(g->e2); /* RMS algebraic residual */
-    /* radial RMS / R = se / (2 |k|) */
-    res->rms_mgauss = to_fix(fld * g->se / (2.0f * fabs_(g->kk)), 16);
-    /* plus (16 lsb)^2 / 12 per axis, ugauss^2 */
-    res->noise_mgauss = to_fix(fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) / 1000.0f, 16);
-}
-
 /*
  * 9. Predicted uncertainty: cov(theta) = e2/n * (L L^T)^-1 over the 9 free parameters, propagated
  * linearly to the centre and to the shape matrix, in a frame (p1, p2, c) where c points from the
@@ -827,24 +767,72 @@ static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
     unit3(c);
 }
 
-static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_work_t *w,
-                                       qahrs_magcal_result_t *res)
+/* 7. shape (axis ratio, det-1 square root S, radius), field, offset in counts, residual and
+ * noise in mgauss, 8. uncertainty */
+static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                                  qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
     mc_geo_t *g = &w->geo;
     float *fr = w->unc.fr; /* rows p1, p2, c */
     float *q = w->unc.q;
+    float *vg = w->unc.z; /* V diag(g), then the forward substitution */
     float sig[4] = {0.0f, 0.0f, 0.0f, 0.0f}; /* hard across, soft across, hard along, soft along */
-    float ph, ps;
+    float lam_min, lam_max, prod, cb, lsb, fld, se, ph, nsum = 0.0f;
     uint8_t i, j, kmin = 0;
+    lam_min = lam_max = prod = g->lam[0];
+    for (i = 1; i < 3u; i++) {
+        float l = g->lam[i];
+        if (l < lam_min) {
+            lam_min = l;
+        }
+        if (l > lam_max) {
+            lam_max = l;
+        }
+        prod *= l;
+    }
+    put_fix(&res->axis_ratio, fsqrt(lam_max / lam_min), 16);
+    /* cube root of det M by Newton from above */
+    cb = lam_max;
+    for (i = 0; i < 80u; i++) {
+        float nx = (2.0f * cb + prod / (cb * cb)) / 3.0f;
+        if (!(nx < cb)) {
+            break;
+        }
+        cb = nx;
+    }
+    for (i = 0; i < 9u; i++) { /* S = V diag(sqrt(lam / cb)) V' */
+        vg[i] = g->v[i] * fsqrt(g->lam[i % 3u] / cb);
+    }
+    for (i = 0; i < 9u; i++) {
+        put_fix(&res->s[i / 3u][i % 3u], dot3(&vg[(i / 3u) * 3u], &g->v[(i % 3u) * 3u], 1u), 30);
+    }
+    g->rw = 1.0f / fsqrt(cb); /* radius, u units */
+    lsb = (float)cfg->lsb_ugauss;
+    fld = g->rw * lsb * 0.016f; /* mgauss: 16 counts per u */
+    put_fix(&res->field_gauss, fld * 0.001f, 16);
+    for (i = 0; i < 3u; i++) {
+        put_fix(&res->h[i],
+                (float)((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]) + 16.0f * g->h[i], 16);
+        nsum += (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]);
+    }
+    se = fsqrt(g->e2); /* RMS algebraic residual */
+    /* radial RMS / R = se / (2 |k|) */
+    put_fix(&res->rms_mgauss, fld * se / (2.0f * fabs_(g->kk)), 16);
+    /* plus (16 lsb)^2 / 12 per axis, ugauss^2 */
+    put_fix(&res->noise_mgauss, fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) * 0.001f, 16);
+
     /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
-    uint8_t centred = dot3(g->h, g->h, 1u) < g->rw * g->rw * (1.0f / 4096.0f);
-    for (i = 0; i < 6u; i++) {
+    for (i = 0; i < 9u; i++) {
         fr[i] = 0.0f;
     }
-    for (i = 0; i < 3u; i++) {
-        fr[6u + i] = centred ? (i == 2u ? 1.0f : 0.0f) : -g->h[i];
+    if (dot3(g->h, g->h, 1u) < g->rw * g->rw * (1.0f / 4096.0f)) {
+        fr[8] = 1.0f;
+    } else {
+        for (i = 0; i < 3u; i++) {
+            fr[6u + i] = -g->h[i];
+        }
+        unit3(&fr[6]);
     }
-    unit3(&fr[6]);
     for (i = 1; i < 3u; i++) {
         if (fabs_(fr[6u + i]) < fabs_(fr[6u + kmin])) {
             kmin = i;
@@ -854,35 +842,35 @@ static MC_NOINLINE void st_uncertainty(const qahrs_magcal_t *mc, qahrs_magcal_wo
     cross_unit(&fr[3], &fr[6], &fr[0]);
     cross_unit(&fr[6], &fr[0], &fr[3]);
     for (j = 0; j < 9u; j++) {
-        float s;
+        float sj;
         uint8_t soft = (uint8_t)(j >= 3u);
-        if (!soft) { /* centre along fr[j]: pa = A^-1 fr[j] */
+        if (!soft) { /* centre along fr[j]: pa = A^-1 fr[j] = V diag(1 / lam_A) V' fr[j] */
             float t[3];
-            for (i = 0; i < 3u; i++) { /* V diag(1 / lam_A) V' f */
+            for (i = 0; i < 3u; i++) {
                 t[i] = dot3(&fr[j * 3u], &g->v[i], 3u) / g->a[i * 4u];
             }
             for (i = 0; i < 3u; i++) {
                 q[i] = dot3(&g->v[i * 3u], t, 1u);
             }
-            s = unc_sigma(w, q, g->h, 1u);
+            sj = unc_sigma(w, q, g->h, 1u);
         } else {
             uint8_t pq = QAHRS_PGM_READ_U8(&soft_t[j - 3u]);
-            s = unc_sigma(w, &fr[(pq & 3u) * 3u], &fr[(pq >> 2) * 3u], 0u);
+            sj = unc_sigma(w, &fr[(pq & 3u) * 3u], &fr[(pq >> 2) * 3u], 0u);
         }
         if (j == 2u || j == 8u) {
-            sig[2u + soft] = s;
-        } else if (s > sig[soft]) {
-            sig[soft] = s;
+            sig[2u + soft] = sj;
+        } else if (sj > sig[soft]) {
+            sig[soft] = sj;
         }
     }
     /* pct = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft], lam_A = |k| cb
      * the geometric-mean eigenvalue of A */
-    ph = 100.0f * g->se / (fsqrt((float)mc->n) * g->rw);
-    ps = 50.0f * g->se / (fsqrt((float)mc->n) * fabs_(g->kk) * g->cb);
-    res->hard_unc_pct = to_fix(sig[0] * ph, 16);
-    res->soft_unc_pct = to_fix(sig[1] * ps, 16);
-    res->hard_unc_axial_pct = to_fix(sig[2] * ph, 16);
-    res->soft_unc_axial_pct = to_fix(sig[3] * ps, 16);
+    ph = 100.0f * se / (fsqrt((float)mc->n) * g->rw);
+    put_fix(&res->hard_unc_pct, sig[0] * ph, 16);
+    put_fix(&res->hard_unc_axial_pct, sig[2] * ph, 16);
+    ph *= g->rw / (2.0f * fabs_(g->kk) * cb);
+    put_fix(&res->soft_unc_pct, sig[1] * ph, 16);
+    put_fix(&res->soft_unc_axial_pct, sig[3] * ph, 16);
 }
 
 int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
@@ -925,9 +913,7 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (rc != QAHRS_OK) {
         return rc;
     }
-    st_shape(g, res);
-    st_scale(mc, cfg, g, res);
-    st_uncertainty(mc, w, res);
+    st_result(mc, cfg, w, res);
     /* 10. gate */
     if (res->rms_mgauss > 2 * res->noise_mgauss || res->field_gauss < (fix16_t)9830 /* 0.15 */ ||
         res->field_gauss > (fix16_t)52429 /* 0.80 */) {
