@@ -366,6 +366,12 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 
 /* ---------------------------------------------------------------- moments (exact, integer) */
 
+/* The solve (once, off the sample loop): smaller code without these (avr-gcc 5.4, measured in the
+ * bench map: -240 B; the sampling functions above keep the plain options). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
+#pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
+#endif
+
 /* raw sum of monomial i (graded index) */
 static MC_NOINLINE int64_t raw_sum(const qahrs_magcal_t *mc, uint8_t i)
 {
