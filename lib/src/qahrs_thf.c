@@ -15,6 +15,8 @@
  */
 #include "qahrs/qahrs_thf.h"
 
+#include <string.h>
+
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_fixed.h"
 #include "qahrs/qahrs_vec.h"
@@ -32,6 +34,24 @@
 #define THF_COLD THF_NOINLINE
 #endif
 
+/* Size build (-Os, as the example firmware compiles lib/): compact forms of the update's
+ * helpers (loops instead of unrolled code, sign masks instead of written-out products, recomputed
+ * products). Each gives exactly the unrolled form's result (integer sums in another order, the
+ * same products); tests/thf/thf_digest.c compares the whole state after every update of both
+ * builds. The -O2 build (the benchmarks) keeps the unrolled forms. */
+#if defined(__OPTIMIZE_SIZE__)
+#define THF_COMPACT 1
+#else
+#define THF_COMPACT 0
+#endif
+
+/* small helpers used at several sites: out of line in the size build only */
+#if THF_COMPACT
+#define THF_SMALL THF_NOINLINE
+#else
+#define THF_SMALL
+#endif
+
 /* flags */
 #define F_STARTED 0x01u /* attitude initialised from the accelerometer */
 #define F_MAG     0x02u /* field scale and heading initialised */
@@ -43,6 +63,9 @@
 #define F_REJECT  0x80u /* disturbance rejection enabled */
 
 #define ONE QAHRS_Q30_ONE
+
+/* qahrs_quat_t is w, x, y, z without padding (the size build copies it as int32_t[4]) */
+typedef char thf_quat_is_4_words[sizeof(qahrs_quat_t) == 4 * sizeof(int32_t) ? 1 : -1];
 
 /* (int16_t)(x >> n) for a constant n in 9..15 when the result fits 16 bits, written with 16-bit
  * shifts: 8-bit targets shift a 32-bit word one bit per step, 16-bit halves are cheap */
@@ -60,7 +83,7 @@
 /* 2 deg/s * 2^17: bias clip */
 #define BIAS_CLIP 4575
 /* (20 deg/s * 2^9)^2: rotation needed to accept a new field */
-#define NEW_MIN_GYRO2 31941L
+#define NEW_MIN_GYRO2 31941UL
 /* relative norm bounds (1 - 0.1)^2 = 0.81, (1 + 0.1)^2 = 1.21: 0.19 and 0.21 in Q1.15 */
 #define NORM_LO_Q15 6226
 #define NORM_HI_Q15 6881
@@ -109,23 +132,6 @@ static int32_t sar_var(int32_t x, uint8_t s)
     return x >> s;
 }
 
-/* out[i] = in[i] << s (>> -s), saturated at +-lim, for three values */
-THF_NOINLINE static void shl_sat3(const int32_t in[3], int8_t s, int32_t lim, int32_t out[3])
-{
-    uint8_t i;
-    if (s < 0) {
-        for (i = 0; i < 3; i++) {
-            out[i] = sat32(sar_var(in[i], (uint8_t)-s), lim);
-        }
-    } else {
-        int32_t l = sar_var(lim, (uint8_t)s);
-        for (i = 0; i < 3; i++) {
-            int32_t x = in[i];
-            out[i] = x > l ? lim : (x < -l ? -lim : (int32_t)shl_var((uint32_t)x, (uint8_t)s));
-        }
-    }
-}
-
 THF_COLD static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
 {
     int32_t l;
@@ -142,7 +148,34 @@ THF_COLD static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
     return (int32_t)shl_var((uint32_t)x, (uint8_t)s);
 }
 
-static int32_t shift_signed(int32_t x, int8_t s)
+/* out[i] = in[i] << s (>> -s), saturated at +-lim, for three values */
+#if THF_COMPACT
+static void shl_sat3(const int32_t in[3], int8_t s, int32_t lim, int32_t out[3])
+{
+    uint8_t i;
+    for (i = 0; i < 3; i++) {
+        out[i] = shl_sat(in[i], s, lim);
+    }
+}
+#else
+THF_NOINLINE static void shl_sat3(const int32_t in[3], int8_t s, int32_t lim, int32_t out[3])
+{
+    uint8_t i;
+    if (s < 0) {
+        for (i = 0; i < 3; i++) {
+            out[i] = sat32(sar_var(in[i], (uint8_t)-s), lim);
+        }
+    } else {
+        int32_t l = sar_var(lim, (uint8_t)s);
+        for (i = 0; i < 3; i++) {
+            int32_t x = in[i];
+            out[i] = x > l ? lim : (x < -l ? -lim : (int32_t)shl_var((uint32_t)x, (uint8_t)s));
+        }
+    }
+}
+#endif
+
+THF_SMALL static int32_t shift_signed(int32_t x, int8_t s)
 {
     return s >= 0 ? (int32_t)shl_var((uint32_t)x, (uint8_t)s) : sar_var(x, (uint8_t)-s);
 }
@@ -172,18 +205,20 @@ THF_NOINLINE static int consistent(int16_t h, int16_t v, int16_t hr, int16_t vr)
 
 /* ---------------------------------------------------------------- init */
 
-/* k = 1 - exp(-x) for x = 1/(rate * tau) (rate, tau Q16.16), Q2.30. Init only. */
+/* k = 1 - exp(-x) for x = 1/(rate * tau) (rate, tau Q16.16), Q2.30. Init only. Every term is
+ * an exact non-negative integer below 2^31 (x <= 2^29 since rate tau >= 2): 32-bit words, 64-bit
+ * products and one 64-bit division. */
 THF_COLD static int32_t gain(fix16_t rate, fix16_t tau)
 {
     uint64_t rt = (uint64_t)(uint32_t)rate * (uint32_t)tau; /* Q32.32 */
-    int64_t x, e, t, k;
-    int m = 0, i;
+    uint32_t x, t, k;
+    uint8_t m = 0, i;
     if (tau <= 0) {
         return 0;
     }
-    x = (int64_t)(((uint64_t)1 << 62) / rt); /* Q30 */
+    x = (uint32_t)(((uint64_t)1 << 62) / rt); /* Q30 */
     /* range reduction: exp(-x) = exp(-x / 2^m)^(2^m) with x / 2^m <= 1/8 */
-    while (x > ((int64_t)1 << 27)) {
+    while (x > (1UL << 27)) {
         x >>= 1;
         m++;
     }
@@ -191,57 +226,49 @@ THF_COLD static int32_t gain(fix16_t rate, fix16_t tau)
     k = 0;
     t = x;
     for (i = 1; i <= 5; i++) {
-        k += (i & 1) ? t : -t;
-        t = (t * x) >> 30;
-        t /= i + 1;
+        k = (i & 1) ? k + t : k - t;
+        t = (uint32_t)(((uint64_t)t * x) >> 30) / (uint8_t)(i + 1);
     }
     if (m > 0) {
-        e = ((int64_t)1 << 30) - k;
+        uint32_t e = (1UL << 30) - k;
         for (i = 0; i < m; i++) {
-            e = (e * e) >> 30;
+            e = (uint32_t)(((uint64_t)e * e) >> 30);
         }
-        k = ((int64_t)1 << 30) - e;
+        k = (1UL << 30) - e;
     }
     return (int32_t)k;
+}
+
+/* a time constant shorter than two samples (rate tau < 2) is not meaningful; 0 is "off" */
+THF_COLD static int tau_too_short(fix16_t tau, fix16_t rate)
+{
+    return tau > 0 && (uint64_t)(uint32_t)tau * (uint32_t)rate < ((uint64_t)2 << 32);
 }
 
 THF_COLD int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
 {
     fix16_t rate;
     uint32_t g, rn;
-    int32_t half_dt;
     int8_t p;
-    int i;
     if (!f || !s) {
         return QAHRS_ERR_INVAL;
     }
     rate = s->sample_rate_hz;
     if (rate < (10L << 16) || rate > (1000L << 16) || s->accel_one_g < (1L << 11) ||
-        s->tau_acc_s < 0 || s->tau_mag_s < 0 || s->mag_ref > QAHRS_THF_REF_LEARN) {
+        s->tau_acc_s < 0 || s->tau_mag_s < 0 || s->mag_ref > QAHRS_THF_REF_LEARN ||
+        tau_too_short(s->tau_acc_s, rate) || tau_too_short(s->tau_mag_s, rate)) {
         return QAHRS_ERR_INVAL;
     }
-    /* a time constant shorter than two samples is not meaningful */
-    if ((s->tau_acc_s > 0 && (int64_t)s->tau_acc_s * rate < ((int64_t)2 << 32)) ||
-        (s->tau_mag_s > 0 && (int64_t)s->tau_mag_s * rate < ((int64_t)2 << 32))) {
-        return QAHRS_ERR_INVAL;
-    }
-    for (i = 0; i < 3; i++) {
-        f->glp[i] = f->alp[i] = f->bsum[i] = 0;
-        f->bias[i] = 0;
-    }
+    /* every low-pass, sum, count, the bias, the reference and the field copies start at 0 */
+    memset(f, 0, sizeof *f);
     f->q.w = ONE;
-    f->q.x = f->q.y = f->q.z = 0;
-    f->s1[0] = f->s1[1] = f->s2[0] = f->s2[1] = 0;
-    f->ref_h = f->ref_v = 0;
-    f->cand_h = f->cand_v = 0;
     f->k_rest = (int16_t)((gain(rate, (fix16_t)(1L << 15)) + (1L << 14)) >> 15); /* 0.5 s */
     f->k_cur = (int16_t)((gain(rate, (fix16_t)3277) + (1L << 14)) >> 15);        /* 0.05 s */
     f->k_acc = gain(rate, s->tau_acc_s);
     f->k_mag = gain(rate, s->tau_mag_s);
     f->k_ref = gain(rate, (fix16_t)(20L << 16));
     /* dt / 2 * 2^35 = 2^34 / rate = 2^50 / rate_raw */
-    half_dt = (int32_t)(((uint64_t)1 << 50) / (uint32_t)rate);
-    f->half_dt = half_dt;
+    f->half_dt = (int32_t)(((uint64_t)1 << 50) / (uint32_t)rate);
     /* accelerometer: shift so that one g lies in (2^25, 2^26], then acc_r = 2^56 / (g << p) */
     g = (uint32_t)s->accel_one_g;
     p = 0;
@@ -261,34 +288,40 @@ THF_COLD int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
     f->und_n = (uint16_t)(((uint32_t)rate + (1UL << 16)) >> 17);
     /* block: the power of two nearest (in log) to 1.8 s: 2^b with 1.8 rate in [2^(b-.5), 2^(b+.5))
      */
-    rn = (uint32_t)(((uint64_t)(uint32_t)rate * 18 / 10) >> 16); /* samples in 1.8 s */
-    f->block_shift = 4;                                          /* >= 16 samples (10 Hz: 18) */
-    /* compare rn^2 against 2^(2b+1) to round log2 to the nearest integer */
-    while ((uint64_t)rn * rn >= ((uint64_t)1 << (2 * f->block_shift + 1))) {
+    rn = ((uint32_t)rate * 18u / 10u) >> 16; /* samples in 1.8 s (18 rate < 2^31) */
+    f->block_shift = 4;                      /* >= 16 samples (10 Hz: 18) */
+    /* compare rn^2 against 2^(2b+1) to round log2 to the nearest integer (rn <= 1800) */
+    while (rn * rn >= (1UL << (2 * f->block_shift + 1))) {
         f->block_shift++;
     }
-    f->rest_count = f->reject_count = f->cand_count = f->und_count = 0;
-    f->mag_shift = 0;
-    f->flags = 0;
-    if (s->mag_ref == QAHRS_THF_REF_LEARN) {
-        f->flags |= F_LEARN;
-    }
-    if (s->rest_bias) {
-        f->flags |= F_BIAS;
-    }
-    if (s->mag_rejection) {
-        f->flags |= F_REJECT;
-    }
+    f->flags = (uint8_t)((s->mag_ref == QAHRS_THF_REF_LEARN ? F_LEARN : 0) |
+                         (s->rest_bias ? F_BIAS : 0) | (s->mag_rejection ? F_REJECT : 0));
     return QAHRS_OK;
 }
 
 /* ---------------------------------------------------------------- start-up */
 
-THF_COLD static void start_tilt(qahrs_thf_t *f, const qahrs_vec3_t *accel, const int32_t a[3])
+/* Q16.16 rad/s -> Q8.24, saturated at +-(2^30 - 2^22) (+-63.75 rad/s: 2 g24 - bias fits) */
+THF_SMALL static int32_t g24_of(int32_t g)
+{
+    if (g >= (1L << 22) - (1L << 14)) {
+        return ONE - (1L << 22);
+    }
+    if (g <= -((1L << 22) - (1L << 14))) {
+        return -(ONE - (1L << 22));
+    }
+    return (int32_t)((uint32_t)g << 8);
+}
+
+THF_COLD static void start_tilt(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3_t *accel,
+                                const int32_t a[3])
 {
     /* q = normalise([1 + u_z, u_y, -u_x, 0]) (halved) rotates the unit accelerometer u onto +z */
     qahrs_q30_t u[3];
     uint8_t i;
+    f->glp[0] = g24_of(gyro->x);
+    f->glp[1] = g24_of(gyro->y);
+    f->glp[2] = g24_of(gyro->z);
     if (qahrs_vec3_unit_q30(accel, u) != QAHRS_OK) {
         return;
     }
@@ -329,7 +362,7 @@ THF_COLD static void start_mag_scale(qahrs_thf_t *f, const qahrs_vec3_t *mag)
 }
 
 /* Q3.29 -> Q2.14, saturated at +-2 (tests on the high word only) */
-static int16_t q14_of(int32_t v)
+THF_SMALL static int16_t q14_of(int32_t v)
 {
     int16_t h = (int16_t)((uint32_t)v >> 16);
     return h >= 0x4000 ? 32767 : (h < -0x4000 ? -32768 : SHR16(v, 15));
@@ -377,21 +410,9 @@ THF_COLD static void start_heading(qahrs_thf_t *f, const qahrs_vec3_t *mag)
 
 /* ---------------------------------------------------------------- update helpers */
 
-/* Q16.16 rad/s -> Q8.24, saturated at +-(2^30 - 2^22) (+-63.75 rad/s: 2 g24 - bias fits) */
-static int32_t g24_of(int32_t g)
-{
-    if (g >= (1L << 22) - (1L << 14)) {
-        return ONE - (1L << 22);
-    }
-    if (g <= -((1L << 22) - (1L << 14))) {
-        return -(ONE - (1L << 22));
-    }
-    return (int32_t)((uint32_t)g << 8);
-}
-
 /* deviation >> 8 to int16, saturated at -16384 .. 16383 (so three squares fit); the range test
  * on the high word */
-static int16_t dev16(int32_t d)
+THF_SMALL static int16_t dev16(int32_t d)
 {
     int16_t h = (int16_t)((uint32_t)d >> 16);
     return h >= 0x40 ? 16383 : (h < -0x40 ? -16384 : (int16_t)(d >> 8));
@@ -404,7 +425,9 @@ THF_NOINLINE static void mag_q14(const qahrs_vec3_t *mag, int8_t s, int16_t o[3]
 {
     const int32_t in[3] = {mag->x, mag->y, mag->z};
     uint8_t i;
-    if (s < 0 && s >= -16) {
+    /* the products give round half up of v / 2^-s exactly as the shifts below: the size build
+     * keeps the shifts only */
+    if (!THF_COMPACT && s < 0 && s >= -16) {
         uint16_t c = (uint16_t)(1u << (uint8_t)(16 + s)); /* 2^(16 + s) <= 2^15 */
         for (i = 0; i < 3; i++) {
             int32_t x = in[i];
@@ -438,6 +461,31 @@ THF_NOINLINE static void quat15(const int32_t q[4], int16_t o[4])
     }
 }
 
+#if THF_COMPACT
+/*
+ * Quaternion increments with q in Q1.15 for the products (relative error < 3e-5 of the
+ * increment), compact form: q[i] += sum_j -+ v[j] q15[i ^ (j + 1)], the sign of term (i, j) being
+ * bit 3 i + j of neg. q (x) [0, h] (gyro step, body frame) and [0, p] (x) q (earth-frame
+ * correction) differ only in the signs of the cross-product terms.
+ */
+#define QINC_BODY_NEG 0x317u  /* q0: -h0 q1 - h1 q2 - h2 q3; q1: -h1 q3; q2: -h2 q1; q3: -h0 q2 */
+#define QINC_EARTH_NEG 0x467u /* q0: -p0 q1 - p1 q2 - p2 q3; q1: -p2 q2; q2: -p0 q3; q3: -p1 q1 */
+static void qinc_mask(int32_t q[4], const int16_t q15[4], const int32_t v[3], uint16_t neg)
+{
+    uint8_t i, j;
+    for (i = 0; i < 4; i++) {
+        int32_t d = 0;
+        for (j = 0; j < 3; j++) {
+            int32_t t = qahrs_mul_q15x32(v[j], q15[i ^ (j + 1u)]);
+            d = (neg & 1u) ? d - t : d + t;
+            neg >>= 1;
+        }
+        q[i] += d;
+    }
+}
+#define qinc_body(q, q15, h) qinc_mask((q), (q15), (h), QINC_BODY_NEG)
+#define qinc(q, q15, p)      qinc_mask((q), (q15), (p), QINC_EARTH_NEG)
+#else
 /*
  * Quaternion increments with q in Q1.15 for the products (relative error < 3e-5 of the
  * increment). q += q (x) [0, h]: the gyro step (body frame), all three components present.
@@ -482,10 +530,32 @@ THF_NOINLINE static void qinc(int32_t q[4], const int16_t q15[4], const int32_t 
     q[2] += dy;
     q[3] += dz;
 }
+#endif
 
 /* q * (3 - |q|^2) / 2: one Newton step towards |q| = 1 (q is always close to unit here).
  * |q|^2 from 16-bit halves: q = hi 2^16 + lo, q^2 / 2^30 = 4 hi^2 + hi (lo/2) / 2^12 (+ < 4 LSB);
  * the cross sum is taken to 2^-26 (its high word times 16): |q| settles within 2e-8 of 1 */
+#if THF_COMPACT
+static void renorm(int32_t q[4])
+{
+    int16_t h[4];
+    int32_t sq = 0, cross = 0, e;
+    uint8_t i;
+    for (i = 0; i < 4; i++) {
+        h[i] = (int16_t)((uint32_t)q[i] >> 16);
+        sq += qahrs_mul16(h[i], h[i]);
+        cross += qahrs_mul16(h[i], (int16_t)((uint16_t)q[i] >> 1));
+    }
+    e = (ONE - sq * 4 - (int32_t)((uint32_t)(int32_t)(int16_t)((uint32_t)cross >> 16) << 4)) >> 1;
+    for (i = 0; i < 4; i++) {
+        if ((uint32_t)(e + 0x2000L) < 0x4000UL) {
+            q[i] += qahrs_mul16(h[i], (int16_t)((uint16_t)e << 2)) >> 16;
+        } else {
+            q[i] += qahrs_mul_q30(q[i], e);
+        }
+    }
+}
+#else
 THF_NOINLINE static void renorm(int32_t q[4])
 {
     int16_t h0 = (int16_t)((uint32_t)q[0] >> 16), h1 = (int16_t)((uint32_t)q[1] >> 16);
@@ -513,10 +583,11 @@ THF_NOINLINE static void renorm(int32_t q[4])
         q[3] += qahrs_mul_q30(q[3], e);
     }
 }
+#endif
 
 /* 1 - 2 s in Q1.15 (floor) for s = sum of two squares in Q2.30, 0 <= s < 1 (+1.0 saturates to
  * 32767); 16-bit arithmetic on the high word */
-static int16_t diag15(int32_t s)
+THF_SMALL static int16_t diag15(int32_t s)
 {
     uint16_t d = (uint16_t)SHR16(s + 0x3FFFL, 14); /* 2 s in Q1.15, ceil: floor of 1 - 2 s */
     if (d == 0) { /* s = 0: +1.0 saturates; s within 2^-16 of 1: ceil wrapped, -1.0 */
@@ -527,13 +598,37 @@ static int16_t diag15(int32_t s)
 
 /* 2 v in Q1.15 (floor) for a Q2.30 v in [-1/2, 1/2], saturated (the floored Q1.15 factors may
  * step a few LSB past 1/2) */
-static int16_t off15(int32_t v)
+THF_SMALL static int16_t off15(int32_t v)
 {
     int16_t h = (int16_t)((uint32_t)v >> 16);
     return h >= 0x2000 ? 32767 : (h < -0x2000 ? -32768 : SHR16(v, 14));
 }
 
 /* rotation matrix (sensor to earth) from q in Q1.15; entries Q1.15 (+1.0 saturates to 32767) */
+#if THF_COMPACT
+/* compact form, the same sums: r_ii = 1 - 2 (v_a^2 + v_b^2) over the two other axes; r_ij =
+ * 2 (v_i v_j -+ w v_k), k the third axis, minus where j follows i cyclically (xy - wz, yz - wx,
+ * zx - wy) */
+static void rot_matrix15(const int16_t q[4], int16_t r[9])
+{
+    const int16_t *v = q + 1;
+    uint8_t i, j;
+    for (i = 0; i < 3; i++) {
+        for (j = 0; j < 3; j++) {
+            int32_t e;
+            if (i == j) {
+                uint8_t a = (uint8_t)(i == 2 ? 0 : i + 1), b = (uint8_t)(3 - i - a);
+                e = qahrs_mul16(v[a], v[a]) + qahrs_mul16(v[b], v[b]);
+                *r++ = diag15(e);
+            } else {
+                int32_t t = qahrs_mul16(q[0], v[3 - i - j]);
+                e = qahrs_mul16(v[i], v[j]);
+                *r++ = off15((uint8_t)(j - i) == 1u || (uint8_t)(i - j) == 2u ? e - t : e + t);
+            }
+        }
+    }
+}
+#else
 THF_NOINLINE static void rot_matrix15(const int16_t q[4], int16_t r[9])
 {
     const int16_t w = q[0], x = q[1], y = q[2], z = q[3];
@@ -552,6 +647,7 @@ THF_NOINLINE static void rot_matrix15(const int16_t q[4], int16_t r[9])
     r[7] = off15(yz + wx);
     r[8] = diag15(xx + yy);
 }
+#endif
 
 /* 1. rest detection and gyro bias; returns nothing, updates f; w = bias-corrected rate Q7.25 */
 THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const int32_t a[3],
@@ -655,10 +751,10 @@ THF_NOINLINE static int32_t mag_gain(qahrs_thf_t *f, int32_t hq, int32_t v, cons
         k >>= 1;
     }
     if (f->cand_count > 0 && consistent(h16, v16, f->cand_h, f->cand_v)) {
-        int32_t wn = 0;
+        uint32_t wn = 0; /* up to 3 * 32767^2: unsigned */
         for (i = 0; i < 3; i++) {
             int16_t wi = sat16(w[i] >> 16); /* Q.9 */
-            wn += qahrs_mul16(wi, wi);
+            wn += (uint32_t)qahrs_mul16(wi, wi);
         }
         if ((!(f->flags & F_HAS_REF) || wn > NEW_MIN_GYRO2) && f->cand_count < 0xFFFFu) {
             f->cand_count++;
@@ -690,6 +786,7 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
     int16_t q15[4], r[9];
     uint8_t have_acc = ain[0] != 0 || ain[1] != 0 || ain[2] != 0;
     uint8_t have_mag = mag && (mag->x != 0 || mag->y != 0 || mag->z != 0);
+    uint8_t started = f->flags & F_STARTED;
     uint8_t i;
 
     /* accelerometer in Q6.26 g, saturated at +-16 g */
@@ -699,34 +796,33 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
             a[i] = sat32(qahrs_mul_q30(a[i], f->acc_r), ONE);
         }
     }
-    if (!(f->flags & F_STARTED)) {
+    if (!started) {
         if (!have_acc) {
             return;
         }
         /* the first sample sets the attitude and the low-passes; its rate belongs to the
          * interval before that attitude, so it is not integrated */
-        start_tilt(f, accel, a);
-        f->glp[0] = g24_of(gyro->x);
-        f->glp[1] = g24_of(gyro->y);
-        f->glp[2] = g24_of(gyro->z);
-        if (have_mag) {
-            start_mag_scale(f, mag);
-            start_heading(f, mag);
-        }
-        return;
+        start_tilt(f, gyro, accel, a);
     }
-    if (have_mag && !(f->flags & F_MAG)) { /* first field after 6-axis updates */
+    if (have_mag && !(f->flags & F_MAG)) { /* first field (first sample or after 6-axis ones) */
         start_mag_scale(f, mag);
         start_heading(f, mag);
+    }
+    if (!started) {
+        return;
     }
 
     /* 1. rest detection and gyro bias */
     rest_and_bias(f, gyro, a, w);
 
+#if THF_COMPACT
+    memcpy(q, &f->q, sizeof q);
+#else
     q[0] = f->q.w;
     q[1] = f->q.x;
     q[2] = f->q.y;
     q[3] = f->q.z;
+#endif
 
     /* 2. strapdown integration: q = q (x) [1 - |h|^2/2, h (1 - |h|^2/6)], h = omega dt / 2 */
     quat15(q, q15);
@@ -797,7 +893,9 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
         }
         mx16 = q14_of(me[0]);
         my16 = q14_of(me[1]);                                   /* Q2.14 */
-        h2 = qahrs_mul16(mx16, mx16) + qahrs_mul16(my16, my16); /* Q4.28 */
+        /* Q4.28; both components at -32768 (a field saturated beyond -2 on both horizontal
+         * axes) make 2^31: summed unsigned (no overflow), skipped like a zero field */
+        h2 = (int32_t)((uint32_t)qahrs_mul16(mx16, mx16) + (uint32_t)qahrs_mul16(my16, my16));
         if (h2 > 0) {
             /* 1/h: M = h2 * 4^j in [2^30, 2^32); y = 2^15 / sqrt(M / 2^32) (3e-5) */
             uint32_t mm = (uint32_t)h2;
@@ -825,10 +923,14 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
 
     /* 5. normalise */
     renorm(q);
+#if THF_COMPACT
+    memcpy(&f->q, q, sizeof q);
+#else
     f->q.w = q[0];
     f->q.x = q[1];
     f->q.y = q[2];
     f->q.z = q[3];
+#endif
 }
 
 /* ---------------------------------------------------------------- accessors */

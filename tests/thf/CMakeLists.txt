@@ -20,6 +20,13 @@ if(NOT QAHRS_AVR)
 
   add_executable(thf_broad_eval thf_broad_eval.c)
   target_link_libraries(thf_broad_eval PRIVATE qahrs_thf_eval qahrs_warnings)
+
+  # Bit-identity evidence for refactorings of qahrs_thf.c: digests of the whole state after every
+  # update over BROAD, random and special inputs (a tool to diff between builds, not a test).
+  if(EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
+    add_executable(thf_digest thf_digest.c)
+    target_link_libraries(thf_digest PRIVATE qahrs_thf_eval qahrs qahrs_warnings)
+  endif()
 endif()
 
 if(NOT QAHRS_AVR AND EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
