@@ -806,11 +806,16 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
         }
         cb = nx;
     }
-    for (i = 0; i < 9u; i++) { /* S = V diag(sqrt(lam / cb)) V' */
-        vg[i] = g->v[i] * fsqrt(g->lam[i % 3u] / cb);
+    for (i = 0; i < 3u; i++) { /* S = V diag(sqrt(lam / cb)) V' */
+        float gi = fsqrt(g->lam[i] / cb);
+        for (j = 0; j < 3u; j++) {
+            vg[j * 3u + i] = g->v[j * 3u + i] * gi;
+        }
     }
-    for (i = 0; i < 9u; i++) {
-        put_fix(&res->s[i / 3u][i % 3u], dot3(&vg[(i / 3u) * 3u], &g->v[(i % 3u) * 3u], 1u), 30);
+    for (i = 0; i < 3u; i++) {
+        for (j = 0; j < 3u; j++) {
+            put_fix(&res->s[i][j], dot3(&vg[i * 3u], &g->v[j * 3u], 1u), 30);
+        }
     }
     g->rw = 1.0f / fsqrt(cb); /* radius, u units */
     lsb = (float)cfg->lsb_ugauss;
@@ -890,13 +895,9 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     }
     {
         uint8_t *p = (uint8_t *)res;
-        uint8_t *pg = (uint8_t *)&w->geo;
-        uint16_t z;
+        uint8_t z;
         for (z = 0; z < sizeof(*res); z++) {
-            p[z] = 0u;
-        }
-        for (z = 0; z < sizeof(w->geo); z++) {
-            pg[z] = 0u;
+            p[z] = 0u; /* (each stage writes the work fields it reads later) */
         }
     }
     g = &w->geo;

@@ -146,9 +146,7 @@ typedef struct {
  * come first (8-bit targets reach the first 64 bytes of a structure with displacement loads). */
 typedef struct {
     float e2;       /* measured mean squared algebraic residual */
-    float se;       /* its square root */
     float kk;       /* k = h'Ah - 1 */
-    float cb;       /* cube root of det M */
     float rw;       /* radius, u units */
     float h[3];     /* centre in v */
     float lam[3];   /* eigenvalues of M = A / k */
