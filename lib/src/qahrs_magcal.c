@@ -1,19 +1,18 @@
 /**
  * @file qahrs_magcal.c
- * @brief Streaming ellipsoid magnetometer calibration, integer only (see qahrs_magcal.h).
+ * @brief Streaming ellipsoid magnetometer calibration (see qahrs_magcal.h): integer sampling,
+ * one-off float solve.
  *
  * Monomials x^a y^b z^c are kept in graded order: degree d starts at offset d(d+1)(d+2)/6 and
  * inside a degree the position is e(e+1)/2 + c with e = d - a. Degree 2 is thus
  * xx, xy, xz, yy, yz, zz; degree 3 xxx, xxy, xxz, xyy, xyz, xzz, yyy, yyz, yzz, zzz; degree 4
  * xxxx, xxxy, xxxz, xxyy, xxyz, xxzz, xyyy, xyyz, xyzz, xzzz, yyyy, yyyz, yyzz, yzzz, zzzz.
  *
- * Fixed-point formats of the solve (value = integer / 2^q):
- *  - mu: centred moments of v = (u - mean) / 2^k divided by n, Q56 (|mu| <= 1, k chosen so that
- *    the RMS of |v| lies in (1/8, 1/4]);
- *  - d: sqrt(mu) of the diagonal of the 10x10 moment matrix, Q28 (equilibration);
- *  - Cholesky factor of the equilibrated matrix (unit diagonal, |entries| <= 1), Q30;
- *  - theta: quadric in equilibrated coordinates, Q24; in w = 4 v coordinates, Q20;
- *  - shape matrix M and its eigenvalues Q24, eigenvectors and S Q30.
+ * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
+ * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
+ * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
+ * 10,091 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
+ * (before 3.7 M), work area 670 B (879 B), accuracy figures of tests/magcal unchanged.
  */
 #include "qahrs/qahrs_magcal.h"
 
@@ -28,8 +27,8 @@
 #pragma GCC optimize("fp-contract=off")
 #endif
 
-/* The solve is long straight integer code used once: keep its helpers out of line (code size on
- * 8-bit targets, where every inlined 64-bit operation costs ~100 bytes). */
+/* The solve is long straight code used once: keep its helpers out of line (code size on 8-bit
+ * targets, where every inlined 64-bit or float operation costs tens of bytes). */
 #if defined(__GNUC__)
 #define MC_NOINLINE __attribute__((noinline))
 #else
@@ -441,11 +440,13 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
  * 64-bit code on 8-bit targets. The float part is isolated here: the streamed sums are exact
  * integers, re-centred exactly in int64 and only then converted; every result leaves through
  * put_fix() (saturated, never NaN).
- * Bit-exact with the host: only +, -, *, / (IEEE round-to-nearest in avr-libc and on SSE hosts),
- * exact conversions, frexpf/ldexpf (exact) and comparisons are used: no libm function that
- * rounds (the square root is Newton's iteration in those operations). Hosts must evaluate float
- * in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction is switched off
- * above); test_magcal_avr checks the results byte for byte on 10 sessions.
+ * Bit-exact with the host: only +, -, *, /, int -> float conversions (IEEE round-to-nearest in
+ * avr-libc/libgcc and on SSE hosts), frexpf/ldexpf (exact) and comparisons are used: no libm
+ * function that rounds (the square root is Newton's iteration in those operations). Hosts must
+ * evaluate float in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction
+ * is switched off above); test_magcal_avr checks the results byte for byte on 10 sessions.
+ * A zero divisor (degenerate geometry) gives inf/NaN; every such path fails a comparison
+ * written to be false for NaN and ends in an error code before any result is stored.
  */
 
 /* |a| (one instruction on AVR with the builtin) */
@@ -458,8 +459,8 @@ static float fabs_(float a)
 }
 #endif
 
-/* sqrt(a) (0 for a <= 0): start within a factor sqrt(2) (exponent halved), then 6 Newton steps
- * (relative error 0.41 -> 0.06 -> 2e-3 -> 1e-6 -> below 1 ulp) */
+/* sqrt(a) (0 for a <= 0 or NaN): start within a factor 2 (exponent halved), then 6 Newton steps
+ * (relative error 1 -> 0.25 -> 0.025 -> 3e-4 -> 5e-8 -> below 1 ulp) */
 static MC_NOINLINE float fsqrt(float a)
 {
     int e;
@@ -675,10 +676,11 @@ static MC_NOINLINE void jacobi3(float *m, float *v)
         uint8_t p = (uint8_t)(r % 3u == 2u), q = (uint8_t)(r % 3u == 0u ? 1u : 2u);
         float apq = m[p * 3u + q];
         float alpha = m[q * 4u] - m[p * 4u], beta = 2.0f * apq, t, c;
-        if (apq == 0.0f) {
-            continue;
+        t = fabs_(alpha) + fsqrt(alpha * alpha + beta * beta);
+        if (apq == 0.0f || !(t > 0.0f)) {
+            continue; /* nothing to rotate (or beta^2 below the float range on a sphere) */
         }
-        t = (alpha >= 0.0f ? beta : -beta) / (fabs_(alpha) + fsqrt(alpha * alpha + beta * beta));
+        t = (alpha >= 0.0f ? beta : -beta) / t;
         c = 1.0f / fsqrt(1.0f + t * t);
         /* m <- J' m J, v <- v J: columns, then rows of m */
         rot3(&m[p], &m[q], 3u, c, t * c);

@@ -21,14 +21,16 @@
  *     x^a y^b z^c (a+b+c <= 4) are accumulated: degree 1..2 in int32, degree 3..4 as 64-bit sums
  *     kept in two 32-bit words. The sums are exact and independent of sample order.
  *  2. Solve, qahrs_magcal_solve() (once, outside the sample loop): the sums are re-centred
- *     exactly on their mean (int64) and converted to float; the noise bias of every moment is removed (adjusted
- *     least squares: Hermite-polynomial correction with the configured sensor noise; without it
+ *     exactly on their mean (int64) and only then converted to float; the noise bias of every
+ *     moment is removed (adjusted least squares: Hermite-polynomial correction with the
+ *     configured sensor noise; without it
  *     partial coverage biases the hard iron in proportion to noise^2: in a double-precision
  *     prototype, 2047 by-hand samples gave 2.7 deg median heading RMS without it, 0.35 with it);
  *     the 10-parameter quadric is fitted by least squares with the constant term fixed (the mean
  *     lies inside the ellipsoid), through a Cholesky factorisation of the 10x10 moment
- *     matrix. Centre h, shape M = A/k, and the symmetric square root S of M (3x3 cyclic Jacobi
- *     eigen-decomposition, normalised to det 1) follow; results leave as Q16.16 / Q2.30.
+ *     matrix. A 3x3 cyclic Jacobi eigen-decomposition of A gives the centre h = -A^-1 b / 2,
+ *     k = h'Ah - 1, the shape M = A/k and its symmetric square root S (normalised to det 1);
+ *     results leave as Q16.16 / Q2.30, saturated (never NaN).
  *  3. Quality gate, from the solve itself:
  *     - QAHRS_ERR_MAGCAL_QUALITY ("disturbed"): RMS radial residual > 2x the expected noise
  *       (sensor noise and the 16-count reduction step), or field outside 0.15 .. 0.80 gauss;
@@ -55,18 +57,18 @@
  * (~1100 samples) give 0.38 / 0.84 deg, 60 s (~570 samples) only 0.54 / 1.26 deg: rotate until
  * about 1000 samples are accepted.
  *
- * Cost (ATmega328P, avr-gcc 5.4, simavr, tests/magcal/test_magcal_avr and the bench):
- * state 264 bytes; add <= 8.8 k cycles per accepted sample (offer <= 3.5 k + finish <= 5.4 k),
- * ~0.33 k for a skipped one; solve ~3.7 M cycles (0.23 s), 263 bytes of stack plus the
- * 879-byte work area (transient, caller-provided: it may overlay any other buffer). Flash: on
- * AVR the file is compiled for size without inlining (and -mcall-prologues, lib/CMakeLists.txt),
- * except the sampling functions (-O2): the sampling half is ~2.6 KB, the whole object 19.6 KB,
- * 18.4 KB of it linked into a firmware that calibrates, plus 1.1 KB of libgcc 64-bit helpers
- * (bench: bench_fixed_magcal.elf). NOT within the issue's 8 KB: the solve is ~16 KB of 64-bit
- * integer code (avr-gcc 5.4 spends much of it moving 8-byte values into and out of the registers
- * of each libgcc call). It does not fit next to the ~29 KB thesis firmware either:
- * tests/magcal/magcal_device_fw.c is a separate calibration firmware (26.3 KB) that stores the
- * EEPROM record (port/avr/magcal_store.h) an application loads at boot (qahrs_avr_magcal_load).
+ * Cost (ATmega328P, avr-gcc 5.4, simavr, tests/magcal/test_magcal_avr and the bench, measured
+ * 2026-12-21): state 264 bytes; add <= 8.8 k cycles per accepted sample (offer <= 3.5 k +
+ * finish <= 5.4 k), ~0.35 k for a skipped one; solve ~1.3 M cycles (0.08 s), 143 bytes of stack
+ * plus the 670-byte work area (transient, caller-provided: it may overlay any other buffer).
+ * Flash: on AVR the file is compiled for size without inlining (and -mcall-prologues,
+ * lib/CMakeLists.txt), except the sampling functions (-O2): the sampling half is 2.3 KB, the
+ * whole object 11.4 KB, 10,091 B of it linked into a firmware that calibrates, plus avr-libc's
+ * float routines (1.5 KB, shared with any other float user) and 0.6 KB of libgcc 64-bit helpers
+ * (bench: bench_fixed_magcal.elf; the 64-bit fixed-point solve this replaced was 18,085 B plus
+ * 1.1 KB of libgcc). Still NOT within the issue's 8 KB, nor next to the ~29 KB thesis firmware:
+ * tests/magcal/magcal_device_fw.c is a separate calibration firmware that stores the EEPROM
+ * record (port/avr/magcal_store.h) an application loads at boot (qahrs_avr_magcal_load).
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
@@ -165,8 +167,8 @@ typedef struct {
 } qahrs_magcal_unc_t;
 
 /**
- * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, WORKBYTES bytes on AVR: it
- * may overlay any buffer not in use while the solve runs; big arrays live here, not on the stack).
+ * @brief Transient work area of qahrs_magcal_solve() (caller-allocated, 670 bytes on AVR: it may
+ * overlay any buffer not in use while the solve runs; big arrays live here, not on the stack).
  * The solve computes in float (isolated in qahrs_magcal.c; the sample path is integer).
  */
 typedef struct {
