@@ -254,23 +254,14 @@ MC_HOT MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t 
             if (bin > 13u) {
                 bin--; /* bin 13 (the centre) cannot occur */
             }
-            /* 1 << bin without a 32-bit variable shift (a bit loop on 8-bit targets) */
+            /* 1 << bin without a 32-bit variable shift (a bit loop on 8-bit targets): byte
+             * steps of 8 (register moves) */
             {
                 uint32_t m = (uint32_t)(uint8_t)(1u << (bin & 7u));
-                switch (bin >> 3) {
-                case 0:
-                    mc->bins |= m;
-                    break;
-                case 1:
-                    mc->bins |= m << 8;
-                    break;
-                case 2:
-                    mc->bins |= m << 16;
-                    break;
-                default:
-                    mc->bins |= m << 24;
-                    break;
+                for (bin >>= 3; bin != 0u; bin--) {
+                    m <<= 8;
                 }
+                mc->bins |= m;
             }
         }
     }
