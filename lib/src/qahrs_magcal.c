@@ -11,7 +11,7 @@
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
  * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 10,091 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
+ * 10,073 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
  * (before 3.7 M), work area 670 B (879 B), accuracy figures of tests/magcal unchanged.
  */
 #include "qahrs/qahrs_magcal.h"
@@ -357,7 +357,7 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 /* ---------------------------------------------------------------- moments (exact, integer) */
 
 /* The solve (once, off the sample loop): smaller code without these (avr-gcc 5.4, measured in the
- * bench map: -240 B; the sampling functions above keep the plain options). */
+ * bench map: -118 B; the sampling functions above keep the plain options). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
 #pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
 #endif
