@@ -649,6 +649,17 @@ THF_NOINLINE static void rot_matrix15(const int16_t q[4], int16_t r[9])
 }
 #endif
 
+/* first-order low-pass steps y += k (x - y): Q1.15 gain, and Q2.30 gain with 24-bit operands */
+THF_SMALL static void lp15(int32_t *y, int32_t x, int16_t k)
+{
+    *y += qahrs_mul_q15x32(x - *y, k);
+}
+
+THF_SMALL static void lp24(int32_t *y, int32_t x, int32_t k)
+{
+    *y += qahrs_mul_q30_24(k, x - *y);
+}
+
 /* 1. rest detection and gyro bias; returns nothing, updates f; w = bias-corrected rate Q7.25 */
 THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const int32_t a[3],
                                        int32_t w[3])
@@ -661,8 +672,8 @@ THF_NOINLINE static void rest_and_bias(qahrs_thf_t *f, const qahrs_vec3_t *gyro,
     for (i = 0; i < 3; i++) {
         int32_t g24 = g24_of(gr[i]);
         int16_t d;
-        f->glp[i] += qahrs_mul_q15x32(g24 - f->glp[i], kr);
-        f->alp[i] += qahrs_mul_q15x32(a[i] - f->alp[i], kr);
+        lp15(&f->glp[i], g24, kr);
+        lp15(&f->alp[i], a[i], kr);
         d = dev16(g24 - f->glp[i]); /* Q.16 rad/s, +-0.25 */
         dg += qahrs_mul16(d, d);
         d = dev16(a[i] - f->alp[i]); /* Q.18 g, +-0.0625 */
@@ -736,8 +747,8 @@ THF_NOINLINE static int32_t mag_gain(qahrs_thf_t *f, int32_t hq, int32_t v, cons
     if (f->und_count >= und_n) {
         f->flags &= (uint8_t)~F_DIST;
         f->reject_count = f->reject_count > 2 ? (uint16_t)(f->reject_count - 2) : 0;
-        f->ref_h += qahrs_mul_q30_24(f->k_ref, hq - f->ref_h);
-        f->ref_v += qahrs_mul_q30_24(f->k_ref, v - f->ref_v);
+        lp24(&f->ref_h, hq, f->k_ref);
+        lp24(&f->ref_v, v, f->k_ref);
         f->cand_count = 0;
         return k;
     }
@@ -863,8 +874,8 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
             ah[i] = qahrs_mul_q15x32(a[0], ri[0]) + qahrs_mul_q15x32(a[1], ri[1]) +
                     qahrs_mul_q15x32(a[2], ri[2]);
             /* 24-bit operands (resolution 2^-18 g and 2^-22 in k) suffice for the low-pass */
-            f->s1[i] += qahrs_mul_q30_24(k, ah[i] - f->s1[i]);
-            f->s2[i] += qahrs_mul_q30_24(k, f->s1[i] - f->s2[i]);
+            lp24(&f->s1[i], ah[i], k);
+            lp24(&f->s2[i], f->s1[i], k);
         }
         c0 = qahrs_mul_q30_24(k, f->s2[0]); /* Q6.26 */
         c1 = qahrs_mul_q30_24(k, f->s2[1]);

@@ -44,6 +44,14 @@ if(QAHRS_AVR)
   target_include_directories(fw_thf PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
   target_link_libraries(fw_thf PRIVATE qahrs qahrs_warnings)
   set_target_properties(fw_thf PROPERTIES SUFFIX ".elf")
+  # The same firmware with lib/ compiled for size as in the example firmware (qahrs_small, -Os:
+  # the compact forms of qahrs_thf.c) must leave the same states too.
+  if(TARGET qahrs_small)
+    add_executable(fw_thf_os fw_thf.c)
+    target_include_directories(fw_thf_os PRIVATE "${PROJECT_SOURCE_DIR}/bench/harness")
+    target_link_libraries(fw_thf_os PRIVATE qahrs_small qahrs_warnings)
+    set_target_properties(fw_thf_os PROPERTIES SUFFIX ".elf")
+  endif()
 elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR AND EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
   qahrs_add_host_test(test_thf_avr SOURCES test_thf_avr.c
                       LIBS qahrs_thf_eval qahrs qahrs_avrsim PkgConfig::CMOCKA m
@@ -52,4 +60,10 @@ elseif(TARGET qahrs_avrsim AND QAHRS_BUILD_AVR AND EXISTS "${PROJECT_SOURCE_DIR}
   # this simavr runner only.
   set_property(TEST test_thf_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   set_tests_properties(test_thf_avr PROPERTIES SKIP_RETURN_CODE 77) # BROAD case skipped
+  if(EXISTS "${PROJECT_SOURCE_DIR}/port/avr/examples/thesis/CMakeLists.txt")
+    # lib/ at -Os (the example firmware's build): same byte-for-byte comparison
+    add_test(NAME test_thf_avr_os COMMAND test_thf_avr "${QAHRS_AVR_BINARY_DIR}/tests/thf/fw_thf_os.elf")
+    set_tests_properties(test_thf_avr_os PROPERTIES LABELS "host;thf;avr" TIMEOUT 600 SKIP_RETURN_CODE 77
+                         ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;QAHRS_SOURCE_DIR=${PROJECT_SOURCE_DIR};QAHRS_BROAD_DIR=${QAHRS_BROAD_DIR}")
+  endif()
 endif()
