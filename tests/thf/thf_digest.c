@@ -4,7 +4,7 @@
  *
  * Runs the fixed-point filter over many input sequences and settings and prints, per run, the
  * number of updates and a 64-bit FNV-1a digest of the WHOLE filter state (every byte of
- * qahrs_thf_t) after init and after every update. Two builds of qahrs_thf.c leave identical
+ * qahrs_thf_t, member by member) after init and after every update. Two builds of qahrs_thf.c leave identical
  * states on every sample iff their outputs agree line for line (up to a 2^-64 collision).
  * Runs: the nine BROAD trials at 285.7 Hz (both reference modes), at ~119 and ~59.5 Hz; 6-axis;
  * rejection / rest bias / heading off; the field in counts (x 1000) and scaled down (x 1/64); the
@@ -33,6 +33,42 @@ static uint64_t fnv(uint64_t h, const void *p, size_t n)
 
 #define FNV0 0xcbf29ce484222325ULL
 
+/* the whole state, member by member in a fixed order (independent of the struct's layout) */
+#define FNV_M(m) h = fnv(h, &f->m, sizeof f->m)
+static uint64_t fnv_state(uint64_t h, const qahrs_thf_t *f)
+{
+    FNV_M(q);
+    FNV_M(glp);
+    FNV_M(alp);
+    FNV_M(bsum);
+    FNV_M(s1);
+    FNV_M(s2);
+    FNV_M(ref_h);
+    FNV_M(ref_v);
+    FNV_M(k_acc);
+    FNV_M(k_mag);
+    FNV_M(k_ref);
+    FNV_M(half_dt);
+    FNV_M(acc_r);
+    FNV_M(bias);
+    FNV_M(cand_h);
+    FNV_M(cand_v);
+    FNV_M(cur_h);
+    FNV_M(cur_v);
+    FNV_M(k_rest);
+    FNV_M(k_cur);
+    FNV_M(rest_count);
+    FNV_M(reject_count);
+    FNV_M(cand_count);
+    FNV_M(und_n);
+    FNV_M(und_count);
+    FNV_M(block_shift);
+    FNV_M(acc_shift);
+    FNV_M(mag_shift);
+    FNV_M(flags);
+    return h;
+}
+
 static fix16_t fx(double v)
 {
     double r = floor(v * 65536.0 + 0.5);
@@ -54,7 +90,7 @@ static void run_trial(const char *label, const thf_trial_t *t, qahrs_thf_setting
         printf("%s: init failed\n", label);
         return;
     }
-    h = fnv(h, &f, sizeof f);
+    h = fnv_state(h, &f);
     for (size_t i = 0; i < t->n; i++) {
         qahrs_vec3_t g = {fx(t->gyr[3 * i]), fx(t->gyr[3 * i + 1]), fx(t->gyr[3 * i + 2])};
         qahrs_vec3_t a = {fx(t->acc[3 * i] * acc_scale), fx(t->acc[3 * i + 1] * acc_scale),
@@ -63,7 +99,7 @@ static void run_trial(const char *label, const thf_trial_t *t, qahrs_thf_setting
                           fx(t->mag[3 * i + 2] * mag_scale)};
         int six = six_axis_every < 0 || (six_axis_every > 0 && (i % (size_t)six_axis_every) == 1);
         qahrs_thf_update(&f, &g, &a, six ? NULL : &m);
-        h = fnv(h, &f, sizeof f);
+        h = fnv_state(h, &f);
     }
     total_updates += (long)t->n;
     printf("%-48s n=%7zu state digest %016llx  q %d %d %d %d\n", label, t->n,
@@ -137,7 +173,7 @@ static void run_random(int mode, uint8_t rej, uint8_t bias, double rate)
             }
         }
         qahrs_thf_update(&f, &g, &a, (i % 11 == 4) ? NULL : &m);
-        h = fnv(h, &f, sizeof f);
+        h = fnv_state(h, &f);
     }
     total_updates += n;
     printf("random mode %d rej %u bias %u rate %-6g n=%7ld state digest %016llx\n", mode, rej,
@@ -169,7 +205,7 @@ static void run_init_sweep(void)
             rc = qahrs_thf_init(&f, &s);
             h = fnv(h, &rc, sizeof rc);
             if (rc == 0) {
-                h = fnv(h, &f, sizeof f);
+                h = fnv_state(h, &f);
                 ok++;
             }
             n++;

@@ -86,28 +86,30 @@ extern const qahrs_thf_settings_t qahrs_thf_default_settings;
 
 /** @brief Filter state, 128 bytes on AVR (caller-allocated; treat the members as private). */
 typedef struct {
+    /* ordered for AVR: most members the update reads outside loops lie within 64 bytes of the
+     * start, where ldd/std reach them from the state pointer directly (displacement 0..63) */
     qahrs_quat_t q;       /**< attitude, Q2.30 */
-    int32_t glp[3];       /**< gyro low-pass (rest detection), Q8.24 rad/s */
-    int32_t alp[3];       /**< accelerometer low-pass (rest detection), Q6.26 g */
-    int32_t bsum[3];      /**< rest block sum of the gyro, Q16.16 rad/s */
     int32_t s1[2], s2[2]; /**< earth-frame horizontal accelerometer low-pass sections, Q6.26 g */
-    int32_t ref_h, ref_v; /**< reference field: horizontal and vertical (up) part, scaled Q3.29 */
     int32_t k_acc, k_mag, k_ref; /**< gains k(tau), Q2.30 */
     int32_t half_dt;             /**< dt/2, scaled 2^35 */
     int32_t acc_r;               /**< accelerometer to Q6.26 g: (a << acc_shift) * acc_r / 2^30 */
-    int16_t bias[3];             /**< gyro bias, rad/s * 2^17 */
-    int16_t cand_h, cand_v;      /**< candidate new reference field, scaled Q2.14 */
-    int16_t cur_h, cur_v;        /**< field smoothed for the tests (tau 0.05 s), scaled Q2.14 */
-    int16_t k_rest, k_cur;       /**< gains k(0.5 s), k(0.05 s), Q1.15 */
-    uint16_t rest_count;         /**< still samples (minus completed blocks) */
-    uint16_t reject_count;       /**< samples of heading rejection */
-    uint16_t cand_count;         /**< samples the candidate field has been seen */
-    uint16_t und_n;              /**< 0.5 s in samples (1.5 s, 5 s, 20 s, 60 s: 3, 10, 40, 120 x) */
-    uint16_t und_count;          /**< samples in a row the field agreed with the reference */
     uint8_t block_shift;         /**< log2 of the rest block length */
     int8_t acc_shift;            /**< see acc_r */
     int8_t mag_shift;            /**< Q16.16 field << mag_shift (>> if negative) = scaled Q3.29 */
     uint8_t flags;               /**< internal flags */
+    uint16_t und_n;              /**< 0.5 s in samples (1.5 s, 5 s, 20 s, 60 s: 3, 10, 40, 120 x) */
+    int16_t cur_h, cur_v;        /**< field smoothed for the tests (tau 0.05 s), scaled Q2.14 */
+    uint16_t und_count;          /**< samples in a row the field agreed with the reference */
+    uint16_t reject_count;       /**< samples of heading rejection */
+    uint16_t cand_count;         /**< samples the candidate field has been seen */
+    int16_t cand_h, cand_v;      /**< candidate new reference field, scaled Q2.14 */
+    int16_t k_rest, k_cur;       /**< gains k(0.5 s), k(0.05 s), Q1.15 */
+    uint16_t rest_count;         /**< still samples (minus completed blocks) */
+    int16_t bias[3];             /**< gyro bias, rad/s * 2^17 */
+    int32_t ref_h, ref_v; /**< reference field: horizontal and vertical (up) part, scaled Q3.29 */
+    int32_t glp[3];       /**< gyro low-pass (rest detection), Q8.24 rad/s */
+    int32_t alp[3];       /**< accelerometer low-pass (rest detection), Q6.26 g */
+    int32_t bsum[3];      /**< rest block sum of the gyro, Q16.16 rad/s */
 } qahrs_thf_t;
 
 /**
