@@ -136,7 +136,7 @@ int qahrs_bias_finish(const qahrs_bias_acc_t *acc, fix16_t max_std, qahrs_bias_t
             uint64_t vnum = (uint64_t)n * q - (uint64_t)((int64_t)sm * sm);
             uint32_t vden = (uint32_t)n * (uint32_t)(n - 1);
             uint64_t vi = vnum / vden;
-            uint32_t vr = (uint32_t)(vnum - vi * vden);
+            uint32_t vr = (uint32_t)(vnum % vden);
             /* var 2^30 = vi 2^30 + vr 2^30 / vden (vi < 2^32, vr < vden < 2^30) */
             uint64_t v30 = (vi << 30) + (((uint64_t)vr << 30) / vden);
             uint32_t sd15 = sqrt64(v30); /* std 2^15, <= 2^30 */

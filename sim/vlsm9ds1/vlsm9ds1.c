@@ -493,6 +493,9 @@ vlsm9ds1_t *vlsm9ds1_open(const char *elf, const vlsm9ds1_options_t *o)
         v->opt = *o;
     }
     v->avr = avr;
+    if (v->opt.flash_bytes > (uint32_t)avr->flashend + 1u && v->opt.flash_bytes <= 0x10000u) {
+        avr->flashend = v->opt.flash_bytes - 1u; /* before avr_init, which allocates the flash */
+    }
     avr_init(avr);
     avr->frequency = fw.frequency ? fw.frequency : 16000000u;
     avr->sleep = no_sleep;
@@ -619,22 +622,23 @@ uint8_t vlsm9ds1_avr_data(const vlsm9ds1_t *v, uint16_t addr)
 
 int vlsm9ds1_eeprom(vlsm9ds1_t *v, uint16_t addr, uint8_t *buf, uint16_t n, int write)
 {
-    avr_eeprom_desc_t d;
-    d.ee = buf;
-    d.offset = addr;
-    d.size = n;
-    if ((uint32_t)addr + n > (uint32_t)v->avr->e2end + 1u) {
-        return -1;
+    /* the EEPROM module's own bytes (its AVR_IOCTL_EEPROM_GET/SET refuse every request in
+     * libsimavr 1.6): found by its kind in the MCU's list of I/O modules */
+    for (avr_io_t *io = v->avr->io_port; io != NULL; io = io->next) {
+        if (io->kind != NULL && strcmp(io->kind, "eeprom") == 0) {
+            avr_eeprom_t *e = (avr_eeprom_t *)io;
+            if (e->eeprom == NULL || (uint32_t)addr + n > e->size) {
+                return -1;
+            }
+            if (write) {
+                memcpy(e->eeprom + addr, buf, n);
+            } else {
+                memcpy(buf, e->eeprom + addr, n);
+            }
+            return 0;
+        }
     }
-    if (write) {
-        return avr_ioctl(v->avr, AVR_IOCTL_EEPROM_SET, &d) == 0 ? 0 : -1;
-    }
-    d.ee = NULL; /* simavr then returns a pointer into its EEPROM */
-    if (avr_ioctl(v->avr, AVR_IOCTL_EEPROM_GET, &d) != 0 || d.ee == NULL) {
-        return -1;
-    }
-    memcpy(buf, d.ee, n);
-    return 0;
+    return -1;
 }
 
 uint8_t vlsm9ds1_reg(const vlsm9ds1_t *v, int die, uint8_t reg)

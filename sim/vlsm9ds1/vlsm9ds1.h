@@ -42,6 +42,9 @@ typedef struct {
                             instead of running at its own ODR: its data then depends only on the
                             sample sequence, not on when the firmware reads (for comparing builds
                             of different speed bit for bit) */
+    uint32_t flash_bytes; /**< 0: the part's flash (32 KB); larger: a simulated part with that
+                               much flash, to run a build that does not fit the real part yet
+                               (development only: it says nothing about fitting) */
 } vlsm9ds1_options_t;
 
 void vlsm9ds1_default_options(vlsm9ds1_options_t *o);

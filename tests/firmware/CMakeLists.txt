@@ -35,14 +35,13 @@ if(NOT QAHRS_AVR)
       set_tests_properties(test_firmware_sim_o2 PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware"
                            SKIP_RETURN_CODE 77)
       set_tests_properties(test_firmware_sim PROPERTIES SKIP_RETURN_CODE 77)
-      # The whole suite on the THF build (issue 6: the filter selectable in the firmware); skipped
-      # (exit 77) while thesis_thf.elf is larger than the part.
-      add_test(NAME test_firmware_sim_thf
-               COMMAND test_firmware_sim --skip-if-too-big "${_fwdir}/thesis_thf.elf")
+      # The whole suite on the THF build (issue 6: the filter selectable in the firmware).
+      add_test(NAME test_firmware_sim_thf COMMAND test_firmware_sim "${_fwdir}/thesis_thf.elf")
       set_tests_properties(test_firmware_sim_thf PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware"
                            SKIP_RETURN_CODE 77 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
-      # The calibration mode (issue 7) and the whole suite on thesis_magcal.elf; skipped while it
-      # is larger than the part.
+      # The calibration mode (issue 7) and the whole suite on thesis_magcal.elf. While the ELF is
+      # larger than the part it runs on a simulated part with 64 KB of flash: a failure fails, a
+      # pass is reported as skipped (exit 77) since the build does not fit the real part.
       add_test(NAME test_firmware_sim_magcal
                COMMAND test_firmware_sim --skip-if-too-big --magcal "${_fwdir}/thesis_magcal.elf")
       set_tests_properties(test_firmware_sim_magcal PROPERTIES TIMEOUT 900
@@ -77,8 +76,8 @@ if(NOT QAHRS_AVR)
   # Size budget of the example firmware. The builds to flash (an Arduino Uno with its 512-byte
   # optiboot bootloader: 32256 B) keep at least 512 B of it free: limit 31744 B. thesis_o2.elf
   # (lib/ at -O2, flashed by ISP if at all) must fit the part (32768 B; reported only).
-  # thesis_thf.elf and thesis_magcal.elf are PENDING while the THF and magcal modules are too
-  # large for them (linked anyway: the test says by how many bytes, ctest shows it skipped). Static RAM <= 1024 B; the measured stack
+  # thesis_thf.elf is gated like thesis.elf. thesis_magcal.elf is PENDING while it does not fit
+  # (linked anyway: the test says by how many bytes, ctest shows it skipped). Static RAM <= 1024 B; the measured stack
   # peak leaves >= 256 B of the 2 KB untouched (checked in test_firmware_sim on every variant).
   find_program(QAHRS_HOST_AVR_SIZE avr-size)
   if(QAHRS_BUILD_AVR AND QAHRS_HOST_AVR_SIZE)
@@ -89,7 +88,7 @@ if(NOT QAHRS_AVR)
       if(fw STREQUAL "thesis_o2")
         set(_limit 32768)
         set(_soft 1) # not flashed: lib/ growth at -O2 must not fail the suite, only be seen
-      elseif(fw STREQUAL "thesis_thf" OR fw STREQUAL "thesis_magcal")
+      elseif(fw STREQUAL "thesis_magcal")
         set(_pending 1)
       endif()
       add_test(NAME test_firmware_size_${fw}

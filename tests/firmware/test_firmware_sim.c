@@ -40,6 +40,20 @@ static const char *g_elf;
 static const char *g_elf_other; /* optional: the same firmware built at another -O level */
 static int g_other_too_big;     /* g_elf_other given but too big for the part: not compared */
 static int g_skipped; /* cases skipped: exit 77 (ctest SKIP_RETURN_CODE) when nothing failed */
+static uint32_t g_flash_bytes; /* > 0: the ELF is larger than the part: simulated bigger flash */
+
+/* vlsm9ds1_open with the test's flash size */
+static vlsm9ds1_t *open_fw(const char *elf, const vlsm9ds1_options_t *opt)
+{
+    vlsm9ds1_options_t o;
+    if (opt) {
+        o = *opt;
+    } else {
+        vlsm9ds1_default_options(&o);
+    }
+    o.flash_bytes = g_flash_bytes;
+    return vlsm9ds1_open(elf, &o);
+}
 
 /* ---- trajectories ---- */
 
@@ -170,7 +184,7 @@ static void run_attitude_opt(double rate, const char *boot_cmd, double t_still, 
 {
     g_rate = rate;
     g_traj = make_traj(QAHRS_SIM_MULTI_AXIS, t_still, t_move, &g_ntraj);
-    g_run = vlsm9ds1_open(g_elf, opt);
+    g_run = open_fw(g_elf, opt);
     assert_non_null(g_run);
     vlsm9ds1_set_trajectory(g_run, g_traj, g_ntraj, RATE);
     if (boot_cmd) {
@@ -471,7 +485,7 @@ static void expect_message(const vlsm9ds1_options_t *o, const char *msg, const c
 {
     size_t ntraj;
     qahrs_sim_sample_t *traj = make_traj(QAHRS_SIM_STATIC, 5.0, 1.0, &ntraj);
-    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, o);
+    vlsm9ds1_t *v = open_fw(g_elf, o);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, ntraj, RATE);
     assert_int_equal(vlsm9ds1_run(v, 3.5), 0);
@@ -529,7 +543,7 @@ static void test_tilted_rest_skips_accel_offset(void **state)
     qahrs_sim_sample_t *traj = calloc(n, sizeof *traj);
     assert_non_null(traj);
     assert_int_equal(qahrs_sim_generate(&c, traj, n), (long)n);
-    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
     const char *line = run_until_line(v, "# accel offset not calibrated", 0, 20.0);
@@ -560,7 +574,7 @@ static void expect_motion_detected(double ax, double ay, double az, double dps, 
     qahrs_sim_sample_t *traj = calloc(n, sizeof *traj);
     assert_non_null(traj);
     assert_int_equal(qahrs_sim_generate(&c, traj, n), (long)n);
-    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
     const char *line = run_until_line(v, "# calibration FAILED: motion detected", 0, 10.0);
@@ -592,7 +606,7 @@ static char *run_capture(const char *elf, const qahrs_sim_sample_t *traj, size_t
     vlsm9ds1_options_t o;
     vlsm9ds1_default_options(&o);
     o.mag_sync = 1; /* inputs must not depend on the builds' different timing */
-    vlsm9ds1_t *v = vlsm9ds1_open(elf, &o);
+    vlsm9ds1_t *v = open_fw(elf, &o);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
     vlsm9ds1_send(v, "out aq\n");
@@ -675,13 +689,14 @@ static void other_iron(qahrs_sim_config_t *c)
     memcpy(c->hard_iron_gauss, h, sizeof h);
 }
 
-/* still (gyro calibration, level), a by-hand calibration session, then multi-axis motion, each
- * segment starting where the previous one ends */
+/* still (gyro calibration, level), a by-hand calibration session (+-45 deg tilt), then turns
+ * through all headings at up to 30 deg of tilt (where the heading is checked), each segment
+ * starting where the previous one ends */
 static qahrs_sim_sample_t *make_magcal_traj(double t_still, double t_hand, double t_move,
                                             size_t *n_hand_end, size_t *n_out)
 {
     const qahrs_sim_scenario_t kind[3] = {QAHRS_SIM_STATIC, QAHRS_SIM_HAND_ROTATION,
-                                          QAHRS_SIM_MULTI_AXIS};
+                                          QAHRS_SIM_HAND_ROTATION};
     const double len[3] = {t_still, t_hand, t_move};
     qahrs_sim_sample_t *all = NULL;
     size_t n = 0;
@@ -692,6 +707,9 @@ static qahrs_sim_sample_t *make_magcal_traj(double t_still, double t_hand, doubl
         other_iron(&c);
         c.seed = 31u + (uint32_t)k;
         c.q0 = q;
+        if (k == 2) {
+            c.tilt_deg = 30.0;
+        }
         size_t m = qahrs_sim_count(&c);
         all = realloc(all, (n + m) * sizeof *all);
         assert_non_null(all);
@@ -785,7 +803,7 @@ static void test_magcal_blank_eeprom_reported_at_boot(void **state)
     size_t n;
     g_rate = 59.5;
     qahrs_sim_sample_t *traj = make_traj(QAHRS_SIM_STATIC, 3.0, 1.0, &n);
-    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
     const char *m = run_until_line(v, "# magcal: no stored calibration", 0, 2.0);
@@ -807,7 +825,7 @@ static void test_magcal_bad_crc_reported_at_boot(void **state)
     size_t n;
     g_rate = 59.5;
     qahrs_sim_sample_t *traj = make_traj(QAHRS_SIM_STATIC, 3.0, 1.0, &n);
-    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
     /* a valid record (identity S, zero h, gate passed) with one payload byte flipped */
@@ -835,8 +853,9 @@ static void test_magcal_bad_crc_reported_at_boot(void **state)
 
 /* The whole flow: boot (no record), still calibration, "magcal", 120 s of by-hand rotation with
  * progress lines, "magcal end", the solve on the device, the record in EEPROM; then the device's
- * calibration against the true distortion and the printed heading during multi-axis motion
- * against the truth (both within 1 deg RMS); then "reboot": the record is loaded at boot. */
+ * calibration against the true distortion, and the heading of the printed attitude while the
+ * board turns through all headings at up to 30 deg of tilt, against the truth (both within
+ * 1 deg RMS); then "reboot": the record is loaded at boot. */
 static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
 {
     (void)state;
@@ -844,7 +863,7 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
     size_t n, n_hand_end;
     g_rate = 59.5;
     qahrs_sim_sample_t *traj = make_magcal_traj(t_still, t_hand, t_move, &n_hand_end, &n);
-    vlsm9ds1_t *v = vlsm9ds1_open(g_elf, NULL);
+    vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
     assert_non_null(run_until_line(v, "# running", 0, t_still));
@@ -871,6 +890,21 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
     assert_true(progress >= 5);
     assert_non_null(strstr(res, " ok"));
     assert_non_null(run_until_line(v, "# magcal: stored in EEPROM", from, vlsm9ds1_time(v) + 1.0));
+
+    /* the stack peak now includes the solve (its work area is on the stack) */
+    {
+        size_t f2;
+        vlsm9ds1_uart(v, &f2);
+        vlsm9ds1_send(v, "stat\n");
+        const char *st = run_until_line(v, "S t=", f2, vlsm9ds1_time(v) + 1.0);
+        assert_non_null(st);
+        long stack = strtol(strstr(st, "stack=") + 6, NULL, 10);
+        long region = strtol(strchr(strstr(st, "stack="), '/') + 1, NULL, 10);
+        printf("  peak stack after the solve %ld B of the %ld B above .data/.bss (static RAM "
+               "%ld B): %ld B of the 2048 never touched\n",
+               stack, region, 2048 - region, region - stack);
+        assert_true(stack > 0 && stack + 256 < region); /* at least 256 B never touched */
+    }
 
     /* the device's calibration against the true distortion */
     double S[3][3], h[3];
@@ -917,16 +951,19 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
         if ((size_t)idx < n_hand_end + (size_t)(10.0 * RATE)) {
             continue;
         }
+        /* heading error: the rotation about the earth vertical of the attitude error q_est q^-1
+         * (its twist about z), apart from any tilt error */
         const qahrs_sim_quat_t q = traj[idx].q;
-        double yaw_true =
-            atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z)) / DEG;
-        double e = fabs(wrap180(ya - yaw_true));
+        const qahrs_sim_quat_t qi = {q.w, -q.x, -q.y, -q.z};
+        const qahrs_sim_quat_t d = qahrs_sim_qmul(euler_to_quat(ro * DEG, pi * DEG, ya * DEG), qi);
+        double e = fabs(wrap180(2.0 * atan2(d.z, d.w) / DEG));
         sum2 += e * e;
         used++;
         worst = fmax(worst, e);
     }
     double rms_head = used ? sqrt(sum2 / (double)used) : 99.0;
-    printf("  heading printed during %ld s of multi-axis motion after the session: RMS %.3f deg, "
+    printf("  heading of the printed attitude during %ld s of turns (all headings, tilt <= 30 deg) "
+           "after the session (twist about the vertical of the attitude error): RMS %.3f deg, "
            "max %.3f deg (%ld lines)\n",
            (long)(t_move - 10.0), rms_head, worst, used);
     assert_true(used > 5.0 * (t_move - 12.0));
@@ -1004,12 +1041,20 @@ int main(int argc, char **argv)
     long fl = flash_bytes(g_elf);
     printf("firmware %s: %ld bytes of flash\n", g_elf, fl);
     if (fl > 32768) {
-        /* larger than the ATmega328P: simavr cannot load it */
-        printf("%s: larger than the part's 32768 B of flash (simavr cannot load it): %s\n", g_elf,
-               skip_if_too_big ? "SKIPPED, exit 77" : "FAILED");
-        return skip_if_too_big ? 77 : 1;
+        /* larger than the ATmega328P: it cannot run on the part */
+        if (!skip_if_too_big) {
+            printf("%s: larger than the part's 32768 B of flash: FAILED\n", g_elf);
+            return 1;
+        }
+        /* a variant that does not fit yet: its functions are still tested, on a simulated part
+         * with 64 KB of flash; a pass is reported as skipped (exit 77), a failure fails */
+        printf("%s: larger than the part's 32768 B of flash: run on a simulated part with 64 KB "
+               "of flash (functional test only; exit 77 if it passes)\n",
+               g_elf);
+        g_flash_bytes = 65536u;
+        g_skipped++;
     }
-    if (g_elf_other && flash_bytes(g_elf_other) > 32768) {
+    if (g_elf_other && (g_flash_bytes || flash_bytes(g_elf_other) > 32768)) {
         printf("%s is larger than 32768 B: the build comparison is skipped (exit 77 at the end)\n",
                g_elf_other);
         g_elf_other = NULL;

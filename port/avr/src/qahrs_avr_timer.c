@@ -1,6 +1,7 @@
 /* Timer0: 1 kHz millisecond tick. Timer1: the fixed-rate loop with overrun counting. */
 #include <avr/interrupt.h>
 #include <avr/io.h>
+#include <avr/pgmspace.h>
 #include <avr/sleep.h>
 #include <avr/wdt.h>
 #include <util/atomic.h>
@@ -61,15 +62,18 @@ ISR(TIMER1_COMPA_vect)
  * whose compare value fits 16 bits (num < 2^32). */
 static int loop_start(uint32_t num, uint32_t den)
 {
-    static const uint16_t presc[5] = {1u, 8u, 64u, 256u, 1024u};
-    static const uint8_t cs[5] = {1u, 2u, 3u, 4u, 5u}; /* CS12:CS10 */
+    /* prescalers 1, 8, 64, 256, 1024 as shifts (in flash: a RAM table costs RAM); CS12:CS10 =
+     * index + 1 */
+    static const uint8_t presc_log2[5] PROGMEM = {0u, 3u, 6u, 8u, 10u};
     uint32_t counts = 0;
-    uint8_t i;
+    uint8_t i, sh = 0;
     if (den == 0u) {
         return -1;
     }
     for (i = 0; i < 5u; i++) {
-        uint32_t d = den * presc[i];
+        uint32_t d;
+        sh = pgm_read_byte(&presc_log2[i]);
+        d = den << sh;
         counts = (num + d / 2u) / d;
         if (counts >= 2u && counts <= 65536u) {
             break;
@@ -93,8 +97,8 @@ static int loop_start(uint32_t num, uint32_t den)
     }
     loop_seen = 0;
     loop_overruns = 0;
-    loop_period = counts * presc[i];
-    TCCR1B = (uint8_t)(_BV(WGM12) | cs[i]); /* CTC on OCR1A, start */
+    loop_period = counts << sh;
+    TCCR1B = (uint8_t)(_BV(WGM12) | (i + 1u)); /* CTC on OCR1A, start */
     return 0;
 }
 

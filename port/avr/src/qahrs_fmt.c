@@ -24,24 +24,30 @@ uint8_t qahrs_fmt_i32(char *buf, int32_t v)
     return qahrs_fmt_u32(buf, (uint32_t)v);
 }
 
+/* no digit table: on the AVR a const table would take RAM */
+static char hex_digit(uint8_t d)
+{
+    return (char)(d < 10u ? '0' + d : 'A' - 10 + d);
+}
+
 uint8_t qahrs_fmt_hex8(char *buf, uint8_t v)
 {
-    static const char d[] = "0123456789ABCDEF";
-    buf[0] = d[v >> 4];
-    buf[1] = d[v & 15u];
+    buf[0] = hex_digit((uint8_t)(v >> 4));
+    buf[1] = hex_digit((uint8_t)(v & 15u));
     buf[2] = '\0';
     return 2;
 }
 
 uint8_t qahrs_fmt_q16(char *buf, int32_t v, uint8_t decimals)
 {
-    static const uint32_t pow10[6] = {1u, 10u, 100u, 1000u, 10000u, 100000u};
-    uint32_t mag, ip, frac, scale, f;
+    uint32_t mag, ip, frac, scale = 1u, f;
     uint8_t n = 0, i;
     if (decimals > 5u) {
         decimals = 5u;
     }
-    scale = pow10[decimals];
+    for (i = 0; i < decimals; i++) { /* 10^decimals (a table would take RAM on the AVR) */
+        scale *= 10u;
+    }
     mag = v < 0 ? (uint32_t)0u - (uint32_t)v : (uint32_t)v;
     ip = mag >> 16;
     frac = mag & 0xFFFFu;
@@ -61,13 +67,10 @@ uint8_t qahrs_fmt_q16(char *buf, int32_t v, uint8_t decimals)
     }
     n = (uint8_t)(n + qahrs_fmt_u32(buf + n, ip));
     if (decimals > 0u) {
-        buf[n++] = '.';
-        for (i = decimals; i > 0u; i--) {
-            buf[n + i - 1u] = (char)('0' + (uint8_t)(f % 10u));
-            f /= 10u;
-        }
-        n = (uint8_t)(n + decimals);
-        buf[n] = '\0';
+        /* f < 10^d: 10^d + f is "1" and exactly d digits; the "1" becomes the point */
+        i = qahrs_fmt_u32(buf + n, scale + f);
+        buf[n] = '.';
+        n = (uint8_t)(n + i);
     }
     return n;
 }

@@ -26,8 +26,10 @@ target_include_directories(qahrs_small PUBLIC ${_qahrs_inc})
 target_compile_definitions(qahrs_small PUBLIC ${_qahrs_defs})
 target_link_libraries(qahrs_small PUBLIC fixmath PRIVATE qahrs_warnings)
 # -mcall-prologues: register saves through libgcc's shared prologue/epilogue (-1.4 KB on thesis.elf,
-# a few cycles per call; the code computes the same bits)
-target_compile_options(qahrs_small PRIVATE -Os -mcall-prologues)
+# a few cycles per call); -mstrict-X: X only as a pointer register as the AVR intends (-0.2 KB on
+# thesis_thf.elf); -fno-tree-switch-conversion: no switch lookup tables (avr-gcc keeps them in
+# RAM: -16 B of RAM). Code generation only: the code computes the same bits.
+target_compile_options(qahrs_small PRIVATE -Os -mcall-prologues -mstrict-X -fno-tree-switch-conversion)
 
 # The filter of thesis.elf / thesis_o2.elf (app_config.h's APP_FILTER when empty): MADGWICK or THF.
 set(QAHRS_APP_FILTER "" CACHE STRING "thesis.elf filter: MADGWICK, THF (empty: app_config.h)")
@@ -47,8 +49,8 @@ function(thesis_add variant lib)
     target_link_libraries(${variant} PRIVATE qahrs_small qahrs_avr qahrs_warnings)
   endif()
   # The application glue (start-up, calibration, printing, commands) runs once or at the print
-  # rate: it is compiled for size in every build.
-  target_compile_options(${variant} PRIVATE -Os -mcall-prologues)
+  # rate: it is compiled for size in every build (small helpers stay calls: -70 B).
+  target_compile_options(${variant} PRIVATE -Os -mcall-prologues -fno-inline-small-functions)
   # The Madgwick filter is another module of lib/; without it the firmware still builds (and says
   # so on the UART) so that the port can be tested on its own.
   if(EXISTS "${PROJECT_SOURCE_DIR}/lib/src/qahrs_madgwick.c")
@@ -71,7 +73,6 @@ thesis_add(thesis small ${_filter_def})
 thesis_add(thesis_o2 o2 ${_filter_def})
 thesis_add(thesis_thf small APP_FILTER=APP_FILTER_THF)
 thesis_add(thesis_magcal small APP_MAGCAL=1)
-# Linked even when they overflow the flash (the linker still says by how much): tests/firmware
-# reports them as pending/skipped instead of the whole build failing.
-target_link_options(thesis_thf PRIVATE -Wl,--noinhibit-exec)
+# Linked even when it overflows the flash (the linker still says by how much): tests/firmware
+# reports it as pending/skipped instead of the whole build failing.
 target_link_options(thesis_magcal PRIVATE -Wl,--noinhibit-exec)

@@ -41,8 +41,9 @@ static void dispatch(void)
     }
     args = line[n] == ' ' ? line + n + 1 : line + n;
     for (i = 0; i < app_ncmds; i++) {
-        if (strncmp_P(line, app_cmds[i].name, n) == 0 && pgm_read_byte(app_cmds[i].name + n) == 0) {
-            app_cmds[i].run(args);
+        const char *name = (const char *)pgm_read_word(&app_cmds[i].name);
+        if (strncmp_P(line, name, n) == 0 && pgm_read_byte(name + n) == 0) {
+            ((void (*)(const char *))pgm_read_word(&app_cmds[i].run))(args);
             return;
         }
     }

@@ -8,6 +8,8 @@
  *   out <letters>        a = roll/pitch/yaw, q = quaternion, r = raw counts, t = temperature
  *   cal                  redo the still calibration
  *   stat                 print the status line now (overruns, stack peak, temperature)
+ *   magcal [end|stop]    magnetometer calibration mode (APP_MAGCAL builds, app_magcal.h)
+ *   reboot               watchdog reset (APP_MAGCAL builds)
  */
 #ifndef APP_CMD_H
 #define APP_CMD_H
@@ -20,7 +22,7 @@ typedef struct {
     void (*run)(const char *args);
 } app_cmd_t;
 
-/** @brief The command table and its length (defined by the application). */
+/** @brief The command table (in flash: PROGMEM) and its length (defined by the application). */
 extern const app_cmd_t app_cmds[];
 extern const uint8_t app_ncmds;
 

@@ -1,8 +1,10 @@
 /*
  * The thesis application, done right: ATmega328P + LSM9DS1 over SPI, still calibration of the
  * gyro and (resting level) the accelerometer with a motion check, magnetometer hard/soft-iron
- * correction from app_config.h, fixed-point Madgwick MARG at the configured ODR on a Timer1
- * fixed-rate loop, roll/pitch/yaw (optionally quaternion, raw counts, temperature) on the UART.
+ * correction from app_config.h, fixed-point Madgwick MARG (or, with APP_FILTER = APP_FILTER_THF,
+ * the tilt-heading filter of qahrs_thf.h) at the configured ODR on a Timer1 fixed-rate loop,
+ * roll/pitch/yaw (optionally quaternion, raw counts, temperature) on the UART. With APP_MAGCAL = 1
+ * also the on-device magnetometer calibration mode, its result in EEPROM (app_magcal.h).
  *
  * Nothing hangs: a missing or wrong sensor is reported and retried every second, a sensor lost
  * while running is reported and re-initialised, a tick without a fresh sample is skipped and
@@ -17,6 +19,9 @@
  *   S t=<ms> n=<n> ovr=<overruns> late=<missing samples> load=<peak % of the period used>
  *     stack=<peak>/<region> temp=<degC>
  * where n counts gyro samples read since reset.
+ *
+ * Size (avr-gcc 5.4, 2026-12-21; tests/firmware gates flash <= 31,744 B = the Uno's 32,256 less
+ * 512 B, and static RAM + measured stack peak <= 1,792 B): see the figures in CMakeLists.txt.
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -77,6 +82,7 @@ static qahrs_lsm9ds1_odr_t odr = APP_ODR;
 static uint8_t out_sel = APP_OUT_DEFAULT;
 static uint8_t want_cal;
 static uint8_t mag_sw_offset;   /* 1: hard iron subtracted in software (offset registers 0) */
+static const int16_t zero3[3] = {0, 0, 0};
 static uint8_t sensor_ready;    /* the sensor is configured and the loop timer runs */
 static uint32_t nsamples;       /* gyro samples read since reset (printed as n) */
 static uint16_t late;           /* ticks skipped: no fresh sample in time */
@@ -110,15 +116,45 @@ static void nl(void)
     puts_P(PSTR("\r\n"));
 }
 
+/* " <v>" with `dec` decimals, for each of n values */
+static void sp_q16s(const fix16_t *v, uint8_t n, uint8_t dec)
+{
+    while (n--) {
+        sp();
+        qahrs_avr_uart_put_q16(*v++, dec);
+    }
+}
+
+static void sp_q16(fix16_t v, uint8_t dec)
+{
+    sp_q16s(&v, 1, dec);
+}
+
+/* a label (flash) and a decimal integer */
+static void say_i32(const char *label, int32_t v)
+{
+    puts_P(label);
+    qahrs_avr_uart_put_i32(v);
+}
+
 static uint32_t now_ms(void)
 {
     return qahrs_avr_tick_ms(0);
 }
 
+/* 1 (and *last = t) when `period` ms have passed since *last */
+static uint8_t due(uint32_t *last, uint32_t t, uint16_t period)
+{
+    if ((uint32_t)(t - *last) < period) {
+        return 0;
+    }
+    *last = t;
+    return 1;
+}
+
 static void print_err(int err)
 {
-    puts_P(PSTR(" (error "));
-    qahrs_avr_uart_put_i32(err);
+    say_i32(PSTR(" (error "), err);
     puts_P(PSTR(")"));
 }
 
@@ -184,31 +220,46 @@ static void sensor_config(qahrs_lsm9ds1_config_t *c)
 
 static void report_init_error(int err)
 {
-    puts_P(PSTR("# ERROR: "));
+    static const char m_absent_ag[] PROGMEM =
+        "LSM9DS1 not found: accel/gyro WHO_AM_I reads 0x";
+    static const char t_absent_ag[] PROGMEM =
+        " (expected 0x68). Check power, SPI wiring and CS_A/G on D10";
+    static const char m_absent_m[] PROGMEM =
+        "LSM9DS1 magnetometer not answering: WHO_AM_I_M reads 0x";
+    static const char t_absent_m[] PROGMEM = " (expected 0x3D). Check CS_M on D9 and SDO_M";
+    static const char m_wrong_ag[] PROGMEM = "wrong sensor: accel/gyro WHO_AM_I is 0x";
+    static const char t_wrong_ag[] PROGMEM = ", an LSM9DS1 reads 0x68";
+    static const char m_wrong_m[] PROGMEM = "wrong sensor: magnetometer WHO_AM_I is 0x";
+    static const char t_wrong_m[] PROGMEM = ", an LSM9DS1 reads 0x3D";
+    const char *msg = PSTR("LSM9DS1 initialisation failed"), *tail = 0;
+    uint8_t id = app_dev.whoami_ag;
     switch (err) {
     case QAHRS_ERR_ABSENT_AG:
-        puts_P(PSTR("LSM9DS1 not found: accel/gyro WHO_AM_I reads 0x"));
-        qahrs_avr_uart_put_hex8(app_dev.whoami_ag);
-        puts_P(PSTR(" (expected 0x68). Check power, SPI wiring and CS_A/G on D10"));
+        msg = m_absent_ag;
+        tail = t_absent_ag;
         break;
     case QAHRS_ERR_ABSENT_M:
-        puts_P(PSTR("LSM9DS1 magnetometer not answering: WHO_AM_I_M reads 0x"));
-        qahrs_avr_uart_put_hex8(app_dev.whoami_m);
-        puts_P(PSTR(" (expected 0x3D). Check CS_M on D9 and SDO_M"));
+        msg = m_absent_m;
+        tail = t_absent_m;
+        id = app_dev.whoami_m;
         break;
     case QAHRS_ERR_WHOAMI_AG:
-        puts_P(PSTR("wrong sensor: accel/gyro WHO_AM_I is 0x"));
-        qahrs_avr_uart_put_hex8(app_dev.whoami_ag);
-        puts_P(PSTR(", an LSM9DS1 reads 0x68"));
+        msg = m_wrong_ag;
+        tail = t_wrong_ag;
         break;
     case QAHRS_ERR_WHOAMI_M:
-        puts_P(PSTR("wrong sensor: magnetometer WHO_AM_I is 0x"));
-        qahrs_avr_uart_put_hex8(app_dev.whoami_m);
-        puts_P(PSTR(", an LSM9DS1 reads 0x3D"));
+        msg = m_wrong_m;
+        tail = t_wrong_m;
+        id = app_dev.whoami_m;
         break;
     default:
-        puts_P(PSTR("LSM9DS1 initialisation failed"));
         break;
+    }
+    puts_P(PSTR("# ERROR: "));
+    puts_P(msg);
+    if (tail) {
+        qahrs_avr_uart_put_hex8(id);
+        puts_P(tail);
     }
     print_err(err);
     puts_P(PSTR(". Retrying in 1 s.\r\n"));
@@ -225,14 +276,13 @@ static void wait_ms_polling(uint16_t ms)
 
 static void sensor_start(void)
 {
-    static const int16_t zero[3] = {0, 0, 0};
     qahrs_lsm9ds1_config_t c;
     int err;
     for (;;) {
         sensor_config(&c);
         err = qahrs_lsm9ds1_init(&app_dev, &qahrs_avr_hal, &c);
         if (err == QAHRS_OK) {
-            err = qahrs_lsm9ds1_set_mag_offset(&app_dev, mag_sw_offset ? zero : mag_hard_counts);
+            err = qahrs_lsm9ds1_set_mag_offset(&app_dev, mag_sw_offset ? zero3 : mag_hard_counts);
         }
         if (err == QAHRS_OK) {
             break;
@@ -245,7 +295,18 @@ static void sensor_start(void)
     measure_odr();
 }
 
-/* Start the fixed-rate loop right after a fresh sample, so that each tick finds data ready. */
+static const char no_data_1s[] PROGMEM = "no sensor data for 1 s";
+
+/* The sensor stopped answering or delivering (the message says so): configure it again
+ * (retrying every second). */
+static void sensor_restart(void)
+{
+    puts_P(PSTR("; re-initialising\r\n"));
+    stale_run = 0;
+    sensor_ready = 0;
+    sensor_start();
+}
+
 static uint32_t nominal_period(void)
 {
     return (uint32_t)F_CPU * 10u / qahrs_lsm9ds1_odr_tenths_hz(odr);
@@ -259,23 +320,30 @@ static fix16_t sample_rate_hz(void)
 }
 
 /*
- * The LSM9DS1's ODR comes from its own oscillator, not from the AVR's crystal. Measure it over
- * 32 samples (0.54 s at 59.5 Hz) with Timer0 (64-cycle resolution; the polling jitter of about
- * one status read is 0.04 % at 59.5 Hz) so that the loop timer and the filter's dt follow the
- * real rate. The accelerometer's XLDA bit paces it (the gyro's data stays for the loop).
+ * The LSM9DS1's ODR comes from its own oscillator, not from the AVR's crystal. Measure it with
+ * Timer0 (64-cycle resolution) over 32 samples at up to 59.5 Hz (0.54 s there), 32 << k samples
+ * at 59.5 * 2^k Hz (0.54 s at every faster rate), so that the loop timer and the filter's dt follow
+ * the real rate. Each end of the measurement is late by up to one status read (16 bits at the
+ * 125 kHz SPI clock: 2,048 cycles), 0.04 % of the measured time: 32 samples only would give up to
+ * 0.4 % at 952 Hz, beyond the 0.25 % within which the nominal rate is kept. The accelerometer's
+ * XLDA bit paces it (the gyro's data stays for the loop).
  */
 static void measure_odr(void)
 {
+    static const char nominal_tail[] PROGMEM = ": using the nominal rate\r\n";
     const uint32_t nominal = nominal_period();
+    const uint8_t k = odr > QAHRS_LSM9DS1_ODR_59_5 ? (uint8_t)(odr - QAHRS_LSM9DS1_ODR_59_5) : 0u;
+    const uint16_t periods = (uint16_t)(32u << k);
     uint32_t t0 = 0, t = 0, p;
     int16_t a[3];
-    uint8_t n;
+    uint16_t n;
     sensor_period = 0;
-    for (n = 0; n <= 32u; n++) {
+    for (n = 0; n <= periods; n++) {
         qahrs_avr_wdt_kick();
         if (qahrs_lsm9ds1_read_accel_raw(&app_dev, a) != QAHRS_OK ||
             qahrs_lsm9ds1_wait_ag(&app_dev, QAHRS_LSM9DS1_STATUS_XLDA) != QAHRS_OK) {
-            puts_P(PSTR("# sensor ODR not measured (no data): using the nominal rate\r\n"));
+            puts_P(PSTR("# sensor ODR not measured (no data)"));
+            puts_P(nominal_tail);
             return;
         }
         t = qahrs_avr_time_64cyc();
@@ -283,9 +351,10 @@ static void measure_odr(void)
             t0 = t;
         }
     }
-    p = (t - t0) * 2u; /* 32 periods of 64-cycle units */
+    p = ((t - t0) * 2u) >> k; /* (32 << k) periods of 64-cycle units */
     if (p < nominal - nominal / 20u || p > nominal + nominal / 20u) {
-        puts_P(PSTR("# sensor ODR measured more than 5 % off: using the nominal rate\r\n"));
+        puts_P(PSTR("# sensor ODR measured more than 5 % off"));
+        puts_P(nominal_tail);
         return;
     }
     /* within 0.25 % (several times the measurement jitter) the nominal rate is kept: results then
@@ -294,8 +363,8 @@ static void measure_odr(void)
         p = nominal;
     }
     sensor_period = p;
-    puts_P(PSTR("# sensor ODR measured "));
-    qahrs_avr_uart_put_q16(sample_rate_hz(), 3);
+    puts_P(PSTR("# sensor ODR measured"));
+    sp_q16(sample_rate_hz(), 3);
     puts_P(PSTR(" Hz (nominal "));
     qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
     puts_P(PSTR("): loop and filter follow it\r\n"));
@@ -318,18 +387,16 @@ static void report_motion(uint8_t sensor, uint8_t axis, const char *what, fix16_
     static const char n_gyro[] PROGMEM = "gyro ";
     static const char n_accel[] PROGMEM = "accel ";
     static const char n_mag[] PROGMEM = "mag ";
-    static const char *const names[3] = {n_gyro, n_accel, n_mag};
+    static const char *const names[3] PROGMEM = {n_gyro, n_accel, n_mag};
     puts_P(PSTR("# calibration FAILED: motion detected ("));
-    puts_P(names[sensor]);
+    puts_P((const char *)pgm_read_word(&names[sensor]));
     qahrs_avr_uart_putc((char)('x' + axis));
     sp();
     puts_P(what);
-    sp();
-    qahrs_avr_uart_put_q16(value, 1);
-    puts_P(PSTR(" counts > limit "));
-    qahrs_avr_uart_put_q16(limit, 1);
-    puts_P(PSTR(" after "));
-    qahrs_avr_uart_put_i32(at);
+    sp_q16(value, 1);
+    puts_P(PSTR(" counts > limit"));
+    sp_q16(limit, 1);
+    say_i32(PSTR(" after "), at);
     puts_P(PSTR(" samples). Keep the device still; retrying.\r\n"));
 }
 
@@ -337,15 +404,12 @@ static void report_motion(uint8_t sensor, uint8_t axis, const char *what, fix16_
 static int still(const qahrs_bias_acc_t *acc, uint8_t sensor, fix16_t max_std, uint16_t max_range,
                  qahrs_bias_t *b)
 {
-    fix16_t sd[3];
+    const fix16_t *sd = &b->std.x;
     uint8_t k;
     int err = qahrs_bias_finish(acc, 0, b);
     if (err != QAHRS_OK) {
         return err;
     }
-    sd[0] = b->std.x;
-    sd[1] = b->std.y;
-    sd[2] = b->std.z;
     for (k = 0; k < 3; k++) {
         if (sd[k] > max_std) {
             report_motion(sensor, k, PSTR("std"), sd[k], max_std, (int16_t)b->n);
@@ -380,12 +444,9 @@ static int check_still(const qahrs_bias_acc_t acc[3], qahrs_bias_t b[3])
 static void accel_level_offset(const qahrs_bias_acc_t *acc, qahrs_bias_t *b)
 {
     const fix16_t lim = F16(APP_CAL_ACCEL_MAX_LEVEL);
-    fix16_t mean[3];
+    fix16_t *mean = &b->mean.x;
     uint8_t k, up;
     int err = qahrs_bias_accel_finish(acc, 0, qahrs_units_accel_one_g_counts(APP_ACCEL_FS), b);
-    mean[0] = b->mean.x;
-    mean[1] = b->mean.y;
-    mean[2] = b->mean.z;
     up = (uint8_t)((b->up_axis < 0 ? -b->up_axis : b->up_axis) - 1);
     for (k = 0; err == QAHRS_OK && k < 3; k++) {
         if (k != up && (mean[k] > lim || mean[k] < -lim)) {
@@ -394,22 +455,16 @@ static void accel_level_offset(const qahrs_bias_acc_t *acc, qahrs_bias_t *b)
     }
     if (err != QAHRS_OK) {
         puts_P(PSTR("# accel offset not calibrated: the device does not rest level (counts"));
-        for (k = 0; k < 3; k++) {
-            sp();
-            qahrs_avr_uart_put_q16(mean[k], 0);
-        }
+        sp_q16s(mean, 3, 0);
         puts_P(PSTR(")\r\n"));
         return;
     }
     (void)qahrs_units_accel_q16(APP_ACCEL_FS, &b->mean, &accel_bias);
-    mean[0] = accel_bias.x;
-    mean[1] = accel_bias.y;
-    mean[2] = accel_bias.z;
-    puts_P(PSTR("# accel offset (mg)"));
     for (k = 0; k < 3; k++) {
-        sp();
-        qahrs_avr_uart_put_q16(qahrs_mul_q16(mean[k], F16(1000)), 1);
+        mean[k] = qahrs_mul_q16((&accel_bias.x)[k], F16(1000));
     }
+    puts_P(PSTR("# accel offset (mg)"));
+    sp_q16s(mean, 3, 1);
     nl();
 }
 
@@ -441,10 +496,9 @@ static int calibrate(void)
         app_cmd_poll();
         if (err == QAHRS_ERR_TIMEOUT) {
             if (no_data_for_1s()) {
-                puts_P(PSTR("# calibration FAILED: no sensor data for 1 s; re-initialising\r\n"));
-                stale_run = 0;
-                sensor_ready = 0;
-                sensor_start();
+                puts_P(PSTR("# calibration FAILED: "));
+                puts_P(no_data_1s);
+                sensor_restart();
                 return err;
             }
             i--; /* no fresh sample this tick: take the next one */
@@ -475,20 +529,17 @@ static int calibrate(void)
     if (APP_CAL_ACCEL_LEVEL) {
         accel_level_offset(&acc[1], &b[1]);
     }
-    puts_P(PSTR("# calibration done: gyro bias (mrad/s)"));
-    sp();
-    qahrs_avr_uart_put_q16(qahrs_mul_q16(gyro_bias.x, F16(1000)), 2);
-    sp();
-    qahrs_avr_uart_put_q16(qahrs_mul_q16(gyro_bias.y, F16(1000)), 2);
-    sp();
-    qahrs_avr_uart_put_q16(qahrs_mul_q16(gyro_bias.z, F16(1000)), 2);
+    {
+        fix16_t mrad[3];
+        uint8_t k;
+        for (k = 0; k < 3; k++) {
+            mrad[k] = qahrs_mul_q16((&gyro_bias.x)[k], F16(1000));
+        }
+        puts_P(PSTR("# calibration done: gyro bias (mrad/s)"));
+        sp_q16s(mrad, 3, 2);
+    }
     puts_P(PSTR(", gyro noise (counts)"));
-    sp();
-    qahrs_avr_uart_put_q16(b[0].std.x, 1);
-    sp();
-    qahrs_avr_uart_put_q16(b[0].std.y, 1);
-    sp();
-    qahrs_avr_uart_put_q16(b[0].std.z, 1);
+    sp_q16s(&b[0].std.x, 3, 1);
     nl();
     return QAHRS_OK;
 }
@@ -554,30 +605,23 @@ static void filter_rate_changed(void)
 static void to_units(const raw_t *r, qahrs_vec3_t *g, qahrs_vec3_t *a, qahrs_vec3_t *m)
 {
     qahrs_vec3_t mg;
+    int16_t c[3];
+    uint8_t i;
     (void)qahrs_units_gyro(APP_GYRO_FS, r->g, g);
-    g->x -= gyro_bias.x;
-    g->y -= gyro_bias.y;
-    g->z -= gyro_bias.z;
     (void)qahrs_units_accel(APP_ACCEL_FS, r->a, a);
-    a->x -= accel_bias.x;
-    a->y -= accel_bias.y;
-    a->z -= accel_bias.z;
-    if (mag_sw_offset) { /* calibration session: the offset registers are 0 */
-        int16_t c[3];
-        uint8_t i;
-        for (i = 0; i < 3; i++) {
-            c[i] = (int16_t)(r->m[i] - mag_hard_counts[i]);
-        }
-        (void)qahrs_units_mag(APP_MAG_FS, c, &mg);
-    } else {
-        (void)qahrs_units_mag(APP_MAG_FS, r->m, &mg); /* hard iron removed by the sensor */
+    for (i = 0; i < 3; i++) {
+        (&g->x)[i] -= (&gyro_bias.x)[i];
+        (&a->x)[i] -= (&accel_bias.x)[i];
+        /* hard iron: removed by the sensor's offset registers, or here during a magnetometer
+         * calibration session (the registers are 0 then) */
+        c[i] = mag_sw_offset ? (int16_t)(r->m[i] - mag_hard_counts[i]) : r->m[i];
     }
-    m->x = qahrs_mul_q16(mag_soft[0], mg.x) + qahrs_mul_q16(mag_soft[1], mg.y) +
-           qahrs_mul_q16(mag_soft[2], mg.z);
-    m->y = qahrs_mul_q16(mag_soft[3], mg.x) + qahrs_mul_q16(mag_soft[4], mg.y) +
-           qahrs_mul_q16(mag_soft[5], mg.z);
-    m->z = qahrs_mul_q16(mag_soft[6], mg.x) + qahrs_mul_q16(mag_soft[7], mg.y) +
-           qahrs_mul_q16(mag_soft[8], mg.z);
+    (void)qahrs_units_mag(APP_MAG_FS, c, &mg);
+    for (i = 0; i < 3; i++) {
+        const fix16_t *row = &mag_soft[3 * i];
+        (&m->x)[i] = qahrs_mul_q16(row[0], mg.x) + qahrs_mul_q16(row[1], mg.y) +
+                     qahrs_mul_q16(row[2], mg.z);
+    }
 }
 
 int app_set_mag_calibration(const int16_t hard_counts[3], const fix16_t soft[9])
@@ -595,10 +639,9 @@ int app_set_mag_calibration(const int16_t hard_counts[3], const fix16_t soft[9])
 
 void app_mag_offset_in_software(uint8_t on)
 {
-    static const int16_t zero[3] = {0, 0, 0};
     mag_sw_offset = on;
     if (sensor_ready) {
-        (void)qahrs_lsm9ds1_set_mag_offset(&app_dev, on ? zero : mag_hard_counts);
+        (void)qahrs_lsm9ds1_set_mag_offset(&app_dev, on ? zero3 : mag_hard_counts);
     }
 }
 
@@ -641,25 +684,15 @@ static void print_outputs(void)
         qahrs_euler_t e;
         qahrs_quat_to_euler_deg(q, &e);
         print_n('A');
-        sp();
-        qahrs_avr_uart_put_q16(e.roll, 2);
-        sp();
-        qahrs_avr_uart_put_q16(e.pitch, 2);
-        sp();
-        qahrs_avr_uart_put_q16(e.yaw, 2);
+        sp_q16s(&e.roll, 3, 2); /* roll, pitch, yaw */
         nl();
     }
     if (out_sel & OUT_QUAT) {
         print_n('Q');
         /* Q2.30 -> Q16.16 for printing, rounded (4 decimals are honest at 2^-16) */
-        sp();
-        qahrs_avr_uart_put_q16((q->w + 8192) >> 14, 4);
-        sp();
-        qahrs_avr_uart_put_q16((q->x + 8192) >> 14, 4);
-        sp();
-        qahrs_avr_uart_put_q16((q->y + 8192) >> 14, 4);
-        sp();
-        qahrs_avr_uart_put_q16((q->z + 8192) >> 14, 4);
+        for (k = 0; k < 4; k++) {
+            sp_q16(((&q->w)[k] + 8192) >> 14, 4);
+        }
         nl();
     }
 #endif
@@ -683,21 +716,15 @@ static void print_outputs(void)
 
 static void print_status(void)
 {
-    puts_P(PSTR("S t="));
-    qahrs_avr_uart_put_i32((int32_t)now_ms());
-    puts_P(PSTR(" n="));
-    qahrs_avr_uart_put_i32((int32_t)nsamples);
-    puts_P(PSTR(" ovr="));
-    qahrs_avr_uart_put_i32(qahrs_avr_loop_overruns());
-    puts_P(PSTR(" late="));
-    qahrs_avr_uart_put_i32(late);
+    say_i32(PSTR("S t="), (int32_t)now_ms());
+    say_i32(PSTR(" n="), (int32_t)nsamples);
+    say_i32(PSTR(" ovr="), qahrs_avr_loop_overruns());
+    say_i32(PSTR(" late="), late);
     puts_P(PSTR(" load="));
     qahrs_avr_uart_put_q16((fix16_t)((int32_t)qahrs_avr_loop_load_permille(1) * 65536L / 10), 1);
     qahrs_avr_uart_putc('%');
-    puts_P(PSTR(" stack="));
-    qahrs_avr_uart_put_i32(qahrs_avr_stack_peak());
-    qahrs_avr_uart_putc('/');
-    qahrs_avr_uart_put_i32(qahrs_avr_stack_region());
+    say_i32(PSTR(" stack="), qahrs_avr_stack_peak());
+    say_i32(PSTR("/"), qahrs_avr_stack_region());
     puts_P(PSTR(" temp="));
     print_temp_value();
     nl();
@@ -709,19 +736,18 @@ static void cmd_help(const char *args);
 
 static void cmd_odr(const char *args)
 {
-    static const uint16_t tenths[6] = {149, 595, 1190, 2380, 4760, 9520};
     int32_t v = app_cmd_parse_tenths(args);
     uint8_t i;
-    for (i = 0; i < 6; i++) {
-        if (v == tenths[i]) {
+    for (i = QAHRS_LSM9DS1_ODR_14_9; i <= QAHRS_LSM9DS1_ODR_952; i++) {
+        if (v == qahrs_lsm9ds1_odr_tenths_hz((qahrs_lsm9ds1_odr_t)i)) {
             break;
         }
     }
-    if (i == 6) {
+    if (i > QAHRS_LSM9DS1_ODR_952) {
         puts_P(PSTR("# odr: use 14.9, 59.5, 119, 238, 476 or 952\r\n"));
         return;
     }
-    odr = (qahrs_lsm9ds1_odr_t)(QAHRS_LSM9DS1_ODR_14_9 + i);
+    odr = (qahrs_lsm9ds1_odr_t)i;
     if (!sensor_ready) {
         puts_P(PSTR("# odr "));
         qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
@@ -736,8 +762,7 @@ static void cmd_odr(const char *args)
     loop_sync();
     puts_P(PSTR("# odr "));
     qahrs_avr_uart_put_q16(qahrs_lsm9ds1_odr_hz(odr), 1);
-    puts_P(PSTR(" Hz, loop period "));
-    qahrs_avr_uart_put_i32((int32_t)qahrs_avr_loop_period_cycles());
+    say_i32(PSTR(" Hz, loop period "), (int32_t)qahrs_avr_loop_period_cycles());
     puts_P(PSTR(" cycles\r\n"));
 }
 
@@ -776,7 +801,7 @@ static const char name_magcal[] PROGMEM = "magcal";
 static const char name_reboot[] PROGMEM = "reboot";
 #endif
 
-const app_cmd_t app_cmds[] = {
+const app_cmd_t app_cmds[] PROGMEM = {
     {name_help, cmd_help},     {name_odr, cmd_odr},          {name_out, cmd_out},
     {name_cal, cmd_cal},       {name_stat, cmd_stat},
 #if APP_MAGCAL
@@ -845,10 +870,9 @@ int main(void)
         err = read_raw(&last_raw);
         if (err == QAHRS_ERR_TIMEOUT) { /* no fresh sample this tick (counted in late=) */
             if (no_data_for_1s()) {
-                puts_P(PSTR("# ERROR: no sensor data for 1 s; re-initialising\r\n"));
-                stale_run = 0;
-                sensor_ready = 0;
-                sensor_start();
+                puts_P(PSTR("# ERROR: "));
+                puts_P(no_data_1s);
+                sensor_restart();
                 loop_sync();
             }
             app_cmd_poll();
@@ -875,37 +899,29 @@ int main(void)
             filter_settings(F16(APP_BETA));
         }
 #endif
-        if ((uint32_t)(t - t_print) >= APP_PRINT_MS) {
-            t_print = t;
+        if (due(&t_print, t, APP_PRINT_MS)) {
             print_outputs();
         }
-        if (qahrs_avr_loop_overruns() != ovr_reported && (uint32_t)(t - t_ovr_msg) >= 1000u) {
-            t_ovr_msg = t;
-            puts_P(PSTR("# overrun: the loop missed "));
-            qahrs_avr_uart_put_i32((int32_t)(qahrs_avr_loop_overruns() - ovr_reported));
-            puts_P(PSTR(" tick(s), total "));
+        if (qahrs_avr_loop_overruns() != ovr_reported && due(&t_ovr_msg, t, 1000u)) {
+            say_i32(PSTR("# overrun: the loop missed "),
+                    (int32_t)(qahrs_avr_loop_overruns() - ovr_reported));
             ovr_reported = qahrs_avr_loop_overruns();
-            qahrs_avr_uart_put_i32(ovr_reported);
-            puts_P(PSTR(" (period "));
-            qahrs_avr_uart_put_i32((int32_t)qahrs_avr_loop_period_cycles());
+            say_i32(PSTR(" tick(s), total "), ovr_reported);
+            say_i32(PSTR(" (period "), (int32_t)qahrs_avr_loop_period_cycles());
             puts_P(PSTR(" cycles)\r\n"));
         }
         qahrs_avr_loop_mark_done(); /* end of the sample: read, filter, output queued */
-        if ((uint32_t)(t - t_status) >= APP_STATUS_MS) {
-            t_status = t;
+        if (due(&t_status, t, APP_STATUS_MS)) {
             print_status();
         }
-        if ((uint32_t)(t - t_id) >= APP_ID_CHECK_MS) {
+        if (due(&t_id, t, APP_ID_CHECK_MS)) {
             /* a sensor that drops off the bus (connector, power) is noticed and re-initialised
              * instead of feeding 0xFF bytes to the filter */
-            t_id = t;
             err = qahrs_lsm9ds1_check_id(&app_dev, &qahrs_avr_hal);
             if (err != QAHRS_OK) {
                 puts_P(PSTR("# ERROR: sensor lost"));
                 print_err(err);
-                puts_P(PSTR("; re-initialising\r\n"));
-                sensor_ready = 0;
-                sensor_start();
+                sensor_restart();
                 loop_sync();
             }
         }
