@@ -421,13 +421,30 @@ THF_SMALL static int16_t dev16(int32_t d)
 /* field (Q16.16, any unit) -> scaled Q2.14: v * 2^s, rounded, saturated at +-32767. For the
  * usual -16 <= s < 0: round(v / 2^-s) = vh c + (vl c + 2^15) / 2^16 (floor) with c = 2^(16 + s),
  * two 16 x 16 products instead of a variable shift. */
+#if THF_COMPACT
+/* compact form: the shifts only (the products below give the same round half up of v / 2^-s;
+ * for s >= 0, shl_sat with the limit 32767 is the same saturated shift) */
+static void mag_q14(const qahrs_vec3_t *mag, int8_t s, int16_t o[3])
+{
+    const int32_t in[3] = {mag->x, mag->y, mag->z};
+    uint8_t i;
+    for (i = 0; i < 3; i++) {
+        int32_t x = in[i];
+        if (s < 0) {
+            x = sar_var(x, (uint8_t)(-s - 1));
+            x = sat16((x >> 1) + (x & 1)); /* rounded half up, no overflow */
+        } else {
+            x = shl_sat(x, s, 32767L);
+        }
+        o[i] = (int16_t)x;
+    }
+}
+#else
 THF_NOINLINE static void mag_q14(const qahrs_vec3_t *mag, int8_t s, int16_t o[3])
 {
     const int32_t in[3] = {mag->x, mag->y, mag->z};
     uint8_t i;
-    /* the products give round half up of v / 2^-s exactly as the shifts below: the size build
-     * keeps the shifts only */
-    if (!THF_COMPACT && s < 0 && s >= -16) {
+    if (s < 0 && s >= -16) {
         uint16_t c = (uint16_t)(1u << (uint8_t)(16 + s)); /* 2^(16 + s) <= 2^15 */
         for (i = 0; i < 3; i++) {
             int32_t x = in[i];
@@ -449,6 +466,7 @@ THF_NOINLINE static void mag_q14(const qahrs_vec3_t *mag, int8_t s, int16_t o[3]
         }
     }
 }
+#endif
 
 /* q (Q2.30, |q_i| <= 1) -> Q1.15, floor; +1.0 saturates to 32767 */
 THF_NOINLINE static void quat15(const int32_t q[4], int16_t o[4])
@@ -985,9 +1003,9 @@ THF_COLD int qahrs_thf_mag_reference(const qahrs_thf_t *f, qahrs_vec3_t *field)
     if (!(f->flags & F_HAS_REF)) {
         return QAHRS_ERR_STATE;
     }
-    /* scaled Q3.29 -> Q16.16 in the caller's unit: >> mag_shift */
-    field->x = s >= 0 ? (int32_t)((uint32_t)f->ref_h << s) : f->ref_h >> (-s);
+    /* scaled Q3.29 -> Q16.16 in the caller's unit: >> mag_shift (s in -27 .. 4) */
+    field->x = shift_signed(f->ref_h, s);
     field->y = 0;
-    field->z = s >= 0 ? (int32_t)((uint32_t)f->ref_v << s) : f->ref_v >> (-s);
+    field->z = shift_signed(f->ref_v, s);
     return QAHRS_OK;
 }
