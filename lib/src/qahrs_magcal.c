@@ -435,7 +435,8 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
  * avr-libc/libgcc and on SSE hosts), frexpf/ldexpf (exact) and comparisons are used: no libm
  * function that rounds (the square root is Newton's iteration in those operations). Hosts must
  * evaluate float in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction
- * is switched off above); test_magcal_avr checks the results byte for byte on 10 sessions.
+ * is switched off above); test_magcal_avr checks the results byte for byte on 40 sessions
+ * (10 simulated ones, 30 of arbitrary input reaching every error path).
  * A zero divisor (degenerate geometry) gives inf/NaN; every such path fails a comparison
  * written to be false for NaN and ends in an error code before any result is stored.
  */

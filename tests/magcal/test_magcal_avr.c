@@ -5,6 +5,7 @@
  * flash (from the link map) reported against 8 KB.
  *   test_magcal_avr <magcal_fw.elf> <magcal_fw.map>
  */
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -49,10 +50,9 @@ static void print_profile(qahrs_avrsim_t *s, const char *what)
     }
 }
 
-static void run_session(const ms_session_t *ses, uint64_t seed, int split, avr_figs_t *f)
+/* Offer g_raw[0 .. offered) on the host and on the target, compare the sums and the solve. */
+static void run_raw(size_t offered, int split, avr_figs_t *f)
 {
-    ms_rng_t rng;
-    ms_sensor_t sen;
     qahrs_magcal_t mc;
     qahrs_magcal_work_t work;
     qahrs_magcal_result_t res;
@@ -65,9 +65,6 @@ static void run_session(const ms_session_t *ses, uint64_t seed, int split, avr_f
     uint32_t addr, size;
     assert_non_null(s);
     memset(f, 0, sizeof(*f));
-    ms_seed(&rng, seed);
-    ms_random_sensor(&rng, &sen);
-    ms_generate(&rng, &sen, ses, g_raw);
     assert_int_equal(qahrs_avrsim_symbol(s, "g_mc", &addr, &size, NULL), 0);
     assert_int_equal(size, AVR_STATE_BYTES);
     assert_int_equal(qahrs_avrsim_symbol(s, "g_work", &addr, &size, NULL), 0);
@@ -78,7 +75,7 @@ static void run_session(const ms_session_t *ses, uint64_t seed, int split, avr_f
         qahrs_avrsim_profile(s, 1);
     }
     qahrs_magcal_start(&mc, 0);
-    for (k = 0; k < ses->offered; k++) {
+    for (k = 0; k < offered; k++) {
         int host_rc = qahrs_magcal_add(&mc, g_raw[k]);
         uint64_t cyc;
         assert_int_equal(qahrs_avrsim_write_sym(s, "g_in", 0, g_raw[k], 6), 0);
@@ -136,6 +133,16 @@ static void run_session(const ms_session_t *ses, uint64_t seed, int split, avr_f
     assert_int_equal(qahrs_avrsim_read_sym(s, "g_res", 0, avr_res, AVR_RESULT_BYTES), 0);
     assert_memory_equal(avr_res, &res, AVR_RESULT_BYTES);
     qahrs_avrsim_close(s);
+}
+
+static void run_session(const ms_session_t *ses, uint64_t seed, int split, avr_figs_t *f)
+{
+    ms_rng_t rng;
+    ms_sensor_t sen;
+    ms_seed(&rng, seed);
+    ms_random_sensor(&rng, &sen);
+    ms_generate(&rng, &sen, ses, g_raw);
+    run_raw(ses->offered, split, f);
 }
 
 static void print_figs(const char *name, const avr_figs_t *f)
@@ -227,6 +234,67 @@ static void test_solve_bit_exact_sessions(void **state)
            "degenerate %d, coverage %d, quality %d, other %d)\n",
            (unsigned)(sizeof cases / sizeof cases[0]), counts[0], counts[1], counts[2], counts[3],
            counts[4]);
+    assert_int_equal(counts[4], 0);
+}
+
+/*
+ * Arbitrary input (as test_solve_robust_to_arbitrary_input on the host): a cube of uniform
+ * noise, a line, two clusters, spheres with wild outliers, tiny spheres. These reach the
+ * degenerate paths of the float solve (zero or tiny divisors, inf/NaN routed to a gate); the
+ * result must still be the host's byte for byte, and never pass the gate.
+ */
+static void test_solve_bit_exact_arbitrary(void **state)
+{
+    ms_rng_t rng;
+    int t, counts[5] = {0};
+    avr_figs_t f;
+    (void)state;
+    ms_seed(&rng, 777);
+    for (t = 0; t < 30; t++) {
+        int kind = t % 6, k, a;
+        size_t n = (size_t)(60 + ms_uniform(&rng) * 2000);
+        double scale = 50.0 + ms_uniform(&rng) * 16000.0, c0[3], d[3];
+        for (a = 0; a < 3; a++) {
+            c0[a] = (ms_uniform(&rng) - 0.5) * 20000.0;
+            d[a] = ms_normal(&rng);
+        }
+        for (k = 0; k < (int)n; k++) {
+            double v[3];
+            for (a = 0; a < 3; a++) {
+                double x = ms_normal(&rng), y = ms_uniform(&rng) - 0.5;
+                v[a] = kind == 0   ? c0[a] + y * 2 * scale                           /* cube */
+                       : kind == 1 ? c0[a] + d[a] * y * scale                        /* line */
+                       : kind == 2 ? c0[a] + (k & 1 ? scale : -scale) * 0.3 + x * 30 /* clusters */
+                                   : x;
+            }
+            if (kind >= 3) { /* sphere (wild outliers for kind 4, tiny for 5) */
+                double nn = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+                double rad = kind == 5 ? 20.0 + 40.0 * ms_uniform(&rng) : scale * 0.45;
+                for (a = 0; a < 3; a++) {
+                    v[a] = c0[a] * 0.3 + v[a] / nn * rad;
+                    if (kind == 4 && ms_uniform(&rng) < 0.05) {
+                        v[a] += (ms_uniform(&rng) - 0.5) * 30000.0;
+                    }
+                }
+            }
+            for (a = 0; a < 3; a++) {
+                double c = floor(v[a] + 0.5);
+                g_raw[k][a] = (int16_t)(c > 32767 ? 32767 : c < -32768 ? -32768 : c);
+            }
+        }
+        run_raw(n, 0, &f);
+        counts[f.rc == QAHRS_OK                    ? 0
+               : f.rc == QAHRS_ERR_DEGENERATE      ? 1
+               : f.rc == QAHRS_ERR_MAGCAL_COVERAGE ? 2
+               : f.rc == QAHRS_ERR_MAGCAL_QUALITY  ? 3
+                                                   : 4]++;
+        if (kind != 3) {
+            assert_true(f.rc != QAHRS_OK); /* only the clean spheres may pass the gate */
+        }
+    }
+    printf("[magcal-avr] 30 arbitrary-input sessions bit-exact with the host (result codes: ok %d, "
+           "degenerate %d, coverage %d, quality %d, other %d)\n",
+           counts[0], counts[1], counts[2], counts[3], counts[4]);
     assert_int_equal(counts[4], 0);
 }
 
@@ -373,6 +441,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_hand_session_on_target),
         cmocka_unit_test(test_full_session_on_target),
         cmocka_unit_test(test_solve_bit_exact_sessions),
+        cmocka_unit_test(test_solve_bit_exact_arbitrary),
         cmocka_unit_test(test_eeprom_store_on_target),
     };
     if (argc < 4) {
