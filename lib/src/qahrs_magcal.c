@@ -11,7 +11,7 @@
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
  * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 10,073 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
+ * 9,925 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
  * (before 3.7 M), work area 670 B (879 B), accuracy figures of tests/magcal unchanged.
  */
 #include "qahrs/qahrs_magcal.h"
@@ -482,21 +482,18 @@ static MC_NOINLINE void put_fix(int32_t *dst, float a, int8_t q)
     *dst = r;
 }
 
-/* a . b over 3 entries, b with a stride */
-static MC_NOINLINE float dot3(const float *a, const float *b, uint8_t stride)
-{
-    return a[0] * b[0] + a[1] * b[stride] + a[2] * b[2u * stride];
-}
-
-/* sum a[i] b[i], i < n */
-static MC_NOINLINE float dotn(const float *a, const float *b, uint8_t n)
+/* sum a[i] b[i stride], i < n */
+static MC_NOINLINE float dots(const float *a, const float *b, uint8_t stride, uint8_t n)
 {
     float acc = 0.0f;
     while (n-- > 0u) {
-        acc += *a++ * *b++;
+        acc += *a++ * *b;
+        b += stride;
     }
     return acc;
 }
+#define dot3(a, b, stride) dots((a), (b), (stride), 3u)
+#define dotn(a, b, n)      dots((a), (b), 1u, (n))
 
 /* (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
 static MC_NOINLINE void rot3(float *x, float *y, uint8_t stride, float c, float s)

@@ -1,7 +1,7 @@
 /*
  * Calibration firmware for the simulated-device test (test_magcal_firmware): the on-device
  * magnetometer calibration flow on an ATmega328P + LSM9DS1, as a separate program because the
- * module (~10 KB linked plus 1.5 KB of float routines, see qahrs_magcal.h) does not fit next to
+ * module (~9.9 KB linked plus 1.5 KB of float routines, see qahrs_magcal.h) does not fit next to
  * the ~29 KB thesis firmware.
  *
  * Boot: load the EEPROM record (port/avr/magcal_store.c, version + CRC) and report it, or report
