@@ -137,25 +137,11 @@ int qahrs_madgwick_set_quat(qahrs_madgwick_t *f, const qahrs_quat_t *q)
 
 /* step = beta dt g / |g| in Q2.30 (g: any int32 4-vector, not all zero). g comes from 16-bit
  * Jacobian products (about 13 significant bits), so a 15-bit mantissa keeps its direction; the
- * length factor comes from the fast rsqrt (relative error < 3.2e-5 of beta dt). */
+ * length factor comes from the fast rsqrt (relative error < 3.2e-5 of beta dt). Rounded block
+ * scaling (no bias), then qahrs_grad_step (qahrs_vec.h; an AVR kernel where available). */
 static void gradient_step(const int32_t *g, int32_t bdt, int32_t *step)
 {
-    int16_t c[4];
-    qahrs_block_scale16(g, c, 4u, 14u); /* largest into [2^13, 2^14], rounded: no bias */
-    uint32_t s2 = 0;
-    for (uint8_t i = 0; i < 4u; i++) {
-        s2 += (uint32_t)qahrs_mul16(c[i], c[i]); /* [2^26, 2^30) */
-    }
-    /* k = 2 or 4; 0 only when all four |c_i| are exactly 2^14 (s2 = 2^30) */
-    uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu);
-    uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
-    /* |c| = sqrt(s2) = sqrt(mm / 2^32) 2^(16 - k/2)  =>  1/|c| = y 2^(k/2 - 31);
-     * step_i = c_i beta dt / |c| = mul_q15x32(kq, c_i) 2^(k/2), kq = beta dt y / 2^16 */
-    int32_t kq = qahrs_mul_q15x32(bdt, (int16_t)(y >> 1));
-    for (uint8_t i = 0; i < 4u; i++) {
-        int32_t p = qahrs_mul_q15x32(kq, c[i]);
-        step[i] = k == 2u ? p * 2 : (k == 0u ? p : p * 4);
-    }
+    qahrs_grad_step(g, bdt, step);
 }
 
 /* Block scale n int32 values to int16 mantissas (common power of two), largest |value| in

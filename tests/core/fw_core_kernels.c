@@ -13,7 +13,9 @@
  * a_i+2, with_v = i & 1: checksum of g (odd weights),
  * 11 qahrs_quat_add_dtheta with q = {a_i, b_i, a_i+1, b_i+1}, t = {a_i+2, b_i+2, a_i+3},
  * qs = 16-bit halves of b_i+3, a_i+4, step = {b_i+4, a_i+5, b_i+5, a_i+6} when i & 1, else
- * NULL: checksum of q (odd weights).
+ * NULL: checksum of q (odd weights),
+ * 12 qahrs_grad_step with g = {a_i, b_i, a_i+1, b_i+1} (all four = a_i when i mod 7 = 3; g_0 = 1
+ * for an all-zero g, outside the domain), bdt = a_i+2: checksum of step (odd weights).
  */
 #include <stdint.h>
 
@@ -135,6 +137,21 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                               7u * (uint32_t)q.z);
+            } else if (op == 12) {
+                const uint8_t j = (uint8_t)((i + 1u) % n);
+                int32_t g[4] = {a, b, g_a[j], g_b[j]}, st[4];
+                if (i % 7u == 3u) {
+                    g[1] = g[2] = g[3] = a;
+                }
+                if ((g[0] | g[1] | g[2] | g[3]) == 0) {
+                    g[0] = 1;
+                }
+                const int32_t bdt = g_a[(uint8_t)((i + 2u) % n)];
+                QAHRS_AVRSIM_START();
+                qahrs_grad_step(g, bdt, st);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)st[0] + 3u * (uint32_t)st[1] + 5u * (uint32_t)st[2] +
+                              7u * (uint32_t)st[3]);
             } else if (op == 7) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);

@@ -2,7 +2,7 @@
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
  * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
- * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S, qahrs_dtheta_avr.S), firmware built at the shipping
+ * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S, qahrs_dtheta_avr.S, qahrs_gstep_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -191,6 +191,19 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         qahrs_quat_add_dtheta_c(&q, &d, (k & 1u) ? st : NULL);
         return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                          7u * (uint32_t)q.z);
+    }
+    if (op == 12) {
+        const unsigned j1 = (k + 1u) % n;
+        int32_t g[4] = {a[k], b[k], a[j1], b[j1]}, st[4];
+        if (k % 7u == 3u) {
+            g[1] = g[2] = g[3] = a[k];
+        }
+        if ((g[0] | g[1] | g[2] | g[3]) == 0) {
+            g[0] = 1;
+        }
+        qahrs_grad_step_c(g, a[(k + 2u) % n], st);
+        return (int32_t)((uint32_t)st[0] + 3u * (uint32_t)st[1] + 5u * (uint32_t)st[2] +
+                         7u * (uint32_t)st[3]);
     }
     if (op == 9) {
         qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
@@ -383,6 +396,15 @@ static void test_quat_add_dtheta_bit_exact(void **state)
     check_op(11, "qahrs_quat_add_dtheta");
 }
 
+/* Gradient step: g of every magnitude (block exponents from left shifts to 18-bit right
+ * shifts, INT32_MIN, byte patterns, four equal components: s2 = 2^28 or 2^30, k = 2 or 0),
+ * random bdt; checksum of the four steps. */
+static void test_grad_step_bit_exact(void **state)
+{
+    (void)state;
+    check_op(12, "qahrs_grad_step");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -405,6 +427,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_quat_renormalize_bit_exact),
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta_bit_exact),
+        cmocka_unit_test(test_grad_step_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -88,6 +88,11 @@ void qahrs_quat_rows13_grad_avr(const int16_t *q, const int16_t *uv, int32_t *g,
 void qahrs_quat_add_dtheta_avr(void *q, const void *in, const int32_t *step);
 #define QAHRS_QUAT_ADD_DTHETA_KERNEL(q, in, s) qahrs_quat_add_dtheta_avr((q), (in), (s))
 
+/** @brief Speed helper: AVR kernel of the Madgwick gradient step bdt g / |g|
+ * (qahrs_grad_step, C reference in qahrs_vec.h), bit-exact. */
+void qahrs_grad_step_avr(const int32_t *g, int32_t bdt, int32_t *step);
+#define QAHRS_GRAD_STEP_KERNEL(g, b, s) qahrs_grad_step_avr((g), (b), (s))
+
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */
 /** @brief Inline AVR signed x unsigned 16 x 16 -> 32 product, bit-exact with qahrs_mul16su_c(). */

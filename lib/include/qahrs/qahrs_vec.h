@@ -212,6 +212,36 @@ uint16_t qahrs_rsqrt_mant_fast(uint32_t m);
 int32_t qahrs_rsqrt_mant(uint32_t m);
 
 /**
+ * @brief Madgwick gradient step (portable reference): step = bdt g / |g| in the format of bdt
+ * (Q2.30 in the filter), for any int32 g not all zero, 0 <= bdt. g is block scaled to 14-bit
+ * mantissas c (qahrs_block_scale16(g, c, 4, 14), rounded), s2 = sum c_i^2 in [2^26, 2^30],
+ * k = clz(s2) & ~1 (0, 2 or 4), y = qahrs_rsqrt_mant_fast(s2 << k), kq = mul_q15x32(bdt, y >> 1),
+ * step_i = mul_q15x32(kq, c_i) << k/2 (modulo 2^32).
+ * qahrs_grad_step() is this, or on AVR a bit-exact kernel (port/avr/kernels/qahrs_gstep_avr.S).
+ */
+static inline void qahrs_grad_step_c(const int32_t g[4], int32_t bdt, int32_t step[4])
+{
+    int16_t c[4];
+    qahrs_block_scale16(g, c, 4u, 14u);
+    uint32_t s2 = 0;
+    for (uint8_t i = 0; i < 4u; i++) {
+        s2 += (uint32_t)qahrs_mul16(c[i], c[i]);
+    }
+    const uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu);
+    const uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
+    const int32_t kq = qahrs_mul_q15x32(bdt, (int16_t)(y >> 1));
+    for (uint8_t i = 0; i < 4u; i++) {
+        const uint32_t p = (uint32_t)qahrs_mul_q15x32(kq, c[i]);
+        step[i] = (int32_t)(k == 2u ? p << 1 : (k == 0u ? p : p << 2));
+    }
+}
+#if defined(QAHRS_GRAD_STEP_KERNEL)
+#define qahrs_grad_step(g, b, s) QAHRS_GRAD_STEP_KERNEL((g), (b), (s))
+#else
+#define qahrs_grad_step(g, b, s) qahrs_grad_step_c((g), (b), (s))
+#endif
+
+/**
  * @brief 1/sqrt(x) for x in Q2.30 (x > 0), result in Q16.16, saturated at INT32_MAX
  * (x < 2^-32). Precise variant. @return 0 for x <= 0.
  */
