@@ -11,7 +11,7 @@
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
  * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 9,925 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
+ * 9,893 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
  * (before 3.7 M), work area 670 B (879 B), accuracy figures of tests/magcal unchanged.
  */
 #include "qahrs/qahrs_magcal.h"
@@ -31,8 +31,10 @@
  * targets, where every inlined 64-bit or float operation costs tens of bytes). */
 #if defined(__GNUC__)
 #define MC_NOINLINE __attribute__((noinline))
+#define MC_ONCE     inline __attribute__((always_inline)) /* called once: merged (smaller) */
 #else
 #define MC_NOINLINE
+#define MC_ONCE inline
 #endif
 
 /* Code size: on AVR the file is compiled for size (the solve runs once, off the sample loop),
@@ -606,7 +608,7 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
 }
 
 /* 2. Cholesky factor of the 10x10 moment matrix; the last pivot is the residual. */
-static MC_NOINLINE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
+static MC_ONCE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
 {
     uint8_t i, j;
     for (j = 0; j < 10u; j++) {

@@ -63,7 +63,7 @@
  * plus the 670-byte work area (transient, caller-provided: it may overlay any other buffer).
  * Flash: on AVR the file is compiled for size without inlining (and -mcall-prologues,
  * lib/CMakeLists.txt), except the sampling functions (-O2): the sampling half is 2.3 KB, the
- * whole object 11.3 KB, 9,925 B of it linked into a firmware that calibrates, plus avr-libc's
+ * whole object 11.3 KB, 9,893 B of it linked into a firmware that calibrates, plus avr-libc's
  * float routines (1.5 KB, shared with any other float user) and 0.6 KB of libgcc 64-bit helpers
  * (bench: bench_fixed_magcal.elf; the 64-bit fixed-point solve this replaced was 18,085 B plus
  * 1.1 KB of libgcc). Still NOT within the issue's 8 KB, nor next to the ~29 KB thesis firmware:
