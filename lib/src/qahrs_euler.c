@@ -32,14 +32,17 @@
 
 #if defined(__GNUC__) && defined(__OPTIMIZE_SIZE__)
 /* built for size (-Os: the thesis firmware's lib/): the helpers stay functions (same bits) */
-#define QAHRS_NOINLINE __attribute__((noinline))
-#define QAHRS_INLINE   __attribute__((noinline))
+#define QAHRS_NOINLINE  __attribute__((noinline))
+#define QAHRS_INLINE    __attribute__((noinline))
+#define QAHRS_OS_NOINLINE __attribute__((noinline))
 #elif defined(__GNUC__)
-#define QAHRS_NOINLINE __attribute__((noinline))
-#define QAHRS_INLINE   inline __attribute__((always_inline))
+#define QAHRS_NOINLINE  __attribute__((noinline))
+#define QAHRS_INLINE    inline __attribute__((always_inline))
+#define QAHRS_OS_NOINLINE
 #else
 #define QAHRS_NOINLINE
 #define QAHRS_INLINE inline
+#define QAHRS_OS_NOINLINE
 #endif
 
 /* Angle unit: 2^-21 rad (Q11.21): radians out are one shift, the constants are rounded
@@ -159,7 +162,7 @@ static QAHRS_INLINE uint16_t hypm1_q17(uint16_t t)
 }
 
 /* v >> n for any n (byte steps first: cheap on 8-bit parts). */
-static uint32_t shr32(uint32_t v, uint8_t n)
+static QAHRS_OS_NOINLINE uint32_t shr32(uint32_t v, uint8_t n)
 {
     if (n > 31) {
         return 0;
@@ -176,7 +179,7 @@ static uint32_t shr32(uint32_t v, uint8_t n)
 }
 
 /* Upper 16 bits of a normalised (bit 31 set) value, rounded, saturated. */
-static uint16_t round_hi16(uint32_t v)
+static QAHRS_OS_NOINLINE uint16_t round_hi16(uint32_t v)
 {
     uint16_t h = (uint16_t)(v >> 16);
     if ((v & 0x8000u) && h != 0xFFFFu) {
@@ -261,7 +264,7 @@ static QAHRS_NOINLINE void pair_eval(int32_t y, int32_t x, struct pair *p)
 }
 
 /* Wrap an angle in [-2 pi, 2 pi] to [-pi, pi). */
-static int32_t wrap(int32_t a)
+static QAHRS_OS_NOINLINE int32_t wrap(int32_t a)
 {
     if (a >= ANG_HALF) {
         a -= ANG_TURN;

@@ -7,7 +7,13 @@
 #  - thesis_magcal.elf: thesis.elf with the magnetometer calibration mode (APP_MAGCAL=1).
 # All run the simulation test suite (tests/firmware); a test checks that thesis.elf and
 # thesis_o2.elf print bit-identical attitudes. Each build prints its size (avr-size);
-# tests/firmware gates the sizes.
+# tests/firmware gates the sizes (flash <= 31,744 B: 512 B spare on an Uno; static RAM + measured
+# stack peak leaving >= 256 B of the 2 KB untouched).
+# Measured 2026-12-21 (avr-gcc 5.4; flash = .text + .data; RAM = static + stack peak in the
+# simulation tests): thesis.elf 26,314 B, 417 + 525 B; thesis_o2.elf 29,162 B; thesis_thf.elf
+# 31,132 B, 523 + 525 B; thesis_magcal.elf 40,498 B (does NOT fit: 8,754 B over the 31,744 B
+# gate, 8,242 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of float library,
+# app_magcal.c 1.8 KB, record 0.7 KB), 692 + 1,031 B (stack peak after the solve).
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
 get_target_property(_qahrs_rel qahrs SOURCES)

@@ -3,9 +3,18 @@
  * raw magnetometer counts read by the main loop, the result stored in EEPROM (magcal_store.c)
  * and loaded at boot. Only built with APP_MAGCAL=1.
  *
- * RAM: the 264-byte session state is static; the solve's 879-byte work area lives on the stack
- * of solve() only while it runs (nothing else deep is on the stack then: the main loop calls it),
- * so it costs no static RAM; the measured stack peak (status line) includes it.
+ * RAM: the 264-byte session state is static; the solve's work area (qahrs_magcal_work_t, 670 B
+ * on 2026-12-21) lives on the stack of solve() only while it runs (nothing else deep is on the
+ * stack then: the main loop calls it), so it costs no static RAM; the measured stack peak
+ * (status line) includes it: 1,031 B after a solve, with 692 B of static RAM (simulation,
+ * test_firmware_sim --magcal, 2026-12-21).
+ *
+ * Measured (tests/firmware, 2026-12-21): a 120 s by-hand session (qahrs_sim HAND_ROTATION,
+ * +-45 deg tilt, soft iron 8-12 % with coupling, hard iron 0.44 gauss) gives 14 progress lines,
+ * "rc=0 ok", a calibration whose heading RMS against the true distortion is 0.33 deg (all
+ * headings, level and 30 deg tilt), and 0.5 deg RMS heading of the printed attitude afterwards.
+ * Flash 1.8 KB for this file; the whole thesis_magcal.elf does not fit the part yet (see
+ * CMakeLists.txt).
  */
 #include "app_magcal.h"
 
