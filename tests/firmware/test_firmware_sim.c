@@ -7,8 +7,8 @@
  *  - no sensor, a wrong WHO_AM_I, a dead magnetometer: a clear message, retried, no hang;
  *  - motion during the still calibration is detected and reported.
  * With --magcal (a build with APP_MAGCAL=1), also the calibration mode: blank and corrupt EEPROM
- * reported at boot; a by-hand session, the record stored and loaded after a reboot, and the
- * heading within 1 deg of the truth afterwards.
+ * reported at boot; a too short session rejected and not stored; a by-hand session, the record
+ * stored and loaded after a reboot, and the heading within 1 deg of the truth afterwards.
  * The trajectory is made by qahrs_sim with noise, gyro bias and the hard/soft-iron distortion
  * that the firmware's app_config.h calibration undoes (S_dist = APP_MAG_SOFT^-1).
  */
@@ -851,6 +851,44 @@ static void test_magcal_bad_crc_reported_at_boot(void **state)
     free(traj);
 }
 
+/* A session ended after 3 s of rotation: the gate rejects it, nothing is stored (the EEPROM
+ * stays blank) and the attitude output goes on. */
+static void test_magcal_short_session_rejected_not_stored(void **state)
+{
+    (void)state;
+    size_t n, n_hand_end;
+    g_rate = 59.5;
+    qahrs_sim_sample_t *traj = make_magcal_traj(22.0, 10.0, 5.0, &n_hand_end, &n);
+    vlsm9ds1_t *v = open_fw(g_elf, NULL);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    assert_non_null(run_until_line(v, "# running", 0, 22.0));
+    size_t from;
+    vlsm9ds1_uart(v, &from);
+    vlsm9ds1_send(v, "magcal\n");
+    assert_int_equal(vlsm9ds1_run(v, vlsm9ds1_time(v) + 3.0), 0);
+    vlsm9ds1_send(v, "magcal end\n");
+    const char *res = run_until_line(v, "# magcal: result", from, vlsm9ds1_time(v) + 2.0);
+    if (!res) {
+        dump_tail(v, 1500);
+    }
+    assert_non_null(res);
+    const char *eol = strchr(res, '\r');
+    printf("  3 s of rotation: %.*s\n", eol ? (int)(eol - res) : 120, res);
+    assert_null(strstr(res, " ok"));
+    assert_non_null(run_until_line(v, "# magcal: not stored", from, vlsm9ds1_time(v) + 1.0));
+    uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES];
+    assert_int_equal(vlsm9ds1_eeprom(v, 0, rec, sizeof rec, 0), 0);
+    for (size_t i = 0; i < sizeof rec; i++) {
+        assert_int_equal(rec[i], 0xFF); /* still blank */
+    }
+    size_t from2;
+    vlsm9ds1_uart(v, &from2);
+    assert_non_null(run_until_line(v, "\nA ", from2, vlsm9ds1_time(v) + 1.0));
+    vlsm9ds1_close(v);
+    free(traj);
+}
+
 /* The whole flow: boot (no record), still calibration, "magcal", 120 s of by-hand rotation with
  * progress lines, "magcal end", the solve on the device, the record in EEPROM; then the device's
  * calibration against the true distortion, and the heading of the printed attitude while the
@@ -1082,6 +1120,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest magcal_tests[] = {
         cmocka_unit_test(test_magcal_blank_eeprom_reported_at_boot),
         cmocka_unit_test(test_magcal_bad_crc_reported_at_boot),
+        cmocka_unit_test(test_magcal_short_session_rejected_not_stored),
         cmocka_unit_test(test_magcal_session_stored_loaded_heading_within_1deg),
     };
     int failed = 0;
