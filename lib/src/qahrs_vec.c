@@ -395,6 +395,14 @@ void qahrs_quat_to_fix16(const qahrs_quat_t *q, fix16_t out[4])
     out[3] = qahrs_fix16_from_q30(q->z);
 }
 
+/* On AVR an assembly kernel of the same steps (port/avr/kernels/qahrs_q15_avr.S, bit-exact with
+ * this C version: tests/core/test_core_kernels_avr). */
+#if defined(QAHRS_QUAT_TO_Q15_KERNEL)
+void qahrs_quat_to_q15(const qahrs_quat_t *q, qahrs_q15_t out[4])
+{
+    qahrs_quat_to_q15_avr(q, out);
+}
+#else
 /* round(x / 2^15) saturated to int16: the result leaves the int16 range iff x + 2^14 >= 2^30 or
  * x + 2^14 < -2^30; otherwise it is bits 15..30 of t = x + 2^14 (a word move and one bit). */
 static inline qahrs_q15_t q15_of_q30(int32_t x)
@@ -416,6 +424,7 @@ void qahrs_quat_to_q15(const qahrs_quat_t *q, qahrs_q15_t out[4])
     out[2] = q15_of_q30(q->y);
     out[3] = q15_of_q30(q->z);
 }
+#endif
 
 qahrs_q30_t qahrs_q30_from_fix16(fix16_t x)
 {

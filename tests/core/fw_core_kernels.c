@@ -15,7 +15,8 @@
  * qs = 16-bit halves of b_i+3, a_i+4, step = {b_i+4, a_i+5, b_i+5, a_i+6} when i & 1, else
  * NULL: checksum of q (odd weights),
  * 12 qahrs_grad_step with g = {a_i, b_i, a_i+1, b_i+1} (all four = a_i when i mod 7 = 3; g_0 = 1
- * for an all-zero g, outside the domain), bdt = a_i+2: checksum of step (odd weights).
+ * for an all-zero g, outside the domain), bdt = a_i+2: checksum of step (odd weights),
+ * 13 qahrs_quat_to_q15 of q = {a_i, b_i, a_i+1, b_i+1}: checksum of the four (odd weights).
  */
 #include <stdint.h>
 
@@ -152,6 +153,15 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)st[0] + 3u * (uint32_t)st[1] + 5u * (uint32_t)st[2] +
                               7u * (uint32_t)st[3]);
+            } else if (op == 13) {
+                const uint8_t j = (uint8_t)((i + 1u) % n);
+                const qahrs_quat_t q = {a, b, g_a[j], g_b[j]};
+                int16_t o[4];
+                QAHRS_AVRSIM_START();
+                qahrs_quat_to_q15(&q, o);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)(int32_t)o[0] + 3u * (uint32_t)(int32_t)o[1] +
+                              5u * (uint32_t)(int32_t)o[2] + 7u * (uint32_t)(int32_t)o[3]);
             } else if (op == 7) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);

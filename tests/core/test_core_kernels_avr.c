@@ -2,7 +2,8 @@
  * On-target bit-exactness of the speed kernels of the Madgwick filter (port/avr/kernels/
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
  * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
- * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S, qahrs_dtheta_avr.S, qahrs_gstep_avr.S), firmware built at the shipping
+ * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S, qahrs_dtheta_avr.S, qahrs_gstep_avr.S,
+ * qahrs_q15_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -205,6 +206,14 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return (int32_t)((uint32_t)st[0] + 3u * (uint32_t)st[1] + 5u * (uint32_t)st[2] +
                          7u * (uint32_t)st[3]);
     }
+    if (op == 13) { /* host build: the C function */
+        const unsigned j1 = (k + 1u) % n;
+        const qahrs_quat_t q = {a[k], b[k], a[j1], b[j1]};
+        int16_t o[4];
+        qahrs_quat_to_q15(&q, o);
+        return (int32_t)((uint32_t)(int32_t)o[0] + 3u * (uint32_t)(int32_t)o[1] +
+                         5u * (uint32_t)(int32_t)o[2] + 7u * (uint32_t)(int32_t)o[3]);
+    }
     if (op == 9) {
         qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
         qahrs_quat_renormalize(&q);
@@ -257,6 +266,12 @@ static void check_op(uint8_t op, const char *name)
             const long i = done + k;
             if (op == 9) {
                 renorm_operands(i, &a[k], &b[k]);
+            } else if (op == 13 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 45000) {
+                /* the saturation thresholds and the wrap of x + 2^14, +-3, and rounding ties */
+                static const int32_t thr[] = {0x3FFFC000, -0x40004000, 0x7FFFC000, 0x40000000,
+                                              -0x40000000, INT32_MIN + 3};
+                a[k] = thr[rnd() % 6u] + (int32_t)(rnd() % 7u) - 3;
+                b[k] = (int32_t)((rnd() & 0xFFFF8000u) | 0x4000u);
             } else if (op == 11 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 45000) {
                 /* t = m 2^15 + 2^14 times an odd qs is an exact rounding tie of the product */
                 a[k] = (int32_t)((rnd() & 0xFFFF8000u) | 0x4000u);
@@ -405,6 +420,14 @@ static void test_grad_step_bit_exact(void **state)
     check_op(12, "qahrs_grad_step");
 }
 
+/* Q1.15 copy of q: both saturation thresholds and the wrap of x + 2^14 (+-3 around each),
+ * rounding ties, edges, random components; checksum of the four. */
+static void test_quat_to_q15_bit_exact(void **state)
+{
+    (void)state;
+    check_op(13, "qahrs_quat_to_q15");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -428,6 +451,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta_bit_exact),
         cmocka_unit_test(test_grad_step_bit_exact),
+        cmocka_unit_test(test_quat_to_q15_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

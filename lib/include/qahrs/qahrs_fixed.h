@@ -93,6 +93,9 @@ void qahrs_quat_add_dtheta_avr(void *q, const void *in, const int32_t *step);
 void qahrs_grad_step_avr(const int32_t *g, int32_t bdt, int32_t *step);
 #define QAHRS_GRAD_STEP_KERNEL(g, b, s) qahrs_grad_step_avr((g), (b), (s))
 
+void qahrs_quat_to_q15_avr(const void *q, int16_t *out); /**< qahrs_quat_to_q15() kernel */
+#define QAHRS_QUAT_TO_Q15_KERNEL 1
+
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */
 /** @brief Inline AVR signed x unsigned 16 x 16 -> 32 product, bit-exact with qahrs_mul16su_c(). */
