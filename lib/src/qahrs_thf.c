@@ -12,6 +12,17 @@
  *  field rotated to the earth frame, disturbance tests Q2.14 (int16), products Q4.28
  *  earth-frame low-pass products                       24-bit operands (qahrs_mul_q30_24)
  * Only init divides; update uses qahrs_fixed.h products, shifts and one qahrs_rsqrt_mant.
+ *
+ * Two builds, one result: at -O2 (benchmarks, cycle gates) the hot helpers are unrolled; a size
+ * build (__OPTIMIZE_SIZE__, the example firmware's -Os) compiles compact forms (THF_COMPACT
+ * below) that give bit-identical states. Evidence (2026-12-21): tests/thf/thf_digest.c (digests
+ * of the whole state after each of 2,695,730 updates: BROAD trials in several modes, rates and
+ * settings, random inputs, an init sweep) identical at -O2 and -Os on the host and with the code
+ * before the compact forms (but for the fix of the rate-norm overflow beyond 90 rad/s, which
+ * changes random runs only); test_thf_avr / test_thf_avr_os (target == host byte for byte at -O2
+ * and -Os). Flash of this file on AVR: 14,087 B at -O2 (bench map; 14,657 B before), 9,099 B at
+ * -Os -mcall-prologues -mstrict-X (12,047 B before; plain -Os 9,699 B, 13,127 B before); cycles
+ * at -O2 12,569 / 12,749 (rest path) per 9-axis update.
  */
 #include "qahrs/qahrs_thf.h"
 

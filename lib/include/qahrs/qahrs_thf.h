@@ -45,10 +45,13 @@
  * Measured (tests/thf, bench/fw/ops_fixed_thf.c): BROAD, nine trials, mean total RMSE 2.02 deg
  * at 285.7 Hz (first-sample or learned reference), 2.03 deg at ~119 Hz, 2.17 deg at ~59.5 Hz;
  * within 0.015 deg of the double-precision reference on every trial and rate; the AVR build
- * leaves a state identical byte for byte to the host build's. ATmega328P at -O2 (worst case,
- * cycles): 9-axis update 12,763 (rest path; 12,554 otherwise), 6-axis 8,792, first update
- * (initial attitude) 16,703; whole pipeline (raw-count scaling, magnetometer calibration, update,
- * Euler angles) 15,498 on its worst (rest) path (bench, 2026-12-13); 128-byte state.
+ * leaves a state identical byte for byte to the host build's, at -O2 and at -Os. ATmega328P at
+ * -O2 (worst case, cycles): 9-axis update 12,749 (rest path; 12,569 otherwise), 6-axis 8,794,
+ * first update (initial attitude) 16,704; whole pipeline (raw-count scaling, magnetometer
+ * calibration, update, Euler angles) 15,482 on its worst (rest) path (bench, 2026-12-21).
+ * Flash (qahrs_thf.c, 2026-12-21): 14,087 B at -O2 (bench link map); 9,099 B at -Os
+ * -mcall-prologues -mstrict-X (the example firmware's build of lib/; 9,699 B at plain -Os),
+ * where compact forms of the update's helpers are compiled (same results). 128-byte state.
  */
 #ifndef QAHRS_THF_H
 #define QAHRS_THF_H
