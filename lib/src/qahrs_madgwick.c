@@ -166,9 +166,7 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
     fg[1] = qahrs_mul_q30_24(q->y, q->z) + qahrs_mul_q30_24(q->w, q->x) - (a[1] >> 1);
     fg[2] = (int32_t)0x20000000L - qahrs_mul_q30_24(q->x, q->x) - qahrs_mul_q30_24(q->y, q->y) -
             (a[2] >> 1);
-    if ((fg[0] | fg[1] | fg[2]) == 0) {
-        return 0u;
-    }
+    /* (an all-zero f_g block scales to zeros and ends in g = 0 below: no test of its own) */
     block13(fg, u, 3);
     qahrs_quat_rows13_grad(qs, u, g, 0u); /* g = J_z^T u (halved) */
     if ((g[0] | g[1] | g[2] | g[3]) == 0) {
@@ -211,9 +209,7 @@ __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, co
 {
     int32_t fv[6]; /* u, v (Q4.28) */
     marg_objective(&f->q, a, m, fv);
-    if ((fv[0] | fv[1] | fv[2] | fv[3] | fv[4] | fv[5]) == 0) {
-        return 0u;
-    }
+    /* (all-zero u, v block scale to zeros and end in g = 0 below: no test of their own) */
     int32_t g[4];
     int16_t uv[6];
     block13(fv, uv, 6);                    /* one block scale: u = uv[0..2], v = uv[3..5] */
