@@ -567,21 +567,23 @@ THF_NOINLINE static void qinc(int32_t q[4], const int16_t q15[4], const int32_t 
 #if THF_COMPACT
 static void renorm(int32_t q[4])
 {
-    int16_t h[4];
     int32_t sq = 0, cross = 0, e;
     uint8_t i;
     for (i = 0; i < 4; i++) {
-        h[i] = (int16_t)((uint32_t)q[i] >> 16);
-        sq += qahrs_mul16(h[i], h[i]);
-        cross += qahrs_mul16(h[i], (int16_t)((uint16_t)q[i] >> 1));
+        int32_t v = q[i];
+        int16_t h = (int16_t)((uint32_t)v >> 16);
+        sq += qahrs_mul16(h, h);
+        cross += qahrs_mul16(h, (int16_t)((uint16_t)v >> 1));
     }
     e = (ONE - sq * 4 - (int32_t)((uint32_t)(int32_t)(int16_t)((uint32_t)cross >> 16) << 4)) >> 1;
     for (i = 0; i < 4; i++) {
+        int32_t v = q[i];
         if ((uint32_t)(e + 0x2000L) < 0x4000UL) {
-            q[i] += qahrs_mul16(h[i], (int16_t)((uint16_t)e << 2)) >> 16;
+            v += qahrs_mul16((int16_t)((uint32_t)v >> 16), (int16_t)((uint16_t)e << 2)) >> 16;
         } else {
-            q[i] += qahrs_mul_q30(q[i], e);
+            v += qahrs_mul_q30(v, e);
         }
+        q[i] = v;
     }
 }
 #else
@@ -635,23 +637,30 @@ THF_SMALL static int16_t off15(int32_t v)
 
 /* rotation matrix (sensor to earth) from q in Q1.15; entries Q1.15 (+1.0 saturates to 32767) */
 #if THF_COMPACT
-/* compact form, the same sums: r_ii = 1 - 2 (v_a^2 + v_b^2) over the two other axes; r_ij =
- * 2 (v_i v_j -+ w v_k), k the third axis, minus where j follows i cyclically (xy - wz, yz - wx,
- * zx - wy) */
+/* compact form, the same sums: r_ii = 1 - 2 (v_a^2 + v_c^2) over the two other axes a < c;
+ * r_ij = 2 (v_i v_j -+ w v_k), k the third axis, minus where j follows i cyclically (xy - wz,
+ * yz - wx, zx - wy). Indices into q (w, x, y, z); products through one call site each. */
+THF_NOINLINE static int32_t qq(const int16_t q[4], uint8_t a, uint8_t b)
+{
+    return qahrs_mul16(q[a], q[b]);
+}
+
 static void rot_matrix15(const int16_t q[4], int16_t r[9])
 {
-    const int16_t *v = q + 1;
     uint8_t i, j;
-    for (i = 0; i < 3; i++) {
-        for (j = 0; j < 3; j++) {
-            int32_t e;
+    for (i = 1; i <= 3; i++) {
+        for (j = 1; j <= 3; j++) {
+            uint8_t a = i, b = j, c = 0, d = (uint8_t)(6 - i - j);
+            int32_t e, t;
             if (i == j) {
-                uint8_t a = (uint8_t)(i == 2 ? 0 : i + 1), b = (uint8_t)(3 - i - a);
-                e = qahrs_mul16(v[a], v[a]) + qahrs_mul16(v[b], v[b]);
-                *r++ = diag15(e);
+                a = b = (uint8_t)(i == 1 ? 2 : 1);
+                c = d = (uint8_t)(i == 3 ? 2 : 3);
+            }
+            e = qq(q, a, b);
+            t = qq(q, c, d);
+            if (i == j) {
+                *r++ = diag15(e + t);
             } else {
-                int32_t t = qahrs_mul16(q[0], v[3 - i - j]);
-                e = qahrs_mul16(v[i], v[j]);
                 *r++ = off15((uint8_t)(j - i) == 1u || (uint8_t)(i - j) == 2u ? e - t : e + t);
             }
         }
