@@ -113,19 +113,19 @@ const qahrs_thf_settings_t qahrs_thf_default_settings = {
 
 /* ---------------------------------------------------------------- helpers */
 
-static int32_t sat32(int32_t x, int32_t lim)
+THF_SMALL static int32_t sat32(int32_t x, int32_t lim)
 {
     return x > lim ? lim : (x < -lim ? -lim : x);
 }
 
-static int16_t sat16(int32_t x)
+THF_SMALL static int16_t sat16(int32_t x)
 {
     return (int16_t)(x > 32767L ? 32767L : (x < -32767L ? -32767L : x));
 }
 
 /* x << s with saturation at +-lim (s >= 0), or arithmetic x >> -s */
 /* 32-bit shift by a variable count, whole bytes first (8-bit targets shift one bit per step) */
-static uint32_t shl_var(uint32_t x, uint8_t s)
+THF_SMALL static uint32_t shl_var(uint32_t x, uint8_t s)
 {
     while (s >= 8) {
         x <<= 8;
@@ -134,7 +134,7 @@ static uint32_t shl_var(uint32_t x, uint8_t s)
     return x << s;
 }
 
-static int32_t sar_var(int32_t x, uint8_t s)
+THF_SMALL static int32_t sar_var(int32_t x, uint8_t s)
 {
     while (s >= 8) {
         x >>= 8;
