@@ -59,7 +59,7 @@
  *
  * Cost (ATmega328P, avr-gcc 5.4, simavr, tests/magcal/test_magcal_avr and the bench, measured
  * 2026-12-21): state 264 bytes; add <= 8.8 k cycles per accepted sample (offer <= 3.5 k +
- * finish <= 5.4 k), ~0.35 k for a skipped one; solve ~1.3 M cycles (0.08 s), 143 bytes of stack
+ * finish <= 5.4 k), ~0.35 k for a skipped one; solve ~1.36 M cycles (0.085 s), 151 bytes of stack
  * plus the 670-byte work area (transient, caller-provided: it may overlay any other buffer).
  * Flash: on AVR the file is compiled for size without inlining (and -mcall-prologues,
  * lib/CMakeLists.txt), except the sampling functions (-O2): the sampling half is 2.3 KB, the
