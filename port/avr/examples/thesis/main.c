@@ -324,9 +324,9 @@ static fix16_t sample_rate_hz(void)
  * Timer0 (64-cycle resolution) over 32 samples at up to 59.5 Hz (0.54 s there), 32 << k samples
  * at 59.5 * 2^k Hz (0.54 s at every faster rate), so that the loop timer and the filter's dt follow
  * the real rate. Each end of the measurement is late by up to one status read (16 bits at the
- * 125 kHz SPI clock: 2,048 cycles), 0.04 % of the measured time: 32 samples only would give up to
- * 0.4 % at 952 Hz, beyond the 0.25 % within which the nominal rate is kept. The accelerometer's
- * XLDA bit paces it (the gyro's data stays for the loop).
+ * 125 kHz SPI clock: 2,048 cycles), at most 0.05 % of the 0.54 s; 32 samples only would give up
+ * to 0.8 % at 952 Hz (0.4 % seen in the simulation), beyond the 0.25 % within which the nominal
+ * rate is kept. The accelerometer's XLDA bit paces it (the gyro's data stays for the loop).
  */
 static void measure_odr(void)
 {
