@@ -160,15 +160,7 @@ THF_COLD static int32_t shl_sat(int32_t x, int8_t s, int32_t lim)
 }
 
 /* out[i] = in[i] << s (>> -s), saturated at +-lim, for three values */
-#if THF_COMPACT
-static void shl_sat3(const int32_t in[3], int8_t s, int32_t lim, int32_t out[3])
-{
-    uint8_t i;
-    for (i = 0; i < 3; i++) {
-        out[i] = shl_sat(in[i], s, lim);
-    }
-}
-#else
+#if !THF_COMPACT /* the size build calls shl_sat per component */
 THF_NOINLINE static void shl_sat3(const int32_t in[3], int8_t s, int32_t lim, int32_t out[3])
 {
     uint8_t i;
@@ -839,12 +831,19 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
     uint8_t i;
 
     /* accelerometer in Q6.26 g, saturated at +-16 g */
+#if THF_COMPACT
+    for (i = 0; i < 3; i++) {
+        int32_t x = shl_sat(ain[i], f->acc_shift, 0x3FFFFFFFL);
+        a[i] = f->acc_r != ONE ? sat32(qahrs_mul_q30(x, f->acc_r), ONE) : x;
+    }
+#else
     shl_sat3(ain, f->acc_shift, 0x3FFFFFFFL, a);
     if (f->acc_r != ONE) { /* accel_one_g a power of two (1 g, counts at +-2 g...): no product */
         for (i = 0; i < 3; i++) {
             a[i] = sat32(qahrs_mul_q30(a[i], f->acc_r), ONE);
         }
     }
+#endif
     if (!started) {
         if (!have_acc) {
             return;
