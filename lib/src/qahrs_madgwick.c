@@ -184,22 +184,8 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
 __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, const int32_t *a,
                                                      const int32_t *m, int32_t *fv)
 {
-    int32_t r[6];
-    qahrs_quat_rows13(q, r); /* rows 1 and 3 of R in Q2.30 (24-bit products) */
-    const int32_t *r1 = &r[0], *r3 = &r[3];
-    const int32_t bz = qahrs_mul_q30_24(r3[0], m[0]) + qahrs_mul_q30_24(r3[1], m[1]) +
-                       qahrs_mul_q30_24(r3[2], m[2]);
-    const int32_t bx = qahrs_sqrt_q30(QAHRS_Q30_ONE - qahrs_mul_q30(bz, bz));
-    /* f_g = r3 - a, f_b = bx r1 + bz r3 - m (Q4.28), then u = f_g + bz f_b (|u| < 4) into
-     * fv[0..2] and v = bx f_b (|v| < 2) into fv[3..5], Q4.28 (Q1.15 bz, bx) */
-    const int16_t bx15 = qahrs_q30_to_q15(bx), bz15 = qahrs_q30_to_q15(bz);
-    for (uint8_t i = 0; i < 3u; i++) {
-        const int32_t fg = (r3[i] >> 2) - (a[i] >> 2);
-        const int32_t fb =
-            ((qahrs_mul_q30_24(bx, r1[i]) + qahrs_mul_q30_24(bz, r3[i])) >> 2) - (m[i] >> 2);
-        fv[i] = fg + qahrs_mul_q15x32(fb, bz15);
-        fv[3u + i] = qahrs_mul_q15x32(fb, bx15);
-    }
+    /* qahrs_vec.h: the steps above as one function (an AVR kernel where available) */
+    qahrs_marg_objective(q, a, m, fv);
 }
 
 /* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */

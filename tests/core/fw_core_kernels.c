@@ -16,7 +16,9 @@
  * NULL: checksum of q (odd weights),
  * 12 qahrs_grad_step with g = {a_i, b_i, a_i+1, b_i+1} (all four = a_i when i mod 7 = 3; g_0 = 1
  * for an all-zero g, outside the domain), bdt = a_i+2: checksum of step (odd weights),
- * 13 qahrs_quat_to_q15 of q = {a_i, b_i, a_i+1, b_i+1}: checksum of the four (odd weights).
+ * 13 qahrs_quat_to_q15 of q = {a_i, b_i, a_i+1, b_i+1}: checksum of the four (odd weights),
+ * 14 qahrs_marg_objective with q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3},
+ * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights).
  */
 #include <stdint.h>
 
@@ -162,6 +164,21 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)(int32_t)o[0] + 3u * (uint32_t)(int32_t)o[1] +
                               5u * (uint32_t)(int32_t)o[2] + 7u * (uint32_t)(int32_t)o[3]);
+            } else if (op == 14) {
+#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
+                const qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
+                const int32_t va[3] = {g_a[KFW_AT(2u)], g_b[KFW_AT(2u)], g_a[KFW_AT(3u)]};
+                const int32_t vm[3] = {g_b[KFW_AT(3u)], g_a[KFW_AT(4u)], g_b[KFW_AT(4u)]};
+#undef KFW_AT
+                int32_t fv[6];
+                QAHRS_AVRSIM_START();
+                qahrs_marg_objective(&q, va, vm, fv);
+                QAHRS_AVRSIM_STOP();
+                uint32_t sum = 0;
+                for (uint8_t t = 0; t < 6u; t++) {
+                    sum += (uint32_t)(2u * t + 1u) * (uint32_t)fv[t];
+                }
+                r = (int32_t)sum;
             } else if (op == 7) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);

@@ -3,7 +3,7 @@
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
  * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
  * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S, qahrs_dtheta_avr.S, qahrs_gstep_avr.S,
- * qahrs_q15_avr.S), firmware built at the shipping
+ * qahrs_q15_avr.S, qahrs_objm_avr.S), firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding
@@ -206,6 +206,20 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return (int32_t)((uint32_t)st[0] + 3u * (uint32_t)st[1] + 5u * (uint32_t)st[2] +
                          7u * (uint32_t)st[3]);
     }
+    if (op == 14) {
+#define AT(m) ((k + (m)) % n)
+        const qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
+        const int32_t va[3] = {a[AT(2u)], b[AT(2u)], a[AT(3u)]};
+        const int32_t vm[3] = {b[AT(3u)], a[AT(4u)], b[AT(4u)]};
+#undef AT
+        int32_t fv[6];
+        qahrs_marg_objective_c(&q, va, vm, fv);
+        uint32_t sum = 0;
+        for (unsigned t = 0; t < 6u; t++) {
+            sum += (uint32_t)(2u * t + 1u) * (uint32_t)fv[t];
+        }
+        return (int32_t)sum;
+    }
     if (op == 13) { /* host build: the C function */
         const unsigned j1 = (k + 1u) % n;
         const qahrs_quat_t q = {a[k], b[k], a[j1], b[j1]};
@@ -266,6 +280,10 @@ static void check_op(uint8_t op, const char *name)
             const long i = done + k;
             if (op == 9) {
                 renorm_operands(i, &a[k], &b[k]);
+            } else if (op == 14 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 60000) {
+                /* filter-sized operands: every component in [-1/2, 1/2) (Q2.30) */
+                a[k] = (int32_t)(rnd() >> 2) - (1 << 29);
+                b[k] = (int32_t)(rnd() >> 2) - (1 << 29);
             } else if (op == 13 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 45000) {
                 /* the saturation thresholds and the wrap of x + 2^14, +-3, and rounding ties */
                 static const int32_t thr[] = {0x3FFFC000, -0x40004000, 0x7FFFC000, 0x40000000,
@@ -428,6 +446,15 @@ static void test_quat_to_q15_bit_exact(void **state)
     check_op(13, "qahrs_quat_to_q15");
 }
 
+/* MARG objective: arbitrary int32 q, a, m (every wrap of the modulo-2^32 definition, bz^2 > 1
+ * so that the square root sees x <= 0, both saturations of bx15, bz15) and 30,000 filter-sized
+ * vectors (components in [-1/2, 1/2)); checksum of u and v. */
+static void test_marg_objective_bit_exact(void **state)
+{
+    (void)state;
+    check_op(14, "qahrs_marg_objective");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -452,6 +479,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_quat_add_dtheta_bit_exact),
         cmocka_unit_test(test_grad_step_bit_exact),
         cmocka_unit_test(test_quat_to_q15_bit_exact),
+        cmocka_unit_test(test_marg_objective_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

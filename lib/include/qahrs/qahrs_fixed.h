@@ -96,6 +96,11 @@ void qahrs_grad_step_avr(const int32_t *g, int32_t bdt, int32_t *step);
 void qahrs_quat_to_q15_avr(const void *q, int16_t *out); /**< qahrs_quat_to_q15() kernel */
 #define QAHRS_QUAT_TO_Q15_KERNEL 1
 
+/** @brief Speed helper: AVR kernel of the Madgwick MARG objective and Jacobian weights
+ * (qahrs_marg_objective, C reference in qahrs_vec.h), bit-exact. */
+void qahrs_marg_objective_avr(const void *q, const int32_t *a, const int32_t *m, int32_t *fv);
+#define QAHRS_MARG_OBJECTIVE_KERNEL(q, a, m, fv) qahrs_marg_objective_avr((q), (a), (m), (fv))
+
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */
 /** @brief Inline AVR signed x unsigned 16 x 16 -> 32 product, bit-exact with qahrs_mul16su_c(). */

@@ -251,6 +251,42 @@ fix16_t qahrs_rsqrt_q30(qahrs_q30_t x);
 qahrs_q30_t qahrs_sqrt_q30(qahrs_q30_t x);
 
 /**
+ * @brief Objective values of the Madgwick MARG step and their Jacobian weights (portable
+ * reference; see qahrs_madgwick.c): with r = rows 1 and 3 of R(q) (qahrs_quat_rows13),
+ * bz = sum mul_q30_24(r3_j, m_j), bx = qahrs_sqrt_q30(2^30 - mul_q30(bz, bz)), bx15, bz15 their
+ * qahrs_q30_to_q15(), fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 2) - (m_i >> 2):
+ * fv[i] = u_i = (r3_i >> 2) - (a_i >> 2) + mul_q15x32(fb_i, bz15), fv[3 + i] = v_i =
+ * mul_q15x32(fb_i, bx15) (Q4.28 for a unit q and unit Q2.30 a, m; modulo 2^32).
+ * qahrs_marg_objective() is this, or on AVR a bit-exact kernel (port/avr/kernels/qahrs_objm_avr.S).
+ */
+static inline void qahrs_marg_objective_c(const qahrs_quat_t *q, const int32_t a[3],
+                                          const int32_t m[3], int32_t fv[6])
+{
+    int32_t r[6];
+    qahrs_quat_rows13(q, r);
+    const int32_t *r1 = &r[0], *r3 = &r[3];
+    const int32_t bz = (int32_t)((uint32_t)qahrs_mul_q30_24(r3[0], m[0]) +
+                                 (uint32_t)qahrs_mul_q30_24(r3[1], m[1]) +
+                                 (uint32_t)qahrs_mul_q30_24(r3[2], m[2]));
+    const int32_t bx =
+        qahrs_sqrt_q30((int32_t)(0x40000000u - (uint32_t)qahrs_mul_q30(bz, bz)));
+    const int16_t bx15 = qahrs_q30_to_q15(bx), bz15 = qahrs_q30_to_q15(bz);
+    for (uint8_t i = 0; i < 3u; i++) {
+        const int32_t fg = (int32_t)((uint32_t)(r3[i] >> 2) - (uint32_t)(a[i] >> 2));
+        const int32_t s = (int32_t)((uint32_t)qahrs_mul_q30_24(bx, r1[i]) +
+                                    (uint32_t)qahrs_mul_q30_24(bz, r3[i]));
+        const int32_t fb = (int32_t)((uint32_t)(s >> 2) - (uint32_t)(m[i] >> 2));
+        fv[i] = (int32_t)((uint32_t)fg + (uint32_t)qahrs_mul_q15x32(fb, bz15));
+        fv[3u + i] = qahrs_mul_q15x32(fb, bx15);
+    }
+}
+#if defined(QAHRS_MARG_OBJECTIVE_KERNEL)
+#define qahrs_marg_objective(q, a, m, fv) QAHRS_MARG_OBJECTIVE_KERNEL((q), (a), (m), (fv))
+#else
+#define qahrs_marg_objective(q, a, m, fv) qahrs_marg_objective_c((q), (a), (m), (fv))
+#endif
+
+/**
  * @brief Sum of squares of n int32 values divided by 2^32 (for Q2.30 inputs: the squared norm in
  * Q4.28), from 16 x 16 products only; underestimates by less than 2 LSB per value. Requires the result < 2^32.
  */
