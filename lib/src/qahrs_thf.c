@@ -20,9 +20,9 @@
  * settings, random inputs, an init sweep) identical at -O2 and -Os on the host and with the code
  * before the compact forms (but for the fix of the rate-norm overflow beyond 90 rad/s, which
  * changes random runs only); test_thf_avr / test_thf_avr_os (target == host byte for byte at -O2
- * and -Os). Flash of this file on AVR: 14,087 B at -O2 (bench map; 14,657 B before), 9,099 B at
- * -Os -mcall-prologues -mstrict-X (12,047 B before; plain -Os 9,699 B, 13,127 B before); cycles
- * at -O2 12,569 / 12,749 (rest path) per 9-axis update.
+ * and -Os). Flash of this file on AVR: 14,071 B at -O2 (bench map; 14,657 B before), 8,477 B at
+ * -Os -mcall-prologues -mstrict-X (12,047 B before; plain -Os 9,147 B, 13,127 B before); cycles
+ * at -O2 12,569 / 12,749 (rest path) per 9-axis update (12,554 / 12,765 before).
  */
 #include "qahrs/qahrs_thf.h"
 
@@ -242,6 +242,12 @@ THF_COLD static int32_t gain(fix16_t rate, fix16_t tau)
     return (int32_t)k;
 }
 
+/* the same gain in Q1.15, rounded */
+THF_COLD static int16_t gain15(fix16_t rate, fix16_t tau)
+{
+    return (int16_t)((gain(rate, tau) + (1L << 14)) >> 15);
+}
+
 /* a time constant shorter than two samples (rate tau < 2) is not meaningful; 0 is "off" */
 THF_COLD static int tau_too_short(fix16_t tau, fix16_t rate)
 {
@@ -265,8 +271,8 @@ THF_COLD int qahrs_thf_init(qahrs_thf_t *f, const qahrs_thf_settings_t *s)
     /* every low-pass, sum, count, the bias, the reference and the field copies start at 0 */
     memset(f, 0, sizeof *f);
     f->q.w = ONE;
-    f->k_rest = (int16_t)((gain(rate, (fix16_t)(1L << 15)) + (1L << 14)) >> 15); /* 0.5 s */
-    f->k_cur = (int16_t)((gain(rate, (fix16_t)3277) + (1L << 14)) >> 15);        /* 0.05 s */
+    f->k_rest = gain15(rate, (fix16_t)(1L << 15)); /* 0.5 s */
+    f->k_cur = gain15(rate, (fix16_t)3277);        /* 0.05 s */
     f->k_acc = gain(rate, s->tau_acc_s);
     f->k_mag = gain(rate, s->tau_mag_s);
     f->k_ref = gain(rate, (fix16_t)(20L << 16));
@@ -371,13 +377,14 @@ THF_SMALL static int16_t q14_of(int32_t v)
     return h >= 0x4000 ? 32767 : (h < -0x4000 ? -32768 : SHR16(v, 15));
 }
 
-/* first magnetometer sample: heading (horizontal field along +x) and reference field */
+/* first magnetometer sample: field scale, heading (horizontal field along +x), reference field */
 THF_COLD static void start_heading(qahrs_thf_t *f, const qahrs_vec3_t *mag)
 {
     qahrs_vec3_t e;
     qahrs_q30_t u[3];
     qahrs_quat_t qh;
     int32_t hx, hy, hq, v;
+    start_mag_scale(f, mag);
     qahrs_quat_rotate(&f->q, mag, &e); /* earth-frame field in the input's precision */
     v = shl_sat(e.z, f->mag_shift, ONE);
     e.z = 0;
@@ -853,7 +860,6 @@ void qahrs_thf_update(qahrs_thf_t *f, const qahrs_vec3_t *gyro, const qahrs_vec3
         start_tilt(f, gyro, accel, a);
     }
     if (have_mag && !(f->flags & F_MAG)) { /* first field (first sample or after 6-axis ones) */
-        start_mag_scale(f, mag);
         start_heading(f, mag);
     }
     if (!started) {

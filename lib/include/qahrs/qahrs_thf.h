@@ -49,8 +49,8 @@
  * -O2 (worst case, cycles): 9-axis update 12,749 (rest path; 12,569 otherwise), 6-axis 8,794,
  * first update (initial attitude) 16,704; whole pipeline (raw-count scaling, magnetometer
  * calibration, update, Euler angles) 15,482 on its worst (rest) path (bench, 2026-12-21).
- * Flash (qahrs_thf.c, 2026-12-21): 14,087 B at -O2 (bench link map); 9,099 B at -Os
- * -mcall-prologues -mstrict-X (the example firmware's build of lib/; 9,699 B at plain -Os),
+ * Flash (qahrs_thf.c, 2026-12-21): 14,071 B at -O2 (bench link map); 8,477 B at -Os
+ * -mcall-prologues -mstrict-X (the example firmware's build of lib/; 9,147 B at plain -Os),
  * where compact forms of the update's helpers are compiled (same results). 128-byte state.
  */
 #ifndef QAHRS_THF_H
