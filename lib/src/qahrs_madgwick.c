@@ -40,14 +40,19 @@
  *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
- * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory): MARG 12,374,
- * IMU 7,519 cycles. Where the MARG time goes (bench_runner --profile madgwick_marg): 32 x 16
- * products 18 % (32 calls: q (x) theta 12, u/v 6, gradient step 5, precise rsqrt 9), precise
- * 32 x 32 products 14 % (a, m normalisation 6, renormalisation 6, bz^2, sqrt), 24-bit products
- * 6 %, block scaling 6 %, the C glue of this file ~20 % (objective, gradient step, gyro
- * increment). The vector helpers (unit vector, renormalisation, rsqrt, sums of squares, block
- * scaling, rows of R, Jacobian products) are AVR kernels; the small out-of-line helpers below keep avr-gcc's frames
- * within its 64-byte displacement range.
+ * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
+ * MARG 11,714, IMU 7,090 cycles (12,374 / 7,519 on 2026-12-13). Where the MARG time goes
+ * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
+ * routines that bench_runner --profile does not list): the two precise unit vectors ~1,300
+ * each (precise rsqrt, three 32 x 32 products), the MARG objective ~3,400 (rows of R 986,
+ * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment ~1,070 (twelve 32 x 16
+ * products, plus ~260 for the three theta products), the renormalisation ~1,300, the
+ * gradient step ~1,000 (its block scaling ~300 included), the Jacobian products ~600, the block
+ * scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now ~550. The
+ * products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap to
+ * the 10,000 target needs fewer or narrower products, not less glue. Every helper named in
+ * the steps above is an AVR kernel (port/avr/kernels/README.md); the small out-of-line helpers
+ * below keep avr-gcc's frames within its 64-byte displacement range.
  */
 #include "qahrs/qahrs_madgwick.h"
 
