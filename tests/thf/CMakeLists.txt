@@ -26,6 +26,19 @@ if(NOT QAHRS_AVR)
   if(EXISTS "${PROJECT_SOURCE_DIR}/lib/include/qahrs/qahrs_thf.h")
     add_executable(thf_digest thf_digest.c)
     target_link_libraries(thf_digest PRIVATE qahrs_thf_eval qahrs qahrs_warnings)
+    # The same tool with qahrs_thf.c compiled for size (its __OPTIMIZE_SIZE__ compact forms, as
+    # in the example firmware): the archive comes first on the link line, so its qahrs_thf.o is
+    # the one linked, not the library's.
+    add_library(qahrs_thf_os STATIC "${PROJECT_SOURCE_DIR}/lib/src/qahrs_thf.c")
+    target_compile_options(qahrs_thf_os PRIVATE -Os)
+    target_link_libraries(qahrs_thf_os PUBLIC qahrs PRIVATE qahrs_warnings)
+    add_executable(thf_digest_os thf_digest.c)
+    target_link_libraries(thf_digest_os PRIVATE qahrs_thf_os qahrs_thf_eval qahrs qahrs_warnings)
+    add_test(NAME test_thf_digest_os
+             COMMAND ${CMAKE_COMMAND} -DA=$<TARGET_FILE:thf_digest> -DB=$<TARGET_FILE:thf_digest_os>
+                     -DDIR=${QAHRS_BROAD_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/thf_digest
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/digest_compare.cmake)
+    set_tests_properties(test_thf_digest_os PROPERTIES LABELS "host;thf" TIMEOUT 600)
   endif()
 endif()
 

@@ -10,8 +10,11 @@
  * rejection / rest bias / heading off; the field in counts (x 1000) and scaled down (x 1/64); the
  * accelerometer in counts (4096 per g, a power of two) and m/s^2; random and saturating inputs;
  * and an init sweep over rates and time constants (the gains). Build it at -O2 and -Os (the
- * size build takes the __OPTIMIZE_SIZE__ forms) and diff the outputs with a baseline's.
- * Usage: thf_digest [BROAD dir]   (default: $QAHRS_BROAD_DIR)
+ * size build takes the __OPTIMIZE_SIZE__ forms) and diff the outputs with a baseline's; ctest
+ * test_thf_digest_os diffs this tool's output with that of the same tool linked with qahrs_thf.c
+ * compiled at -Os (thf_digest_os).
+ * Usage: thf_digest [BROAD dir]   (default: $QAHRS_BROAD_DIR; without it, the BROAD runs are left
+ * out)
  */
 #include <math.h>
 #include <stdint.h>
@@ -229,18 +232,17 @@ static void run_init_sweep(void)
 
 int main(int argc, char **argv)
 {
-    setvbuf(stdout, NULL, _IOLBF, 0);
     const char *dir = argc > 1 ? argv[1] : thf_broad_dir();
-    if (!dir) {
-        fprintf(stderr, "no BROAD dir\n");
-        return 2;
-    }
+    setvbuf(stdout, NULL, _IOLBF, 0);
     run_init_sweep();
     run_random(0, 1, 1, 119.0);
     run_random(1, 1, 1, 59.5);
     run_random(0, 0, 0, 952.0);
     run_random(1, 1, 1, 238.0);
-    for (int ti = 0; thf_broad_trials[ti]; ti++) {
+    if (!dir) {
+        printf("BROAD trials absent: not run\n");
+    }
+    for (int ti = 0; dir && thf_broad_trials[ti]; ti++) {
         thf_trial_t t0, t;
         char label[160];
         qahrs_thf_settings_t s = qahrs_thf_default_settings;
