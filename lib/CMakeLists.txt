@@ -8,8 +8,8 @@ if(QAHRS_AVR)
   # System shim: tables in flash (see qahrs_port.h).
   target_include_directories(qahrs PUBLIC "${PROJECT_SOURCE_DIR}/port/avr/include")
   target_compile_definitions(qahrs PUBLIC QAHRS_PORT_HEADER="qahrs_port_avr.h")
-  # magcal (issue 7): prologue/epilogue subroutines in the one-off 64-bit solve save 2.2 KB of
-  # flash for +50 cycles per accepted sample (measured by tests/magcal/test_magcal_avr).
+  # magcal (issue 7): prologue/epilogue subroutines (mostly in the one-off float solve) keep the
+  # module small for a few cycles per accepted sample (add 8,424 worst, bench 2026-12-21).
   set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/qahrs_magcal.c" PROPERTIES
                               COMPILE_OPTIONS "-mcall-prologues")
   # Optional AVR assembly kernels (port/avr/kernels/*.S) replace the portable C primitives of
