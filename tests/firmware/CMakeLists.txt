@@ -21,9 +21,13 @@ if(NOT QAHRS_AVR)
     if(QAHRS_BUILD_AVR)
       set(_fwdir "${QAHRS_AVR_BINARY_DIR}/port/avr/examples/thesis")
       set(_elf "${_fwdir}/thesis.elf")
+      # The two-image flow on a 328P (issue 7): the separate calibration firmware of tests/magcal
+      # writes the EEPROM record that thesis.elf / thesis_thf.elf load at boot.
+      set(_recfw "${QAHRS_AVR_BINARY_DIR}/tests/magcal/magcal_device_fw.elf")
       qahrs_add_host_test(test_firmware_sim SOURCES test_firmware_sim.c
                           LIBS qahrs_vlsm9ds1 qahrs PkgConfig::CMOCKA m
-                          ARGS "${_elf}" "${_fwdir}/thesis_o2.elf" TIMEOUT 600
+                          ARGS --record-fw "${_recfw}" "${_elf}" "${_fwdir}/thesis_o2.elf"
+                          TIMEOUT 900
                           LABELS "avr;firmware")
       target_include_directories(test_firmware_sim PRIVATE
                                  "${PROJECT_SOURCE_DIR}/port/avr/examples/thesis")
@@ -36,8 +40,9 @@ if(NOT QAHRS_AVR)
                            SKIP_RETURN_CODE 77)
       set_tests_properties(test_firmware_sim PROPERTIES SKIP_RETURN_CODE 77)
       # The whole suite on the THF build (issue 6: the filter selectable in the firmware).
-      add_test(NAME test_firmware_sim_thf COMMAND test_firmware_sim "${_fwdir}/thesis_thf.elf")
-      set_tests_properties(test_firmware_sim_thf PROPERTIES TIMEOUT 600 LABELS "host;avr;firmware"
+      add_test(NAME test_firmware_sim_thf
+               COMMAND test_firmware_sim --record-fw "${_recfw}" "${_fwdir}/thesis_thf.elf")
+      set_tests_properties(test_firmware_sim_thf PROPERTIES TIMEOUT 900 LABELS "host;avr;firmware"
                            SKIP_RETURN_CODE 77 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
       # The calibration mode (issue 7) and the whole suite on thesis_magcal.elf. While the ELF is
       # larger than the part it runs on a simulated part with 64 KB of flash: a failure fails, a

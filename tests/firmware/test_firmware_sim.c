@@ -6,9 +6,15 @@
  *    runtime setting of the same binary, as on the bench);
  *  - no sensor, a wrong WHO_AM_I, a dead magnetometer: a clear message, retried, no hang;
  *  - motion during the still calibration is detected and reported.
- * With --magcal (a build with APP_MAGCAL=1), also the calibration mode: blank and corrupt EEPROM
- * reported at boot; a too short session rejected and not stored; a by-hand session, the record
- * stored and loaded after a reboot, and the heading within 1 deg of the truth afterwards.
+ * Every build loads the stored magnetometer calibration at boot (APP_MAGCAL_LOAD): blank and
+ * corrupt EEPROM reported; with --record-fw <magcal_device_fw.elf> also the two-image flow of a
+ * 328P: the separate calibration firmware (tests/magcal) runs its by-hand session, the record it
+ * stores is put into this firmware's EEPROM, loaded at boot, and the heading is within 1 deg RMS
+ * of the truth under a distortion unlike app_config.h's (and far off with a blank EEPROM or with
+ * the record's CRC broken, which is reported).
+ * With --magcal (a build with APP_MAGCAL=1), also the calibration mode: a too short session
+ * rejected and not stored; a by-hand session, the record stored and loaded after a reboot, and
+ * the heading within 1 deg of the truth afterwards.
  * The trajectory is made by qahrs_sim with noise, gyro bias and the hard/soft-iron distortion
  * that the firmware's app_config.h calibration undoes (S_dist = APP_MAG_SOFT^-1).
  */
@@ -703,6 +709,12 @@ static qahrs_sim_sample_t *make_magcal_traj(double t_still, double t_hand, doubl
     qahrs_sim_quat_t q = {1, 0, 0, 0};
     for (int k = 0; k < 3; k++) {
         qahrs_sim_config_t c;
+        if (len[k] <= 0.0) { /* segment left out */
+            if (k == 1) {
+                *n_hand_end = n;
+            }
+            continue;
+        }
         qahrs_sim_default_config(&c, kind[k], RATE, len[k]);
         other_iron(&c);
         c.seed = 31u + (uint32_t)k;
@@ -795,6 +807,190 @@ static double wrap180(double a)
         a += 360.0;
     }
     return a;
+}
+
+/* Heading error of the printed attitude lines after UART offset `from` whose sample index is at
+ * least `first`: the rotation about the earth vertical of the attitude error q_est q^-1 (its twist
+ * about z), apart from any tilt error. RMS in deg; *worst, *used as counted. */
+static double printed_heading_rms(const vlsm9ds1_t *v, const qahrs_sim_sample_t *traj, size_t from,
+                                  size_t first, double *worst, long *used)
+{
+    const char *u = vlsm9ds1_uart(v, NULL);
+    double sum2 = 0;
+    *worst = 0;
+    *used = 0;
+    for (const char *p = u + from; (p = strstr(p, "\nA ")) != NULL;) {
+        long k;
+        double ro, pi, ya;
+        p++;
+        if (sscanf(p, "A %ld %lf %lf %lf", &k, &ro, &pi, &ya) != 4) {
+            continue;
+        }
+        long idx = vlsm9ds1_served(v, (size_t)k);
+        assert_true(idx >= 0);
+        if ((size_t)idx < first) {
+            continue;
+        }
+        const qahrs_sim_quat_t q = traj[idx].q;
+        const qahrs_sim_quat_t qi = {q.w, -q.x, -q.y, -q.z};
+        const qahrs_sim_quat_t d = qahrs_sim_qmul(euler_to_quat(ro * DEG, pi * DEG, ya * DEG), qi);
+        double e = fabs(wrap180(2.0 * atan2(d.z, d.w) / DEG));
+        sum2 += e * e;
+        (*used)++;
+        *worst = fmax(*worst, e);
+    }
+    return *used ? sqrt(sum2 / (double)*used) : 99.0;
+}
+
+/* ---- the two-image flow on a 328P: calibration firmware, then the attitude firmware ---- */
+
+static const char *g_record_fw; /* tests/magcal's magcal_device_fw.elf (--record-fw), or NULL */
+static uint8_t g_record[QAHRS_MAGCAL_RECORD_BYTES];
+static int g_have_record;
+
+/* The calibration firmware's own session on the virtual LSM9DS1 (its magnetometer at 80 Hz):
+ * "cal", 120 s of by-hand rotation (+-45 deg tilt) with other_iron()'s distortion, "end"; the
+ * record it leaves in EEPROM (once per run of this program). */
+static int device_record(void)
+{
+    if (g_have_record) {
+        return 1;
+    }
+    const double rate = 80.0, t_session = 120.0;
+    qahrs_sim_config_t c;
+    qahrs_sim_default_config(&c, QAHRS_SIM_HAND_ROTATION, rate, t_session + 4.0);
+    other_iron(&c);
+    c.seed = 41u;
+    size_t n = qahrs_sim_count(&c);
+    qahrs_sim_sample_t *smp = calloc(n, sizeof *smp);
+    assert_non_null(smp);
+    assert_int_equal(qahrs_sim_generate(&c, smp, n), (long)n);
+    vlsm9ds1_t *v = vlsm9ds1_open(g_record_fw, NULL);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, smp, n, rate);
+    const char *m = run_until_line(v, "# magcal: ready", 0, 3.0);
+    if (!m) {
+        dump_tail(v, 1000);
+    }
+    assert_non_null(m);
+    size_t from;
+    vlsm9ds1_uart(v, &from);
+    vlsm9ds1_send(v, "cal\n");
+    assert_int_equal(vlsm9ds1_run(v, t_session), 0);
+    vlsm9ds1_send(v, "end\n");
+    const char *res = run_until_line(v, "# magcal: result", from, t_session + 2.0);
+    if (!res) {
+        dump_tail(v, 1500);
+    }
+    assert_non_null(res);
+    const char *eol = strchr(res, '\r');
+    printf("  calibration firmware (%s), %.0f s by hand: %.*s\n", g_record_fw, t_session,
+           eol ? (int)(eol - res) : 120, res);
+    assert_non_null(strstr(res, "rc=0 ok"));
+    assert_non_null(run_until_line(v, "# magcal: stored in EEPROM", from, t_session + 10.0));
+    assert_int_equal(vlsm9ds1_eeprom(v, 0, g_record, sizeof g_record, 0), 0);
+    vlsm9ds1_close(v);
+    free(smp);
+
+    /* the stored calibration against the true distortion (host unpack, double precision) */
+    qahrs_magcal_result_t r;
+    uint16_t lsb = 0;
+    assert_int_equal(qahrs_magcal_record_unpack(g_record, &r, &lsb), 0);
+    assert_int_equal(lsb, 140);
+    assert_int_equal(r.valid, 1);
+    double S[3][3], h[3];
+    for (int i = 0; i < 3; i++) {
+        h[i] = r.h[i] / 65536.0;
+        for (int j = 0; j < 3; j++) {
+            S[i][j] = r.s[i][j] / 1073741824.0;
+        }
+    }
+    double rms = cal_heading_rms(&c, S, h);
+    printf("  record: heading RMS %.3f deg against the true distortion (level and 30 deg tilts)\n",
+           rms);
+    assert_true(rms < 1.0);
+    g_have_record = 1;
+    return 1;
+}
+
+/* Boot the attitude firmware (g_elf) with `rec` in its EEPROM (NULL: blank) on 22 s at rest and
+ * `t_move` s of turns through all headings at up to 30 deg tilt with other_iron()'s distortion;
+ * returns the heading RMS of the printed attitude from 3 s into the turns, the boot message in
+ * msg. */
+static double boot_with_record(const uint8_t *rec, double t_move, char *msg, size_t msg_size)
+{
+    const double t_still = 22.0;
+    size_t n, n_hand_end;
+    g_rate = 59.5;
+    qahrs_sim_sample_t *traj = make_magcal_traj(t_still, 0.0, t_move, &n_hand_end, &n);
+    vlsm9ds1_t *v = open_fw(g_elf, NULL);
+    assert_non_null(v);
+    vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    if (rec) {
+        assert_int_equal(vlsm9ds1_eeprom(v, 0, (uint8_t *)(uintptr_t)rec,
+                                         QAHRS_MAGCAL_RECORD_BYTES, 1),
+                         0);
+    }
+    const char *m = run_until_line(v, "# magcal: ", 0, 2.0);
+    if (!m) {
+        dump_tail(v, 1000);
+    }
+    assert_non_null(m);
+    const char *eol = strchr(m, '\r');
+    snprintf(msg, msg_size, "%.*s", eol ? (int)(eol - m) : 100, m);
+    assert_non_null(run_until_line(v, "# running", 0, t_still));
+    assert_int_equal(vlsm9ds1_run(v, (double)n / RATE - 0.5), 0);
+    double worst;
+    long used;
+    double rms = printed_heading_rms(v, traj, 0, n_hand_end + (size_t)(3.0 * RATE), &worst, &used);
+    printf("  %s\n    -> heading RMS %.3f deg, max %.3f deg (%ld lines, %.0f s of turns)\n", msg,
+           rms, worst, used, t_move - 3.0);
+    assert_true(used > 5.0 * (t_move - 5.0));
+    vlsm9ds1_close(v);
+    free(traj);
+    return rms;
+}
+
+/* The record the calibration firmware stored, put into the attitude firmware's EEPROM: loaded at
+ * boot, the heading within 1 deg RMS of the truth under a distortion unlike app_config.h's; the
+ * same run with a blank EEPROM (app_config.h's calibration) is far worse. */
+static void test_record_from_calibration_fw_loaded_heading_within_1deg(void **state)
+{
+    (void)state;
+    if (!g_record_fw) {
+        printf("  no --record-fw (the calibration firmware): not run\n");
+        skip();
+    }
+    device_record();
+    char msg[128];
+    double rms = boot_with_record(g_record, 30.0, msg, sizeof msg);
+    assert_non_null(strstr(msg, "# magcal: calibration loaded from EEPROM"));
+    assert_true(rms < 1.0);
+    double rms_blank = boot_with_record(NULL, 30.0, msg, sizeof msg);
+    assert_non_null(strstr(msg, "(EEPROM blank)"));
+    printf("  with the record %.3f deg RMS, with app_config.h's calibration %.3f deg RMS\n", rms,
+           rms_blank);
+    assert_true(rms_blank > 5.0 && rms_blank > 5.0 * rms);
+}
+
+/* The same record with one byte flipped: reported (bad CRC), not used: the heading is the one of
+ * app_config.h's calibration (as with a blank EEPROM). */
+static void test_record_bad_crc_reported_config_used(void **state)
+{
+    (void)state;
+    if (!g_record_fw) {
+        printf("  no --record-fw (the calibration firmware): not run\n");
+        skip();
+    }
+    device_record();
+    uint8_t bad[QAHRS_MAGCAL_RECORD_BYTES];
+    memcpy(bad, g_record, sizeof bad);
+    bad[30] ^= 0x04u; /* inside S */
+    char msg[128];
+    double rms = boot_with_record(bad, 30.0, msg, sizeof msg);
+    assert_non_null(strstr(msg, "# magcal: no stored calibration (bad CRC"));
+    assert_non_null(strstr(msg, "using app_config.h"));
+    assert_true(rms > 5.0);
 }
 
 static void test_magcal_blank_eeprom_reported_at_boot(void **state)
@@ -974,32 +1170,10 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
 
     /* the printed heading during the motion that follows, after 10 s of convergence */
     assert_int_equal(vlsm9ds1_run(v, (double)n / RATE - 0.5), 0);
-    u = vlsm9ds1_uart(v, NULL);
-    double sum2 = 0, worst = 0;
-    long used = 0;
-    for (const char *p = u + from; (p = strstr(p, "\nA ")) != NULL;) {
-        long k;
-        double ro, pi, ya;
-        p++;
-        if (sscanf(p, "A %ld %lf %lf %lf", &k, &ro, &pi, &ya) != 4) {
-            continue;
-        }
-        long idx = vlsm9ds1_served(v, (size_t)k);
-        assert_true(idx >= 0);
-        if ((size_t)idx < n_hand_end + (size_t)(10.0 * RATE)) {
-            continue;
-        }
-        /* heading error: the rotation about the earth vertical of the attitude error q_est q^-1
-         * (its twist about z), apart from any tilt error */
-        const qahrs_sim_quat_t q = traj[idx].q;
-        const qahrs_sim_quat_t qi = {q.w, -q.x, -q.y, -q.z};
-        const qahrs_sim_quat_t d = qahrs_sim_qmul(euler_to_quat(ro * DEG, pi * DEG, ya * DEG), qi);
-        double e = fabs(wrap180(2.0 * atan2(d.z, d.w) / DEG));
-        sum2 += e * e;
-        used++;
-        worst = fmax(worst, e);
-    }
-    double rms_head = used ? sqrt(sum2 / (double)used) : 99.0;
+    double worst;
+    long used;
+    double rms_head =
+        printed_heading_rms(v, traj, from, n_hand_end + (size_t)(10.0 * RATE), &worst, &used);
     printf("  heading of the printed attitude during %ld s of turns (all headings, tilt <= 30 deg) "
            "after the session (twist about the vertical of the attitude error): RMS %.3f deg, "
            "max %.3f deg (%ld lines)\n",
@@ -1059,7 +1233,8 @@ static long flash_bytes(const char *path)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s [--skip-if-too-big] [--magcal] thesis.elf [thesis_o2.elf]\n",
+        fprintf(stderr, "usage: %s [--skip-if-too-big] [--magcal] [--record-fw magcal_device_fw.elf] "
+                "thesis.elf [thesis_o2.elf]\n",
                 argv[0]);
         return 2;
     }
@@ -1073,6 +1248,11 @@ int main(int argc, char **argv)
         magcal = 1; /* the firmware has the calibration mode (APP_MAGCAL=1): its tests too */
         argv++;
         argc--;
+    }
+    if (argc > 3 && strcmp(argv[1], "--record-fw") == 0) {
+        g_record_fw = argv[2]; /* the calibration firmware: the two-image flow */
+        argv += 2;
+        argc -= 2;
     }
     g_elf = argv[1];
     g_elf_other = argc > 2 ? argv[2] : NULL;
@@ -1117,9 +1297,14 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_loop_period_follows_every_odr),
         cmocka_unit_test(test_o2_and_os_builds_print_identical_attitudes),
     };
-    const struct CMUnitTest magcal_tests[] = {
+    /* every build loads the stored record at boot (APP_MAGCAL_LOAD) */
+    const struct CMUnitTest record_tests[] = {
         cmocka_unit_test(test_magcal_blank_eeprom_reported_at_boot),
         cmocka_unit_test(test_magcal_bad_crc_reported_at_boot),
+        cmocka_unit_test(test_record_from_calibration_fw_loaded_heading_within_1deg),
+        cmocka_unit_test(test_record_bad_crc_reported_config_used),
+    };
+    const struct CMUnitTest magcal_tests[] = {
         cmocka_unit_test(test_magcal_short_session_rejected_not_stored),
         cmocka_unit_test(test_magcal_session_stored_loaded_heading_within_1deg),
     };
@@ -1127,6 +1312,7 @@ int main(int argc, char **argv)
     if (magcal) {
         failed += cmocka_run_group_tests_name("firmware_sim_magcal", magcal_tests, NULL, NULL);
     }
+    failed += cmocka_run_group_tests_name("firmware_sim_record", record_tests, NULL, NULL);
     failed += cmocka_run_group_tests_name("firmware_sim", tests, NULL, NULL);
     if (failed == 0 && g_skipped) {
         printf("%d case(s) skipped: exit 77 (ctest: skipped)\n", g_skipped);

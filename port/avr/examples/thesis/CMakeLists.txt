@@ -9,11 +9,13 @@
 # thesis_o2.elf print bit-identical attitudes. Each build prints its size (avr-size);
 # tests/firmware gates the sizes (flash <= 31,744 B: 512 B spare on an Uno; static RAM + measured
 # stack peak leaving >= 256 B of the 2 KB untouched).
+# Every build loads the stored magnetometer calibration at boot (APP_MAGCAL_LOAD, app_magcal_load.c:
+# +1,216 B in thesis.elf).
 # Measured 2026-12-21 (avr-gcc 5.4; flash = .text + .data; RAM = static + stack peak in the
-# simulation tests): thesis.elf 26,314 B, 417 + 525 B; thesis_o2.elf 29,162 B; thesis_thf.elf
-# 31,132 B, 523 + 525 B; thesis_magcal.elf 40,498 B (does NOT fit: 8,754 B over the 31,744 B
-# gate, 8,242 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of float library,
-# app_magcal.c 1.8 KB, record 0.7 KB), 692 + 1,031 B (stack peak after the solve).
+# simulation tests): thesis.elf 27,532 B, 417 + 527 B; thesis_o2.elf 30,118 B; thesis_thf.elf
+# 31,688 B (56 B under the gate), 523 + 523 B; thesis_magcal.elf 40,244 B (does NOT fit: 8,500 B
+# over the 31,744 B gate, 7,988 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of
+# float library, app_magcal.c 1.2 KB, record 0.7 KB), 692 + 1,031 B (stack peak after the solve).
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
 get_target_property(_qahrs_rel qahrs SOURCES)
@@ -42,10 +44,13 @@ set(QAHRS_APP_FILTER "" CACHE STRING "thesis.elf filter: MADGWICK, THF (empty: a
 
 # thesis_add(<name> <lib: small|o2> [APP_FILTER=...] ...): one firmware build
 function(thesis_add variant lib)
-  add_executable(${variant} main.c app_cmd.c)
+  # app_magcal_load.c and the record store in every build (empty / collected by --gc-sections
+  # with APP_MAGCAL_LOAD=0); the calibration mode only with APP_MAGCAL=1
+  add_executable(${variant} main.c app_cmd.c app_magcal_load.c
+                            "${PROJECT_SOURCE_DIR}/port/avr/magcal_store.c")
+  target_include_directories(${variant} PRIVATE "${PROJECT_SOURCE_DIR}/port/avr")
   if(";${ARGN};" MATCHES ";APP_MAGCAL=1;")
-    target_sources(${variant} PRIVATE app_magcal.c "${PROJECT_SOURCE_DIR}/port/avr/magcal_store.c")
-    target_include_directories(${variant} PRIVATE "${PROJECT_SOURCE_DIR}/port/avr")
+    target_sources(${variant} PRIVATE app_magcal.c)
   endif()
   target_include_directories(${variant} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   if(lib STREQUAL "o2")

@@ -75,12 +75,23 @@
 #define APP_MAG_SOFT_ZY 0.015
 #define APP_MAG_SOFT_ZZ 0.990
 
-/* ---- magnetometer calibration mode (issue 7) ---- */
+/* ---- stored magnetometer calibration and calibration mode (issue 7) ---- */
+/** 1 (default): at boot the EEPROM record (port/avr/magcal_store.h: version + CRC, written by
+ * the calibration mode or by the separate calibration firmware tests/magcal/magcal_device_fw.c)
+ * replaces the calibration below; blank, corrupt or for another full scale: reported, the
+ * numbers below stay (app_magcal.h). 0: the numbers below only. APP_MAGCAL = 1 implies it. */
+#ifndef APP_MAGCAL_LOAD
+#define APP_MAGCAL_LOAD 1
+#endif
 /** 1: the "magcal" serial command (on-device hard/soft-iron calibration, qahrs_magcal.h), the
- * result stored in EEPROM and loaded at boot (app_magcal.h); CMake builds it as
+ * result stored in EEPROM (and loaded at boot, as APP_MAGCAL_LOAD does); CMake builds it as
  * thesis_magcal.elf. 0: the app_config.h calibration only. */
 #ifndef APP_MAGCAL
 #define APP_MAGCAL 0
+#endif
+#if APP_MAGCAL && !APP_MAGCAL_LOAD
+#undef APP_MAGCAL_LOAD
+#define APP_MAGCAL_LOAD 1
 #endif
 /** Accepted samples at which a session ends by itself ("magcal end" ends it earlier); by hand,
  * about 1000 give a heading RMS around 0.4 deg (qahrs_magcal.h). */

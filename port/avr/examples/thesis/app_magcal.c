@@ -1,7 +1,7 @@
 /*
  * Magnetometer calibration mode of the example firmware (see app_magcal.h): qahrs_magcal on the
- * raw magnetometer counts read by the main loop, the result stored in EEPROM (magcal_store.c)
- * and loaded at boot. Only built with APP_MAGCAL=1.
+ * raw magnetometer counts read by the main loop, the result stored in EEPROM (magcal_store.c);
+ * the boot-time load is app_magcal_load.c (in every build). Only built with APP_MAGCAL=1.
  *
  * RAM: the 264-byte session state is static; the solve's work area (qahrs_magcal_work_t, 670 B
  * on 2026-12-21) lives on the stack of solve() only while it runs (nothing else deep is on the
@@ -13,12 +13,12 @@
  * +-45 deg tilt, soft iron 8-12 % with coupling, hard iron 0.44 gauss) gives 14 progress lines,
  * "rc=0 ok", a calibration whose heading RMS against the true distortion is 0.33 deg (all
  * headings, level and 30 deg tilt), and 0.5 deg RMS heading of the printed attitude afterwards.
- * Flash 1.8 KB for this file; the whole thesis_magcal.elf does not fit the part yet (see
- * CMakeLists.txt).
+ * Flash about 1.2 KB for this file (solve 400 B, tick 204 B, commands 108 B and the messages;
+ * the load and the "M" line, 354 B, moved to app_magcal_load.c on 2026-12-21); the whole
+ * thesis_magcal.elf does not fit the part yet (see CMakeLists.txt).
  */
 #include "app_magcal.h"
 
-#include <avr/eeprom.h>
 #include <avr/pgmspace.h>
 #include <string.h>
 
@@ -28,13 +28,6 @@
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_magcal.h"
 #include "qahrs_avr.h"
-
-/* sensitivity of the configured full scale in micro-gauss per count */
-#define LSB_UGAUSS                                                                                 \
-    (APP_MAG_FS == QAHRS_MAG_FS_4GS    ? 140u                                                      \
-     : APP_MAG_FS == QAHRS_MAG_FS_8GS  ? 290u                                                      \
-     : APP_MAG_FS == QAHRS_MAG_FS_12GS ? 430u                                                      \
-                                       : 580u)
 
 static qahrs_magcal_t mc;
 static uint8_t state; /* 0 idle, 1 sampling, 2 solve requested */
@@ -51,55 +44,10 @@ static void say_q16(const char *name, fix16_t v, uint8_t dec)
     qahrs_avr_uart_put_q16(v, dec);
 }
 
-/* The calibration in the firmware's form: hard iron rounded to counts (offset registers), S from
- * Q2.30 to Q16.16 (rounded), then printed as the "M" line. */
-static void use_result(const qahrs_magcal_result_t *r)
-{
-    int16_t hard[3];
-    fix16_t soft[9];
-    uint8_t i;
-    for (i = 0; i < 9u; i++) {
-        soft[i] = (fix16_t)((r->s[i / 3u][i % 3u] + 8192) >> 14);
-    }
-    for (i = 0; i < 3u; i++) {
-        hard[i] = (int16_t)((r->h[i] + 32768L) >> 16);
-    }
-    (void)app_set_mag_calibration(hard, soft);
-    say(PSTR("M S"));
-    for (i = 0; i < 9u; i++) {
-        say_q16(PSTR(" "), soft[i], 5);
-    }
-    say(PSTR(" h"));
-    for (i = 0; i < 3u; i++) {
-        qahrs_avr_uart_putc(' ');
-        qahrs_avr_uart_put_i32(hard[i]);
-    }
-    say(PSTR("\r\n"));
-}
-
-void app_magcal_boot(void)
-{
-    qahrs_magcal_result_t r;
-    uint16_t lsb = 0;
-    int rc = qahrs_avr_magcal_load(&r, &lsb);
-    if (rc == QAHRS_OK && r.valid && lsb == LSB_UGAUSS) {
-        say(PSTR("# magcal: calibration loaded from EEPROM\r\n"));
-        use_result(&r);
-        return;
-    }
-    say(PSTR("# magcal: no stored calibration ("));
-    say(rc != QAHRS_OK
-            ? (eeprom_read_byte((const uint8_t *)(uintptr_t)QAHRS_AVR_MAGCAL_EEPROM_ADDR) == 0xFFu
-                   ? PSTR("EEPROM blank")
-                   : PSTR("record corrupt: bad CRC or version"))
-            : PSTR("record for another full scale or not valid"));
-    say(PSTR("): using app_config.h\r\n"));
-}
-
 /* The solve, with its work area on the stack (879 bytes, only while it runs). */
 static __attribute__((noinline)) void solve(void)
 {
-    static const qahrs_magcal_config_t cfg = {LSB_UGAUSS, {3200u, 3200u, 4100u}};
+    static const qahrs_magcal_config_t cfg = {APP_MAG_LSB_UGAUSS, {3200u, 3200u, 4100u}};
     qahrs_magcal_work_t work;
     qahrs_magcal_result_t r;
     int rc;
@@ -125,8 +73,8 @@ static __attribute__((noinline)) void solve(void)
         say(PSTR("# magcal: not stored; the previous calibration stays\r\n"));
         return;
     }
-    use_result(&r);
-    if (qahrs_avr_magcal_save(&r, LSB_UGAUSS) == QAHRS_OK) {
+    app_magcal_use(&r);
+    if (qahrs_avr_magcal_save(&r, APP_MAG_LSB_UGAUSS) == QAHRS_OK) {
         say(PSTR("# magcal: stored in EEPROM\r\n"));
     }
 }

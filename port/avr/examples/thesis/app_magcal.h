@@ -1,12 +1,17 @@
 /**
  * @file app_magcal.h
- * @brief Magnetometer calibration mode of the example firmware (issue 7; built with APP_MAGCAL=1).
+ * @brief Magnetometer calibration of the example firmware (issue 7): the boot-time load of the
+ * stored record (app_magcal_load.c, every build with APP_MAGCAL_LOAD = 1, the default) and the
+ * calibration mode (app_magcal.c, built with APP_MAGCAL = 1).
  *
  * At boot the EEPROM record (port/avr/magcal_store.h: version and CRC) is loaded and replaces the
- * app_config.h calibration; a blank EEPROM, a bad CRC or version, or a record for another full
- * scale is reported and the app_config.h calibration stays in use.
+ * app_config.h calibration: "# magcal: calibration loaded from EEPROM" and the "M S" line; a
+ * blank EEPROM, a bad CRC or version, or a record for another full scale is reported ("# magcal:
+ * no stored calibration (<why>): using app_config.h") and the app_config.h calibration stays in
+ * use. The record may come from the calibration mode or from the separate calibration firmware
+ * (tests/magcal/magcal_device_fw.c, the two-image flow on a 328P, where the mode does not fit).
  *
- * Commands:
+ * Commands of the calibration mode (APP_MAGCAL = 1):
  *   magcal          start a session: rotate the board through all headings, tilting it (the
  *                   attitude output goes on; the hard iron is then removed in software);
  *                   a progress line every 100 accepted samples
@@ -21,6 +26,23 @@
 #define APP_MAGCAL_H
 
 #include <stdint.h>
+
+#include "app_config.h"
+#include "qahrs/qahrs_magcal.h"
+
+/** Sensitivity of the configured magnetometer full scale in micro-gauss per count (the record's
+ * lsb_ugauss: a record for another full scale is not used). */
+#define APP_MAG_LSB_UGAUSS                                                                         \
+    (APP_MAG_FS == QAHRS_MAG_FS_4GS    ? 140u                                                      \
+     : APP_MAG_FS == QAHRS_MAG_FS_8GS  ? 290u                                                      \
+     : APP_MAG_FS == QAHRS_MAG_FS_12GS ? 430u                                                      \
+                                       : 580u)
+
+/**
+ * @brief Use a calibration result (app_set_mag_calibration): hard iron rounded to counts, S from
+ * Q2.30 to Q16.16 (rounded); prints it as the "M S <9 x Q16.16> h <3 x counts>" line.
+ */
+void app_magcal_use(const qahrs_magcal_result_t *r);
 
 /** @brief Load the stored calibration and report it (call once the sensor is configured). */
 void app_magcal_boot(void);

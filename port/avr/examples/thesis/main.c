@@ -33,7 +33,7 @@
 #include "app.h"
 #include "app_cmd.h"
 #include "app_config.h"
-#if APP_MAGCAL
+#if APP_MAGCAL_LOAD
 #include "app_magcal.h"
 #endif
 #include "qahrs/qahrs_bias.h"
@@ -846,7 +846,7 @@ int main(void)
 #endif
     wait_ms_polling(APP_BOOT_CMD_MS);
     sensor_start();
-#if APP_MAGCAL
+#if APP_MAGCAL_LOAD
     app_magcal_boot();
 #endif
     while (calibrate() != QAHRS_OK) {
