@@ -104,12 +104,25 @@ static const int32_t edges[] = {0,
 /* Operands for the renormalisation: every pair (a, b) has a^2 + b^2 = (1 + eps) / 2 in Q2.30,
  * so that each quaternion {a_k, b_k, a_k+1, b_k+1} has |q|^2 = 1 + eps (the series branch
  * for |eps| < 2^-7), at the branch boundary, or far away (the precise branch, |q|^2 from 0.03,
- * below the clamp at 1/4, to 2.9). */
+ * below the clamp at 1/4, to 2.9); one pair in five instead puts q near an axis (one component
+ * +-sqrt(1 + eps), the others tiny), eps in the series range and at its edges. */
 static void renorm_operands(long i, int32_t *a, int32_t *b)
 {
     const double th = (double)rnd() / 4294967296.0 * 6.283185307179586;
     double eps;
-    switch ((i >> 1) % 4) { /* vectors 2j, 2j + 1 share the case: q_2j has |q|^2 = 1 + eps */
+    if ((i >> 1) % 5 == 4) {
+        /* near an axis: q_2j = {+-sqrt(1 + eps), t, t', t''} with tiny t (0, +-1, byte edges),
+         * eps across the series range and its edges (d28 = +-(2^21 - 1) and beyond): the
+         * extreme component and sign patterns of the series branch's 32 x 24 products */
+        static const int32_t tiny[] = {0, 1, -1, 0xFF, -0x100, 0x7FFF, -0x8000, 0x1FF};
+        const double ee = (rnd() & 1) ? ((double)rnd() / 4294967296.0 - 0.5) * 0.0156
+                                      : ((rnd() & 1) ? 1.0 : -1.0) * (0.0078125 - 4e-9 * (rnd() % 5));
+        const double w = sqrt(1.0 + ee) * 1073741824.0;
+        *a = (i & 1) ? tiny[rnd() % 8u] : (int32_t)lround((rnd() & 1) ? w : -w);
+        *b = tiny[rnd() % 8u];
+        return;
+    }
+    switch ((i >> 1) % 5) { /* vectors 2j, 2j + 1 share the case: q_2j has |q|^2 = 1 + eps */
     case 0:
         eps = ((double)rnd() / 4294967296.0 - 0.5) * 0.0156;
         break; /* series */

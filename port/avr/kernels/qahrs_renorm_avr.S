@@ -6,11 +6,39 @@
  *                        kk = 2^30 - (d >> 1) + ((3 d2) >> 3) - ((5 d3) >> 4)
  *   otherwise:           kk = qahrs_inv_norm_q30(max(n28, 2^26))   (the C function)
  *   q_i = mul_q30(q_i, kk)
- * with the qahrs_sumsq_q28_avr and qahrs_mul_q30_avr kernels. Bit-exact with the C version
- * (checked in simavr by tests/core/test_core_kernels_avr).
+ * Far branch: the qahrs_mul_q30_avr kernel. Series branch (the filter's, every step): shorter
+ * products with the same results, because the operands are small:
+ *   |d| <= 2^23 - 4 (24-bit signed), d2 in [0, 2^16], |d3| <= 2^9, so d2 and d3 are exact 32 x 24
+ *   products (m32x24 below: floor((X E + 2^29) / 2^30), 12 byte products instead of 16);
+ *   e = kk - 2^30 = (3 d2 >> 3) - (5 d3 >> 4) - (d >> 1) has |e| < 2^22 + 2^15 (24-bit signed, so
+ *   it is computed modulo 2^24; 5 d3 fits 16 bits, 3 d2 < 2^18);
+ *   mul_q30(q_i, kk) = floor((q_i 2^30 + q_i e + 2^29) / 2^30) = q_i + floor((q_i e + 2^29) / 2^30)
+ *   (q_i 2^30 is a multiple of 2^30), taken modulo 2^32 like the C product: q_i + m32x24(q_i, e).
+ * |q_i e| <= 2^31 (2^22 + 2^15) < 2^54, so bits 54.. of the product are its sign.
+ * Bit-exact with the C version (checked in simavr by tests/core/test_core_kernels_avr).
+ * Series branch 1,246 -> ~1,030 cycles per call (2026-12-21, that test's figures).
  *
- * avr-gcc ABI: q in r25:r24. r8..r15, r28, r29 are pushed.
+ * avr-gcc ABI: q in r25:r24. r8..r17, r28, r29 are pushed.
  */
+
+#define ZERO r19
+
+/* q[k] += m32x24(q[k], e = r18:r16), Y = q */
+.macro SCALE_E k
+    ldd  r20, Y+4*\k+0
+    ldd  r21, Y+4*\k+1
+    ldd  r22, Y+4*\k+2
+    ldd  r23, Y+4*\k+3
+    rcall m32x24
+    add  r24, r20
+    adc  r25, r21
+    adc  r26, r22
+    adc  r27, r23
+    std  Y+4*\k+0, r24
+    std  Y+4*\k+1, r25
+    std  Y+4*\k+2, r26
+    std  Y+4*\k+3, r27
+.endm
 
 /* r25:r22 = qahrs_mul_q30(r25:r22, r21:r18) */
 #define MULQ30 call qahrs_mul_q30_avr
@@ -42,6 +70,8 @@ qahrs_quat_renormalize_avr:
     push r13
     push r14
     push r15
+    push r16
+    push r17
     push r28
     push r29
     movw r28, r24          /* Y = q */
@@ -65,7 +95,7 @@ qahrs_quat_renormalize_avr:
     brne 4f
     rjmp 5f
 4:
-    /* d = (n28 - 2^28) * 4 into r15:r12 */
+    /* d = (n28 - 2^28) * 4 into r15:r12: |d| <= 2^23 - 4, so r15 is the sign extension */
     movw r12, r8
     movw r14, r10
     ldi  r18, 0x10
@@ -78,70 +108,71 @@ qahrs_quat_renormalize_avr:
     rol  r13
     rol  r14
     rol  r15
-    movw r22, r12          /* d2 = mul_q30(d, d) into r11:r8 */
-    movw r24, r14
-    movw r18, r12
-    movw r20, r14
-    MULQ30
-    movw r8, r22
-    movw r10, r24
-    movw r18, r12          /* d3 = mul_q30(d2, d) */
-    movw r20, r14
-    MULQ30
-    movw r18, r22          /* r21:r18 = (5 d3) >> 4 */
+    movw r16, r12          /* E = d (24 bits) */
+    mov  r18, r14
+    movw r20, r12          /* X = d */
+    movw r22, r14
+    clr  ZERO
+    rcall m32x24           /* d2 = mul_q30(d, d) in [0, 2^16] */
+    movw r8, r24           /* d2 (low 3 bytes; the top byte is 0) */
+    mov  r10, r26
+    movw r20, r24          /* X = d2 */
+    movw r22, r26
+    rcall m32x24           /* d3 = mul_q30(d2, d), |d3| <= 2^9 */
+    /* r21:r20 = (5 d3) >> 4 in 16 bits (|5 d3| <= 2,560) */
     movw r20, r24
-    lsl  r18
-    rol  r19
-    rol  r20
+    lsl  r20
     rol  r21
-    lsl  r18
-    rol  r19
-    rol  r20
+    lsl  r20
     rol  r21
-    add  r18, r22
-    adc  r19, r23
-    adc  r20, r24
+    add  r20, r24
     adc  r21, r25
-    ldi  r26, 4
-1:
     asr  r21
     ror  r20
-    ror  r19
-    ror  r18
-    dec  r26
-    brne 1b
-    movw r22, r8           /* r25:r22 = (3 d2) >> 3 */
-    movw r24, r10
+    asr  r21
+    ror  r20
+    asr  r21
+    ror  r20
+    asr  r21
+    ror  r20
+    /* r24:r22 = (3 d2) >> 3 in 24 bits (3 d2 < 2^18, not negative) */
+    movw r22, r8
+    mov  r24, r10
     lsl  r22
     rol  r23
     rol  r24
-    rol  r25
     add  r22, r8
     adc  r23, r9
     adc  r24, r10
-    adc  r25, r11
-    ldi  r26, 3
-2:
-    asr  r25
-    ror  r24
+    lsr  r24
     ror  r23
     ror  r22
-    dec  r26
-    brne 2b
-    sub  r22, r18          /* - (5 d3) >> 4 */
-    sbc  r23, r19
-    sbc  r24, r20
-    sbc  r25, r21
-    asr  r15               /* - (d >> 1) */
-    ror  r14
+    lsr  r24
+    ror  r23
+    ror  r22
+    lsr  r24
+    ror  r23
+    ror  r22
+    mov  r25, r21          /* - ((5 d3) >> 4), sign-extended */
+    lsl  r25
+    sbc  r25, r25
+    sub  r22, r20
+    sbc  r23, r21
+    sbc  r24, r25
+    asr  r14               /* - (d >> 1) */
     ror  r13
     ror  r12
     sub  r22, r12
     sbc  r23, r13
     sbc  r24, r14
-    sbc  r25, r15
-    subi r25, 0xC0         /* + 2^30 */
-    rjmp 8f
+    movw r16, r22          /* E = e = kk - 2^30, |e| < 2^22 + 2^15 */
+    mov  r18, r24
+    SCALE_E 0
+    SCALE_E 1
+    SCALE_E 2
+    SCALE_E 3
+    clr  r1
+    rjmp 9f
 5:
     /* far from 1: kk = qahrs_inv_norm_q30(max(n28, 2^26)) */
     movw r22, r8
@@ -161,8 +192,11 @@ qahrs_quat_renormalize_avr:
     SCALE 1
     SCALE 2
     SCALE 3
+9:
     pop  r29
     pop  r28
+    pop  r17
+    pop  r16
     pop  r15
     pop  r14
     pop  r13
@@ -171,5 +205,92 @@ qahrs_quat_renormalize_avr:
     pop  r10
     pop  r9
     pop  r8
+    ret
+
+/*
+ * m32x24 (local): r27:r24 = floor((X E + 2^29) / 2^30) for X = r23:r20 (signed 32 bits) and
+ * E = r18:r16 (signed 24 bits), exact while |X E| < 2^54. Product scanning as in
+ * qahrs_mul_avr.S (rolling 3-byte signed accumulator, MULSU/MULS leave the sign in C, `sbc` two
+ * columns up is its sign extension); byte 0 never carries and is dropped, the rounding 2^29 is
+ * preloaded into byte 3. Keeps X, E and ZERO (r19 = 0); clobbers r0, r1, r24..r27, r30, r31.
+ */
+m32x24:
+    /* column 0: x0 e0, only its high byte (c1) */
+    mul  r20, r16
+    mov  r30, r1           /* c1 */
+    clr  r27               /* c2 */
+    ldi  r31, 0x20         /* c3 = rounding */
+    /* column 1: x0 e1, x1 e0 into c1, c2, c3 */
+    mul  r20, r17
+    add  r30, r0
+    adc  r27, r1
+    adc  r31, ZERO
+    mul  r21, r16
+    add  r30, r0
+    adc  r27, r1
+    adc  r31, ZERO
+    /* column 2: x2 e0, x1 e1, e2 x0 (signed) into c2, c3, c4 = r24 */
+    clr  r24
+    mul  r22, r16
+    add  r27, r0
+    adc  r31, r1
+    adc  r24, ZERO
+    mul  r21, r17
+    add  r27, r0
+    adc  r31, r1
+    adc  r24, ZERO
+    mulsu r18, r20
+    sbc  r24, ZERO
+    add  r27, r0
+    adc  r31, r1
+    adc  r24, ZERO
+    /* column 3: x3 e0, e2 x1 (signed), x2 e1 into c3, c4, c5 = r25 (sign extension of c4) */
+    mov  r25, r24
+    lsl  r25
+    sbc  r25, r25
+    mulsu r23, r16
+    sbc  r25, ZERO
+    add  r31, r0
+    adc  r24, r1
+    adc  r25, ZERO
+    mul  r22, r17
+    add  r31, r0
+    adc  r24, r1
+    adc  r25, ZERO
+    mulsu r18, r21
+    sbc  r25, ZERO
+    add  r31, r0
+    adc  r24, r1
+    adc  r25, ZERO
+    /* column 4: x3 e1, e2 x2 (signed) into c4, c5, c6 = r26 (sign extension of c5) */
+    mov  r26, r25
+    lsl  r26
+    sbc  r26, r26
+    mulsu r23, r17
+    sbc  r26, ZERO
+    add  r24, r0
+    adc  r25, r1
+    adc  r26, ZERO
+    mulsu r18, r22
+    sbc  r26, ZERO
+    add  r24, r0
+    adc  r25, r1
+    adc  r26, ZERO
+    /* column 5: x3 e2 into c5, c6 */
+    muls r23, r18
+    add  r25, r0
+    adc  r26, r1
+    /* bytes 3..6 = r31 r24 r25 r26; result bits 30..61: (bytes 3..6 << 2) bytes 4..6, sign */
+    mov  r27, r26
+    lsl  r27
+    sbc  r27, r27
+    lsl  r31
+    rol  r24
+    rol  r25
+    rol  r26
+    lsl  r31
+    rol  r24
+    rol  r25
+    rol  r26
     ret
     .size qahrs_quat_renormalize_avr, .-qahrs_quat_renormalize_avr
