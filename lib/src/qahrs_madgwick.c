@@ -25,9 +25,12 @@
  *    with m and b use the top 24 bits of each Q2.30 operand (qahrs_mul_q30_24, 9 byte products on
  *    AVR instead of 16; rows 1 and 3 of R in one kernel, qahrs_quat_rows13): measured fixed vs
  *    double max 0.023 deg (IMU) / 0.012 deg (MARG), against 0.014 / 0.010 with full 32-bit
- *    products. The normalisation of a, m stays in full precision (|a|, |m| must be 1 to ~1e-8: a
- *    length error leaves a radial residual that changes the normalised step; 24-bit products
- *    there gave 0.031 deg), as does bz^2 under the square root.
+ *    products. The normalisation of a, m keeps the precise 1/|c| but its three products are
+ *    24-bit too (qahrs_vec3_unit_q30_24, |u| = 1 to ~1.3e-6; -100 cycles per vector): a length
+ *    error leaves a radial residual that changes the normalised step, measured (2026-12-21,
+ *    test_madgwick_precision worst case) MARG max 0.0115 -> 0.0314 deg, RMS 0.0006 -> 0.0014,
+ *    IMU max 0.0226 -> 0.0224, RMS 0.0028 -> 0.0027 (limits 0.1 / 0.05). bz^2 under the square
+ *    root stays a full product.
  *  - The Jacobian products only shape a direction: u = f_g + bz f_b and v = bx f_b are block
  *    scaled (one power of two, rounded 13-bit mantissas) and multiplied with the Q1.15 copy of q
  *    in exact 16 x 16 products. The gradient step beta dt g/|g| uses rounded 14-bit mantissas and
@@ -41,12 +44,14 @@
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 11,714, IMU 7,090 cycles (12,374 / 7,519 on 2026-12-13). Where the MARG time goes
+ * MARG 11,304, IMU 6,780 cycles, pipeline 13,978 (11,714 / 7,090 / 14,388 earlier that day,
+ * 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
  * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
- * routines that bench_runner --profile does not list): the two precise unit vectors ~1,300
- * each (precise rsqrt, three 32 x 32 products), the MARG objective ~3,400 (rows of R 986,
+ * routines that bench_runner --profile does not list): the two unit vectors ~1,200
+ * each (precise rsqrt ~370, three 24-bit products), the MARG objective ~3,400 (rows of R 986,
  * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment ~1,070 (twelve 32 x 16
- * products, plus ~260 for the three theta products), the renormalisation ~1,300, the
+ * products, plus ~260 for the three theta products), the renormalisation ~1,040 (series
+ * branch: exact 32 x 24 products), the
  * gradient step ~1,000 (its block scaling ~300 included), the Jacobian products ~600, the block
  * scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now ~550. The
  * products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap to
@@ -237,7 +242,7 @@ void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
     int32_t a[3], step[4];
     uint8_t have = 0;
     qahrs_quat_to_q15(&f->q, d.qs);
-    if (f->beta_q != 0 && qahrs_vec3_unit_q30(accel, a) == QAHRS_OK) {
+    if (f->beta_q != 0 && qahrs_vec3_unit_q30_24(accel, a) == QAHRS_OK) {
         have = grad_imu(f, d.qs, a, step);
     }
     integrate(f, gyro, &d, have ? step : NULL);
@@ -250,8 +255,8 @@ void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
     int32_t a[3], m[3], step[4];
     uint8_t have = 0;
     qahrs_quat_to_q15(&f->q, d.qs);
-    if (f->beta_q != 0 && qahrs_vec3_unit_q30(accel, a) == QAHRS_OK) {
-        if (qahrs_vec3_unit_q30(mag, m) == QAHRS_OK) {
+    if (f->beta_q != 0 && qahrs_vec3_unit_q30_24(accel, a) == QAHRS_OK) {
+        if (qahrs_vec3_unit_q30_24(mag, m) == QAHRS_OK) {
             have = grad_marg(f, d.qs, a, m, step);
         } else {
             have = grad_imu(f, d.qs, a, step);

@@ -18,7 +18,8 @@
  * for an all-zero g, outside the domain), bdt = a_i+2: checksum of step (odd weights),
  * 13 qahrs_quat_to_q15 of q = {a_i, b_i, a_i+1, b_i+1}: checksum of the four (odd weights),
  * 14 qahrs_marg_objective with q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3},
- * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights).
+ * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights),
+ * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8.
  */
 #include <stdint.h>
 
@@ -93,14 +94,21 @@ int main(void)
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant_fast((uint32_t)a | 0x40000000u);
                 QAHRS_AVRSIM_STOP();
-            } else if (op == 8) {
+            } else if (op == 8 || op == 15) {
                 const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
                 const qahrs_vec3_t v = {a >> ((uint32_t)b & 31u), b,
                                         g_a[j] >> ((uint32_t)g_b[j] & 31u)};
                 int32_t u[3];
-                QAHRS_AVRSIM_START();
-                const int rc = qahrs_vec3_unit_q30(&v, u);
-                QAHRS_AVRSIM_STOP();
+                int rc;
+                if (op == 8) {
+                    QAHRS_AVRSIM_START();
+                    rc = qahrs_vec3_unit_q30(&v, u);
+                    QAHRS_AVRSIM_STOP();
+                } else {
+                    QAHRS_AVRSIM_START();
+                    rc = qahrs_vec3_unit_q30_24(&v, u);
+                    QAHRS_AVRSIM_STOP();
+                }
                 r = (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
                               7u * (uint32_t)rc);
             } else if (op == 9) {

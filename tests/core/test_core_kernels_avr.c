@@ -173,11 +173,11 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return qahrs_mul_q30_24_c(a[k], b[k]);
     }
     const uint8_t j = (uint8_t)(k + 1u < n ? k + 1u : 0u);
-    if (op == 8) { /* host build: the C function */
+    if (op == 8 || op == 15) { /* host build: the C functions */
         const qahrs_vec3_t v = {a[k] >> ((uint32_t)b[k] & 31u), b[k],
                                 a[j] >> ((uint32_t)b[j] & 31u)};
         int32_t u[3];
-        const int rc = qahrs_vec3_unit_q30(&v, u);
+        const int rc = op == 8 ? qahrs_vec3_unit_q30(&v, u) : qahrs_vec3_unit_q30_24(&v, u);
         return (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
                          7u * (uint32_t)rc);
     }
@@ -416,6 +416,13 @@ static void test_vec3_unit_q30_bit_exact(void **state)
     check_op(8, "qahrs_vec3_unit_q30");
 }
 
+/* The Madgwick filter's unit vector (24-bit final products), the same operands as op 8. */
+static void test_vec3_unit_q30_24_bit_exact(void **state)
+{
+    (void)state;
+    check_op(15, "qahrs_vec3_unit_q30_24");
+}
+
 /* Quaternion renormalisation: |q|^2 within 2^-7 of 1 (series branch, as in the filter), at
  * the branch boundary and far from 1 (precise rsqrt branch). */
 static void test_quat_renormalize_bit_exact(void **state)
@@ -487,6 +494,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_rsqrt_mant_fast_bit_exact),
         cmocka_unit_test(test_rsqrt_mant_bit_exact),
         cmocka_unit_test(test_vec3_unit_q30_bit_exact),
+        cmocka_unit_test(test_vec3_unit_q30_24_bit_exact),
         cmocka_unit_test(test_quat_renormalize_bit_exact),
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta_bit_exact),

@@ -74,26 +74,29 @@ static void test_rsqrt_q30_and_sqrt_q30_against_double(void **state)
     assert_int_equal(qahrs_rsqrt_q30(QAHRS_Q30_ONE), 65536);
 }
 
-static void check_unit(const qahrs_vec3_t *v, double *e15, double *e30)
+static void check_unit(const qahrs_vec3_t *v, double *e15, double *e30, double *e24)
 {
     double d[3] = {(double)v->x, (double)v->y, (double)v->z};
     double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     qahrs_q15_t u15[3];
-    qahrs_q30_t u30[3];
+    qahrs_q30_t u30[3], u24[3];
     assert_int_equal(qahrs_vec3_unit_q15(v, u15), QAHRS_OK);
     assert_int_equal(qahrs_vec3_unit_q30(v, u30), QAHRS_OK);
+    assert_int_equal(qahrs_vec3_unit_q30_24(v, u24), QAHRS_OK);
     for (int i = 0; i < 3; i++) {
         double ref = d[i] / n;
         double a = fabs((double)u15[i] / 32768.0 - ref), b = fabs(q30_to_dbl(u30[i]) - ref);
+        double c = fabs(q30_to_dbl(u24[i]) - ref);
         *e15 = a > *e15 ? a : *e15;
         *e30 = b > *e30 ? b : *e30;
+        *e24 = c > *e24 ? c : *e24;
     }
 }
 
 static void test_normalise_never_overflows_and_is_accurate(void **state)
 {
     (void)state;
-    double e15 = 0.0, e30 = 0.0;
+    double e15 = 0.0, e30 = 0.0, e24 = 0.0;
     const int32_t ext[] = {INT32_MIN, -INT32_MAX, 32767 * 65536, -32767 * 65536, 1,
                            -1,        0,          65536,         12345,          1 << 30};
     for (size_t i = 0; i < sizeof ext / sizeof ext[0]; i++) {
@@ -103,7 +106,7 @@ static void test_normalise_never_overflows_and_is_accurate(void **state)
                 if (v.x == 0 && v.y == 0 && v.z == 0) {
                     continue;
                 }
-                check_unit(&v, &e15, &e30);
+                check_unit(&v, &e15, &e30, &e24);
             }
         }
     }
@@ -116,12 +119,18 @@ static void test_normalise_never_overflows_and_is_accurate(void **state)
         if (v.x == 0 && v.y == 0 && v.z == 0) {
             continue;
         }
-        check_unit(&v, &e15, &e30);
+        check_unit(&v, &e15, &e30, &e24);
     }
     printf("  unit vector max component error: Q1.15 %.3g (%.2f LSB), Q2.30 %.3g (%.2f LSB)\n", e15,
            e15 * 32768.0, e30, e30 * 1073741824.0);
     assert_true(e15 < 3.0 / 32768.0);
     assert_true(e30 < 8.0 / 1073741824.0);
+    /* 24-bit products: the dropped low bytes of c and 1/|c| cost < (2^31 + 2^30) / 2^22 = 768
+     * LSB beyond the precise version's 8 */
+    printf("  unit vector (24-bit products, qahrs_vec3_unit_q30_24) max component error %.3g "
+           "(%.1f LSB)\n",
+           e24, e24 * 1073741824.0);
+    assert_true(e24 < 777.0 / 1073741824.0);
 }
 
 static void test_zero_vector_is_degenerate_not_divided(void **state)
@@ -133,6 +142,9 @@ static void test_zero_vector_is_degenerate_not_divided(void **state)
     qahrs_vec3_t o = {1, 1, 1};
     assert_int_equal(qahrs_vec3_unit_q15(&z, u15), QAHRS_ERR_DEGENERATE);
     assert_int_equal(qahrs_vec3_unit_q30(&z, u30), QAHRS_ERR_DEGENERATE);
+    assert_int_equal(u30[0] | u30[1] | u30[2], 0);
+    u30[0] = u30[1] = u30[2] = 1;
+    assert_int_equal(qahrs_vec3_unit_q30_24(&z, u30), QAHRS_ERR_DEGENERATE);
     assert_int_equal(qahrs_vec3_normalize(&z, &o), QAHRS_ERR_DEGENERATE);
     for (int i = 0; i < 3; i++) {
         assert_int_equal(u15[i], 0);

@@ -7,6 +7,8 @@
  *   kk = qahrs_inv_norm_q30(n28): k = clz(n28) & ~1 (0 or 2), y = qahrs_rsqrt_mant(n28 << k),
  *        kk = round(y / 2^(2 - k/2)) (half up)
  *   u_i = qahrs_mul_q30(c_i, kk); return 0
+ * qahrs_vec3_unit_q30_24_avr (kernel of qahrs_vec3_unit_q30_24, same file of lib/src) is the same
+ * with u_i = qahrs_mul_q30_24(c_i, kk) (the qahrs_mul_q30_24_avr kernel, 87 instead of 120 cycles).
  * c is kept in u[] (the caller's output) between the steps; the products and rsqrt are the
  * qahrs_sumsq_q28_avr, qahrs_rsqrt_mant_avr and qahrs_mul_q30_avr kernels. Bit-exact with the C
  * version (checked in simavr by tests/core/test_core_kernels_avr).
@@ -14,7 +16,41 @@
  * avr-gcc ABI: v in r25:r24, u in r23:r22; int result in r25:r24. r12..r15, r28, r29 pushed.
  */
 
+/* u_i = product(c_i, kk) in place at Y + off: qahrs_mul_q30_avr, or qahrs_mul_q30_24_avr when
+ * T is set (the _24 entry; the product kernels keep SREG.T) */
+.macro UPROD off
+    ldd  r22, Y+\off+0
+    ldd  r23, Y+\off+1
+    ldd  r24, Y+\off+2
+    ldd  r25, Y+\off+3
+    movw r18, r12
+    movw r20, r14
+    brts 1f                /* (the precise path, THF's first update, pays 3 cycles per product) */
+    call qahrs_mul_q30_avr
+    rjmp 2f
+1:
+    call qahrs_mul_q30_24_avr
+2:
+    std  Y+\off+0, r22
+    std  Y+\off+1, r23
+    std  Y+\off+2, r24
+    std  Y+\off+3, r25
+.endm
+
     .section .text.qahrs_vec3_unit_q30_avr,"ax",@progbits
+    .global qahrs_vec3_unit_q30_24_avr
+    .type qahrs_vec3_unit_q30_24_avr, @function
+qahrs_vec3_unit_q30_24_avr:
+    push r12
+    push r13
+    push r14
+    push r15
+    push r28
+    push r29
+    clr  r13               /* r13 = 1: the 24-bit products (r13 is free until kk) */
+    inc  r13
+    rjmp 0f
+    .size qahrs_vec3_unit_q30_24_avr, .-qahrs_vec3_unit_q30_24_avr
     .global qahrs_vec3_unit_q30_avr
     .type qahrs_vec3_unit_q30_avr, @function
 qahrs_vec3_unit_q30_avr:
@@ -24,6 +60,8 @@ qahrs_vec3_unit_q30_avr:
     push r15
     push r28
     push r29
+    clr  r13               /* r13 = 0: qahrs_mul_q30 */
+0:
     movw r30, r24          /* Z = v */
     movw r28, r22          /* Y = u */
     /* m = OR |v_i| in r18..r21 */
@@ -196,42 +234,13 @@ qahrs_vec3_unit_q30_avr:
     adc  r23, r1
     adc  r24, r1
     adc  r25, r1
+    bst  r13, 0            /* T = 1: the _24 entry */
     movw r12, r22          /* kk */
     movw r14, r24
-    /* u_i = qahrs_mul_q30(c_i, kk) in place */
-    ldd  r22, Y+0
-    ldd  r23, Y+1
-    ldd  r24, Y+2
-    ldd  r25, Y+3
-    movw r18, r12
-    movw r20, r14
-    call qahrs_mul_q30_avr
-    std  Y+0, r22
-    std  Y+1, r23
-    std  Y+2, r24
-    std  Y+3, r25
-    ldd  r22, Y+4
-    ldd  r23, Y+5
-    ldd  r24, Y+6
-    ldd  r25, Y+7
-    movw r18, r12
-    movw r20, r14
-    call qahrs_mul_q30_avr
-    std  Y+4, r22
-    std  Y+5, r23
-    std  Y+6, r24
-    std  Y+7, r25
-    ldd  r22, Y+8
-    ldd  r23, Y+9
-    ldd  r24, Y+10
-    ldd  r25, Y+11
-    movw r18, r12
-    movw r20, r14
-    call qahrs_mul_q30_avr
-    std  Y+8, r22
-    std  Y+9, r23
-    std  Y+10, r24
-    std  Y+11, r25
+    /* u_i = product(c_i, kk) in place */
+    UPROD 0
+    UPROD 4
+    UPROD 8
     clr  r24               /* QAHRS_OK */
     clr  r25
 90:
