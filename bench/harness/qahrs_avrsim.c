@@ -29,6 +29,7 @@ typedef struct {
     char *name;
     uint32_t addr, size;
     int is_ram;
+    int is_label; /* local code label without a size (an asm routine entered by rcall) */
 } sym_t;
 
 struct qahrs_avrsim {
@@ -197,6 +198,9 @@ static int load_symbols(qahrs_avrsim_t *s, const char *path)
                 o->addr = (uint32_t)sym.st_value;
                 o->is_ram = 0;
             }
+            o->is_label = !o->is_ram && o->size == 0 && nm[0] != '.' &&
+                          GELF_ST_BIND(sym.st_info) == STB_LOCAL && t != STT_OBJECT &&
+                          sym.st_shndx != SHN_UNDEF && sym.st_shndx < SHN_LORESERVE;
         }
         rc = 0;
         break;
@@ -316,7 +320,16 @@ static struct fn *fn_at(qahrs_avrsim_t *s, uint32_t pc)
         return NULL;
     }
     struct fn *f = &s->fn[lo - 1];
-    return pc < f->addr + (f->size ? f->size : 2) ? f : NULL;
+    if (pc < f->addr + (f->size ? f->size : 2)) {
+        return f;
+    }
+    /* past the end of a local routine: the function around it (the nearest enclosing one) */
+    for (size_t j = lo - 1, k = 0; j-- > 0 && k < 64; k++) {
+        if (pc < s->fn[j].addr + s->fn[j].size) {
+            return &s->fn[j];
+        }
+    }
+    return NULL;
 }
 
 static int fn_cmp(const void *a, const void *b)
@@ -335,7 +348,7 @@ void qahrs_avrsim_profile(qahrs_avrsim_t *s, int enable)
             return;
         }
         for (size_t i = 0; i < s->nsyms; i++) {
-            if (!s->syms[i].is_ram && s->syms[i].size > 0) {
+            if (!s->syms[i].is_ram && (s->syms[i].size > 0 || s->syms[i].is_label)) {
                 s->fn[s->nfn].addr = s->syms[i].addr;
                 s->fn[s->nfn].size = s->syms[i].size;
                 s->fn[s->nfn].name = s->syms[i].name;
@@ -343,6 +356,38 @@ void qahrs_avrsim_profile(qahrs_avrsim_t *s, int enable)
             }
         }
         qsort(s->fn, s->nfn, sizeof *s->fn, fn_cmp);
+        /* Local routines (size 0: `rcall` targets in the asm kernels) reach up to the next symbol
+         * or the end of the function they sit in; one at a function's own address is dropped. */
+        size_t w = 0;
+        for (size_t i = 0; i < s->nfn; i++) {
+            struct fn f = s->fn[i];
+            if (f.size == 0) {
+                uint32_t end = f.addr + 2;
+                int dup = 0;
+                for (size_t j = i + 1; j < s->nfn; j++) {
+                    if (s->fn[j].addr > f.addr) {
+                        end = s->fn[j].addr;
+                        break;
+                    }
+                    dup |= s->fn[j].size > 0;
+                }
+                for (size_t j = 0; j < w; j++) {
+                    const struct fn *g = &s->fn[j];
+                    if (g->size > 0 && g->addr == f.addr) {
+                        dup = 1;
+                    } else if (g->size > 0 && g->addr < f.addr && f.addr < g->addr + g->size &&
+                               g->addr + g->size < end) {
+                        end = g->addr + g->size;
+                    }
+                }
+                if (dup) {
+                    continue;
+                }
+                f.size = end > f.addr ? end - f.addr : 2;
+            }
+            s->fn[w++] = f;
+        }
+        s->nfn = w;
     }
     for (size_t i = 0; i < s->nfn; i++) {
         s->fn[i].cycles = s->fn[i].calls = 0;

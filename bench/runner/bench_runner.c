@@ -7,7 +7,9 @@
  * counter at GPIOR markers, marker overhead subtracted), stack depth by painting, flash per op = sum
  * of the op's components in the link map (input sections kept after --gc-sections).
  * --gate: exit 1 when an op exceeds a budget whose mode is `gate` (see bench/budgets.txt).
- * --profile key: also print self cycles and calls per function inside that op (all impls). */
+ * --profile key: also print self cycles and calls per function inside that op (all impls); the
+ * local routines of the asm kernels (size-less `rcall` targets such as prod, mul24, m32x24) count
+ * as functions of their own, so the entries add up to the op. */
 #define _POSIX_C_SOURCE 200809L
 #include <ctype.h>
 #include <stdint.h>
@@ -247,6 +249,8 @@ static void print_profile(qahrs_avrsim_t *s, const op_t *o)
                100.0 * (double)p[i].self_cycles / (double)(tot ? tot : 1),
                (double)p[i].calls / o->n);
     }
+    printf("  %-40s %10.1f  (all %zu entries; local asm routines are listed on their own)\n",
+           "total", (double)tot / o->n, n);
 }
 
 static int run_elf(const char *elf, const char *map)
