@@ -24,4 +24,20 @@ int qahrs_avr_magcal_save(const qahrs_magcal_result_t *res, uint16_t lsb_ugauss)
  */
 int qahrs_avr_magcal_load(qahrs_magcal_result_t *res, uint16_t *lsb_ugauss);
 
+/** @name Byte offsets of the record's fields (layout: qahrs_magcal.h; little-endian as the AVR)
+ * @{ */
+#define QAHRS_AVR_MAGCAL_REC_FLAGS 3u  /**< bit 0: the quality gate passed */
+#define QAHRS_AVR_MAGCAL_REC_LSB   4u  /**< u16 lsb_ugauss */
+#define QAHRS_AVR_MAGCAL_REC_S     6u  /**< 9 x i32, S in Q2.30, row-major */
+#define QAHRS_AVR_MAGCAL_REC_H     42u /**< 3 x i32, h in counts Q16.16 */
+/** @} */
+
+/**
+ * @brief Read the record and check its magic, version and CRC only, without unpacking it (the
+ * fields are then read in place at the offsets above): the small loader of the attitude
+ * firmware, 0.4 KB less than qahrs_avr_magcal_load() (no qahrs_magcal_record_unpack).
+ * @return QAHRS_OK; QAHRS_ERR_MAGCAL_RECORD (blank, other version or bad CRC: no calibration)
+ */
+int qahrs_avr_magcal_read(uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES]);
+
 #endif

@@ -939,6 +939,23 @@ static double boot_with_record(const uint8_t *rec, double t_move, char *msg, siz
     const char *eol = strchr(m, '\r');
     snprintf(msg, msg_size, "%.*s", eol ? (int)(eol - m) : 100, m);
     assert_non_null(run_until_line(v, "# running", 0, t_still));
+    double S[3][3], h[3];
+    if (strstr(msg, "calibration loaded")) {
+        /* the calibration in use ("M" line) is the record as the library's unpack reads it on
+         * the host (the firmware reads the fields in place), S rounded to Q16.16, h to counts */
+        qahrs_magcal_result_t r;
+        uint16_t lsb = 0;
+        assert_int_equal(qahrs_magcal_record_unpack(rec, &r, &lsb), 0);
+        assert_int_equal(parse_m_line(vlsm9ds1_uart(v, NULL), S, h), 0);
+        for (int i = 0; i < 3; i++) {
+            assert_true(h[i] == floor(r.h[i] / 65536.0 + 0.5));
+            for (int j = 0; j < 3; j++) {
+                assert_true(fabs(S[i][j] - r.s[i][j] / 1073741824.0) <= 0.5 / 65536.0 + 1e-5);
+            }
+        }
+    } else {
+        assert_int_equal(parse_m_line(vlsm9ds1_uart(v, NULL), S, h), -1); /* nothing replaced */
+    }
     assert_int_equal(vlsm9ds1_run(v, (double)n / RATE - 0.5), 0);
     double worst;
     long used;

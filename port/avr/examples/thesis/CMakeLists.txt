@@ -10,12 +10,12 @@
 # tests/firmware gates the sizes (flash <= 31,744 B: 512 B spare on an Uno; static RAM + measured
 # stack peak leaving >= 256 B of the 2 KB untouched).
 # Every build loads the stored magnetometer calibration at boot (APP_MAGCAL_LOAD, app_magcal_load.c:
-# +1,216 B in thesis.elf).
+# +854 B in thesis.elf, +856 B in thesis_thf.elf, against an APP_MAGCAL_LOAD=0 build).
 # Measured 2026-12-21 (avr-gcc 5.4; flash = .text + .data; RAM = static + stack peak in the
-# simulation tests): thesis.elf 27,532 B, 417 + 527 B; thesis_o2.elf 30,118 B; thesis_thf.elf
-# 31,688 B (56 B under the gate), 523 + 523 B; thesis_magcal.elf 40,244 B (does NOT fit: 8,500 B
-# over the 31,744 B gate, 7,988 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of
-# float library, app_magcal.c 1.2 KB, record 0.7 KB), 692 + 1,031 B (stack peak after the solve).
+# simulation tests): thesis.elf 27,418 B, 417 + 525 B; thesis_o2.elf 29,962 B; thesis_thf.elf
+# 31,578 B (166 B under the gate), 523 + 523 B; thesis_magcal.elf 40,138 B (does NOT fit: 8,394 B
+# over the 31,744 B gate, 7,882 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of
+# float library, app_magcal.c 1.2 KB, the record code), 692 + 1,031 B (stack peak after the solve).
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
 get_target_property(_qahrs_rel qahrs SOURCES)

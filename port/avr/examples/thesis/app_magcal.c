@@ -14,7 +14,7 @@
  * "rc=0 ok", a calibration whose heading RMS against the true distortion is 0.33 deg (all
  * headings, level and 30 deg tilt), and 0.5 deg RMS heading of the printed attitude afterwards.
  * Flash about 1.2 KB for this file (solve 400 B, tick 204 B, commands 108 B and the messages;
- * the load and the "M" line, 354 B, moved to app_magcal_load.c on 2026-12-21); the whole
+ * the load and the "M" line moved to app_magcal_load.c on 2026-12-21); the whole
  * thesis_magcal.elf does not fit the part yet (see CMakeLists.txt).
  */
 #include "app_magcal.h"
@@ -73,7 +73,7 @@ static __attribute__((noinline)) void solve(void)
         say(PSTR("# magcal: not stored; the previous calibration stays\r\n"));
         return;
     }
-    app_magcal_use(&r);
+    app_magcal_use(&r.s[0][0], r.h);
     if (qahrs_avr_magcal_save(&r, APP_MAG_LSB_UGAUSS) == QAHRS_OK) {
         say(PSTR("# magcal: stored in EEPROM\r\n"));
     }

@@ -39,10 +39,12 @@
                                        : 580u)
 
 /**
- * @brief Use a calibration result (app_set_mag_calibration): hard iron rounded to counts, S from
- * Q2.30 to Q16.16 (rounded); prints it as the "M S <9 x Q16.16> h <3 x counts>" line.
+ * @brief Use a calibration (app_set_mag_calibration): hard iron rounded to counts, S from Q2.30
+ * to Q16.16 (rounded); prints it as the "M S <9 x Q16.16> h <3 x counts>" line.
+ * @param s_q30 soft-iron correction S, row-major, Q2.30 (qahrs_magcal_result_t's s)
+ * @param h_q16 hard-iron offset in counts, Q16.16 (qahrs_magcal_result_t's h)
  */
-void app_magcal_use(const qahrs_magcal_result_t *r);
+void app_magcal_use(const int32_t s_q30[9], const int32_t h_q16[3]);
 
 /** @brief Load the stored calibration and report it (call once the sensor is configured). */
 void app_magcal_boot(void);

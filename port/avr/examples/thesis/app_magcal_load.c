@@ -4,22 +4,25 @@
  * (thesis_magcal.elf) or by the separate calibration firmware (tests/magcal/magcal_device_fw.c,
  * which fits a 328P) replaces the app_config.h calibration; a blank EEPROM, a bad CRC or version,
  * or a record for another full scale is reported and app_config.h stays in use.
- * Needs only the record code (port/avr/magcal_store.c, lib/ qahrs_magcal_store.c: CRC and
- * unpack, no float, no solver).
+ * Needs only the record check (port/avr/magcal_store.c qahrs_avr_magcal_read: magic, version and
+ * the CRC of lib/ qahrs_magcal_store.c; the fields are read in place, no unpack, no float, no
+ * solver).
  *
- * Cost (avr-size / avr-nm, 2026-12-21): thesis.elf 26,316 -> 27,532 B (+1,216: record unpack
- * 404 B and CRC 54 B of lib/, app_magcal_use 212 B, app_magcal_boot 142 B, load and EEPROM
- * access 100 B, the messages), thesis_thf.elf 30,474 -> 31,688 B (56 B under the 31,744 B gate),
- * no static RAM, peak stack 525 -> 527 B. Simulated two-image flow (test_firmware_sim,
- * test_record_*): the calibration firmware's record loaded by thesis.elf gives 0.55 deg RMS of
- * printed heading under a distortion unlike app_config.h's, against 19.4 deg RMS without it.
+ * Cost (avr-size / avr-nm, 2026-12-21, against an APP_MAGCAL_LOAD=0 build of the same tree):
+ * thesis.elf +854 B (26,564 -> 27,418 B), thesis_thf.elf +856 B (30,722 -> 31,578 B, 166 B under
+ * the 31,744 B gate): app_magcal_use 218 B, app_magcal_boot 158 B, qahrs_avr_magcal_read 90 B,
+ * the CRC of lib/ 54 B, eeprom_read_block 32 B, the messages; reading the fields in place instead
+ * of qahrs_magcal_record_unpack saves its 404 B. No static RAM. Simulated two-image flow
+ * (test_firmware_sim, test_record_*): the calibration firmware's record loaded by thesis.elf
+ * gives 0.55 deg RMS of printed heading under a distortion unlike app_config.h's, against
+ * 19.4 deg RMS without it (thesis_thf.elf: 0.25 against 19.8 deg).
  */
 #include "app_config.h"
 
 #if APP_MAGCAL_LOAD
 
-#include <avr/eeprom.h>
 #include <avr/pgmspace.h>
+#include <string.h>
 
 #include "app.h"
 #include "app_magcal.h"
@@ -27,17 +30,16 @@
 #include "qahrs/qahrs_error.h"
 #include "qahrs_avr.h"
 
-void app_magcal_use(const qahrs_magcal_result_t *r)
+void app_magcal_use(const int32_t s_q30[9], const int32_t h_q16[3])
 {
-    const int32_t *s = &r->s[0][0]; /* row-major: no division by 3 for the indices */
     int16_t hard[3];
     fix16_t soft[9];
     uint8_t i;
     for (i = 0; i < 9u; i++) {
-        soft[i] = (fix16_t)((s[i] + 8192) >> 14);
+        soft[i] = (fix16_t)((s_q30[i] + 8192) >> 14);
     }
     for (i = 0; i < 3u; i++) {
-        hard[i] = (int16_t)((r->h[i] + 32768L) >> 16);
+        hard[i] = (int16_t)((h_q16[i] + 32768L) >> 16);
     }
     (void)app_set_mag_calibration(hard, soft);
     qahrs_avr_uart_puts_P(PSTR("M S"));
@@ -55,21 +57,24 @@ void app_magcal_use(const qahrs_magcal_result_t *r)
 
 void app_magcal_boot(void)
 {
-    qahrs_magcal_result_t r;
-    uint16_t lsb = 0;
-    int rc = qahrs_avr_magcal_load(&r, &lsb);
-    if (rc == QAHRS_OK && r.valid && lsb == APP_MAG_LSB_UGAUSS) {
+    uint8_t rec[QAHRS_MAGCAL_RECORD_BYTES];
+    int rc = qahrs_avr_magcal_read(rec);
+    /* the fields in place (little-endian, as the AVR): no unpack into a qahrs_magcal_result_t */
+    uint16_t lsb = (uint16_t)(rec[QAHRS_AVR_MAGCAL_REC_LSB] |
+                              ((uint16_t)rec[QAHRS_AVR_MAGCAL_REC_LSB + 1u] << 8));
+    uint8_t valid = (uint8_t)(rec[QAHRS_AVR_MAGCAL_REC_FLAGS] & 1u);
+    if (rc == QAHRS_OK && valid && lsb == APP_MAG_LSB_UGAUSS) {
+        int32_t s[9], h[3];
+        memcpy(s, &rec[QAHRS_AVR_MAGCAL_REC_S], sizeof s);
+        memcpy(h, &rec[QAHRS_AVR_MAGCAL_REC_H], sizeof h);
         qahrs_avr_uart_puts_P(PSTR("# magcal: calibration loaded from EEPROM\r\n"));
-        app_magcal_use(&r);
+        app_magcal_use(s, h);
         return;
     }
     qahrs_avr_uart_puts_P(PSTR("# magcal: no stored calibration ("));
-    qahrs_avr_uart_puts_P(
-        rc != QAHRS_OK
-            ? (eeprom_read_byte((const uint8_t *)(uintptr_t)QAHRS_AVR_MAGCAL_EEPROM_ADDR) == 0xFFu
-                   ? PSTR("EEPROM blank")
-                   : PSTR("bad CRC or version"))
-            : PSTR("other full scale or not valid"));
+    qahrs_avr_uart_puts_P(rc != QAHRS_OK ? (rec[0] == 0xFFu ? PSTR("EEPROM blank")
+                                                            : PSTR("bad CRC or version"))
+                                         : PSTR("other full scale or not valid"));
     qahrs_avr_uart_puts_P(PSTR("): using app_config.h\r\n"));
 }
 
