@@ -115,8 +115,8 @@ static void renorm_operands(long i, int32_t *a, int32_t *b)
          * eps across the series range and its edges (d28 = +-(2^21 - 1) and beyond): the
          * extreme component and sign patterns of the series branch's 32 x 24 products */
         static const int32_t tiny[] = {0, 1, -1, 0xFF, -0x100, 0x7FFF, -0x8000, 0x1FF};
-        const double ee = (rnd() & 1) ? ((double)rnd() / 4294967296.0 - 0.5) * 0.0156
-                                      : ((rnd() & 1) ? 1.0 : -1.0) * (0.0078125 - 4e-9 * (rnd() % 5));
+        const double edge = ((rnd() & 1) ? 1.0 : -1.0) * (0.0078125 - 4e-9 * (rnd() % 5));
+        const double ee = (rnd() & 1) ? ((double)rnd() / 4294967296.0 - 0.5) * 0.0156 : edge;
         const double w = sqrt(1.0 + ee) * 1073741824.0;
         *a = (i & 1) ? tiny[rnd() % 8u] : (int32_t)lround((rnd() & 1) ? w : -w);
         *b = tiny[rnd() % 8u];

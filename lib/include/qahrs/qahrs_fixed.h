@@ -76,7 +76,8 @@ int32_t qahrs_rsqrt_mant_avr(uint32_t m);
 #define QAHRS_RSQRT_MANT_KERNELS 1
 int qahrs_vec3_unit_q30_avr(const void *v, int32_t *u); /**< qahrs_vec3_unit_q30() kernel */
 #define QAHRS_VEC3_UNIT_Q30_KERNEL 1
-int qahrs_vec3_unit_q30_24_avr(const void *v, int32_t *u); /**< qahrs_vec3_unit_q30_24() kernel */
+/** @brief qahrs_vec3_unit_q30_24() kernel (second entry of qahrs_unit_avr.S). */
+int qahrs_vec3_unit_q30_24_avr(const void *v, int32_t *u);
 void qahrs_quat_renormalize_avr(void *q); /**< qahrs_quat_renormalize() kernel */
 #define QAHRS_QUAT_RENORMALIZE_KERNEL 1
 /** @brief Speed helper: AVR kernel of the Jacobian products J_z^T u + J_x^T v

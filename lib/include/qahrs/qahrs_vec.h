@@ -312,8 +312,9 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
  * @brief Unit vector in Q2.30, faster: qahrs_vec3_unit_q30() with the three final products
  * taken from the top 24 bits of both operands (qahrs_mul_q30_24(): 9 byte products on AVR
  * instead of 16). The common factor is the same precise 1/|c|; each component is off by up to
- * ~770 LSB = 7e-7 more (the dropped low bytes of c and 1/|c|), so |u| = 1 to ~1.3e-6. Used by the Madgwick filter for a
- * and m (qahrs_madgwick.c); on AVR a bit-exact kernel (port/avr/kernels/qahrs_unit_avr.S).
+ * ~770 LSB = 7e-7 more (the dropped low bytes of c and 1/|c|; tests/core/test_vec measures 616),
+ * so |u| = 1 to ~1.3e-6. Used by the Madgwick filter for a and m (qahrs_madgwick.c); on AVR a
+ * bit-exact kernel (port/avr/kernels/qahrs_unit_avr.S).
  * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
  */
 int qahrs_vec3_unit_q30_24(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
