@@ -26,7 +26,7 @@
  *    AVR instead of 16; rows 1 and 3 of R in one kernel, qahrs_quat_rows13): measured fixed vs
  *    double max 0.023 deg (IMU) / 0.012 deg (MARG), against 0.014 / 0.010 with full 32-bit
  *    products. The normalisation of a, m keeps the precise 1/|c| but its three products are
- *    24-bit too (qahrs_vec3_unit_q30_24, |u| = 1 to ~1.3e-6; -100 cycles per vector): a length
+ *    24-bit too (qahrs_vec3_unit_q30_24, |u| = 1 to ~1.3e-6; -120 cycles per vector): a length
  *    error leaves a radial residual that changes the normalised step, measured (2026-12-21,
  *    test_madgwick_precision worst case) MARG max 0.0115 -> 0.0314 deg, RMS 0.0006 -> 0.0014,
  *    IMU max 0.0226 -> 0.0224, RMS 0.0028 -> 0.0027 (limits 0.1 / 0.05). bz^2 under the square
@@ -44,10 +44,10 @@
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 11,304, IMU 6,780 cycles, pipeline 13,978 (11,714 / 7,090 / 14,388 earlier that day,
+ * MARG 11,262, IMU 6,759 cycles, pipeline 13,936 (11,714 / 7,090 / 14,388 earlier that day,
  * 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
  * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
- * routines that bench_runner --profile does not list): the two unit vectors ~1,200
+ * routines, listed on their own by bench_runner --profile): the two unit vectors ~1,180
  * each (precise rsqrt ~370, three 24-bit products), the MARG objective ~3,400 (rows of R 986,
  * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment ~1,070 (twelve 32 x 16
  * products, plus ~260 for the three theta products), the renormalisation ~1,040 (series

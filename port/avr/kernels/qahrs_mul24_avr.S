@@ -35,6 +35,10 @@
 qahrs_mul_q30_24_avr:
     mov  A2, r24
     mov  A3, r25
+    /* Register entry for the asm kernels (qahrs_unit_avr.S): a1, a2, a3 already in r23, r18,
+     * r22, b in r21:r19; r19..r21 are not written, so a caller can keep b there. */
+    .global qahrs_mul_q30_24_avr_regs
+qahrs_mul_q30_24_avr_regs:
     clr  ZERO
     /* column 0: a1*b1; P1 = high byte + rounding 0x20 */
     mul  A1, B1

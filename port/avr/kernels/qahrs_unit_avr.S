@@ -8,7 +8,8 @@
  *        kk = round(y / 2^(2 - k/2)) (half up)
  *   u_i = qahrs_mul_q30(c_i, kk); return 0
  * qahrs_vec3_unit_q30_24_avr (kernel of qahrs_vec3_unit_q30_24, same file of lib/src) is the same
- * with u_i = qahrs_mul_q30_24(c_i, kk) (the qahrs_mul_q30_24_avr kernel, 87 instead of 120 cycles).
+ * with u_i = qahrs_mul_q30_24(c_i, kk) (the qahrs_mul_q30_24_avr kernel through its register
+ * entry qahrs_mul_q30_24_avr_regs: ~75 instead of ~140 cycles per component incl. loads/stores).
  * c is kept in u[] (the caller's output) between the steps; the products and rsqrt are the
  * qahrs_sumsq_q28_avr, qahrs_rsqrt_mant_avr and qahrs_mul_q30_avr kernels. Bit-exact with the C
  * version (checked in simavr by tests/core/test_core_kernels_avr).
@@ -16,8 +17,7 @@
  * avr-gcc ABI: v in r25:r24, u in r23:r22; int result in r25:r24. r12..r15, r28, r29 pushed.
  */
 
-/* u_i = product(c_i, kk) in place at Y + off: qahrs_mul_q30_avr, or qahrs_mul_q30_24_avr when
- * T is set (the _24 entry; the product kernels keep SREG.T) */
+/* u_i = qahrs_mul_q30(c_i, kk = r15:r12) in place at Y + off */
 .macro UPROD off
     ldd  r22, Y+\off+0
     ldd  r23, Y+\off+1
@@ -25,12 +25,21 @@
     ldd  r25, Y+\off+3
     movw r18, r12
     movw r20, r14
-    brts 1f                /* (the precise path, THF's first update, pays 3 cycles per product) */
     call qahrs_mul_q30_avr
-    rjmp 2f
-1:
-    call qahrs_mul_q30_24_avr
-2:
+    std  Y+\off+0, r22
+    std  Y+\off+1, r23
+    std  Y+\off+2, r24
+    std  Y+\off+3, r25
+.endm
+
+/* u_i = qahrs_mul_q30_24(c_i, kk) in place at Y + off: the kernel's register entry with the
+ * top bytes of c_i loaded where it wants them (a1 r23, a2 r18, a3 r22; byte 0 is not used) and
+ * those of kk kept in r21:r19 (the kernel leaves them) */
+.macro UPROD24 off
+    ldd  r23, Y+\off+1
+    ldd  r18, Y+\off+2
+    ldd  r22, Y+\off+3
+    call qahrs_mul_q30_24_avr_regs
     std  Y+\off+0, r22
     std  Y+\off+1, r23
     std  Y+\off+2, r24
@@ -234,13 +243,23 @@ qahrs_vec3_unit_q30_avr:
     adc  r23, r1
     adc  r24, r1
     adc  r25, r1
-    bst  r13, 0            /* T = 1: the _24 entry */
+    tst  r13               /* the _24 entry */
+    brne 40f
     movw r12, r22          /* kk */
     movw r14, r24
-    /* u_i = product(c_i, kk) in place */
+    /* u_i = qahrs_mul_q30(c_i, kk) in place */
     UPROD 0
     UPROD 4
     UPROD 8
+    rjmp 89f
+40:
+    mov  r19, r23          /* kk >> 8 for the 24-bit products */
+    mov  r20, r24
+    mov  r21, r25
+    UPROD24 0
+    UPROD24 4
+    UPROD24 8
+89:
     clr  r24               /* QAHRS_OK */
     clr  r25
 90:
