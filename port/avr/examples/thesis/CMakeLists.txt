@@ -12,9 +12,9 @@
 # Every build loads the stored magnetometer calibration at boot (APP_MAGCAL_LOAD, app_magcal_load.c:
 # +854 B in thesis.elf, +856 B in thesis_thf.elf, against an APP_MAGCAL_LOAD=0 build).
 # Measured 2026-12-21 (avr-gcc 5.4; flash = .text + .data; RAM = static + stack peak in the
-# simulation tests): thesis.elf 27,418 B, 417 + 525 B; thesis_o2.elf 29,962 B; thesis_thf.elf
-# 31,578 B (166 B under the gate), 523 + 523 B; thesis_magcal.elf 40,138 B (does NOT fit: 8,394 B
-# over the 31,744 B gate, 7,882 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of
+# simulation tests; 14:00 UTC): thesis.elf 27,498 B, 417 + 525 B; thesis_o2.elf 30,042 B;
+# thesis_thf.elf 31,658 B (86 B under the gate), 523 + 523 B; thesis_magcal.elf 40,218 B (does
+# NOT fit: 8,474 B over the 31,744 B gate, 7,962 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of
 # float library, app_magcal.c 1.2 KB, the record code), 692 + 1,031 B (stack peak after the solve).
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
