@@ -100,6 +100,16 @@ static void sensor_errors(qahrs_sim_config_t *c)
     inv3(soft, c->soft_iron);
 }
 
+/* the samples of `c`, allocated (free() them) */
+static qahrs_sim_sample_t *gen_samples(const qahrs_sim_config_t *c, size_t *n)
+{
+    *n = qahrs_sim_count(c);
+    qahrs_sim_sample_t *s = calloc(*n, sizeof *s);
+    assert_non_null(s);
+    assert_int_equal(qahrs_sim_generate(c, s, *n), (long)*n);
+    return s;
+}
+
 /* still for t_still seconds, then `motion` for t_move seconds, continuous in attitude */
 static qahrs_sim_sample_t *make_traj(qahrs_sim_scenario_t motion, double t_still, double t_move,
                                      size_t *n_out)
@@ -108,10 +118,8 @@ static qahrs_sim_sample_t *make_traj(qahrs_sim_scenario_t motion, double t_still
     qahrs_sim_default_config(&cm, motion, RATE, t_move);
     sensor_errors(&cm);
     cm.seed = 7;
-    size_t nm = qahrs_sim_count(&cm);
-    qahrs_sim_sample_t *mv = calloc(nm, sizeof *mv);
-    assert_non_null(mv);
-    assert_int_equal(qahrs_sim_generate(&cm, mv, nm), (long)nm);
+    size_t nm;
+    qahrs_sim_sample_t *mv = gen_samples(&cm, &nm);
 
     qahrs_sim_default_config(&cs, QAHRS_SIM_STATIC, RATE, t_still);
     sensor_errors(&cs);
@@ -175,6 +183,19 @@ static const char *run_until_line(vlsm9ds1_t *v, const char *needle, size_t from
             return NULL;
         }
     }
+}
+
+/* run_until_line() that must succeed: on failure the last `tail` bytes of the UART go to stderr
+ * and the test fails. */
+static const char *expect_line(vlsm9ds1_t *v, const char *needle, size_t from, double t_max,
+                               size_t tail)
+{
+    const char *line = run_until_line(v, needle, from, t_max);
+    if (!line) {
+        dump_tail(v, tail);
+    }
+    assert_non_null(line);
+    return line;
 }
 
 /* ---- shared run of tests (a) and (c) ---- */
@@ -426,11 +447,7 @@ static void test_overrun_reported_when_loop_cannot_keep_up(void **state)
     vlsm9ds1_uart(g_run, &from);
     vlsm9ds1_send(g_run, "odr 952\n");
     double t0 = vlsm9ds1_time(g_run);
-    const char *rep = run_until_line(g_run, "# overrun: ", from, t0 + 3.0);
-    if (!rep) {
-        dump_tail(g_run, 1500);
-    }
-    assert_non_null(rep);
+    (void)expect_line(g_run, "# overrun: ", from, t0 + 3.0, 1500);
     printf("  odr 952 sent at t = %.2f s, overrun reported at t = %.2f s\n", t0,
            vlsm9ds1_time(g_run));
     /* the loop goes on: attitude lines keep coming and further overruns are counted */
@@ -545,18 +562,12 @@ static void test_tilted_rest_skips_accel_offset(void **state)
     g_rate = 59.5;
     qahrs_sim_default_config(&c, QAHRS_SIM_STATIC, RATE, 22.0); /* default q0: tilted */
     sensor_errors(&c);
-    size_t n = qahrs_sim_count(&c);
-    qahrs_sim_sample_t *traj = calloc(n, sizeof *traj);
-    assert_non_null(traj);
-    assert_int_equal(qahrs_sim_generate(&c, traj, n), (long)n);
+    size_t n;
+    qahrs_sim_sample_t *traj = gen_samples(&c, &n);
     vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
-    const char *line = run_until_line(v, "# accel offset not calibrated", 0, 20.0);
-    if (!line) {
-        dump_tail(v, 1000);
-    }
-    assert_non_null(line);
+    const char *line = expect_line(v, "# accel offset not calibrated", 0, 20.0, 1000);
     const char *eol = strchr(line, '\r');
     printf("  %.*s\n", eol ? (int)(eol - line) : 80, line);
     assert_non_null(run_until_line(v, "# running", 0, 21.0));
@@ -576,18 +587,12 @@ static void expect_motion_detected(double ax, double ay, double az, double dps, 
     c.axis[1] = ay;
     c.axis[2] = az;
     c.q0 = (qahrs_sim_quat_t){1, 0, 0, 0}; /* level: the z axis is vertical */
-    size_t n = qahrs_sim_count(&c);
-    qahrs_sim_sample_t *traj = calloc(n, sizeof *traj);
-    assert_non_null(traj);
-    assert_int_equal(qahrs_sim_generate(&c, traj, n), (long)n);
+    size_t n;
+    qahrs_sim_sample_t *traj = gen_samples(&c, &n);
     vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
-    const char *line = run_until_line(v, "# calibration FAILED: motion detected", 0, 10.0);
-    if (!line) {
-        dump_tail(v, 1000);
-    }
-    assert_non_null(line);
+    const char *line = expect_line(v, "# calibration FAILED: motion detected", 0, 10.0, 1000);
     const char *u = vlsm9ds1_uart(v, NULL);
     const char *eol = strchr(line, '\r');
     printf("  %s, t = %.2f s: %.*s\n", what, vlsm9ds1_time(v), eol ? (int)(eol - line) : 80, line);
@@ -861,28 +866,18 @@ static int device_record(void)
     qahrs_sim_default_config(&c, QAHRS_SIM_HAND_ROTATION, rate, t_session + 4.0);
     other_iron(&c);
     c.seed = 41u;
-    size_t n = qahrs_sim_count(&c);
-    qahrs_sim_sample_t *smp = calloc(n, sizeof *smp);
-    assert_non_null(smp);
-    assert_int_equal(qahrs_sim_generate(&c, smp, n), (long)n);
+    size_t n;
+    qahrs_sim_sample_t *smp = gen_samples(&c, &n);
     vlsm9ds1_t *v = vlsm9ds1_open(g_record_fw, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, smp, n, rate);
-    const char *m = run_until_line(v, "# magcal: ready", 0, 3.0);
-    if (!m) {
-        dump_tail(v, 1000);
-    }
-    assert_non_null(m);
+    (void)expect_line(v, "# magcal: ready", 0, 3.0, 1000);
     size_t from;
     vlsm9ds1_uart(v, &from);
     vlsm9ds1_send(v, "cal\n");
     assert_int_equal(vlsm9ds1_run(v, t_session), 0);
     vlsm9ds1_send(v, "end\n");
-    const char *res = run_until_line(v, "# magcal: result", from, t_session + 2.0);
-    if (!res) {
-        dump_tail(v, 1500);
-    }
-    assert_non_null(res);
+    const char *res = expect_line(v, "# magcal: result", from, t_session + 2.0, 1500);
     const char *eol = strchr(res, '\r');
     printf("  calibration firmware (%s), %.0f s by hand: %.*s\n", g_record_fw, t_session,
            eol ? (int)(eol - res) : 120, res);
@@ -931,11 +926,7 @@ static double boot_with_record(const uint8_t *rec, double t_move, char *msg, siz
                                          QAHRS_MAGCAL_RECORD_BYTES, 1),
                          0);
     }
-    const char *m = run_until_line(v, "# magcal: ", 0, 2.0);
-    if (!m) {
-        dump_tail(v, 1000);
-    }
-    assert_non_null(m);
+    const char *m = expect_line(v, "# magcal: ", 0, 2.0, 1000);
     const char *eol = strchr(m, '\r');
     snprintf(msg, msg_size, "%.*s", eol ? (int)(eol - m) : 100, m);
     assert_non_null(run_until_line(v, "# running", 0, t_still));
@@ -1019,11 +1010,7 @@ static void test_magcal_blank_eeprom_reported_at_boot(void **state)
     vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
-    const char *m = run_until_line(v, "# magcal: no stored calibration", 0, 2.0);
-    if (!m) {
-        dump_tail(v, 1000);
-    }
-    assert_non_null(m);
+    const char *m = expect_line(v, "# magcal: no stored calibration", 0, 2.0, 1000);
     const char *eol = strchr(m, '\r');
     printf("  %.*s\n", eol ? (int)(eol - m) : 80, m);
     assert_non_null(strstr(m, "(EEPROM blank)"));
@@ -1051,11 +1038,7 @@ static void test_magcal_bad_crc_reported_at_boot(void **state)
     assert_int_equal(qahrs_magcal_record_pack(&r, 140, rec), 0);
     rec[20] ^= 0x01u;
     assert_int_equal(vlsm9ds1_eeprom(v, 0, rec, sizeof rec, 1), 0);
-    const char *m = run_until_line(v, "# magcal: no stored calibration", 0, 2.0);
-    if (!m) {
-        dump_tail(v, 1000);
-    }
-    assert_non_null(m);
+    const char *m = expect_line(v, "# magcal: no stored calibration", 0, 2.0, 1000);
     const char *eol = strchr(m, '\r');
     printf("  %.*s\n", eol ? (int)(eol - m) : 80, m);
     assert_non_null(strstr(m, "bad CRC"));
@@ -1081,11 +1064,7 @@ static void test_magcal_short_session_rejected_not_stored(void **state)
     vlsm9ds1_send(v, "magcal\n");
     assert_int_equal(vlsm9ds1_run(v, vlsm9ds1_time(v) + 3.0), 0);
     vlsm9ds1_send(v, "magcal end\n");
-    const char *res = run_until_line(v, "# magcal: result", from, vlsm9ds1_time(v) + 2.0);
-    if (!res) {
-        dump_tail(v, 1500);
-    }
-    assert_non_null(res);
+    const char *res = expect_line(v, "# magcal: result", from, vlsm9ds1_time(v) + 2.0, 1500);
     const char *eol = strchr(res, '\r');
     printf("  3 s of rotation: %.*s\n", eol ? (int)(eol - res) : 120, res);
     assert_null(strstr(res, " ok"));
@@ -1130,11 +1109,8 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
     if (!strstr(u + from, "# magcal: solving")) {
         vlsm9ds1_send(v, "magcal end\n");
     }
-    const char *res = run_until_line(v, "# magcal: result", from, (double)n_hand_end / RATE + 2.0);
-    if (!res) {
-        dump_tail(v, 2000);
-    }
-    assert_non_null(res);
+    const char *res =
+        expect_line(v, "# magcal: result", from, (double)n_hand_end / RATE + 2.0, 2000);
     const char *eol = strchr(res, '\r');
     printf("  session from t = %.1f s: %zu progress lines; %.*s\n", t_start, progress,
            eol ? (int)(eol - res) : 120, res);
@@ -1201,12 +1177,8 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
     /* reboot: the stored record is loaded at boot */
     vlsm9ds1_uart(v, &from);
     vlsm9ds1_send(v, "reboot\n");
-    const char *ld = run_until_line(v, "# magcal: calibration loaded from EEPROM", from,
-                                    vlsm9ds1_time(v) + 4.0);
-    if (!ld) {
-        dump_tail(v, 1500);
-    }
-    assert_non_null(ld);
+    (void)expect_line(v, "# magcal: calibration loaded from EEPROM", from, vlsm9ds1_time(v) + 4.0,
+                      1500);
     double S2[3][3], h2[3];
     assert_non_null(run_until_line(v, "M S ", from, vlsm9ds1_time(v) + 1.0));
     assert_int_equal(parse_m_line(vlsm9ds1_uart(v, NULL) + from, S2, h2), 0);
