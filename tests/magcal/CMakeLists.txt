@@ -17,7 +17,8 @@ if(QAHRS_AVR)
   # with an EEPROM image holding a corrupt record.
   if(TARGET qahrs_avr)
     foreach(_v magcal_device_fw magcal_device_fw_corrupt)
-      add_executable(${_v} magcal_device_fw.c "${PROJECT_SOURCE_DIR}/port/avr/magcal_store.c")
+      add_executable(${_v} magcal_device_fw.c "${PROJECT_SOURCE_DIR}/port/avr/magcal_store.c"
+                           "${PROJECT_SOURCE_DIR}/port/avr/magcal_report.c")
       target_include_directories(${_v} PRIVATE "${PROJECT_SOURCE_DIR}/port/avr")
       target_link_libraries(${_v} PRIVATE qahrs qahrs_avr qahrs_warnings)
       target_link_options(${_v} PRIVATE "-Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${_v}.map")

@@ -23,6 +23,7 @@
 #include <avr/pgmspace.h>
 #include <stdint.h>
 
+#include "magcal_report.h"
 #include "magcal_store.h"
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_lsm9ds1.h"
@@ -88,12 +89,6 @@ static void print_cal(const qahrs_magcal_result_t *r)
     say(PSTR("\r\n"));
 }
 
-static void print_q16(const char *name_P, fix16_t v, uint8_t dec)
-{
-    say(name_P);
-    qahrs_avr_uart_put_q16(v, dec);
-}
-
 static void session(void)
 {
     static const int16_t zero[3] = {0, 0, 0};
@@ -137,18 +132,7 @@ static void session(void)
     }
     say(PSTR("# magcal: solving\r\n"));
     rc = qahrs_magcal_solve(&mc, &cfg, &work, &res);
-    say(PSTR("# magcal: result rc="));
-    qahrs_avr_uart_put_i32(rc);
-    say(rc == QAHRS_OK                    ? PSTR(" ok")
-        : rc == QAHRS_ERR_MAGCAL_COVERAGE ? PSTR(" rotate more")
-        : rc == QAHRS_ERR_MAGCAL_QUALITY  ? PSTR(" disturbed")
-                                          : PSTR(" too few or degenerate samples"));
-    print_q16(PSTR(" field="), res.field_gauss, 4);
-    print_q16(PSTR(" rms_mG="), res.rms_mgauss, 2);
-    print_q16(PSTR(" unc_hard%="), res.hard_unc_pct, 2);
-    print_q16(PSTR(" unc_soft%="), res.soft_unc_pct, 2);
-    print_q16(PSTR(" axis_ratio="), res.axis_ratio, 3);
-    say(PSTR("\r\n"));
+    qahrs_avr_magcal_print_result(rc, &res);
     if (rc == QAHRS_OK) {
         print_cal(&res);
         if (qahrs_avr_magcal_save(&res, cfg.lsb_ugauss) == QAHRS_OK) {

@@ -13,8 +13,8 @@
 # +854 B in thesis.elf, +856 B in thesis_thf.elf, against an APP_MAGCAL_LOAD=0 build).
 # Measured 2026-12-21 (avr-gcc 5.4; flash = .text + .data; RAM = static + stack peak in the
 # simulation tests; 14:00 UTC): thesis.elf 27,498 B, 417 + 525 B; thesis_o2.elf 30,042 B;
-# thesis_thf.elf 31,658 B (86 B under the gate), 523 + 523 B; thesis_magcal.elf 40,218 B (does
-# NOT fit: 8,474 B over the 31,744 B gate, 7,962 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of
+# thesis_thf.elf 31,658 B (86 B under the gate), 523 + 523 B; thesis_magcal.elf 40,184 B (does
+# NOT fit: 8,440 B over the 31,744 B gate, 7,928 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of
 # float library, app_magcal.c 1.2 KB, the record code), 692 + 1,031 B (stack peak after the solve).
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
@@ -50,7 +50,8 @@ function(thesis_add variant lib)
                             "${PROJECT_SOURCE_DIR}/port/avr/magcal_store.c")
   target_include_directories(${variant} PRIVATE "${PROJECT_SOURCE_DIR}/port/avr")
   if(";${ARGN};" MATCHES ";APP_MAGCAL=1;")
-    target_sources(${variant} PRIVATE app_magcal.c)
+    target_sources(${variant} PRIVATE app_magcal.c
+                                      "${PROJECT_SOURCE_DIR}/port/avr/magcal_report.c")
   endif()
   target_include_directories(${variant} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   if(lib STREQUAL "o2")

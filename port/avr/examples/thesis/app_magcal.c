@@ -24,6 +24,7 @@
 
 #include "app.h"
 #include "app_config.h"
+#include "magcal_report.h"
 #include "magcal_store.h"
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_magcal.h"
@@ -36,12 +37,6 @@ static uint16_t next_progress;
 static void say(const char *s)
 {
     qahrs_avr_uart_puts_P(s);
-}
-
-static void say_q16(const char *name, fix16_t v, uint8_t dec)
-{
-    say(name);
-    qahrs_avr_uart_put_q16(v, dec);
 }
 
 /* The solve, with its work area on the stack (879 bytes, only while it runs). */
@@ -57,18 +52,7 @@ static __attribute__((noinline)) void solve(void)
     rc = qahrs_magcal_solve(&mc, &cfg, &work, &r);
     qahrs_avr_wdt_kick();
     app_mag_offset_in_software(0); /* back to the offset registers (the old or the new values) */
-    say(PSTR("# magcal: result rc="));
-    qahrs_avr_uart_put_i32(rc);
-    say(rc == QAHRS_OK                    ? PSTR(" ok")
-        : rc == QAHRS_ERR_MAGCAL_COVERAGE ? PSTR(" rotate more")
-        : rc == QAHRS_ERR_MAGCAL_QUALITY  ? PSTR(" disturbed")
-                                          : PSTR(" too few or degenerate samples"));
-    say_q16(PSTR(" field="), r.field_gauss, 4);
-    say_q16(PSTR(" rms_mG="), r.rms_mgauss, 2);
-    say_q16(PSTR(" unc_hard%="), r.hard_unc_pct, 2);
-    say_q16(PSTR(" unc_soft%="), r.soft_unc_pct, 2);
-    say_q16(PSTR(" axis_ratio="), r.axis_ratio, 3);
-    say(PSTR("\r\n"));
+    qahrs_avr_magcal_print_result(rc, &r);
     if (rc != QAHRS_OK) {
         say(PSTR("# magcal: not stored; the previous calibration stays\r\n"));
         return;
