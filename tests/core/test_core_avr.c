@@ -19,6 +19,7 @@
 #include "qahrs_sim.h"
 #include "qahrs/qahrs_madgwick.h"
 #include "qahrs/qahrs_vec.h"
+#include "../common/qahrs_test_rng.h"
 
 static const char *elf_path;
 static qahrs_avrsim_t *sim;
@@ -122,10 +123,7 @@ static void test_madgwick_on_target_is_bit_exact_with_host(void **state)
 static uint32_t rng_state = 88172645u;
 static uint32_t rng(void)
 {
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 17;
-    rng_state ^= rng_state << 5;
-    return rng_state;
+    return qahrs_test_xorshift32(&rng_state);
 }
 
 static void test_vec_on_target_is_bit_exact_with_host(void **state)

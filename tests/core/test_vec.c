@@ -13,14 +13,12 @@
 #include "qahrs/qahrs_error.h"
 #include "qahrs/qahrs_formats.h"
 #include "qahrs/qahrs_vec.h"
+#include "../common/qahrs_test_rng.h"
 
 static uint32_t rng_state = 2463534242u;
 static uint32_t rng(void)
 {
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 17;
-    rng_state ^= rng_state << 5;
-    return rng_state;
+    return qahrs_test_xorshift32(&rng_state);
 }
 
 static void test_rsqrt_fast_and_precise_relative_error_over_full_range(void **state)

@@ -7,14 +7,12 @@
 #include <cmocka.h>
 
 #include "qahrs/qahrs_fixed.h"
+#include "../common/qahrs_test_rng.h"
 
 static uint32_t rng_state = 12345u;
 static uint32_t rng(void)
 {
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 17;
-    rng_state ^= rng_state << 5;
-    return rng_state;
+    return qahrs_test_xorshift32(&rng_state);
 }
 
 /* floor(p / 2^s + 1/2) computed in long double (exact for |p| < 2^63 with 64-bit mantissa). */

@@ -24,6 +24,7 @@
 
 #include "qahrs/qahrs_thf.h"
 #include "thf_broad.h"
+#include "../common/qahrs_test_rng.h"
 
 static uint64_t fnv(uint64_t h, const void *p, size_t n)
 {
@@ -112,10 +113,7 @@ static void run_trial(const char *label, const thf_trial_t *t, qahrs_thf_setting
 static uint32_t rng_state = 12345u;
 static uint32_t rnd(void)
 {
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 17;
-    rng_state ^= rng_state << 5;
-    return rng_state;
+    return qahrs_test_xorshift32(&rng_state);
 }
 
 /* random, saturating and special inputs (zero accelerometer, zero field, huge values) */
