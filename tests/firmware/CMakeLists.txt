@@ -44,11 +44,14 @@ if(NOT QAHRS_AVR)
                COMMAND test_firmware_sim --record-fw "${_recfw}" "${_fwdir}/thesis_thf.elf")
       set_tests_properties(test_firmware_sim_thf PROPERTIES TIMEOUT 900 LABELS "host;avr;firmware"
                            SKIP_RETURN_CODE 77 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
-      # The calibration mode (issue 7) and the whole suite on thesis_magcal.elf. While the ELF is
-      # larger than the part it runs on a simulated part with 64 KB of flash: a failure fails, a
-      # pass is reported as skipped (exit 77) since the build does not fit the real part.
+      # The calibration mode (issue 7) and the whole suite on thesis_magcal.elf, and its attitudes
+      # against thesis.elf's (it is built with the portable C primitives instead of the AVR kernels:
+      # the printed A/Q lines must be identical). While the ELF is larger than the part it runs on
+      # a simulated part with 64 KB of flash: a failure fails, a pass is reported as skipped
+      # (exit 77) since the build does not fit the real part.
       add_test(NAME test_firmware_sim_magcal
-               COMMAND test_firmware_sim --skip-if-too-big --magcal "${_fwdir}/thesis_magcal.elf")
+               COMMAND test_firmware_sim --skip-if-too-big --magcal "${_fwdir}/thesis_magcal.elf"
+                       "${_elf}")
       set_tests_properties(test_firmware_sim_magcal PROPERTIES TIMEOUT 900
                            LABELS "host;avr;firmware" SKIP_RETURN_CODE 77
                            ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")

@@ -277,6 +277,19 @@ static void run_attitude_opt(double rate, const char *boot_cmd, double t_still, 
     assert_true(used > 5.0 * (t_move - 2.0)); /* 10 lines/s are printed */
     assert_true(worst < 2.0);
     assert_int_equal(count(u, "# overrun"), 0);
+    {
+        /* the loop's peak load (share of the period from the tick to the end of the sample's
+         * work, worst over each 5 s status window) once the filter runs */
+        double peak = -1.0;
+        for (const char *q = strstr(u, "# running"); q && (q = strstr(q, "\nS t=")) != NULL; q++) {
+            const char *l = strstr(q, " load=");
+            if (l) {
+                peak = fmax(peak, strtod(l + 6, NULL));
+            }
+        }
+        printf("  loop load at %.1f Hz: peak %.1f %% of the period (status lines)\n", rate, peak);
+        assert_true(peak > 0.0 && peak < 100.0);
+    }
 
     uint64_t bytes;
     uint32_t viol;
@@ -633,7 +646,9 @@ static char *run_capture(const char *elf, const qahrs_sim_sample_t *traj, size_t
 
 /* Fixed-point code must give the same bits whatever the optimisation level: the -O2 and -Os
  * builds (known avr-gcc 5.4 trouble spot) must print identical A/Q lines for every sample both
- * printed. The two builds print at slightly different samples (different speed), hence "both". */
+ * printed. The two builds print at slightly different samples (different speed), hence "both".
+ * The same check compares the calibration build (thesis_magcal.elf: the portable C primitives
+ * instead of the AVR kernels, -fno-inline, LTO) with thesis.elf. */
 static void test_o2_and_os_builds_print_identical_attitudes(void **state)
 {
     (void)state;
@@ -1116,6 +1131,21 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
            eol ? (int)(eol - res) : 120, res);
     assert_true(progress >= 5);
     assert_non_null(strstr(res, " ok"));
+    {
+        /* the loop's peak load while the session samples (offer/finish on every tick) */
+        const char *end = strstr(u + from, "# magcal: solving");
+        double peak = -1.0;
+        for (const char *q = u + from; (q = strstr(q, "\nS t=")) != NULL && (!end || q < end);
+             q++) {
+            const char *l = strstr(q, " load=");
+            if (l) {
+                peak = fmax(peak, strtod(l + 6, NULL));
+            }
+        }
+        printf("  loop load during the session at %.1f Hz: peak %.1f %% of the period\n", RATE,
+               peak);
+        assert_true(peak > 0.0 && peak < 100.0); /* an overrun reads 100 % */
+    }
     assert_non_null(run_until_line(v, "# magcal: stored in EEPROM", from, vlsm9ds1_time(v) + 1.0));
 
     /* the stack peak now includes the solve (its work area is on the stack) */
@@ -1261,7 +1291,7 @@ int main(int argc, char **argv)
         g_flash_bytes = 65536u;
         g_skipped++;
     }
-    if (g_elf_other && (g_flash_bytes || flash_bytes(g_elf_other) > 32768)) {
+    if (g_elf_other && flash_bytes(g_elf_other) > 32768) {
         printf("%s is larger than 32768 B: the build comparison is skipped (exit 77 at the end)\n",
                g_elf_other);
         g_elf_other = NULL;

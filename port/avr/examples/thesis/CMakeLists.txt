@@ -4,7 +4,8 @@
 #  - thesis_o2.elf: the same firmware with lib/ at the shipping level QAHRS_AVR_OPT (-O2), the
 #    level of the cycle benchmarks and bit-exactness checks;
 #  - thesis_thf.elf: the tilt-heading filter (qahrs_thf.h) instead of Madgwick, lib/ at -Os;
-#  - thesis_magcal.elf: thesis.elf with the magnetometer calibration mode (APP_MAGCAL=1).
+#  - thesis_magcal.elf: thesis.elf with the magnetometer calibration mode (APP_MAGCAL=1), built
+#    for size as one program (portable C primitives instead of the AVR kernels, LTO: below).
 # All run the simulation test suite (tests/firmware); a test checks that thesis.elf and
 # thesis_o2.elf print bit-identical attitudes. Each build prints its size (avr-size);
 # tests/firmware gates the sizes (flash <= 31,744 B: 512 B spare on an Uno; static RAM + measured
@@ -39,6 +40,43 @@ target_link_libraries(qahrs_small PUBLIC fixmath PRIVATE qahrs_warnings)
 # RAM: -16 B of RAM). Code generation only: the code computes the same bits.
 target_compile_options(qahrs_small PRIVATE -Os -mcall-prologues -mstrict-X -fno-tree-switch-conversion)
 
+# The calibration build (thesis_magcal.elf) as one whole program for size: lib/ with the portable C
+# primitives of qahrs_fixed.h instead of the AVR speed kernels (bit-exact with them: the same
+# results), the port and libfixmath, all at -Os without inlining (-fno-inline: the 64-bit
+# reference products stay one call each) and link-time optimisation (-flto). Object libraries:
+# the linker sees every function and drops what is not called. Measured 2026-12-21 on
+# thesis_magcal.elf: 40,184 -> 37,888 B (C primitives + -fno-inline + LTO; the C primitives alone
+# or LTO alone save 0.6 KB each, the kernels with LTO 1.2 KB); its A/Q lines are identical to
+# thesis.elf's (test_firmware_sim_magcal); peak loop load (status line) 28.5 -> 38.4 % at 59.5 Hz,
+# 54.8 -> 74.7 % at 119 Hz, 38.1 -> 48.1 % at 59.5 Hz during a calibration session.
+set(_lto_opts -Os -mcall-prologues -mstrict-X -fno-tree-switch-conversion -fno-inline -flto)
+set(_lto_src "")
+foreach(f ${_qahrs_src})
+  if(NOT f MATCHES "\\.S$")
+    list(APPEND _lto_src "${f}")
+  endif()
+endforeach()
+get_target_property(_avr_rel qahrs_avr SOURCES)
+get_target_property(_avr_dir qahrs_avr SOURCE_DIR)
+foreach(f ${_avr_rel})
+  list(APPEND _lto_src "${_avr_dir}/${f}")
+endforeach()
+get_target_property(_fm_src fixmath SOURCES)
+get_target_property(_fm_inc fixmath INTERFACE_INCLUDE_DIRECTORIES)
+get_target_property(_fm_defs fixmath INTERFACE_COMPILE_DEFINITIONS)
+add_library(qahrs_lto_fixmath OBJECT ${_fm_src})
+target_include_directories(qahrs_lto_fixmath SYSTEM PUBLIC ${_fm_inc})
+target_compile_definitions(qahrs_lto_fixmath PUBLIC ${_fm_defs})
+target_compile_options(qahrs_lto_fixmath PRIVATE ${_lto_opts} -w)
+
+set(_lto_defs ${_qahrs_defs})
+list(REMOVE_ITEM _lto_defs QAHRS_AVR_KERNELS=1)
+add_library(qahrs_lto_lib OBJECT ${_lto_src})
+target_include_directories(qahrs_lto_lib PUBLIC ${_qahrs_inc} "${_avr_dir}/include")
+target_compile_definitions(qahrs_lto_lib PUBLIC ${_lto_defs})
+target_link_libraries(qahrs_lto_lib PUBLIC qahrs_lto_fixmath PRIVATE qahrs_warnings)
+target_compile_options(qahrs_lto_lib PRIVATE ${_lto_opts})
+
 # The filter of thesis.elf / thesis_o2.elf (app_config.h's APP_FILTER when empty): MADGWICK or THF.
 set(QAHRS_APP_FILTER "" CACHE STRING "thesis.elf filter: MADGWICK, THF (empty: app_config.h)")
 
@@ -56,6 +94,10 @@ function(thesis_add variant lib)
   target_include_directories(${variant} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   if(lib STREQUAL "o2")
     target_link_libraries(${variant} PRIVATE qahrs qahrs_avr qahrs_warnings)
+  elseif(lib STREQUAL "lto")
+    target_link_libraries(${variant} PRIVATE qahrs_lto_lib qahrs_lto_fixmath qahrs_warnings)
+    target_compile_options(${variant} PRIVATE ${_lto_opts})
+    target_link_options(${variant} PRIVATE ${_lto_opts})
   else()
     # qahrs_small first: every lib symbol resolves there, nothing is taken from qahrs
     target_link_libraries(${variant} PRIVATE qahrs_small qahrs_avr qahrs_warnings)
@@ -84,7 +126,7 @@ endif()
 thesis_add(thesis small ${_filter_def})
 thesis_add(thesis_o2 o2 ${_filter_def})
 thesis_add(thesis_thf small APP_FILTER=APP_FILTER_THF)
-thesis_add(thesis_magcal small APP_MAGCAL=1)
+thesis_add(thesis_magcal lto APP_MAGCAL=1)
 # Linked even when it overflows the flash (the linker still says by how much): tests/firmware
 # reports it as pending/skipped instead of the whole build failing.
 target_link_options(thesis_magcal PRIVATE -Wl,--noinhibit-exec)
