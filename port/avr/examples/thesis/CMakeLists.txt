@@ -14,9 +14,14 @@
 # +854 B in thesis.elf, +856 B in thesis_thf.elf, against an APP_MAGCAL_LOAD=0 build).
 # Measured 2026-12-21 (avr-gcc 5.4; flash = .text + .data; RAM = static + stack peak in the
 # simulation tests; 14:00 UTC): thesis.elf 27,498 B, 417 + 525 B; thesis_o2.elf 30,042 B;
-# thesis_thf.elf 31,658 B (86 B under the gate), 523 + 523 B; thesis_magcal.elf 40,184 B (does
-# NOT fit: 8,440 B over the 31,744 B gate, 7,928 B over the Uno's 32,256 B; magcal module ~9.7 KB + 1.4 KB of
-# float library, app_magcal.c 1.2 KB, the record code), 692 + 1,031 B (stack peak after the solve).
+# thesis_thf.elf 31,658 B (86 B under the gate), 523 + 523 B. thesis_magcal.elf (14:50 UTC):
+# 37,888 B, does NOT fit: 6,144 B over the 31,744 B gate, 5,632 B over the Uno's 32,256 B (was
+# 40,184 B with lib/ from qahrs_small); 690 + 980 B (stack peak after the solve). Where its bytes
+# are (avr-nm): magcal module 9.2 KB + 1.3 KB of float library, Madgwick and vector code 7.2 KB,
+# Euler 3.3 KB, driver 2.4 KB, qahrs_bias 1.7 KB, port 2.3 KB, application 6.0 KB + 1.9 KB of
+# messages. Left-out features measured on it (not applied): ODR measurement -580 B, the detailed
+# sensor messages -524 B, Q/R/T outputs -92 B, accel level offset -532 B:
+# all four 35,994 B, still 4,250 B over.
 
 # lib/ compiled for size: the same sources, definitions and include paths as the qahrs target.
 get_target_property(_qahrs_rel qahrs SOURCES)
@@ -45,10 +50,13 @@ target_compile_options(qahrs_small PRIVATE -Os -mcall-prologues -mstrict-X -fno-
 # results), the port and libfixmath, all at -Os without inlining (-fno-inline: the 64-bit
 # reference products stay one call each) and link-time optimisation (-flto). Object libraries:
 # the linker sees every function and drops what is not called. Measured 2026-12-21 on
-# thesis_magcal.elf: 40,184 -> 37,888 B (C primitives + -fno-inline + LTO; the C primitives alone
-# or LTO alone save 0.6 KB each, the kernels with LTO 1.2 KB); its A/Q lines are identical to
-# thesis.elf's (test_firmware_sim_magcal); peak loop load (status line) 28.5 -> 38.4 % at 59.5 Hz,
-# 54.8 -> 74.7 % at 119 Hz, 38.1 -> 48.1 % at 59.5 Hz during a calibration session.
+# thesis_magcal.elf (flash = text + data, against 40,184 B for the qahrs_small build): C primitives
+# inlined as usual 41,426 B; C primitives + -fno-inline 38,994 B; kernels + LTO 39,612 B; kernels +
+# -fno-inline + LTO 39,020 B; C primitives + -fno-inline + LTO 37,888 B (this build). Its A/Q
+# lines are identical to thesis.elf's (test_firmware_sim_magcal compares them). Peak loop load
+# (status line, kernels -> this build): 28.5 -> 38.4 % at 59.5 Hz, 54.8 -> 74.7 % at 119 Hz; during a
+# calibration session 38.1 -> 48.1 % at 59.5 Hz, 63.4 -> 82.9 % at 119 Hz. (LTO is not used for the
+# other builds: thesis.elf -420 B, thesis_thf.elf +96 B, i.e. over its gate.)
 set(_lto_opts -Os -mcall-prologues -mstrict-X -fno-tree-switch-conversion -fno-inline -flto)
 set(_lto_src "")
 foreach(f ${_qahrs_src})

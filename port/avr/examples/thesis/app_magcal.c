@@ -6,15 +6,16 @@
  * RAM: the 264-byte session state is static; the solve's work area (qahrs_magcal_work_t, 670 B
  * on 2026-12-21) lives on the stack of solve() only while it runs (nothing else deep is on the
  * stack then: the main loop calls it), so it costs no static RAM; the measured stack peak
- * (status line) includes it: 1,031 B after a solve, with 692 B of static RAM (simulation,
- * test_firmware_sim --magcal, 2026-12-21).
+ * (status line) includes it: 980 B after a solve, with 690 B of static RAM (simulation,
+ * test_firmware_sim --magcal, 2026-12-21; 1,037 + 692 B in the qahrs_small build).
  *
  * Measured (tests/firmware, 2026-12-21): a 120 s by-hand session (qahrs_sim HAND_ROTATION,
  * +-45 deg tilt, soft iron 8-12 % with coupling, hard iron 0.44 gauss) gives 14 progress lines,
- * "rc=0 ok", a calibration whose heading RMS against the true distortion is 0.33 deg (all
- * headings, level and 30 deg tilt), and 0.5 deg RMS heading of the printed attitude afterwards.
- * Flash about 1.2 KB for this file (solve 400 B, tick 204 B, commands 108 B and the messages;
- * the load and the "M" line moved to app_magcal_load.c on 2026-12-21); the whole
+ * "rc=0 ok", a calibration whose heading RMS against the true distortion is 0.32 deg (all
+ * headings, level and 30 deg tilt), and 0.49 deg RMS heading of the printed attitude afterwards;
+ * the loop's peak load during the session is 48 % of the 59.5 Hz period.
+ * Flash 0.4 KB for this file in thesis_magcal.elf's LTO build (solve 120 B, tick 194 B, command
+ * 96 B) and the messages; the load and the "M" line are in app_magcal_load.c; the whole
  * thesis_magcal.elf does not fit the part yet (see CMakeLists.txt).
  */
 #include "app_magcal.h"
