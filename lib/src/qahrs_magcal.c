@@ -19,6 +19,7 @@
 #include "qahrs/qahrs_port.h"
 
 #include <math.h>
+#include <string.h>
 
 /* No fused multiply-add in the float solve (bit-exact with avr-libc, which has none). */
 #if defined(__clang__)
@@ -47,14 +48,6 @@
 #endif
 
 /* ---------------------------------------------------------------- small integer helpers */
-
-static uint8_t mono_idx(uint8_t a, uint8_t b, uint8_t c)
-{
-    uint8_t d = (uint8_t)(a + b + c);
-    uint8_t e = (uint8_t)(d - a);
-    /* d(d+1)(d+2)/6 = 0, 1, 4, 10, 20 */
-    return (uint8_t)((d * (d + 1u) * (d + 2u)) / 6u + (uint8_t)((e * (e + 1u)) / 2u) + c);
-}
 
 MC_NOINLINE static int32_t sat32(int64_t v)
 {
@@ -364,65 +357,36 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 #pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
 #endif
 
-/* raw sum of monomial i (graded index) */
-static MC_NOINLINE int64_t raw_sum(const qahrs_magcal_t *mc, uint8_t i)
-{
-    const qahrs_magcal_sum64_t *sm;
-    if (i == 0u) {
-        return (int64_t)mc->n;
-    }
-    if (i < 4u) {
-        return (int64_t)mc->s1[i - 1u];
-    }
-    if (i < 10u) {
-        return (int64_t)mc->s2[i - 4u];
-    }
-    sm = (i < 20u) ? &mc->s3[i - 10u] : &mc->s4[i - 20u];
-    {
-#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
-    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-        /* the two words are the int64's (C11 union punning; no 64-bit shift on 8-bit targets) */
-        union {
-            qahrs_magcal_sum64_t s;
-            int64_t v;
-        } pun;
-        pun.s = *sm;
-        return pun.v;
-#else
-        return (int64_t)sm->hi * ((int64_t)1 << 32) + (int64_t)sm->lo;
-#endif
-    }
-}
+/* Exponents of the monomials in base 5 (a 25 + b 5 + c for x^a y^b z^c), graded order. */
+static const uint8_t expo_t[35] QAHRS_PROGMEM = {
+    0,  25, 5,  1,  50, 30, 26, 10, 6,  2,  75, 55, 51, 35, 31, 27, 15, 11,
+    7,  3,  100, 80, 76, 60, 56, 52, 40, 36, 32, 28, 20, 16, 12, 8,  4};
+static const uint8_t unit5_t[3] QAHRS_PROGMEM = {25, 5, 1};
 
-static const uint8_t binom_t[5][5] QAHRS_PROGMEM = {
-    {1, 0, 0, 0, 0}, {1, 1, 0, 0, 0}, {1, 2, 1, 0, 0}, {1, 3, 3, 1, 0}, {1, 4, 6, 4, 1}};
-
-/* binom(n, k) (-c)^(n-k) */
-static MC_NOINLINE int64_t bterm(uint8_t n, uint8_t k, int16_t c)
+/*
+ * Exact re-centring of the 35 sums on cen, one axis at a time, in place: along an axis, the sums
+ * M_e of x^e (the other exponents fixed) become the sums of (x - c)^e by the transposed Taylor
+ * shift, rounds r = 1..4 of M_e -= c M_(e-1) for every e >= r, highest e first (every monomial is
+ * visited before the one it reads: descending graded index). Integer arithmetic: the result is
+ * the binomial expansion's, exactly; every intermediate is below 2^58.
+ */
+static MC_NOINLINE void recentre(int64_t *m, const int16_t cen[3])
 {
-    int64_t r = (int64_t)QAHRS_PGM_READ_U8(&binom_t[n][k]);
-    while (n-- > k) {
-        r *= -(int64_t)c;
-    }
-    return r;
-}
-
-/* Exact sum of (x-cx)^a (y-cy)^b (z-cz)^c over the accepted samples (binomial re-centring). */
-MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t a,
-                                       uint8_t b, uint8_t c)
-{
-    int64_t acc = 0;
-    uint8_t i, j, l;
-    for (i = 0; i <= a; i++) {
-        int64_t ci = bterm(a, i, cen[0]);
-        for (j = 0; j <= b; j++) {
-            int64_t cj = ci * bterm(b, j, cen[1]);
-            for (l = 0; l <= c; l++) {
-                acc += cj * bterm(c, l, cen[2]) * raw_sum(mc, mono_idx(i, j, l));
+    uint8_t ax, r, i, j;
+    for (ax = 0; ax < 3u; ax++) {
+        uint8_t un = QAHRS_PGM_READ_U8(&unit5_t[ax]);
+        for (r = 1; r <= 4u; r++) {
+            for (i = 35u; --i > 0u;) {
+                uint8_t code = QAHRS_PGM_READ_U8(&expo_t[i]);
+                if ((uint8_t)((uint8_t)(code / un) % 5u) >= r) {
+                    code = (uint8_t)(code - un); /* the same monomial with one power less */
+                    for (j = 0; QAHRS_PGM_READ_U8(&expo_t[j]) != code; j++) {
+                    }
+                    m[i] -= (int64_t)cen[ax] * m[j];
+                }
             }
         }
     }
-    return acc;
 }
 
 /* ---------------------------------------------------------------- float helpers */
@@ -568,7 +532,7 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
 static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                                   qahrs_magcal_work_t *w, mc_geo_t *g)
 {
-    uint8_t i, aa, bb, cc;
+    uint8_t i;
     float *s_v = g->s_v;
     for (i = 0; i < 3u; i++) { /* round(mean), |u| <= 1023: the dividend stays positive */
         g->cen[i] = (int16_t)((int16_t)(((uint32_t)(mc->s1[i] + 1024 * (int32_t)mc->n) +
@@ -576,14 +540,27 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
                                         mc->n) -
                               1024);
     }
-    for (aa = 0; aa <= 4u; aa++) {
-        for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
-            for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
-                i = mono_idx(aa, bb, cc);
-                w->mu[i] = (float)centred_sum(mc, g->cen, aa, bb, cc) / (float)mc->n;
-                w->nz[i] = 0.0f;
-            }
-        }
+    /* raw sums, graded order: n, degree 1 and 2 (int32), degree 3 and 4 (two words each) */
+    w->cm[0] = (int64_t)mc->n;
+    for (i = 0; i < 9u; i++) {
+        w->cm[1u + i] = (int64_t)(i < 3u ? mc->s1[i] : mc->s2[i - 3u]);
+    }
+    for (i = 0; i < 25u; i++) {
+        const qahrs_magcal_sum64_t *sm = (i < 10u) ? &mc->s3[i] : &mc->s4[i - 10u];
+#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
+    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+        memcpy(&w->cm[10u + i], sm, 8u); /* the two words are the int64's */
+#else
+        w->cm[10u + i] = (int64_t)((uint64_t)sm->hi << 32 | sm->lo); /* two's complement (GCC) */
+#endif
+    }
+    recentre(w->cm, g->cen);
+    /* in place: mu[i] (bytes 4i..4i+3) overlays cm[i / 2], read before */
+    for (i = 0; i < 35u; i++) {
+        w->mu[i] = (float)w->cm[i] / (float)mc->n;
+    }
+    for (i = 0; i < 35u; i++) {
+        w->nz[i] = 0.0f;
     }
     if (!(w->mu[4] + w->mu[7] + w->mu[9] > 0.0f)) { /* xx + yy + zz: all samples equal */
         return QAHRS_ERR_DEGENERATE;

@@ -177,6 +177,7 @@ typedef struct {
             float mu[35]; /**< centred, noise-corrected moments (stages 1-4) */
             float nz[35]; /**< their noise corrections (corrected - raw) */
         };
+        int64_t cm[35];         /**< internal, exact centred sums (stage 1, before mu) */
         qahrs_magcal_unc_t unc; /**< internal, uncertainty stage (after the moments are done) */
     };
     float l[55];            /**< Cholesky factor, packed lower triangle */
