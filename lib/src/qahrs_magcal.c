@@ -42,7 +42,7 @@
  * except the sampling functions (MC_HOT: the per-sample cycle budget). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
 #pragma GCC optimize("Os", "no-inline")
-#define MC_HOT __attribute__((optimize("O2", "inline")))
+#define MC_HOT __attribute__((optimize("O2", "inline", "no-reorder-blocks", "no-tree-pre")))
 #else
 #define MC_HOT
 #endif
@@ -363,6 +363,16 @@ static const uint8_t expo_t[35] QAHRS_PROGMEM = {
     7,  3,  100, 80, 76, 60, 56, 52, 40, 36, 32, 28, 20, 16, 12, 8,  4};
 static const uint8_t unit5_t[3] QAHRS_PROGMEM = {25, 5, 1};
 
+/* graded index of the monomial with exponent code `code` (one of expo_t) */
+static MC_NOINLINE uint8_t mono_find(uint8_t code)
+{
+    uint8_t j = 0;
+    while (QAHRS_PGM_READ_U8(&expo_t[j]) != code) {
+        j++;
+    }
+    return j;
+}
+
 /*
  * Exact re-centring of the 35 sums on cen, one axis at a time, in place: along an axis, the sums
  * M_e of x^e (the other exponents fixed) become the sums of (x - c)^e by the transposed Taylor
@@ -372,17 +382,15 @@ static const uint8_t unit5_t[3] QAHRS_PROGMEM = {25, 5, 1};
  */
 static MC_NOINLINE void recentre(int64_t *m, const int16_t cen[3])
 {
-    uint8_t ax, r, i, j;
+    uint8_t ax, r, i;
     for (ax = 0; ax < 3u; ax++) {
         uint8_t un = QAHRS_PGM_READ_U8(&unit5_t[ax]);
         for (r = 1; r <= 4u; r++) {
             for (i = 35u; --i > 0u;) {
                 uint8_t code = QAHRS_PGM_READ_U8(&expo_t[i]);
                 if ((uint8_t)((uint8_t)(code / un) % 5u) >= r) {
-                    code = (uint8_t)(code - un); /* the same monomial with one power less */
-                    for (j = 0; QAHRS_PGM_READ_U8(&expo_t[j]) != code; j++) {
-                    }
-                    m[i] -= (int64_t)cen[ax] * m[j];
+                    /* the same monomial with one power less */
+                    m[i] -= (int64_t)cen[ax] * m[mono_find((uint8_t)(code - un))];
                 }
             }
         }
@@ -461,16 +469,30 @@ static MC_NOINLINE float dots(const float *a, const float *b, uint8_t stride, ui
 #define dot3(a, b, stride) dots((a), (b), (stride), 3u)
 #define dotn(a, b, n)      dots((a), (b), 1u, (n))
 
-/* (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
-static MC_NOINLINE void rot3(float *x, float *y, uint8_t stride, float c, float s)
+/* Jacobi rotation in the plane (p, q): m <- J' m J (columns, then rows), v <- v J; for each,
+ * (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
+static MC_NOINLINE void rot3(float *m, float *v, uint8_t p, uint8_t q, float c, float s)
 {
-    uint8_t i;
-    for (i = 0; i < 3u; i++) {
-        float a = *x, b = *y;
-        *x = c * a - s * b;
-        *y = s * a + c * b;
-        x += stride;
-        y += stride;
+    uint8_t k, i;
+    for (k = 0; k < 3u; k++) {
+        float *x, *y;
+        uint8_t stride = 3u;
+        if (k == 1u) {
+            x = &m[p * 3u];
+            y = &m[q * 3u];
+            stride = 1u;
+        } else {
+            float *b = (k == 0u) ? m : v;
+            x = &b[p];
+            y = &b[q];
+        }
+        for (i = 0; i < 3u; i++) {
+            float a = *x, bb = *y;
+            *x = c * a - s * bb;
+            *y = s * a + c * bb;
+            x += stride;
+            y += stride;
+        }
     }
 }
 
@@ -484,17 +506,15 @@ static uint8_t lidx(uint8_t i, uint8_t j)
 typedef qahrs_magcal_geo_t mc_geo_t; /* what the stages of the solve pass on */
 
 /*
- * Quadric monomials phi: x2 y2 z2 xy xz yz x y z 1 (constant last). Moment matrix entry (i, j)
- * is the moment of phi_i phi_j: its index, for i >= j at lidx(i, j).
+ * Quadric monomials phi: x2 y2 z2 xy xz yz x y z 1 (constant last), as exponent codes (see
+ * expo_t). Moment matrix entry (i, j) is the moment of phi_i phi_j: the monomial whose code is
+ * the sum of theirs.
  */
-static const uint8_t pack_t[55] QAHRS_PROGMEM = {
-    20, 23, 30, 25, 32, 34, 21, 26, 28, 23, 22, 27, 29, 24, 25, 24, 31, 33, 27,
-    28, 32, 10, 13, 15, 11, 12, 14, 4,  11, 16, 18, 13, 14, 17, 5,  7,  12, 17,
-    19, 14, 15, 18, 6,  8,  9,  4,  7,  9,  5,  6,  8,  1,  2,  3,  0};
+static const uint8_t phi_t[10] QAHRS_PROGMEM = {50, 10, 2, 30, 26, 6, 25, 5, 1, 0};
 
 static uint8_t pack_idx(uint8_t i, uint8_t j)
 {
-    return QAHRS_PGM_READ_U8(&pack_t[i >= j ? lidx(i, j) : lidx(j, i)]);
+    return mono_find((uint8_t)(QAHRS_PGM_READ_U8(&phi_t[i]) + QAHRS_PGM_READ_U8(&phi_t[j])));
 }
 
 /* Axes (p | q << 2) of the quadratic monomials x2 y2 z2 xy xz yz; the linear ones are 6 + p. */
@@ -562,9 +582,6 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
     for (i = 0; i < 35u; i++) {
         w->nz[i] = 0.0f;
     }
-    if (!(w->mu[4] + w->mu[7] + w->mu[9] > 0.0f)) { /* xx + yy + zz: all samples equal */
-        return QAHRS_ERR_DEGENERATE;
-    }
     /* noise variance per axis in u^2: sigma^2 / (16 lsb)^2 + 1/12 (the reduction step) */
     for (i = 0; i < 3u; i++) {
         s_v[i] = (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]) /
@@ -584,25 +601,36 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
     return QAHRS_OK;
 }
 
+/* Forward substitution against the rows of L before row n (b may be r): r[j] = (b[j] - r[0..j) .
+ * L[j][0..j)) / L[j][j], j < n. Row n of the Cholesky factor (b its moments), or L^-1 b. */
+static MC_NOINLINE void fwd_row(const float *l, float *r, const float *b, uint8_t n)
+{
+    uint8_t j;
+    for (j = 0; j < n; j++) { /* l: row j */
+        r[j] = (b[j] - dotn(r, l, j)) / l[j];
+        l += j + 1u;
+    }
+}
+
 /* 2. Cholesky factor of the 10x10 moment matrix; the last pivot is the residual. */
 static MC_ONCE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
 {
     uint8_t i, j;
-    for (j = 0; j < 10u; j++) {
-        for (i = j; i < 10u; i++) {
-            float acc = w->mu[pack_idx(i, j)] - dotn(&w->l[lidx(i, 0)], &w->l[lidx(j, 0)], j);
-            if (i == j) {
-                /* pivot^2 below 2^-26 of the diagonal moment (or <= 0): the samples do not span
-                 * the quadric (planar, collinear or identical data) */
-                if (j < 9u && !(acc * 67108864.0f > w->mu[pack_idx(j, j)] && acc > 0.0f)) {
-                    return QAHRS_ERR_DEGENERATE;
-                }
-                w->l[lidx(j, j)] = fsqrt(acc);
-                *e2corr = acc; /* the last: noise-corrected mean squared algebraic residual */
-            } else {
-                w->l[lidx(i, j)] = acc / w->l[lidx(j, j)];
-            }
+    for (i = 0; i < 10u; i++) { /* row by row; theta is free here and holds the moment row */
+        float *r = &w->l[lidx(i, 0)];
+        float acc;
+        for (j = 0; j <= i; j++) {
+            w->theta[j] = w->mu[pack_idx(i, j)];
         }
+        fwd_row(w->l, r, w->theta, i);
+        acc = w->theta[i] - dotn(r, r, i);
+        /* pivot^2 below 2^-26 of the diagonal moment (or <= 0): the samples do not span the
+         * quadric (planar, collinear or identical data) */
+        if (i < 9u && !(acc * 67108864.0f > w->theta[i] && acc > 0.0f)) {
+            return QAHRS_ERR_DEGENERATE;
+        }
+        r[i] = fsqrt(acc);
+        *e2corr = acc; /* the last: noise-corrected mean squared algebraic residual */
     }
     return QAHRS_OK;
 }
@@ -650,10 +678,7 @@ static MC_NOINLINE void jacobi3(float *m, float *v)
         }
         t = (alpha >= 0.0f ? beta : -beta) / t;
         c = 1.0f / fsqrt(1.0f + t * t);
-        /* m <- J' m J, v <- v J: columns, then rows of m */
-        rot3(&m[p], &m[q], 3u, c, t * c);
-        rot3(&m[p * 3u], &m[q * 3u], 1u, c, t * c);
-        rot3(&v[p], &v[q], 3u, c, t * c);
+        rot3(m, v, p, q, c, t * c);
         m[p * 3u + q] = m[q * 3u + p] = 0.0f;
     }
 }
@@ -705,7 +730,6 @@ static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, cons
                                    uint8_t lin)
 {
     float *z = w->unc.z;
-    float n2 = 0.0f;
     uint8_t i;
     for (i = 0; i < 9u; i++) {
         uint8_t p = axis_p(i);
@@ -716,10 +740,10 @@ static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, cons
         } else if (lin) {
             acc = 0.5f * pa[p];
         }
-        z[i] = (acc - dotn(&w->l[lidx(i, 0)], z, i)) / w->l[lidx(i, i)];
-        n2 += z[i] * z[i];
+        z[i] = acc;
     }
-    return fsqrt(n2);
+    fwd_row(w->l, z, z, 9u);
+    return fsqrt(dotn(z, z, 9u));
 }
 
 /* normalise a 3-vector in place (a zero vector stays zero) */
@@ -814,9 +838,14 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
         }
         unit3(&fr[6]);
     }
-    for (i = 1; i < 3u; i++) {
-        if (fabs_(fr[6u + i]) < fabs_(fr[6u + kmin])) {
-            kmin = i;
+    {
+        float cmin = 2.0f;
+        for (i = 0; i < 3u; i++) {
+            float ci = fabs_(fr[6u + i]);
+            if (ci < cmin) {
+                cmin = ci;
+                kmin = i;
+            }
         }
     }
     fr[3u + kmin] = 1.0f;
@@ -839,8 +868,9 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
             sj = unc_sigma(w, &fr[(pq & 3u) * 3u], &fr[(pq >> 2) * 3u], 0u);
         }
         if (j == 2u || j == 8u) {
-            sig[2u + soft] = sj;
-        } else if (sj > sig[soft]) {
+            soft += 2u; /* along (written once: sig >= 0) */
+        }
+        if (sj > sig[soft]) {
             sig[soft] = sj;
         }
     }
@@ -875,7 +905,8 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (mc->pending) {
         return QAHRS_ERR_STATE; /* qahrs_magcal_finish() first */
     }
-    if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES) {
+    /* no direction bin set: every sample equalled the running mean, i.e. all are identical */
+    if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES || mc->bins == 0u) {
         return QAHRS_ERR_DEGENERATE;
     }
     rc = st_moments(mc, cfg, w, g);
