@@ -272,7 +272,7 @@ MC_HOT MC_NOINLINE static void accumulate_quartic(qahrs_magcal_t *mc, const int3
     }
 }
 
-MC_HOT int qahrs_magcal_finish(qahrs_magcal_t *mc)
+int qahrs_magcal_finish(qahrs_magcal_t *mc)
 {
     if (mc == 0) {
         return QAHRS_ERR_INVAL;
@@ -289,7 +289,7 @@ MC_HOT int qahrs_magcal_finish(qahrs_magcal_t *mc)
     return 1;
 }
 
-MC_HOT int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
+int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
 {
     int16_t u[3];
     int rc;
@@ -310,7 +310,7 @@ MC_HOT int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
     return rc;
 }
 
-MC_HOT int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
+int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
 {
     int16_t u[3];
     int rc;
@@ -683,6 +683,8 @@ static MC_NOINLINE void jacobi3(float *m, float *v)
     }
 }
 
+static const uint8_t amat_t[9] QAHRS_PROGMEM = {0, 3, 4, 3, 1, 5, 4, 5, 2};
+
 /* 6. eigen-decomposition A = V diag(lam_A) V', centre, k and the eigenvalues of M = A / k. */
 static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 {
@@ -690,9 +692,9 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     float kk = -1.0f; /* k = h'Ah - c */
     float t[3];
     float *a = g->a;
-    for (i = 0; i < 6u; i++) {
-        uint8_t p = axis_p(i), q = axis_q(i);
-        a[p * 3u + q] = a[q * 3u + p] = (p == q) ? w->theta[i] : 0.5f * w->theta[i];
+    for (i = 0; i < 9u; i++) { /* A from theta (x2 y2 z2 xy xz yz): halved off the diagonal */
+        float ti = w->theta[QAHRS_PGM_READ_U8(&amat_t[i])];
+        a[i] = (i % 4u == 0u) ? ti : 0.5f * ti;
     }
     jacobi3(a, g->v);
     for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2, in the eigenbasis: t = V'h */
