@@ -517,18 +517,9 @@ static uint8_t pack_idx(uint8_t i, uint8_t j)
     return mono_find((uint8_t)(QAHRS_PGM_READ_U8(&phi_t[i]) + QAHRS_PGM_READ_U8(&phi_t[j])));
 }
 
-/* Axes (p | q << 2) of the quadratic monomials x2 y2 z2 xy xz yz; the linear ones are 6 + p. */
-static const uint8_t axes_t[6] QAHRS_PROGMEM = {0x0, 0x5, 0xA, 0x4, 0x8, 0x9};
-
-static uint8_t axis_p(uint8_t m)
-{
-    return m < 6u ? (uint8_t)(QAHRS_PGM_READ_U8(&axes_t[m]) & 3u) : (uint8_t)(m - 6u);
-}
-
-static uint8_t axis_q(uint8_t m)
-{
-    return (uint8_t)(QAHRS_PGM_READ_U8(&axes_t[m]) >> 2);
-}
+/* Axes (p | q << 2) of the quadric's monomials x2 y2 z2 xy xz yz x y z, axis 3 the homogeneous
+ * coordinate (the linear monomials are x_p * 1). */
+static const uint8_t axes_t[9] QAHRS_PROGMEM = {0x0, 0x5, 0xA, 0x4, 0x8, 0x9, 0xC, 0xD, 0xE};
 
 /*
  * Noise correction (adjusted least squares): the mean of H_a(x) H_b(y) H_c(z) (probabilists'
@@ -549,7 +540,7 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
     {20, 0, 3, 0x00}};
 
 /* 1. centre, moments of v = u - mean, noise correction. */
-static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                                   qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i;
@@ -662,7 +653,7 @@ static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
 /* 5. cyclic Jacobi: m (symmetric, row-major) becomes diagonal, v (row-major) its eigenvectors
  * (columns). Six sweeps (a 3x3 converges to float precision in three or four; later rotations
  * are identities or ulp-sized). */
-static MC_NOINLINE void jacobi3(float *m, float *v)
+static MC_ONCE void jacobi3(float *m, float *v)
 {
     uint8_t r, i;
     for (i = 0; i < 9u; i++) {
@@ -720,29 +711,25 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
  * they matter least for heading (c is close to the field direction in the attitudes that were
  * covered). The gate uses the across-c figures; the along-c ones are reported.
  *
- * Both are sigmas of a linear function gv . theta: the soft-iron entry pa' A pb has gradient
- * (pa_p pb_q + pa_q pb_p) / 2 over the quadratic parameters (p, q the axes of the monomial) and
- * 0 over the linear ones; the centre along f, f' h with h = -A^-1 b / 2, has (up to the sign)
- * the same form with pa = A^-1 f, pb = h, plus pa_p / 2 over the linear parameters.
+ * Both are sigmas of a linear function gv . theta. In homogeneous coordinates (a 4th component:
+ * the quadric is V'QV with Q = [A b/2; b'/2 1]), the soft-iron entry pa' A pb is pa' Q pb with
+ * pa, pb padded with 0, and the centre along f, f' h with h = -A^-1 b / 2, is (up to the sign)
+ * the same form with pa = (A^-1 f, 0) and pb = (h, 1): the gradient over the parameter of
+ * monomial x_p x_q is (pa_p pb_q + pa_q pb_p) / 2 (for a linear one q = 3).
  */
-static const uint8_t soft_t[6] QAHRS_PROGMEM = {0x0, 0x5, 0x4, 0x8, 0x9, 0xA}; /* p | q << 2 */
+/* Rows of unc.fr (p1, p2, c, A^-1 f, h) for each of the 9 functions, pa | pb << 3: the centre
+ * along p1, p2, c, then the soft-iron entries p1p1, p2p2, p1p2, p1c, p2c, cc. */
+static const uint8_t pair_t[9] QAHRS_PROGMEM = {0x23, 0x23, 0x23, 0x00, 0x09,
+                                                0x08, 0x10, 0x11, 0x12};
 
 /* sigma of gv . theta per unit of sqrt(e2 / n): |L^-1 gv| (forward substitution, 9x9 block) */
-static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, const float *pb,
-                                   uint8_t lin)
+static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, const float *pb)
 {
     float *z = w->unc.z;
     uint8_t i;
     for (i = 0; i < 9u; i++) {
-        uint8_t p = axis_p(i);
-        float acc = 0.0f;
-        if (i < 6u) {
-            uint8_t q = axis_q(i);
-            acc = 0.5f * (pa[p] * pb[q] + pa[q] * pb[p]);
-        } else if (lin) {
-            acc = 0.5f * pa[p];
-        }
-        z[i] = acc;
+        uint8_t t = QAHRS_PGM_READ_U8(&axes_t[i]), p = (uint8_t)(t & 3u), q = (uint8_t)(t >> 2);
+        z[i] = 0.5f * (pa[p] * pb[q] + pa[q] * pb[p]);
     }
     fwd_row(w->l, z, z, 9u);
     return fsqrt(dotn(z, z, 9u));
@@ -775,8 +762,7 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
                                   qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
     mc_geo_t *g = &w->geo;
-    float *fr = w->unc.fr; /* rows p1, p2, c */
-    float *q = w->unc.q;
+    float *fr = w->unc.fr;
     float *vg = w->unc.z; /* V diag(g), then the forward substitution */
     float sig[4] = {0.0f, 0.0f, 0.0f, 0.0f}; /* hard across, soft across, hard along, soft along */
     float lam_min, lam_max, prod, cb, lsb, fld, se, ph, nsum = 0.0f;
@@ -828,52 +814,52 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     /* plus (16 lsb)^2 / 12 per axis, ugauss^2 */
     put_fix(&res->noise_mgauss, fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) * 0.001f, 16);
 
-    /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
-    for (i = 0; i < 9u; i++) {
+    /* rows of 4 (homogeneous): p1, p2, c, A^-1 f, h. c = -h / |h|; a frame of any orientation
+     * when |h| < R / 64 (the mean is the centre) */
+    for (i = 0; i < 20u; i++) {
         fr[i] = 0.0f;
     }
     if (dot3(g->h, g->h, 1u) < g->rw * g->rw * (1.0f / 4096.0f)) {
-        fr[8] = 1.0f;
+        fr[10] = 1.0f;
     } else {
         for (i = 0; i < 3u; i++) {
-            fr[6u + i] = -g->h[i];
+            fr[8u + i] = -g->h[i];
         }
-        unit3(&fr[6]);
+        unit3(&fr[8]);
     }
     {
         float cmin = 2.0f;
         for (i = 0; i < 3u; i++) {
-            float ci = fabs_(fr[6u + i]);
+            float ci = fabs_(fr[8u + i]);
             if (ci < cmin) {
                 cmin = ci;
                 kmin = i;
             }
+            fr[16u + i] = g->h[i];
         }
     }
-    fr[3u + kmin] = 1.0f;
-    cross_unit(&fr[3], &fr[6], &fr[0]);
-    cross_unit(&fr[6], &fr[0], &fr[3]);
+    fr[19] = 1.0f;
+    fr[4u + kmin] = 1.0f;
+    cross_unit(&fr[4], &fr[8], &fr[0]);
+    cross_unit(&fr[8], &fr[0], &fr[4]);
     for (j = 0; j < 9u; j++) {
+        uint8_t pq = QAHRS_PGM_READ_U8(&pair_t[j]), k = (uint8_t)(j >= 3u);
         float sj;
-        uint8_t soft = (uint8_t)(j >= 3u);
-        if (!soft) { /* centre along fr[j]: pa = A^-1 fr[j] = V diag(1 / lam_A) V' fr[j] */
+        if (j < 3u) { /* row 3 = A^-1 fr[j] = V diag(1 / lam_A) V' fr[j] */
             float t[3];
             for (i = 0; i < 3u; i++) {
-                t[i] = dot3(&fr[j * 3u], &g->v[i], 3u) / g->a[i * 4u];
+                t[i] = dot3(&fr[j * 4u], &g->v[i], 3u) / g->a[i * 4u];
             }
             for (i = 0; i < 3u; i++) {
-                q[i] = dot3(&g->v[i * 3u], t, 1u);
+                fr[12u + i] = dot3(&g->v[i * 3u], t, 1u);
             }
-            sj = unc_sigma(w, q, g->h, 1u);
-        } else {
-            uint8_t pq = QAHRS_PGM_READ_U8(&soft_t[j - 3u]);
-            sj = unc_sigma(w, &fr[(pq & 3u) * 3u], &fr[(pq >> 2) * 3u], 0u);
         }
+        sj = unc_sigma(w, &fr[(pq & 7u) * 4u], &fr[(pq >> 3) * 4u]);
         if (j == 2u || j == 8u) {
-            soft += 2u; /* along (written once: sig >= 0) */
+            k += 2u; /* along (written once: sig >= 0) */
         }
-        if (sj > sig[soft]) {
-            sig[soft] = sj;
+        if (sj > sig[k]) {
+            sig[k] = sj;
         }
     }
     /* pct = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft], lam_A = |k| cb

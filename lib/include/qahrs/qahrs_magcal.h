@@ -161,8 +161,7 @@ typedef struct {
 
 /** @brief Internal: scratch of the uncertainty stage (part of qahrs_magcal_work_t). */
 typedef struct {
-    float fr[9]; /* frame p1, p2, c (rows) */
-    float q[3];  /* A^-1 times a frame vector */
+    float fr[20]; /* rows of 4 (homogeneous): frame p1, p2, c, A^-1 times a frame vector, h */
     float z[9];  /* forward substitution */
 } qahrs_magcal_unc_t;
 
