@@ -18,7 +18,6 @@
 
 #include "qahrs/qahrs_port.h"
 
-#include <math.h>
 #include <string.h>
 
 /* No fused multiply-add in the float solve (bit-exact with avr-libc, which has none). */
@@ -406,8 +405,8 @@ static MC_NOINLINE void recentre(int64_t *m, const int16_t cen[3])
  * integers, re-centred exactly in int64 and only then converted; every result leaves through
  * put_fix() (saturated, never NaN).
  * Bit-exact with the host: only +, -, *, /, int -> float conversions (IEEE round-to-nearest in
- * avr-libc/libgcc and on SSE hosts), frexpf/ldexpf (exact) and comparisons are used: no libm
- * function that rounds (the square root is Newton's iteration in those operations). Hosts must
+ * avr-libc/libgcc and on SSE hosts), comparisons and integer operations on the bits of a float
+ * are used: no libm function (the square root is Newton's iteration in those operations). Hosts must
  * evaluate float in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction
  * is switched off above); test_magcal_avr checks the results byte for byte on 40 sessions
  * (10 simulated ones, 30 of arbitrary input reaching every error path).
@@ -425,28 +424,31 @@ static float fabs_(float a)
 }
 #endif
 
-/* sqrt(a) (0 for a <= 0 or NaN): start within a factor 2 (exponent halved), then 6 Newton steps
- * (relative error 1 -> 0.25 -> 0.025 -> 3e-4 -> 5e-8 -> below 1 ulp) */
+/* sqrt(a) (0 for a <= 0 or NaN): a start within 4 % from the bits of a (exponent halved, the
+ * mantissa's linear fit; IEEE single on both targets), then 6 Newton steps (relative error
+ * 0.04 -> 8e-4 -> 3e-7 -> below 1 ulp; more than enough) */
 static MC_NOINLINE float fsqrt(float a)
 {
-    int e;
+    union {
+        float f;
+        uint32_t u;
+    } x;
     uint8_t i;
-    float x;
     if (!(a > 0.0f)) {
         return 0.0f;
     }
-    (void)frexpf(a, &e);
-    x = ldexpf(1.0f, e / 2);
+    x.f = a;
+    x.u = (x.u >> 1) + 0x1FBD1DF5u;
     for (i = 0; i < 6u; i++) {
-        x = 0.5f * (x + a / x);
+        x.f = 0.5f * (x.f + a / x.f);
     }
-    return x;
+    return x.f;
 }
 
 /* *dst = round(a 2^q), saturated to +-INT32_MAX (NaN gives INT32_MAX) */
 static MC_NOINLINE void put_fix(int32_t *dst, float a, int8_t q)
 {
-    float x = ldexpf(a, q);
+    float x = a * (q == 30 ? 1073741824.0f : 65536.0f); /* exact scaling */
     int32_t r = INT32_MAX;
     if (x <= -2147483520.0f) {
         r = -INT32_MAX;
