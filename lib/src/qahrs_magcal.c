@@ -742,8 +742,10 @@ static MC_NOINLINE void unit3(float *v)
 {
     float len = fsqrt(dot3(v, v, 1u));
     uint8_t i;
-    for (i = 0; i < 3u && len > 0.0f; i++) {
-        v[i] /= len;
+    if (len > 0.0f) {
+        for (i = 0; i < 3u; i++) {
+            v[i] /= len;
+        }
     }
 }
 
@@ -752,7 +754,7 @@ static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
 {
     uint8_t i;
     for (i = 0; i < 3u; i++) {
-        uint8_t j = (uint8_t)((i + 1u) % 3u), k = (uint8_t)((i + 2u) % 3u);
+        uint8_t j = (uint8_t)(i == 2u ? 0u : i + 1u), k = (uint8_t)(j == 2u ? 0u : j + 1u);
         c[i] = a[j] * b[k] - a[k] * b[j];
     }
     unit3(c);
@@ -767,7 +769,7 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     float *fr = w->unc.fr;
     float *vg = w->unc.z; /* V diag(g), then the forward substitution */
     float sig[4] = {0.0f, 0.0f, 0.0f, 0.0f}; /* hard across, soft across, hard along, soft along */
-    float lam_min, lam_max, prod, cb, lsb, fld, se, ph, nsum = 0.0f;
+    float lam_min, lam_max, prod, cb, lsb, fld, se, ph, k2, nsum = 0.0f;
     uint8_t i, j, kmin = 0;
     lam_min = lam_max = prod = g->lam[0];
     for (i = 1; i < 3u; i++) {
@@ -812,7 +814,8 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     }
     se = fsqrt(g->e2); /* RMS algebraic residual */
     /* radial RMS / R = se / (2 |k|) */
-    put_fix(&res->rms_mgauss, fld * se / (2.0f * fabs_(g->kk)), 16);
+    k2 = 2.0f * fabs_(g->kk);
+    put_fix(&res->rms_mgauss, fld * se / k2, 16);
     /* plus (16 lsb)^2 / 12 per axis, ugauss^2 */
     put_fix(&res->noise_mgauss, fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) * 0.001f, 16);
 
@@ -869,7 +872,7 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     ph = 100.0f * se / (fsqrt((float)mc->n) * g->rw);
     put_fix(&res->hard_unc_pct, sig[0] * ph, 16);
     put_fix(&res->hard_unc_axial_pct, sig[2] * ph, 16);
-    ph *= g->rw / (2.0f * fabs_(g->kk) * cb);
+    ph *= g->rw / (k2 * cb);
     put_fix(&res->soft_unc_pct, sig[1] * ph, 16);
     put_fix(&res->soft_unc_axial_pct, sig[3] * ph, 16);
 }
