@@ -11,8 +11,9 @@
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
  * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 9,893 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
- * (before 3.7 M), work area 670 B (879 B), accuracy figures of tests/magcal unchanged.
+ * 8,938 B linked plus 1,316 B of avr-libc float and 544 B of libgcc (before this round 9,893 +
+ * 1,518 + 616 B; the 64-bit fixed-point solve before that: 18,085 B), solve 1.07 M cycles
+ * (before 1.36 M; fixed point 3.7 M), work area 670 B, results bit-identical to before.
  */
 #include "qahrs/qahrs_magcal.h"
 
@@ -38,7 +39,9 @@
 #endif
 
 /* Code size: on AVR the file is compiled for size (the solve runs once, off the sample loop),
- * except the sampling functions (MC_HOT: the per-sample cycle budget). */
+ * except the sampling work (MC_HOT: the per-sample cycle budget; -O2 without the two options
+ * that only grew it: 116 B smaller, +0.03 k cycles). The public add/offer/finish are thin
+ * wrappers compiled for size (cycles unchanged). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
 #pragma GCC optimize("Os", "no-inline")
 #define MC_HOT __attribute__((optimize("O2", "inline", "no-reorder-blocks", "no-tree-pre")))
@@ -332,14 +335,12 @@ int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
 int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 {
     uint8_t cnt = 0u;
-    uint8_t i;
+    uint32_t b;
     if (mc == 0 || p == 0) {
         return QAHRS_ERR_INVAL;
     }
-    for (i = 0; i < QAHRS_MAGCAL_BINS; i++) {
-        if (mc->bins & ((uint32_t)1 << i)) {
-            cnt++;
-        }
+    for (b = mc->bins; b != 0u; b >>= 1) {
+        cnt = (uint8_t)(cnt + (uint8_t)(b & 1u));
     }
     p->accepted = mc->n;
     p->coverage_pct = (uint8_t)((cnt * 100u + QAHRS_MAGCAL_BINS / 2u) / QAHRS_MAGCAL_BINS);
@@ -406,8 +407,8 @@ static MC_NOINLINE void recentre(int64_t *m, const int16_t cen[3])
  * put_fix() (saturated, never NaN).
  * Bit-exact with the host: only +, -, *, /, int -> float conversions (IEEE round-to-nearest in
  * avr-libc/libgcc and on SSE hosts), comparisons and integer operations on the bits of a float
- * are used: no libm function (the square root is Newton's iteration in those operations). Hosts must
- * evaluate float in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction
+ * are used: no libm function (the square root is Newton's iteration in those operations). Hosts
+ * must evaluate float in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction
  * is switched off above); test_magcal_avr checks the results byte for byte on 40 sessions
  * (10 simulated ones, 30 of arbitrary input reaching every error path).
  * A zero divisor (degenerate geometry) gives inf/NaN; every such path fails a comparison
@@ -543,7 +544,7 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
 
 /* 1. centre, moments of v = u - mean, noise correction. */
 static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                                  qahrs_magcal_work_t *w, mc_geo_t *g)
+                              qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i;
     float *s_v = g->s_v;

@@ -59,16 +59,18 @@
  *
  * Cost (ATmega328P, avr-gcc 5.4, simavr, tests/magcal/test_magcal_avr and the bench, measured
  * 2026-12-21): state 264 bytes; add <= 8.8 k cycles per accepted sample (offer <= 3.5 k +
- * finish <= 5.4 k), ~0.35 k for a skipped one; solve ~1.36 M cycles (0.085 s), 151 bytes of stack
+ * finish <= 5.4 k), ~0.37 k for a skipped one; solve ~1.07 M cycles (0.067 s), 176 bytes of stack
  * plus the 670-byte work area (transient, caller-provided: it may overlay any other buffer).
- * Flash: on AVR the file is compiled for size without inlining (and -mcall-prologues,
- * lib/CMakeLists.txt), except the sampling functions (-O2): the sampling half is 2.3 KB, the
- * whole object 11.3 KB, 9,893 B of it linked into a firmware that calibrates, plus avr-libc's
- * float routines (1.5 KB, shared with any other float user) and 0.6 KB of libgcc 64-bit helpers
- * (bench: bench_fixed_magcal.elf; the 64-bit fixed-point solve this replaced was 18,085 B plus
- * 1.1 KB of libgcc). Still NOT within the issue's 8 KB, nor next to the ~29 KB thesis firmware:
- * tests/magcal/magcal_device_fw.c is a separate calibration firmware that stores the EEPROM
- * record (port/avr/magcal_store.h) an application loads at boot (qahrs_avr_magcal_load).
+ * Flash: on AVR the file is compiled for size without inlining (and -mcall-prologues -mstrict-X,
+ * lib/CMakeLists.txt), except the sampling work (-O2): the sampling half is 2.1 KB, the whole
+ * object 10.3 KB, 8,938 B of it linked into a firmware that calibrates (bench:
+ * bench_fixed_magcal.elf), plus avr-libc's float routines (1,316 B, shared with any other float
+ * user; no libm function is used) and 544 B of libgcc 64-bit helpers; in the example firmware's
+ * -Os build (thesis_magcal.elf, linker relaxation) 8,730 B + 1,242 B + 1,002 B. The 64-bit
+ * fixed-point solve this replaced was 18,085 B plus 1.1 KB of libgcc. Still NOT within the
+ * issue's 8 KB: tests/magcal/magcal_device_fw.c is also a separate calibration firmware that
+ * stores the EEPROM record (port/avr/magcal_store.h) an application loads at boot
+ * (qahrs_avr_magcal_load).
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
