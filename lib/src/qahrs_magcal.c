@@ -11,14 +11,15 @@
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
  * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 9,893 B linked (the 64-bit fixed-point solve before it: 18,085 B), solve 1.3 M cycles
- * (before 3.7 M), work area 670 B (879 B), accuracy figures of tests/magcal unchanged.
+ * 8,938 B linked plus 1,316 B of avr-libc float and 544 B of libgcc (before this round 9,893 +
+ * 1,518 + 616 B; the 64-bit fixed-point solve before that: 18,085 B), solve 1.07 M cycles
+ * (before 1.36 M; fixed point 3.7 M), work area 670 B, results bit-identical to before.
  */
 #include "qahrs/qahrs_magcal.h"
 
 #include "qahrs/qahrs_port.h"
 
-#include <math.h>
+#include <string.h>
 
 /* No fused multiply-add in the float solve (bit-exact with avr-libc, which has none). */
 #if defined(__clang__)
@@ -38,23 +39,17 @@
 #endif
 
 /* Code size: on AVR the file is compiled for size (the solve runs once, off the sample loop),
- * except the sampling functions (MC_HOT: the per-sample cycle budget). */
+ * except the sampling work (MC_HOT: the per-sample cycle budget; -O2 without the two options
+ * that only grew it: 116 B smaller, +0.03 k cycles). The public add/offer/finish are thin
+ * wrappers compiled for size (cycles unchanged). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
 #pragma GCC optimize("Os", "no-inline")
-#define MC_HOT __attribute__((optimize("O2", "inline")))
+#define MC_HOT __attribute__((optimize("O2", "inline", "no-reorder-blocks", "no-tree-pre")))
 #else
 #define MC_HOT
 #endif
 
 /* ---------------------------------------------------------------- small integer helpers */
-
-static uint8_t mono_idx(uint8_t a, uint8_t b, uint8_t c)
-{
-    uint8_t d = (uint8_t)(a + b + c);
-    uint8_t e = (uint8_t)(d - a);
-    /* d(d+1)(d+2)/6 = 0, 1, 4, 10, 20 */
-    return (uint8_t)((d * (d + 1u) * (d + 2u)) / 6u + (uint8_t)((e * (e + 1u)) / 2u) + c);
-}
 
 MC_NOINLINE static int32_t sat32(int64_t v)
 {
@@ -279,7 +274,7 @@ MC_HOT MC_NOINLINE static void accumulate_quartic(qahrs_magcal_t *mc, const int3
     }
 }
 
-MC_HOT int qahrs_magcal_finish(qahrs_magcal_t *mc)
+int qahrs_magcal_finish(qahrs_magcal_t *mc)
 {
     if (mc == 0) {
         return QAHRS_ERR_INVAL;
@@ -296,7 +291,7 @@ MC_HOT int qahrs_magcal_finish(qahrs_magcal_t *mc)
     return 1;
 }
 
-MC_HOT int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
+int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
 {
     int16_t u[3];
     int rc;
@@ -317,7 +312,7 @@ MC_HOT int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
     return rc;
 }
 
-MC_HOT int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
+int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
 {
     int16_t u[3];
     int rc;
@@ -340,14 +335,12 @@ MC_HOT int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
 int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 {
     uint8_t cnt = 0u;
-    uint8_t i;
+    uint32_t b;
     if (mc == 0 || p == 0) {
         return QAHRS_ERR_INVAL;
     }
-    for (i = 0; i < QAHRS_MAGCAL_BINS; i++) {
-        if (mc->bins & ((uint32_t)1 << i)) {
-            cnt++;
-        }
+    for (b = mc->bins; b != 0u; b >>= 1) {
+        cnt = (uint8_t)(cnt + (uint8_t)(b & 1u));
     }
     p->accepted = mc->n;
     p->coverage_pct = (uint8_t)((cnt * 100u + QAHRS_MAGCAL_BINS / 2u) / QAHRS_MAGCAL_BINS);
@@ -364,65 +357,44 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 #pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
 #endif
 
-/* raw sum of monomial i (graded index) */
-static MC_NOINLINE int64_t raw_sum(const qahrs_magcal_t *mc, uint8_t i)
+/* Exponents of the monomials in base 5 (a 25 + b 5 + c for x^a y^b z^c), graded order. */
+static const uint8_t expo_t[35] QAHRS_PROGMEM = {
+    0,  25, 5,  1,  50, 30, 26, 10, 6,  2,  75, 55, 51, 35, 31, 27, 15, 11,
+    7,  3,  100, 80, 76, 60, 56, 52, 40, 36, 32, 28, 20, 16, 12, 8,  4};
+static const uint8_t unit5_t[3] QAHRS_PROGMEM = {25, 5, 1};
+
+/* graded index of the monomial with exponent code `code` (one of expo_t) */
+static MC_NOINLINE uint8_t mono_find(uint8_t code)
 {
-    const qahrs_magcal_sum64_t *sm;
-    if (i == 0u) {
-        return (int64_t)mc->n;
+    uint8_t j = 0;
+    while (QAHRS_PGM_READ_U8(&expo_t[j]) != code) {
+        j++;
     }
-    if (i < 4u) {
-        return (int64_t)mc->s1[i - 1u];
-    }
-    if (i < 10u) {
-        return (int64_t)mc->s2[i - 4u];
-    }
-    sm = (i < 20u) ? &mc->s3[i - 10u] : &mc->s4[i - 20u];
-    {
-#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
-    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-        /* the two words are the int64's (C11 union punning; no 64-bit shift on 8-bit targets) */
-        union {
-            qahrs_magcal_sum64_t s;
-            int64_t v;
-        } pun;
-        pun.s = *sm;
-        return pun.v;
-#else
-        return (int64_t)sm->hi * ((int64_t)1 << 32) + (int64_t)sm->lo;
-#endif
-    }
+    return j;
 }
 
-static const uint8_t binom_t[5][5] QAHRS_PROGMEM = {
-    {1, 0, 0, 0, 0}, {1, 1, 0, 0, 0}, {1, 2, 1, 0, 0}, {1, 3, 3, 1, 0}, {1, 4, 6, 4, 1}};
-
-/* binom(n, k) (-c)^(n-k) */
-static MC_NOINLINE int64_t bterm(uint8_t n, uint8_t k, int16_t c)
+/*
+ * Exact re-centring of the 35 sums on cen, one axis at a time, in place: along an axis, the sums
+ * M_e of x^e (the other exponents fixed) become the sums of (x - c)^e by the transposed Taylor
+ * shift, rounds r = 1..4 of M_e -= c M_(e-1) for every e >= r, highest e first (every monomial is
+ * visited before the one it reads: descending graded index). Integer arithmetic: the result is
+ * the binomial expansion's, exactly; every intermediate is below 2^58.
+ */
+static MC_NOINLINE void recentre(int64_t *m, const int16_t cen[3])
 {
-    int64_t r = (int64_t)QAHRS_PGM_READ_U8(&binom_t[n][k]);
-    while (n-- > k) {
-        r *= -(int64_t)c;
-    }
-    return r;
-}
-
-/* Exact sum of (x-cx)^a (y-cy)^b (z-cz)^c over the accepted samples (binomial re-centring). */
-MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t cen[3], uint8_t a,
-                                       uint8_t b, uint8_t c)
-{
-    int64_t acc = 0;
-    uint8_t i, j, l;
-    for (i = 0; i <= a; i++) {
-        int64_t ci = bterm(a, i, cen[0]);
-        for (j = 0; j <= b; j++) {
-            int64_t cj = ci * bterm(b, j, cen[1]);
-            for (l = 0; l <= c; l++) {
-                acc += cj * bterm(c, l, cen[2]) * raw_sum(mc, mono_idx(i, j, l));
+    uint8_t ax, r, i;
+    for (ax = 0; ax < 3u; ax++) {
+        uint8_t un = QAHRS_PGM_READ_U8(&unit5_t[ax]);
+        for (r = 1; r <= 4u; r++) {
+            for (i = 35u; --i > 0u;) {
+                uint8_t code = QAHRS_PGM_READ_U8(&expo_t[i]);
+                if ((uint8_t)((uint8_t)(code / un) % 5u) >= r) {
+                    /* the same monomial with one power less */
+                    m[i] -= (int64_t)cen[ax] * m[mono_find((uint8_t)(code - un))];
+                }
             }
         }
     }
-    return acc;
 }
 
 /* ---------------------------------------------------------------- float helpers */
@@ -434,9 +406,9 @@ MC_NOINLINE static int64_t centred_sum(const qahrs_magcal_t *mc, const int16_t c
  * integers, re-centred exactly in int64 and only then converted; every result leaves through
  * put_fix() (saturated, never NaN).
  * Bit-exact with the host: only +, -, *, /, int -> float conversions (IEEE round-to-nearest in
- * avr-libc/libgcc and on SSE hosts), frexpf/ldexpf (exact) and comparisons are used: no libm
- * function that rounds (the square root is Newton's iteration in those operations). Hosts must
- * evaluate float in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction
+ * avr-libc/libgcc and on SSE hosts), comparisons and integer operations on the bits of a float
+ * are used: no libm function (the square root is Newton's iteration in those operations). Hosts
+ * must evaluate float in float (FLT_EVAL_METHOD 0, not x87) without fused multiply-add (contraction
  * is switched off above); test_magcal_avr checks the results byte for byte on 40 sessions
  * (10 simulated ones, 30 of arbitrary input reaching every error path).
  * A zero divisor (degenerate geometry) gives inf/NaN; every such path fails a comparison
@@ -453,28 +425,31 @@ static float fabs_(float a)
 }
 #endif
 
-/* sqrt(a) (0 for a <= 0 or NaN): start within a factor 2 (exponent halved), then 6 Newton steps
- * (relative error 1 -> 0.25 -> 0.025 -> 3e-4 -> 5e-8 -> below 1 ulp) */
+/* sqrt(a) (0 for a <= 0 or NaN): a start within 4 % from the bits of a (exponent halved, the
+ * mantissa's linear fit; IEEE single on both targets), then 6 Newton steps (relative error
+ * 0.04 -> 8e-4 -> 3e-7 -> below 1 ulp; more than enough) */
 static MC_NOINLINE float fsqrt(float a)
 {
-    int e;
+    union {
+        float f;
+        uint32_t u;
+    } x;
     uint8_t i;
-    float x;
     if (!(a > 0.0f)) {
         return 0.0f;
     }
-    (void)frexpf(a, &e);
-    x = ldexpf(1.0f, e / 2);
+    x.f = a;
+    x.u = (x.u >> 1) + 0x1FBD1DF5u;
     for (i = 0; i < 6u; i++) {
-        x = 0.5f * (x + a / x);
+        x.f = 0.5f * (x.f + a / x.f);
     }
-    return x;
+    return x.f;
 }
 
 /* *dst = round(a 2^q), saturated to +-INT32_MAX (NaN gives INT32_MAX) */
 static MC_NOINLINE void put_fix(int32_t *dst, float a, int8_t q)
 {
-    float x = ldexpf(a, q);
+    float x = a * (q == 30 ? 1073741824.0f : 65536.0f); /* exact scaling */
     int32_t r = INT32_MAX;
     if (x <= -2147483520.0f) {
         r = -INT32_MAX;
@@ -497,16 +472,30 @@ static MC_NOINLINE float dots(const float *a, const float *b, uint8_t stride, ui
 #define dot3(a, b, stride) dots((a), (b), (stride), 3u)
 #define dotn(a, b, n)      dots((a), (b), 1u, (n))
 
-/* (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
-static MC_NOINLINE void rot3(float *x, float *y, uint8_t stride, float c, float s)
+/* Jacobi rotation in the plane (p, q): m <- J' m J (columns, then rows), v <- v J; for each,
+ * (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
+static MC_NOINLINE void rot3(float *m, float *v, uint8_t p, uint8_t q, float c, float s)
 {
-    uint8_t i;
-    for (i = 0; i < 3u; i++) {
-        float a = *x, b = *y;
-        *x = c * a - s * b;
-        *y = s * a + c * b;
-        x += stride;
-        y += stride;
+    uint8_t k, i;
+    for (k = 0; k < 3u; k++) {
+        float *x, *y;
+        uint8_t stride = 3u;
+        if (k == 1u) {
+            x = &m[p * 3u];
+            y = &m[q * 3u];
+            stride = 1u;
+        } else {
+            float *b = (k == 0u) ? m : v;
+            x = &b[p];
+            y = &b[q];
+        }
+        for (i = 0; i < 3u; i++) {
+            float a = *x, bb = *y;
+            *x = c * a - s * bb;
+            *y = s * a + c * bb;
+            x += stride;
+            y += stride;
+        }
     }
 }
 
@@ -520,31 +509,20 @@ static uint8_t lidx(uint8_t i, uint8_t j)
 typedef qahrs_magcal_geo_t mc_geo_t; /* what the stages of the solve pass on */
 
 /*
- * Quadric monomials phi: x2 y2 z2 xy xz yz x y z 1 (constant last). Moment matrix entry (i, j)
- * is the moment of phi_i phi_j: its index, for i >= j at lidx(i, j).
+ * Quadric monomials phi: x2 y2 z2 xy xz yz x y z 1 (constant last), as exponent codes (see
+ * expo_t). Moment matrix entry (i, j) is the moment of phi_i phi_j: the monomial whose code is
+ * the sum of theirs.
  */
-static const uint8_t pack_t[55] QAHRS_PROGMEM = {
-    20, 23, 30, 25, 32, 34, 21, 26, 28, 23, 22, 27, 29, 24, 25, 24, 31, 33, 27,
-    28, 32, 10, 13, 15, 11, 12, 14, 4,  11, 16, 18, 13, 14, 17, 5,  7,  12, 17,
-    19, 14, 15, 18, 6,  8,  9,  4,  7,  9,  5,  6,  8,  1,  2,  3,  0};
+static const uint8_t phi_t[10] QAHRS_PROGMEM = {50, 10, 2, 30, 26, 6, 25, 5, 1, 0};
 
 static uint8_t pack_idx(uint8_t i, uint8_t j)
 {
-    return QAHRS_PGM_READ_U8(&pack_t[i >= j ? lidx(i, j) : lidx(j, i)]);
+    return mono_find((uint8_t)(QAHRS_PGM_READ_U8(&phi_t[i]) + QAHRS_PGM_READ_U8(&phi_t[j])));
 }
 
-/* Axes (p | q << 2) of the quadratic monomials x2 y2 z2 xy xz yz; the linear ones are 6 + p. */
-static const uint8_t axes_t[6] QAHRS_PROGMEM = {0x0, 0x5, 0xA, 0x4, 0x8, 0x9};
-
-static uint8_t axis_p(uint8_t m)
-{
-    return m < 6u ? (uint8_t)(QAHRS_PGM_READ_U8(&axes_t[m]) & 3u) : (uint8_t)(m - 6u);
-}
-
-static uint8_t axis_q(uint8_t m)
-{
-    return (uint8_t)(QAHRS_PGM_READ_U8(&axes_t[m]) >> 2);
-}
+/* Axes (p | q << 2) of the quadric's monomials x2 y2 z2 xy xz yz x y z, axis 3 the homogeneous
+ * coordinate (the linear monomials are x_p * 1). */
+static const uint8_t axes_t[9] QAHRS_PROGMEM = {0x0, 0x5, 0xA, 0x4, 0x8, 0x9, 0xC, 0xD, 0xE};
 
 /*
  * Noise correction (adjusted least squares): the mean of H_a(x) H_b(y) H_c(z) (probabilists'
@@ -565,10 +543,10 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
     {20, 0, 3, 0x00}};
 
 /* 1. centre, moments of v = u - mean, noise correction. */
-static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                                  qahrs_magcal_work_t *w, mc_geo_t *g)
+static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                              qahrs_magcal_work_t *w, mc_geo_t *g)
 {
-    uint8_t i, aa, bb, cc;
+    uint8_t i;
     float *s_v = g->s_v;
     for (i = 0; i < 3u; i++) { /* round(mean), |u| <= 1023: the dividend stays positive */
         g->cen[i] = (int16_t)((int16_t)(((uint32_t)(mc->s1[i] + 1024 * (int32_t)mc->n) +
@@ -576,17 +554,27 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
                                         mc->n) -
                               1024);
     }
-    for (aa = 0; aa <= 4u; aa++) {
-        for (bb = 0; (uint8_t)(aa + bb) <= 4u; bb++) {
-            for (cc = 0; (uint8_t)(aa + bb + cc) <= 4u; cc++) {
-                i = mono_idx(aa, bb, cc);
-                w->mu[i] = (float)centred_sum(mc, g->cen, aa, bb, cc) / (float)mc->n;
-                w->nz[i] = 0.0f;
-            }
-        }
+    /* raw sums, graded order: n, degree 1 and 2 (int32), degree 3 and 4 (two words each) */
+    w->cm[0] = (int64_t)mc->n;
+    for (i = 0; i < 9u; i++) {
+        w->cm[1u + i] = (int64_t)(i < 3u ? mc->s1[i] : mc->s2[i - 3u]);
     }
-    if (!(w->mu[4] + w->mu[7] + w->mu[9] > 0.0f)) { /* xx + yy + zz: all samples equal */
-        return QAHRS_ERR_DEGENERATE;
+    for (i = 0; i < 25u; i++) {
+        const qahrs_magcal_sum64_t *sm = (i < 10u) ? &mc->s3[i] : &mc->s4[i - 10u];
+#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
+    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+        memcpy(&w->cm[10u + i], sm, 8u); /* the two words are the int64's */
+#else
+        w->cm[10u + i] = (int64_t)((uint64_t)sm->hi << 32 | sm->lo); /* two's complement (GCC) */
+#endif
+    }
+    recentre(w->cm, g->cen);
+    /* in place: mu[i] (bytes 4i..4i+3) overlays cm[i / 2], read before */
+    for (i = 0; i < 35u; i++) {
+        w->mu[i] = (float)w->cm[i] / (float)mc->n;
+    }
+    for (i = 0; i < 35u; i++) {
+        w->nz[i] = 0.0f;
     }
     /* noise variance per axis in u^2: sigma^2 / (16 lsb)^2 + 1/12 (the reduction step) */
     for (i = 0; i < 3u; i++) {
@@ -607,25 +595,36 @@ static MC_NOINLINE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_c
     return QAHRS_OK;
 }
 
+/* Forward substitution against the rows of L before row n (b may be r): r[j] = (b[j] - r[0..j) .
+ * L[j][0..j)) / L[j][j], j < n. Row n of the Cholesky factor (b its moments), or L^-1 b. */
+static MC_NOINLINE void fwd_row(const float *l, float *r, const float *b, uint8_t n)
+{
+    uint8_t j;
+    for (j = 0; j < n; j++) { /* l: row j */
+        r[j] = (b[j] - dotn(r, l, j)) / l[j];
+        l += j + 1u;
+    }
+}
+
 /* 2. Cholesky factor of the 10x10 moment matrix; the last pivot is the residual. */
 static MC_ONCE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
 {
     uint8_t i, j;
-    for (j = 0; j < 10u; j++) {
-        for (i = j; i < 10u; i++) {
-            float acc = w->mu[pack_idx(i, j)] - dotn(&w->l[lidx(i, 0)], &w->l[lidx(j, 0)], j);
-            if (i == j) {
-                /* pivot^2 below 2^-26 of the diagonal moment (or <= 0): the samples do not span
-                 * the quadric (planar, collinear or identical data) */
-                if (j < 9u && !(acc * 67108864.0f > w->mu[pack_idx(j, j)] && acc > 0.0f)) {
-                    return QAHRS_ERR_DEGENERATE;
-                }
-                w->l[lidx(j, j)] = fsqrt(acc);
-                *e2corr = acc; /* the last: noise-corrected mean squared algebraic residual */
-            } else {
-                w->l[lidx(i, j)] = acc / w->l[lidx(j, j)];
-            }
+    for (i = 0; i < 10u; i++) { /* row by row; theta is free here and holds the moment row */
+        float *r = &w->l[lidx(i, 0)];
+        float acc;
+        for (j = 0; j <= i; j++) {
+            w->theta[j] = w->mu[pack_idx(i, j)];
         }
+        fwd_row(w->l, r, w->theta, i);
+        acc = w->theta[i] - dotn(r, r, i);
+        /* pivot^2 below 2^-26 of the diagonal moment (or <= 0): the samples do not span the
+         * quadric (planar, collinear or identical data) */
+        if (i < 9u && !(acc * 67108864.0f > w->theta[i] && acc > 0.0f)) {
+            return QAHRS_ERR_DEGENERATE;
+        }
+        r[i] = fsqrt(acc);
+        *e2corr = acc; /* the last: noise-corrected mean squared algebraic residual */
     }
     return QAHRS_OK;
 }
@@ -657,7 +656,7 @@ static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
 /* 5. cyclic Jacobi: m (symmetric, row-major) becomes diagonal, v (row-major) its eigenvectors
  * (columns). Six sweeps (a 3x3 converges to float precision in three or four; later rotations
  * are identities or ulp-sized). */
-static MC_NOINLINE void jacobi3(float *m, float *v)
+static MC_ONCE void jacobi3(float *m, float *v)
 {
     uint8_t r, i;
     for (i = 0; i < 9u; i++) {
@@ -673,13 +672,12 @@ static MC_NOINLINE void jacobi3(float *m, float *v)
         }
         t = (alpha >= 0.0f ? beta : -beta) / t;
         c = 1.0f / fsqrt(1.0f + t * t);
-        /* m <- J' m J, v <- v J: columns, then rows of m */
-        rot3(&m[p], &m[q], 3u, c, t * c);
-        rot3(&m[p * 3u], &m[q * 3u], 1u, c, t * c);
-        rot3(&v[p], &v[q], 3u, c, t * c);
+        rot3(m, v, p, q, c, t * c);
         m[p * 3u + q] = m[q * 3u + p] = 0.0f;
     }
 }
+
+static const uint8_t amat_t[9] QAHRS_PROGMEM = {0, 3, 4, 3, 1, 5, 4, 5, 2};
 
 /* 6. eigen-decomposition A = V diag(lam_A) V', centre, k and the eigenvalues of M = A / k. */
 static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
@@ -688,9 +686,9 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     float kk = -1.0f; /* k = h'Ah - c */
     float t[3];
     float *a = g->a;
-    for (i = 0; i < 6u; i++) {
-        uint8_t p = axis_p(i), q = axis_q(i);
-        a[p * 3u + q] = a[q * 3u + p] = (p == q) ? w->theta[i] : 0.5f * w->theta[i];
+    for (i = 0; i < 9u; i++) { /* A from theta (x2 y2 z2 xy xz yz): halved off the diagonal */
+        float ti = w->theta[QAHRS_PGM_READ_U8(&amat_t[i])];
+        a[i] = (i % 4u == 0u) ? ti : 0.5f * ti;
     }
     jacobi3(a, g->v);
     for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2, in the eigenbasis: t = V'h */
@@ -716,33 +714,28 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
  * they matter least for heading (c is close to the field direction in the attitudes that were
  * covered). The gate uses the across-c figures; the along-c ones are reported.
  *
- * Both are sigmas of a linear function gv . theta: the soft-iron entry pa' A pb has gradient
- * (pa_p pb_q + pa_q pb_p) / 2 over the quadratic parameters (p, q the axes of the monomial) and
- * 0 over the linear ones; the centre along f, f' h with h = -A^-1 b / 2, has (up to the sign)
- * the same form with pa = A^-1 f, pb = h, plus pa_p / 2 over the linear parameters.
+ * Both are sigmas of a linear function gv . theta. In homogeneous coordinates (a 4th component:
+ * the quadric is V'QV with Q = [A b/2; b'/2 1]), the soft-iron entry pa' A pb is pa' Q pb with
+ * pa, pb padded with 0, and the centre along f, f' h with h = -A^-1 b / 2, is (up to the sign)
+ * the same form with pa = (A^-1 f, 0) and pb = (h, 1): the gradient over the parameter of
+ * monomial x_p x_q is (pa_p pb_q + pa_q pb_p) / 2 (for a linear one q = 3).
  */
-static const uint8_t soft_t[6] QAHRS_PROGMEM = {0x0, 0x5, 0x4, 0x8, 0x9, 0xA}; /* p | q << 2 */
+/* Rows of unc.fr (p1, p2, c, A^-1 f, h) for each of the 9 functions, pa | pb << 3: the centre
+ * along p1, p2, c, then the soft-iron entries p1p1, p2p2, p1p2, p1c, p2c, cc. */
+static const uint8_t pair_t[9] QAHRS_PROGMEM = {0x23, 0x23, 0x23, 0x00, 0x09,
+                                                0x08, 0x10, 0x11, 0x12};
 
 /* sigma of gv . theta per unit of sqrt(e2 / n): |L^-1 gv| (forward substitution, 9x9 block) */
-static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, const float *pb,
-                                   uint8_t lin)
+static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, const float *pb)
 {
     float *z = w->unc.z;
-    float n2 = 0.0f;
     uint8_t i;
     for (i = 0; i < 9u; i++) {
-        uint8_t p = axis_p(i);
-        float acc = 0.0f;
-        if (i < 6u) {
-            uint8_t q = axis_q(i);
-            acc = 0.5f * (pa[p] * pb[q] + pa[q] * pb[p]);
-        } else if (lin) {
-            acc = 0.5f * pa[p];
-        }
-        z[i] = (acc - dotn(&w->l[lidx(i, 0)], z, i)) / w->l[lidx(i, i)];
-        n2 += z[i] * z[i];
+        uint8_t t = QAHRS_PGM_READ_U8(&axes_t[i]), p = (uint8_t)(t & 3u), q = (uint8_t)(t >> 2);
+        z[i] = 0.5f * (pa[p] * pb[q] + pa[q] * pb[p]);
     }
-    return fsqrt(n2);
+    fwd_row(w->l, z, z, 9u);
+    return fsqrt(dotn(z, z, 9u));
 }
 
 /* normalise a 3-vector in place (a zero vector stays zero) */
@@ -750,8 +743,10 @@ static MC_NOINLINE void unit3(float *v)
 {
     float len = fsqrt(dot3(v, v, 1u));
     uint8_t i;
-    for (i = 0; i < 3u && len > 0.0f; i++) {
-        v[i] /= len;
+    if (len > 0.0f) {
+        for (i = 0; i < 3u; i++) {
+            v[i] /= len;
+        }
     }
 }
 
@@ -760,7 +755,7 @@ static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
 {
     uint8_t i;
     for (i = 0; i < 3u; i++) {
-        uint8_t j = (uint8_t)((i + 1u) % 3u), k = (uint8_t)((i + 2u) % 3u);
+        uint8_t j = (uint8_t)(i == 2u ? 0u : i + 1u), k = (uint8_t)(j == 2u ? 0u : j + 1u);
         c[i] = a[j] * b[k] - a[k] * b[j];
     }
     unit3(c);
@@ -772,11 +767,10 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
                                   qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
     mc_geo_t *g = &w->geo;
-    float *fr = w->unc.fr; /* rows p1, p2, c */
-    float *q = w->unc.q;
+    float *fr = w->unc.fr;
     float *vg = w->unc.z; /* V diag(g), then the forward substitution */
     float sig[4] = {0.0f, 0.0f, 0.0f, 0.0f}; /* hard across, soft across, hard along, soft along */
-    float lam_min, lam_max, prod, cb, lsb, fld, se, ph, nsum = 0.0f;
+    float lam_min, lam_max, prod, cb, lsb, fld, se, ph, k2, nsum = 0.0f;
     uint8_t i, j, kmin = 0;
     lam_min = lam_max = prod = g->lam[0];
     for (i = 1; i < 3u; i++) {
@@ -821,50 +815,57 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     }
     se = fsqrt(g->e2); /* RMS algebraic residual */
     /* radial RMS / R = se / (2 |k|) */
-    put_fix(&res->rms_mgauss, fld * se / (2.0f * fabs_(g->kk)), 16);
+    k2 = 2.0f * fabs_(g->kk);
+    put_fix(&res->rms_mgauss, fld * se / k2, 16);
     /* plus (16 lsb)^2 / 12 per axis, ugauss^2 */
     put_fix(&res->noise_mgauss, fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) * 0.001f, 16);
 
-    /* c = -h / |h|; a frame of any orientation when |h| < R / 64 (the mean is the centre) */
-    for (i = 0; i < 9u; i++) {
+    /* rows of 4 (homogeneous): p1, p2, c, A^-1 f, h. c = -h / |h|; a frame of any orientation
+     * when |h| < R / 64 (the mean is the centre) */
+    for (i = 0; i < 20u; i++) {
         fr[i] = 0.0f;
     }
     if (dot3(g->h, g->h, 1u) < g->rw * g->rw * (1.0f / 4096.0f)) {
-        fr[8] = 1.0f;
+        fr[10] = 1.0f;
     } else {
         for (i = 0; i < 3u; i++) {
-            fr[6u + i] = -g->h[i];
+            fr[8u + i] = -g->h[i];
         }
-        unit3(&fr[6]);
+        unit3(&fr[8]);
     }
-    for (i = 1; i < 3u; i++) {
-        if (fabs_(fr[6u + i]) < fabs_(fr[6u + kmin])) {
-            kmin = i;
+    {
+        float cmin = 2.0f;
+        for (i = 0; i < 3u; i++) {
+            float ci = fabs_(fr[8u + i]);
+            if (ci < cmin) {
+                cmin = ci;
+                kmin = i;
+            }
+            fr[16u + i] = g->h[i];
         }
     }
-    fr[3u + kmin] = 1.0f;
-    cross_unit(&fr[3], &fr[6], &fr[0]);
-    cross_unit(&fr[6], &fr[0], &fr[3]);
+    fr[19] = 1.0f;
+    fr[4u + kmin] = 1.0f;
+    cross_unit(&fr[4], &fr[8], &fr[0]);
+    cross_unit(&fr[8], &fr[0], &fr[4]);
     for (j = 0; j < 9u; j++) {
+        uint8_t pq = QAHRS_PGM_READ_U8(&pair_t[j]), k = (uint8_t)(j >= 3u);
         float sj;
-        uint8_t soft = (uint8_t)(j >= 3u);
-        if (!soft) { /* centre along fr[j]: pa = A^-1 fr[j] = V diag(1 / lam_A) V' fr[j] */
+        if (j < 3u) { /* row 3 = A^-1 fr[j] = V diag(1 / lam_A) V' fr[j] */
             float t[3];
             for (i = 0; i < 3u; i++) {
-                t[i] = dot3(&fr[j * 3u], &g->v[i], 3u) / g->a[i * 4u];
+                t[i] = dot3(&fr[j * 4u], &g->v[i], 3u) / g->a[i * 4u];
             }
             for (i = 0; i < 3u; i++) {
-                q[i] = dot3(&g->v[i * 3u], t, 1u);
+                fr[12u + i] = dot3(&g->v[i * 3u], t, 1u);
             }
-            sj = unc_sigma(w, q, g->h, 1u);
-        } else {
-            uint8_t pq = QAHRS_PGM_READ_U8(&soft_t[j - 3u]);
-            sj = unc_sigma(w, &fr[(pq & 3u) * 3u], &fr[(pq >> 2) * 3u], 0u);
         }
+        sj = unc_sigma(w, &fr[(pq & 7u) * 4u], &fr[(pq >> 3) * 4u]);
         if (j == 2u || j == 8u) {
-            sig[2u + soft] = sj;
-        } else if (sj > sig[soft]) {
-            sig[soft] = sj;
+            k += 2u; /* along (written once: sig >= 0) */
+        }
+        if (sj > sig[k]) {
+            sig[k] = sj;
         }
     }
     /* pct = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft], lam_A = |k| cb
@@ -872,7 +873,7 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     ph = 100.0f * se / (fsqrt((float)mc->n) * g->rw);
     put_fix(&res->hard_unc_pct, sig[0] * ph, 16);
     put_fix(&res->hard_unc_axial_pct, sig[2] * ph, 16);
-    ph *= g->rw / (2.0f * fabs_(g->kk) * cb);
+    ph *= g->rw / (k2 * cb);
     put_fix(&res->soft_unc_pct, sig[1] * ph, 16);
     put_fix(&res->soft_unc_axial_pct, sig[3] * ph, 16);
 }
@@ -898,7 +899,8 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (mc->pending) {
         return QAHRS_ERR_STATE; /* qahrs_magcal_finish() first */
     }
-    if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES) {
+    /* no direction bin set: every sample equalled the running mean, i.e. all are identical */
+    if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES || mc->bins == 0u) {
         return QAHRS_ERR_DEGENERATE;
     }
     rc = st_moments(mc, cfg, w, g);
