@@ -6,6 +6,14 @@ if(NOT QAHRS_AVR)
                       LIBS PkgConfig::CMOCKA m TIMEOUT 60 LABELS port)
   target_include_directories(test_fmt PRIVATE "${PROJECT_SOURCE_DIR}/port/avr/include")
 
+  # The calibration mode's sampling (app_magcal_tick) replayed on the host at every loop rate.
+  if(TARGET qahrs_sim)
+    qahrs_add_host_test(test_magcal_loop_rates SOURCES test_magcal_loop_rates.c
+                        LIBS qahrs_sim qahrs PkgConfig::CMOCKA m TIMEOUT 120 LABELS firmware)
+    target_include_directories(test_magcal_loop_rates PRIVATE
+                               "${PROJECT_SOURCE_DIR}/port/avr/examples/thesis")
+  endif()
+
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(VLSM_SIMAVR IMPORTED_TARGET simavr)
   pkg_check_modules(VLSM_LIBELF IMPORTED_TARGET libelf)
