@@ -10,11 +10,14 @@
  * corrupt EEPROM reported; with --record-fw <magcal_device_fw.elf> also the two-image flow of a
  * 328P: the separate calibration firmware (tests/magcal) runs its by-hand session, the record it
  * stores is put into this firmware's EEPROM, loaded at boot, and the heading is within 1 deg RMS
- * of the truth under a distortion unlike app_config.h's (and far off with a blank EEPROM or with
- * the record's CRC broken, which is reported).
+ * of the truth under a distortion unlike app_config.h's, at 59.5 and at 119 Hz (and far off with
+ * a blank EEPROM or with the record's CRC broken, which is reported).
  * With --magcal (a build with APP_MAGCAL=1), also the calibration mode: a too short session
- * rejected and not stored; a by-hand session, the record stored and loaded after a reboot, and
- * the heading within 1 deg of the truth afterwards.
+ * rejected and not stored; a by-hand session at 59.5 Hz and at 119 Hz, the record stored and
+ * loaded after a reboot, and the heading within 1 deg of the truth afterwards (turns within
+ * 30 deg of level; the session covers +-45 deg).
+ * QAHRS_TEST_FILTER='<pattern>' in the environment runs the matching cases only (cmocka's test
+ * filter, e.g. '*119hz*').
  * The trajectory is made by qahrs_sim with noise, gyro bias and the hard/soft-iron distortion
  * that the firmware's app_config.h calibration undoes (S_dist = APP_MAG_SOFT^-1).
  */
@@ -715,9 +718,21 @@ static void other_iron(qahrs_sim_config_t *c)
     memcpy(c->hard_iron_gauss, h, sizeof h);
 }
 
+/* Tilt of the sensor's z axis from the earth's up, degrees. */
+static double tilt_deg(qahrs_sim_quat_t q)
+{
+    double c = 1.0 - 2.0 * (q.x * q.x + q.y * q.y);
+    return acos(c > 1.0 ? 1.0 : c < -1.0 ? -1.0 : c) / DEG;
+}
+
 /* still (gyro calibration, level), a by-hand calibration session (+-45 deg tilt), then turns
  * through all headings at up to 30 deg of tilt (where the heading is checked), each segment
- * starting where the previous one ends */
+ * starting where the previous one ends. The tilt of a HAND_ROTATION segment is relative to its
+ * start attitude (qahrs_sim.h): the session therefore lasts at least t_hand s and ends at its
+ * least tilted sample of the next 4 s (the tilt swings through 0 every 2-3 s; < 1 deg there), so
+ * that the turns that follow stay within ~30 deg of level. (Ending it at t_hand exactly, as
+ * before 2026-12-21, started them up to 45 deg tilted: the checked heading then covered 10-70 deg
+ * of tilt, beyond the session's own +-45 deg.) */
 static qahrs_sim_sample_t *make_magcal_traj(double t_still, double t_hand, double t_move,
                                             size_t *n_hand_end, size_t *n_out)
 {
@@ -735,7 +750,7 @@ static qahrs_sim_sample_t *make_magcal_traj(double t_still, double t_hand, doubl
             }
             continue;
         }
-        qahrs_sim_default_config(&c, kind[k], RATE, len[k]);
+        qahrs_sim_default_config(&c, kind[k], RATE, len[k] + (k == 1 ? 4.0 : 0.0));
         other_iron(&c);
         c.seed = 31u + (uint32_t)k;
         c.q0 = q;
@@ -746,6 +761,16 @@ static qahrs_sim_sample_t *make_magcal_traj(double t_still, double t_hand, doubl
         all = realloc(all, (n + m) * sizeof *all);
         assert_non_null(all);
         assert_int_equal(qahrs_sim_generate(&c, all + n, m), (long)m);
+        if (k == 1) { /* end the session at its least tilted sample after t_hand */
+            size_t best = (size_t)(len[1] * RATE);
+            for (size_t i = best; i < m; i++) {
+                if (tilt_deg(all[n + i].q) < tilt_deg(all[n + best].q)) {
+                    best = i;
+                }
+            }
+            m = best + 1;
+            assert_true(tilt_deg(all[n + best].q) < 1.0);
+        }
         for (size_t i = 0; i < m; i++) {
             all[n + i].t = (double)(n + i) / RATE;
         }
@@ -771,14 +796,14 @@ static void qrot(qahrs_sim_quat_t q, const double v[3], double out[3])
 }
 
 /* Heading RMS (deg) of the device's calibration m = S (raw - h) against the true distortion,
- * with the true attitude for tilt compensation: headings 0..350 step 10 at level and at 30 deg
+ * with the true attitude for tilt compensation: headings 0..350 step 10 at level and at `tl` deg
  * roll or pitch either way, noise-free readings (0.14 mgauss counts, not rounded). */
-static double cal_heading_rms(const qahrs_sim_config_t *c, const double S[3][3],
-                              const double h_counts[3])
+static double cal_heading_rms_at(const qahrs_sim_config_t *c, const double S[3][3],
+                                 const double h_counts[3], double tl)
 {
     const double dip = c->dip_deg * DEG;
     const double be[3] = {c->field_gauss * cos(dip), 0.0, -c->field_gauss * sin(dip)};
-    const double tilt[5][2] = {{0, 0}, {30, 0}, {-30, 0}, {0, 30}, {0, -30}};
+    const double tilt[5][2] = {{0, 0}, {tl, 0}, {-tl, 0}, {0, tl}, {0, -tl}};
     double sum2 = 0;
     int n = 0;
     for (int t = 0; t < 5; t++) {
@@ -803,6 +828,13 @@ static double cal_heading_rms(const qahrs_sim_config_t *c, const double S[3][3],
         }
     }
     return sqrt(sum2 / n);
+}
+
+/* cal_heading_rms_at() at level and 30 deg tilts (where the heading is checked) */
+static double cal_heading_rms(const qahrs_sim_config_t *c, const double S[3][3],
+                              const double h_counts[3])
+{
+    return cal_heading_rms_at(c, S, h_counts, 30.0);
 }
 
 static int parse_m_line(const char *u, double S[3][3], double h[3])
@@ -831,14 +863,16 @@ static double wrap180(double a)
 
 /* Heading error of the printed attitude lines after UART offset `from` whose sample index is at
  * least `first`: the rotation about the earth vertical of the attitude error q_est q^-1 (its twist
- * about z), apart from any tilt error. RMS in deg; *worst, *used as counted. */
+ * about z), apart from any tilt error. RMS in deg; *worst, *used as counted; *tilt_max the
+ * largest true tilt (deg) at those lines. */
 static double printed_heading_rms(const vlsm9ds1_t *v, const qahrs_sim_sample_t *traj, size_t from,
-                                  size_t first, double *worst, long *used)
+                                  size_t first, double *worst, long *used, double *tilt_max)
 {
     const char *u = vlsm9ds1_uart(v, NULL);
     double sum2 = 0;
     *worst = 0;
     *used = 0;
+    *tilt_max = 0;
     for (const char *p = u + from; (p = strstr(p, "\nA ")) != NULL;) {
         long k;
         double ro, pi, ya;
@@ -858,6 +892,7 @@ static double printed_heading_rms(const vlsm9ds1_t *v, const qahrs_sim_sample_t 
         sum2 += e * e;
         (*used)++;
         *worst = fmax(*worst, e);
+        *tilt_max = fmax(*tilt_max, tilt_deg(q));
     }
     return *used ? sqrt(sum2 / (double)*used) : 99.0;
 }
@@ -923,19 +958,23 @@ static int device_record(void)
     return 1;
 }
 
-/* Boot the attitude firmware (g_elf) with `rec` in its EEPROM (NULL: blank) on 22 s at rest and
- * `t_move` s of turns through all headings at up to 30 deg tilt with other_iron()'s distortion;
- * returns the heading RMS of the printed attitude from 3 s into the turns, the boot message in
- * msg. */
-static double boot_with_record(const uint8_t *rec, double t_move, char *msg, size_t msg_size)
+/* Boot the attitude firmware (g_elf) at `rate` (boot_cmd selects it when not the default) with
+ * `rec` in its EEPROM (NULL: blank) on 22 s at rest and `t_move` s of turns through all headings
+ * at up to 30 deg tilt with other_iron()'s distortion; returns the heading RMS of the printed
+ * attitude from 3 s into the turns, the boot message in msg. */
+static double boot_with_record_at(double rate, const char *boot_cmd, const uint8_t *rec,
+                                  double t_move, char *msg, size_t msg_size)
 {
     const double t_still = 22.0;
     size_t n, n_hand_end;
-    g_rate = 59.5;
+    g_rate = rate;
     qahrs_sim_sample_t *traj = make_magcal_traj(t_still, 0.0, t_move, &n_hand_end, &n);
     vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    if (boot_cmd) {
+        vlsm9ds1_send(v, boot_cmd); /* read in the firmware's 100 ms boot command window */
+    }
     if (rec) {
         assert_int_equal(vlsm9ds1_eeprom(v, 0, (uint8_t *)(uintptr_t)rec,
                                          QAHRS_MAGCAL_RECORD_BYTES, 1),
@@ -963,15 +1002,23 @@ static double boot_with_record(const uint8_t *rec, double t_move, char *msg, siz
         assert_int_equal(parse_m_line(vlsm9ds1_uart(v, NULL), S, h), -1); /* nothing replaced */
     }
     assert_int_equal(vlsm9ds1_run(v, (double)n / RATE - 0.5), 0);
-    double worst;
+    double worst, tilt_max;
     long used;
-    double rms = printed_heading_rms(v, traj, 0, n_hand_end + (size_t)(3.0 * RATE), &worst, &used);
-    printf("  %s\n    -> heading RMS %.3f deg, max %.3f deg (%ld lines, %.0f s of turns)\n", msg,
-           rms, worst, used, t_move - 3.0);
+    double rms = printed_heading_rms(v, traj, 0, n_hand_end + (size_t)(3.0 * RATE), &worst, &used,
+                                     &tilt_max);
+    printf("  %.1f Hz, %s\n    -> heading RMS %.3f deg, max %.3f deg (%ld lines, %.0f s of turns, "
+           "tilt <= %.1f deg)\n",
+           rate, msg, rms, worst, used, t_move - 3.0, tilt_max);
     assert_true(used > 5.0 * (t_move - 5.0));
+    assert_true(tilt_max <= 31.0);
     vlsm9ds1_close(v);
     free(traj);
     return rms;
+}
+
+static double boot_with_record(const uint8_t *rec, double t_move, char *msg, size_t msg_size)
+{
+    return boot_with_record_at(59.5, NULL, rec, t_move, msg, msg_size);
 }
 
 /* The record the calibration firmware stored, put into the attitude firmware's EEPROM: loaded at
@@ -994,6 +1041,21 @@ static void test_record_from_calibration_fw_loaded_heading_within_1deg(void **st
     printf("  with the record %.3f deg RMS, with app_config.h's calibration %.3f deg RMS\n", rms,
            rms_blank);
     assert_true(rms_blank > 5.0 && rms_blank > 5.0 * rms);
+}
+
+/* The same record loaded by the attitude firmware running at 119 Hz (selected at boot). */
+static void test_record_from_calibration_fw_loaded_119hz_heading_within_1deg(void **state)
+{
+    (void)state;
+    if (!g_record_fw) {
+        printf("  no --record-fw (the calibration firmware): not run\n");
+        skip();
+    }
+    device_record();
+    char msg[128];
+    double rms = boot_with_record_at(119.0, "odr 119\n", g_record, 30.0, msg, sizeof msg);
+    assert_non_null(strstr(msg, "# magcal: calibration loaded from EEPROM"));
+    assert_true(rms < 1.0);
 }
 
 /* The same record with one byte flipped: reported (bad CRC), not used: the heading is the one of
@@ -1096,21 +1158,31 @@ static void test_magcal_short_session_rejected_not_stored(void **state)
     free(traj);
 }
 
-/* The whole flow: boot (no record), still calibration, "magcal", 120 s of by-hand rotation with
- * progress lines, "magcal end", the solve on the device, the record in EEPROM; then the device's
- * calibration against the true distortion, and the heading of the printed attitude while the
- * board turns through all headings at up to 30 deg of tilt, against the truth (both within
- * 1 deg RMS); then "reboot": the record is loaded at boot. */
-static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
+/* The whole flow at `rate` (boot_cmd selects it when not the default): boot (no record), still
+ * calibration, "magcal", 120 s of by-hand rotation with progress lines, "magcal end" (or the
+ * session ends by itself at APP_MAGCAL_SAMPLES), the solve on the device, the record in EEPROM;
+ * then the device's calibration against the true distortion, and the heading of the printed
+ * attitude while the board turns through all headings at up to 30 deg of tilt (checked), against
+ * the truth (both within 1 deg RMS); then "reboot": the record is loaded at boot.
+ * Measured 2026-12-21 (thesis_magcal.elf): 59.5 Hz: 14 progress lines, calibration 0.285 deg
+ * RMS (0.647 at 60 deg tilts, not checked), printed heading 0.576 deg RMS (max 1.362), peak load
+ * 48.1 %; 119 Hz: 15 progress lines (ends by itself at 1500 samples), calibration 0.539 deg
+ * (1.272 at 60 deg), printed heading 0.530 deg RMS (max 1.305), peak load 82.9 %. Until
+ * 2026-12-21 the turns started where the session ended (up to 45 deg tilted: 10-70 deg of tilt)
+ * and the 119 Hz run printed 1.412 deg RMS: the calibration's own error at those tilts, not the
+ * rate (test_magcal_loop_rates: the same quality at every loop rate). */
+static void magcal_session_flow(double rate, const char *boot_cmd)
 {
-    (void)state;
     const double t_still = 22.0, t_hand = 120.0, t_move = 40.0;
     size_t n, n_hand_end;
-    g_rate = 59.5;
+    g_rate = rate;
     qahrs_sim_sample_t *traj = make_magcal_traj(t_still, t_hand, t_move, &n_hand_end, &n);
     vlsm9ds1_t *v = open_fw(g_elf, NULL);
     assert_non_null(v);
     vlsm9ds1_set_trajectory(v, traj, n, RATE);
+    if (boot_cmd) {
+        vlsm9ds1_send(v, boot_cmd); /* read in the firmware's 100 ms boot command window */
+    }
     assert_non_null(run_until_line(v, "# running", 0, t_still));
     size_t from;
     vlsm9ds1_uart(v, &from);
@@ -1172,8 +1244,9 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
     other_iron(&c);
     double rms_cal = cal_heading_rms(&c, S, h);
     printf("  device calibration vs true distortion: heading RMS %.3f deg (level and 30 deg "
-           "tilts, all headings)\n",
-           rms_cal);
+           "tilts, all headings; at 60 deg tilts, beyond the session's +-45 deg and not checked: "
+           "%.3f deg)\n",
+           rms_cal, cal_heading_rms_at(&c, S, h, 60.0));
     assert_true(rms_cal < 1.0);
 
     /* the record in EEPROM, read back and checked on the host */
@@ -1193,15 +1266,16 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
 
     /* the printed heading during the motion that follows, after 10 s of convergence */
     assert_int_equal(vlsm9ds1_run(v, (double)n / RATE - 0.5), 0);
-    double worst;
+    double worst, tilt_max;
     long used;
-    double rms_head =
-        printed_heading_rms(v, traj, from, n_hand_end + (size_t)(10.0 * RATE), &worst, &used);
-    printf("  heading of the printed attitude during %ld s of turns (all headings, tilt <= 30 deg) "
-           "after the session (twist about the vertical of the attitude error): RMS %.3f deg, "
-           "max %.3f deg (%ld lines)\n",
-           (long)(t_move - 10.0), rms_head, worst, used);
+    double rms_head = printed_heading_rms(v, traj, from, n_hand_end + (size_t)(10.0 * RATE), &worst,
+                                          &used, &tilt_max);
+    printf("  heading of the printed attitude at %.1f Hz during %ld s of turns (all headings, tilt "
+           "<= %.1f deg) after the session (twist about the vertical of the attitude error): RMS "
+           "%.3f deg, max %.3f deg (%ld lines)\n",
+           RATE, (long)(t_move - 10.0), tilt_max, rms_head, worst, used);
     assert_true(used > 5.0 * (t_move - 12.0));
+    assert_true(tilt_max <= 31.0); /* the turns start level (make_magcal_traj) */
     assert_true(rms_head < 1.0);
 
     /* reboot: the stored record is loaded at boot */
@@ -1217,6 +1291,19 @@ static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
     assert_memory_equal(h, h2, sizeof h);
     vlsm9ds1_close(v);
     free(traj);
+}
+
+static void test_magcal_session_stored_loaded_heading_within_1deg(void **state)
+{
+    (void)state;
+    magcal_session_flow(59.5, NULL);
+}
+
+/* The same flow at 119 Hz (selected at boot). */
+static void test_magcal_session_119hz_stored_loaded_heading_within_1deg(void **state)
+{
+    (void)state;
+    magcal_session_flow(119.0, "odr 119\n");
 }
 
 /* Bytes of flash an ELF occupies (loadable segments below the data space at 0x800000). */
@@ -1321,13 +1408,18 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_magcal_blank_eeprom_reported_at_boot),
         cmocka_unit_test(test_magcal_bad_crc_reported_at_boot),
         cmocka_unit_test(test_record_from_calibration_fw_loaded_heading_within_1deg),
+        cmocka_unit_test(test_record_from_calibration_fw_loaded_119hz_heading_within_1deg),
         cmocka_unit_test(test_record_bad_crc_reported_config_used),
     };
     const struct CMUnitTest magcal_tests[] = {
         cmocka_unit_test(test_magcal_short_session_rejected_not_stored),
         cmocka_unit_test(test_magcal_session_stored_loaded_heading_within_1deg),
+        cmocka_unit_test(test_magcal_session_119hz_stored_loaded_heading_within_1deg),
     };
     int failed = 0;
+    if (getenv("QAHRS_TEST_FILTER")) { /* e.g. QAHRS_TEST_FILTER='*119hz*': those cases only */
+        cmocka_set_test_filter(getenv("QAHRS_TEST_FILTER"));
+    }
     if (magcal) {
         failed += cmocka_run_group_tests_name("firmware_sim_magcal", magcal_tests, NULL, NULL);
     }

@@ -10,10 +10,16 @@
  * test_firmware_sim --magcal, 2026-12-21; 1,037 + 692 B in the qahrs_small build).
  *
  * Measured (tests/firmware, 2026-12-21): a 120 s by-hand session (qahrs_sim HAND_ROTATION,
- * +-45 deg tilt, soft iron 8-12 % with coupling, hard iron 0.44 gauss) gives 14 progress lines,
- * "rc=0 ok", a calibration whose heading RMS against the true distortion is 0.32 deg (all
- * headings, level and 30 deg tilt), and 0.49 deg RMS heading of the printed attitude afterwards;
- * the loop's peak load during the session is 48 % of the 59.5 Hz period.
+ * +-45 deg tilt, soft iron 8-12 % with coupling, hard iron 0.44 gauss) at 59.5 Hz gives 14
+ * progress lines, "rc=0 ok", a calibration whose heading RMS against the true distortion is
+ * 0.285 deg (all headings, level and 30 deg tilt), and 0.576 deg RMS heading of the printed
+ * attitude afterwards (turns within 30 deg of level); the loop's peak load during the session is
+ * 48.1 % of the period. At 119 Hz: 15 progress lines (the session ends by itself at
+ * APP_MAGCAL_SAMPLES: offers come twice as often), 0.539 deg, 0.530 deg, peak load 82.9 %.
+ * A by-hand session (+-45 deg) fixes the calibration poorly along the field direction: at 60 deg
+ * of tilt the same calibrations give 0.647 / 1.272 deg (not a matter of the rate: replayed on the
+ * host, tests/firmware/test_magcal_loop_rates, this sampling gives the same quality from 14.9 to
+ * 952 Hz, heading RMS median 0.23-0.31 deg over 30 sessions each).
  * Flash 0.4 KB for this file in thesis_magcal.elf's LTO build (solve 120 B, tick 194 B, command
  * 96 B) and the messages; the load and the "M" line are in app_magcal_load.c; the whole
  * thesis_magcal.elf does not fit the part yet (see CMakeLists.txt).
