@@ -19,7 +19,9 @@
  * 13 qahrs_quat_to_q15 of q = {a_i, b_i, a_i+1, b_i+1}: checksum of the four (odd weights),
  * 14 qahrs_marg_objective with q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3},
  * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights),
- * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8.
+ * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8,
+ * 16 qahrs_quat_add_dtheta16, operands as op 11 with t_j sign-extended from bit 30 (its domain
+ * [-2^30, 2^30)): checksum of q (odd weights).
  */
 #include <stdint.h>
 
@@ -145,6 +147,24 @@ int main(void)
 #undef KFW_AT
                 QAHRS_AVRSIM_START();
                 qahrs_quat_add_dtheta(&q, &d, (i & 1u) ? st : NULL);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                              7u * (uint32_t)q.z);
+            } else if (op == 16) {
+#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
+#define KFW_T30(v) ((int32_t)((uint32_t)(v) << 1) >> 1)
+                qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
+                const int32_t qh = g_b[KFW_AT(3u)], qh2 = g_a[KFW_AT(4u)];
+                const qahrs_dtheta_t d = {{KFW_T30(g_a[KFW_AT(2u)]), KFW_T30(g_b[KFW_AT(2u)]),
+                                           KFW_T30(g_a[KFW_AT(3u)])},
+                                          {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                           (int16_t)(qh2 >> 16)}};
+                const int32_t st[4] = {g_b[KFW_AT(4u)], g_a[KFW_AT(5u)], g_b[KFW_AT(5u)],
+                                       g_a[KFW_AT(6u)]};
+#undef KFW_T30
+#undef KFW_AT
+                QAHRS_AVRSIM_START();
+                qahrs_quat_add_dtheta16(&q, &d, (i & 1u) ? st : NULL);
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                               7u * (uint32_t)q.z);

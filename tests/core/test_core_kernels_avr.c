@@ -206,6 +206,21 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                          7u * (uint32_t)q.z);
     }
+    if (op == 16) {
+#define AT(m) ((k + (m)) % n)
+#define T30(v) ((int32_t)((uint32_t)(v) << 1) >> 1)
+        qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
+        const int32_t qh = b[AT(3u)], qh2 = a[AT(4u)];
+        const qahrs_dtheta_t d = {{T30(a[AT(2u)]), T30(b[AT(2u)]), T30(a[AT(3u)])},
+                                  {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                   (int16_t)(qh2 >> 16)}};
+        const int32_t st[4] = {b[AT(4u)], a[AT(5u)], b[AT(5u)], a[AT(6u)]};
+#undef T30
+#undef AT
+        qahrs_quat_add_dtheta16_c(&q, &d, (k & 1u) ? st : NULL);
+        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                         7u * (uint32_t)q.z);
+    }
     if (op == 12) {
         const unsigned j1 = (k + 1u) % n;
         int32_t g[4] = {a[k], b[k], a[j1], b[j1]}, st[4];
@@ -303,6 +318,25 @@ static void check_op(uint8_t op, const char *name)
                                               -0x40000000, INT32_MIN + 3};
                 a[k] = thr[rnd() % 6u] + (int32_t)(rnd() % 7u) - 3;
                 b[k] = (int32_t)((rnd() & 0xFFFF8000u) | 0x4000u);
+            } else if (op == 16 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 60000) {
+                /* the block scaling's rounding ties (t = m 2^s + 2^(s-1)), its saturation
+                 * (t just below 2^(15+s): round(t / 2^s) = 2^15 -> 32767), every s from 0 to
+                 * 15 in turn, one or three such t per vector, random qs, q, step */
+                const unsigned sh = (unsigned)(i % 16);
+                const uint32_t rr = rnd();
+                int32_t t;
+                if (sh == 0u) {
+                    t = (int32_t)(rr & 0xFFFFu) - 0x8000;
+                } else if (rr & 1u) {
+                    t = (int32_t)((((rr >> 1) & 0x7FFFu) << sh) | (1u << (sh - 1u)));
+                } else {
+                    t = (int32_t)((1u << (15u + sh)) - (1u << (sh - 1u))) + (int32_t)(rr % 5u) - 2;
+                }
+                if ((rr >> 20) & 1u) {
+                    t = -t;
+                }
+                a[k] = t;
+                b[k] = (i % 3 == 0) ? t : (int32_t)rnd();
             } else if (op == 11 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 45000) {
                 /* t = m 2^15 + 2^14 times an odd qs is an exact rounding tie of the product */
                 a[k] = (int32_t)((rnd() & 0xFFFF8000u) | 0x4000u);
@@ -449,6 +483,16 @@ static void test_quat_add_dtheta_bit_exact(void **state)
     check_op(11, "qahrs_quat_add_dtheta");
 }
 
+/* Gyro increment with 16 x 16 products: the operands of op 11 with t in the kernel's domain
+ * [-2^30, 2^30) (every block exponent s = 0..15, both final-shift modes, the R = 0 copy), plus
+ * 30,000 vectors of block-scaling rounding ties and of the +2^15 saturation for every s, with
+ * and without the step; checksum of the four updated components. */
+static void test_quat_add_dtheta16_bit_exact(void **state)
+{
+    (void)state;
+    check_op(16, "qahrs_quat_add_dtheta16");
+}
+
 /* Gradient step: g of every magnitude (block exponents from left shifts to 18-bit right
  * shifts, INT32_MIN, byte patterns, four equal components: s2 = 2^28 or 2^30, k = 2 or 0),
  * random bdt; checksum of the four steps. */
@@ -498,6 +542,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_quat_renormalize_bit_exact),
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta_bit_exact),
+        cmocka_unit_test(test_quat_add_dtheta16_bit_exact),
         cmocka_unit_test(test_grad_step_bit_exact),
         cmocka_unit_test(test_quat_to_q15_bit_exact),
         cmocka_unit_test(test_marg_objective_bit_exact),

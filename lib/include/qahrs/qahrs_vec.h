@@ -376,6 +376,64 @@ qahrs_q30_t qahrs_q30_from_fix16(fix16_t x);
 /** @brief Q2.30 -> Q16.16, rounded half up. */
 fix16_t qahrs_fix16_from_q30(qahrs_q30_t x);
 
+/**
+ * @brief Gyro increment with 16 x 16 products (portable reference; the Madgwick filter's, see
+ * qahrs_madgwick.c): q += qs (x) [0, t] - step (step may be NULL), modulo 2^32 per component.
+ * t is block scaled to int16 mantissas: s = max(0, bitlength(OR (t_j ^ (t_j >> 31))) - 15) (the
+ * bit length of the signed values: every t_j is in [-2^(s+15), 2^(s+15))),
+ * tm_j = round(t_j / 2^s) (half up, +2^15 saturated to 32767; t_j itself when s = 0, i.e. every
+ * t_j in [-2^15, 2^15) is used exactly); the four sums A_k of exact qahrs_mul16() products (the
+ * signs and pairings of qahrs_quat_add_dtheta_c()) are formed modulo 2^32 and each rounded once:
+ * dq_k = round(A_k / 2^(15 - s)) (half up). Domain: t_j in [-2^30, 2^30) (s <= 15; the filter's
+ * gyro clamp keeps |t_j| <= 0.75 rad); outside it the shift becomes a left shift by s - 15.
+ * Error against the exact increment: <= 2^(s-1) per t_j (relative <= 2^-15 of max |t_j|) and
+ * 1/2 LSB per component, against 3/2 LSB for qahrs_quat_add_dtheta_c(). On AVR
+ * qahrs_quat_add_dtheta16() is a bit-exact kernel (port/avr/kernels/qahrs_dtheta_avr.S).
+ */
+static inline void qahrs_quat_add_dtheta16_c(qahrs_quat_t *q, const qahrs_dtheta_t *in,
+                                             const int32_t *step)
+{
+    uint32_t m = 0;
+    for (uint8_t j = 0; j < 3u; j++) {
+        m |= (uint32_t)(in->t[j] ^ (in->t[j] >> 31));
+    }
+    const uint8_t bl = (uint8_t)(32u - qahrs_clz32(m));
+    const uint8_t s = bl > 15u ? (uint8_t)(bl - 15u) : 0u;
+    int16_t tm[3];
+    for (uint8_t j = 0; j < 3u; j++) {
+        const int32_t v = s != 0u ? qahrs_rshift_round32(in->t[j], s) : in->t[j];
+        tm[j] = v > 32767 ? (int16_t)32767 : (int16_t)v;
+    }
+    const int16_t w = in->qs[0], x = in->qs[1], y = in->qs[2], z = in->qs[3];
+#define QAHRS_M16U(a, b) ((uint32_t)qahrs_mul16((a), (b)))
+    uint32_t a[4];
+    a[0] = 0u - QAHRS_M16U(tm[0], x) - QAHRS_M16U(tm[1], y) - QAHRS_M16U(tm[2], z);
+    a[1] = QAHRS_M16U(tm[0], w) + QAHRS_M16U(tm[2], y) - QAHRS_M16U(tm[1], z);
+    a[2] = QAHRS_M16U(tm[1], w) - QAHRS_M16U(tm[2], x) + QAHRS_M16U(tm[0], z);
+    a[3] = QAHRS_M16U(tm[2], w) + QAHRS_M16U(tm[1], x) - QAHRS_M16U(tm[0], y);
+#undef QAHRS_M16U
+    int32_t *c = &q->w;
+    for (uint8_t k = 0; k < 4u; k++) {
+        uint32_t d;
+        if (s < 15u) {
+            d = (uint32_t)qahrs_rshift_round32((int32_t)a[k], (uint8_t)(15u - s));
+        } else {
+            d = a[k] << (s - 15u);
+        }
+        if (step != NULL) {
+            d -= (uint32_t)step[k];
+        }
+        c[k] = (int32_t)((uint32_t)c[k] + d);
+    }
+}
+#if defined(QAHRS_AVR_KERNELS) && !defined(QAHRS_NO_DTHETA16_KERNEL)
+/** @brief AVR kernel of qahrs_quat_add_dtheta16_c() (port/avr/kernels/qahrs_dtheta_avr.S). */
+void qahrs_quat_add_dtheta16_avr(qahrs_quat_t *q, const qahrs_dtheta_t *in, const int32_t *step);
+#define qahrs_quat_add_dtheta16(q, in, s) qahrs_quat_add_dtheta16_avr((q), (in), (s))
+#else
+#define qahrs_quat_add_dtheta16(q, in, s) qahrs_quat_add_dtheta16_c((q), (in), (s))
+#endif
+
 #ifdef __cplusplus
 }
 #endif
