@@ -37,20 +37,30 @@
  *    the fast rsqrt for the common length factor. Rounding, not floor: a floor bias points in a
  *    fixed direction and integrates into a yaw drift (measured: 0.07 deg in 120 s).
  *  - The attitude is Q2.30. theta = w dt/2 is Q2.30 (dt/2 is kept in Q2.30: 563,940 LSB at
- *    952 Hz, versus 34 LSB in Q16.16), q (x) theta uses 32 x 16 products with the Q1.15 q, and the
- *    state is renormalised every step (series or precise rsqrt, error < 12 LSB).
+ *    952 Hz, versus 34 LSB in Q16.16). q (x) theta (qahrs_quat_add_dtheta16) block scales theta
+ *    to 16-bit mantissas (one power of two, rounded: theta itself below 2^15 LSB = 3e-5 rad, else
+ *    an error <= 2^-15 of the largest |theta_j|, about as fine as the Q1.15 copy of q it multiplies),
+ *    takes twelve exact 16 x 16 products and rounds each component once (2026-12-21; before:
+ *    twelve 32 x 16 products, each rounded). Measured (test_madgwick_precision worst case) IMU
+ *    max 0.0224 -> 0.0162 deg, RMS 0.0027 -> 0.0040; MARG max 0.0314 -> 0.0345, RMS 0.0014 ->
+ *    0.0016; gyro-only 0.05 deg/s for 600 s unchanged (exact mantissas), 200 deg/s for 360 deg
+ *    0.0004 -> 0.0026 deg. A constant rate keeps a constant rounding error: a slow axis next to a
+ *    fast one is off by at most 2^-15 of the fast rate (e.g. 0.017 deg/s next to 10 rad/s, one
+ *    LSB of the LSM9DS1 at +-500 dps). The state is renormalised every step (series or precise
+ *    rsqrt, error < 12 LSB).
  *  - Nothing in the per-sample path divides or uses 64-bit arithmetic in C; products go through
  *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 11,262, IMU 6,759 cycles, pipeline 13,936 (11,714 / 7,090 / 14,388 earlier that day,
- * 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
+ * MARG 11,045, IMU 6,537 cycles, pipeline 13,714 (11,262 / 6,759 / 13,936 with the 32 x 16 gyro
+ * increment, 11,714 / 7,090 / 14,388 earlier that day, 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
  * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
  * routines, listed on their own by bench_runner --profile): the two unit vectors ~1,180
  * each (precise rsqrt ~370, three 24-bit products), the MARG objective ~3,400 (rows of R 986,
- * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment ~1,070 (twelve 32 x 16
- * products, plus ~260 for the three theta products), the renormalisation ~1,040 (series
+ * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment 722-868 (twelve 16 x 16
+ * products, was ~1,070 with 32 x 16; plus ~260 for the three theta products), the
+ * renormalisation ~1,040 (series
  * branch: exact 32 x 24 products), the
  * gradient step ~1,000 (its block scaling ~300 included), the Jacobian products ~600, the block
  * scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now ~550. The
@@ -222,8 +232,9 @@ static int32_t clamp_gyro(int32_t w, int32_t lim)
     return w > lim ? lim : (w < -lim ? -lim : w);
 }
 
-/* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The twelve
- * 32 x 16 products, the step and the sums are one kernel (qahrs_quat_add_dtheta). */
+/* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The block
+ * scaling of theta, the twelve 16 x 16 products, the step and the sums are one kernel
+ * (qahrs_quat_add_dtheta16; its domain |theta_j| < 2^30 holds: the clamp bounds it by 0.75 rad). */
 static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, qahrs_dtheta_t *d,
                       const int32_t *step)
 {

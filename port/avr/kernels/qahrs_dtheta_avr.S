@@ -1,7 +1,8 @@
 /*
  * qahrs_dtheta_avr.S: AVR (enhanced core) kernel for qahrs_quat_add_dtheta (C reference
  * qahrs_quat_add_dtheta_c in lib/include/qahrs/qahrs_vec.h), the gyro increment of the Madgwick
- * integration without the C glue around its twelve products:
+ * integration without the C glue around its twelve products (since 2026-12-21 the filter calls the
+ * second kernel below, qahrs_quat_add_dtheta16_avr, 722-868 cycles against 1,025-1,128):
  *   dq = qs (x) [0, t] with every product qahrs_mul_q15x32(t_j, qs_k) rounded on its own,
  *   q_i += dq_i - step_i (modulo 2^32; no step when step == NULL)
  *     dw = -(tx x + ty y + tz z)   dx = tx w + tz y - ty z
