@@ -243,7 +243,7 @@ static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, qahrs_dthet
     d->t[1] = qahrs_mul_q16(clamp_gyro(gyro->y, lim), hdt);
     d->t[2] = qahrs_mul_q16(clamp_gyro(gyro->z, lim), hdt);
     qahrs_quat_add_dtheta16(&f->q, d, step);
-    qahrs_quat_renormalize(&f->q);
+    qahrs_quat_renormalize_near(&f->q);
 }
 
 void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,

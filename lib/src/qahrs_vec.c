@@ -457,3 +457,55 @@ fix16_t qahrs_fix16_from_q30(qahrs_q30_t x)
 {
     return (fix16_t)((x >> 14) + ((x >> 13) & 1));
 }
+
+/* Madgwick renormalisation (qahrs_vec.h). On AVR an assembly kernel of the same steps
+ * (port/avr/kernels/qahrs_renorm_avr.S, bit-exact with this C version:
+ * tests/core/test_core_kernels_avr). */
+#if defined(QAHRS_QUAT_RENORMALIZE_KERNEL)
+void qahrs_quat_renormalize_near(qahrs_quat_t *q)
+{
+    qahrs_quat_renormalize_near_avr(q);
+}
+#else
+void qahrs_quat_renormalize_near(qahrs_quat_t *q)
+{
+    int32_t *c = &q->w;
+    uint32_t s = 0, x = 0, ls = 0;
+    for (uint8_t i = 0; i < 4u; i++) {
+        /* c = h 2^16 + l with h = round(c / 2^16), l = c mod 2^16 in [-2^15, 2^15) */
+        if (c[i] >= (int32_t)0x7FFF8000L) { /* c + 2^15 would wrap: |c| ~ 2, not near unit */
+            qahrs_quat_renormalize(q);
+            return;
+        }
+        const int16_t h = (int16_t)(uint16_t)(((uint32_t)c[i] + 0x8000u) >> 16);
+        const int16_t l = (int16_t)(uint16_t)(uint32_t)c[i];
+        const int8_t lh = (int8_t)(uint8_t)((uint16_t)l >> 8);
+        s += (uint32_t)qahrs_mul16(h, h);
+        x += (uint32_t)qahrs_mul16(h, l);
+        ls += (uint32_t)qahrs_mul16(lh, lh);
+    }
+    if (s >= 0x40000000u) { /* |q|^2 >= 4 */
+        qahrs_quat_renormalize(q);
+        return;
+    }
+    /* e = |q|^2 - 1 in Q2.30 = 4 sum h^2 + sum h l / 2^13 + sum l^2 / 2^30 - 2^30, the last term
+     * (<= 4 LSB) from the high bytes of l (to 1/64 LSB) */
+    const int32_t e = (int32_t)((s << 2) - 0x40000000u +
+                                (uint32_t)((int32_t)(x + 0x1000u) >> 13) + ((ls + 0x2000u) >> 14));
+    if (e <= -(1L << 23) || e >= (1L << 23)) {
+        qahrs_quat_renormalize(q);
+        return;
+    }
+    /* k = 1/sqrt(1 + e) - 1 = -e/2 + 3 e^2/8 - 5 e^3/16 (+ 35 e^4/128 <= 1.1 LSB), from the
+     * 16-bit a = |e| / 2^7: e2 = a^2 / 2^16 (= e^2 in Q2.30, 0.75 LSB low at most),
+     * 3 e^2/8 = 3 e2 / 8, 5 |e|^3/16 = 5 (e2 a / 2^16) / 2^11 (each rounded) */
+    const uint16_t a = (uint16_t)((uint32_t)(e < 0 ? -e : e) >> 7);
+    const uint16_t e2 = (uint16_t)(qahrs_mul16u(a, a) >> 16);
+    const int32_t t2 = (int32_t)(((uint32_t)e2 * 3u + 4u) >> 3);
+    const int32_t t3 = (int32_t)(((qahrs_mul16u(e2, a) >> 16) * 5u + 0x400u) >> 11);
+    const int32_t k = t2 - (e < 0 ? -t3 : t3) - (e >> 1); /* |k| < 2^23 */
+    for (uint8_t i = 0; i < 4u; i++) {
+        c[i] = (int32_t)((uint32_t)c[i] + (uint32_t)qahrs_mul_q30(c[i], k));
+    }
+}
+#endif

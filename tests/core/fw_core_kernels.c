@@ -21,7 +21,8 @@
  * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights),
  * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8,
  * 16 qahrs_quat_add_dtheta16, operands as op 11 with t_j sign-extended from bit 30 (its domain
- * [-2^30, 2^30)): checksum of q (odd weights).
+ * [-2^30, 2^30)): checksum of q (odd weights),
+ * 17 qahrs_quat_renormalize_near, operands and checksum as op 9.
  */
 #include <stdint.h>
 
@@ -118,6 +119,14 @@ int main(void)
                 qahrs_quat_t q = {a, b, g_a[j], g_b[j]};
                 QAHRS_AVRSIM_START();
                 qahrs_quat_renormalize(&q);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                              7u * (uint32_t)q.z);
+            } else if (op == 17) {
+                const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
+                qahrs_quat_t q = {a, b, g_a[j], g_b[j]};
+                QAHRS_AVRSIM_START();
+                qahrs_quat_renormalize_near(&q);
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                               7u * (uint32_t)q.z);

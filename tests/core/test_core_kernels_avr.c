@@ -106,7 +106,7 @@ static const int32_t edges[] = {0,
  * for |eps| < 2^-7), at the branch boundary, or far away (the precise branch, |q|^2 from 0.03,
  * below the clamp at 1/4, to 2.9); one pair in five instead puts q near an axis (one component
  * +-sqrt(1 + eps), the others tiny), eps in the series range and at its edges. */
-static void renorm_operands(long i, int32_t *a, int32_t *b)
+static void renorm_operands(long i, int32_t *a, int32_t *b, double edge_eps)
 {
     const double th = (double)rnd() / 4294967296.0 * 6.283185307179586;
     double eps;
@@ -115,7 +115,7 @@ static void renorm_operands(long i, int32_t *a, int32_t *b)
          * eps across the series range and its edges (d28 = +-(2^21 - 1) and beyond): the
          * extreme component and sign patterns of the series branch's 32 x 24 products */
         static const int32_t tiny[] = {0, 1, -1, 0xFF, -0x100, 0x7FFF, -0x8000, 0x1FF};
-        const double edge = ((rnd() & 1) ? 1.0 : -1.0) * (0.0078125 - 4e-9 * (rnd() % 5));
+        const double edge = ((rnd() & 1) ? 1.0 : -1.0) * (edge_eps - 4e-9 * (rnd() % 5));
         const double ee = (rnd() & 1) ? ((double)rnd() / 4294967296.0 - 0.5) * 0.0156 : edge;
         const double w = sqrt(1.0 + ee) * 1073741824.0;
         *a = (i & 1) ? tiny[rnd() % 8u] : (int32_t)lround((rnd() & 1) ? w : -w);
@@ -133,7 +133,7 @@ static void renorm_operands(long i, int32_t *a, int32_t *b)
         eps = (double)rnd() / 4294967296.0 * 2.9 - 0.97;
         break; /* far: 0.03 .. 2.9 */
     default:
-        eps = (i & 8) ? 0.0078125 : -0.0078125;
+        eps = (i & 8) ? edge_eps : -edge_eps;
         break; /* branch edge */
     }
     const double r = sqrt(0.5 * (1.0 + eps)) * 1073741824.0;
@@ -256,6 +256,12 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return (int32_t)((uint32_t)(int32_t)o[0] + 3u * (uint32_t)(int32_t)o[1] +
                          5u * (uint32_t)(int32_t)o[2] + 7u * (uint32_t)(int32_t)o[3]);
     }
+    if (op == 17) {
+        qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
+        qahrs_quat_renormalize_near(&q);
+        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                         7u * (uint32_t)q.z);
+    }
     if (op == 9) {
         qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
         qahrs_quat_renormalize(&q);
@@ -307,7 +313,16 @@ static void check_op(uint8_t op, const char *name)
         for (uint8_t k = 0; k < n; k++) {
             const long i = done + k;
             if (op == 9) {
-                renorm_operands(i, &a[k], &b[k]);
+                renorm_operands(i, &a[k], &b[k], 0.0078125);
+            } else if (op == 17) {
+                /* near-unit quaternions (series branch |e| < 2^23: |eps| < 2^-7) with its edge
+                 * at 2^-7, far ones, and one vector in four from the general operand stream
+                 * (components >= 1, INT32_MIN, byte patterns: the split's range test) */
+                if (i % 4 == 3) {
+                    operands(i, &a[k], &b[k]);
+                } else {
+                    renorm_operands(i, &a[k], &b[k], 0.0078125);
+                }
             } else if (op == 14 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 60000) {
                 /* filter-sized operands: every component in [-1/2, 1/2) (Q2.30) */
                 a[k] = (int32_t)(rnd() >> 2) - (1 << 29);
@@ -465,6 +480,15 @@ static void test_quat_renormalize_bit_exact(void **state)
     check_op(9, "qahrs_quat_renormalize");
 }
 
+/* Madgwick renormalisation: |q|^2 within 2^-7 of 1 (series branch), at that edge (e = +-2^23
+ * and its lattice neighbours), near an axis, far from 1 and arbitrary components (the split's
+ * range test, the fallback to qahrs_quat_renormalize). */
+static void test_quat_renormalize_near_bit_exact(void **state)
+{
+    (void)state;
+    check_op(17, "qahrs_quat_renormalize_near");
+}
+
 /* Jacobian products: full-range 16-bit q and u, v (INT16_MIN, byte patterns, random), with and
  * without the J_x^T v part; checksum of the four sums. */
 static void test_quat_rows13_grad_bit_exact(void **state)
@@ -540,6 +564,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_vec3_unit_q30_bit_exact),
         cmocka_unit_test(test_vec3_unit_q30_24_bit_exact),
         cmocka_unit_test(test_quat_renormalize_bit_exact),
+        cmocka_unit_test(test_quat_renormalize_near_bit_exact),
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta16_bit_exact),

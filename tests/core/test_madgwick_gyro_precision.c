@@ -92,11 +92,68 @@ static void test_gyro_only_fast_rotation_matches_analytic(void **state)
     assert_true(d < 0.02);
 }
 
+/* The norm of the state after every step (the renormalisation, qahrs_quat_renormalize_near):
+ * IMU updates with gravity plus a tilted, slowly varying specific force (so that the gradient
+ * step is active) and gyro rates drawn uniformly from +-R per axis, R from 0.001 to 60 rad/s
+ * (up to the clamp's 0.75 rad per axis and half sample at 59.5 Hz, where |q|^2 - 1 leaves the
+ * series range and the precise branch runs), at 59.5, 119 and 952 Hz, 20,000 steps each:
+ * | |q| - 1 | (exact, in double, from the Q2.30 integers) must stay within 3 LSB of Q2.30 where
+ * every step takes the series branch, within 12 LSB where the precise branch also runs.
+ * (Measured 2026-12-21: 1.3-2.3 LSB, and 8.3-9.7 LSB with the precise branch; the former
+ * qahrs_quat_renormalize() gave 8.3-9.8 LSB everywhere: its e had 4-LSB steps.) */
+static void test_norm_stays_within_a_few_lsb(void **state)
+{
+    (void)state;
+    const double rates[] = {59.5, 119.0, 952.0};
+    const double ranges[] = {0.001, 0.5, 5.0, 20.0, 60.0};
+    uint32_t x = 12345u;
+    for (size_t k = 0; k < 3; k++) {
+        for (size_t r = 0; r < 5; r++) {
+            qahrs_madgwick_settings_t st = {dbl_to_fix16(0.1), dbl_to_fix16(rates[k])};
+            qahrs_madgwick_t f;
+            assert_int_equal(qahrs_madgwick_init(&f, &st), 0);
+            double worst = 0.0;
+            for (long i = 0; i < 20000; i++) {
+                double w[3], acc[3];
+                for (int j = 0; j < 3; j++) {
+                    x ^= x << 13;
+                    x ^= x >> 17;
+                    x ^= x << 5;
+                    w[j] = ((double)x / 4294967296.0 * 2.0 - 1.0) * ranges[r];
+                }
+                acc[0] = 0.3 * sin((double)i * 0.01);
+                acc[1] = 0.2 * cos((double)i * 0.013);
+                acc[2] = 1.0;
+                qahrs_vec3_t g, a;
+                vec_from_dbl(w, &g);
+                vec_from_dbl(acc, &a);
+                qahrs_madgwick_update_imu(&f, &g, &a);
+                const qahrs_quat_t *q = qahrs_madgwick_quat(&f);
+                const double n = sqrt((double)q->w * q->w + (double)q->x * q->x +
+                                      (double)q->y * q->y + (double)q->z * q->z);
+                const double d = fabs(n - 1073741824.0);
+                if (d > worst) {
+                    worst = d;
+                }
+            }
+            /* every step in the series branch (3 (R dt/2)^2 < 2^-7, plus the gradient step's
+             * radial part): e to < 0.6 LSB, k to ~2 LSB, so 3 LSB; else the precise rsqrt branch
+             * of qahrs_quat_renormalize() also runs (< 12 LSB near 1, qahrs_vec.h) */
+            const double th = ranges[r] / (2.0 * rates[k]);
+            const double lim = 3.0 * th * th < 0.0078125 * 0.5 ? 3.0 : 12.0;
+            printf("  %6.1f Hz, rates +-%6.3f rad/s: max | |q| - 1 | = %.2f LSB (Q2.30, limit %.0f)\n",
+                   rates[k], ranges[r], worst, lim);
+            assert_true(worst <= lim);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_gyro_only_0p05dps_600s_within_1pct),
         cmocka_unit_test(test_gyro_only_fast_rotation_matches_analytic),
+        cmocka_unit_test(test_norm_stays_within_a_few_lsb),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -434,6 +434,25 @@ void qahrs_quat_add_dtheta16_avr(qahrs_quat_t *q, const qahrs_dtheta_t *in, cons
 #define qahrs_quat_add_dtheta16(q, in, s) qahrs_quat_add_dtheta16_c((q), (in), (s))
 #endif
 
+/**
+ * @brief Renormalise a quaternion whose norm is near 1 (the Madgwick filter's, every step), in
+ * place: e = |q|^2 - 1 (Q2.30) from the split q_i = h_i 2^16 + l_i (h_i = round(q_i / 2^16),
+ * l_i = q_i mod 2^16 in [-2^15, 2^15)): 4 sum h_i^2 + round(sum h_i l_i / 2^13) +
+ * round(sum lh_i^2 / 2^14) - 2^30, lh_i the signed high byte of l_i (eight exact 16 x 16 and
+ * four 8 x 8 products; e to < 0.6 LSB);
+ * for -2^23 < e < 2^23 (|q|^2 within 2^-7 of 1, the range of qahrs_quat_renormalize()'s series)
+ * k = -e/2 + 3 e^2/8 - 5 e^3/16 (the series of 1/sqrt(1 + e) - 1, its square and cube from
+ * 16 x 16 products of |e| / 2^7, |k| < 2^23) and q_i += qahrs_mul_q30(q_i, k) (exact: |q_i k| <
+ * 2^53); otherwise (or for |q|^2 >= 4, q_i >= 2^31 - 2^15) qahrs_quat_renormalize().
+ * Error of |q| in the series branch: k to ~2 LSB at |e| = 2^23 (the e^4 term and
+ * the 16-bit e^2), under 1 LSB for |e| < 2^21 (every step but the fastest); the products
+ * rounded. On AVR a bit-exact kernel (port/avr/kernels/qahrs_renorm_avr.S).
+ */
+void qahrs_quat_renormalize_near(qahrs_quat_t *q);
+#if defined(QAHRS_AVR_KERNELS)
+void qahrs_quat_renormalize_near_avr(qahrs_quat_t *q); /**< qahrs_quat_renormalize_near() kernel */
+#endif
+
 #ifdef __cplusplus
 }
 #endif

@@ -294,3 +294,314 @@ m32x24:
     rol  r26
     ret
     .size qahrs_quat_renormalize_avr, .-qahrs_quat_renormalize_avr
+
+/*
+ * qahrs_quat_renormalize_near_avr: kernel of qahrs_quat_renormalize_near (lib/src/qahrs_vec.c;
+ * the C function is the reference), the Madgwick filter's renormalisation:
+ *   q_i >= 2^31 - 2^15: qahrs_quat_renormalize (tail jump);
+ *   h_i = round(q_i / 2^16) (bytes 2, 3 of q_i + 2^15), l_i = low 16 bits of q_i (signed),
+ *   lh_i its high byte; S = sum h_i^2 >= 2^30 (|q|^2 >= 4): qahrs_quat_renormalize;
+ *   e = 4 S - 2^30 + ((sum h_i l_i + 2^12) >> 13) + ((sum lh_i^2 + 2^13) >> 14);
+ *   e outside (-2^23, 2^23): qahrs_quat_renormalize (tail jump);
+ *   a = |e| >> 7, e2 = (a a) >> 16, t2 = (3 e2 + 4) >> 3, t3 = (5 ((e2 a) >> 16) + 2^10) >> 11,
+ *   k = t2 -+ t3 - (e >> 1) (24 bits), q_i += m32x24(q_i, k) (= qahrs_mul_q30(q_i, k)).
+ * Against qahrs_quat_renormalize's series branch: the 16 x 16 split replaces qahrs_sumsq_q28
+ * (e to < 0.6 LSB of Q2.30 instead of 4-LSB steps of Q4.28) and two 16 x 16 products replace the
+ * two 32 x 24 products of d^2, d^3. Bit-exact with the C version (checked in simavr by
+ * tests/core/test_core_kernels_avr).
+ *
+ * avr-gcc ABI: q in r25:r24. r8..r11, r16, r17, r28, r29 are pushed.
+ */
+
+/* S (r11:r8) += h^2, X (r27:r24) += h l, L (r18:r16) += lh^2 for h = r23:r22, l = r21:r20
+ * (ZERO = r19) */
+.macro NEAR_SPLIT k
+    ldd  r20, Y+4*\k+0
+    ldd  r21, Y+4*\k+1
+    ldd  r22, Y+4*\k+2
+    ldd  r23, Y+4*\k+3
+    mov  r30, r21          /* bytes 2, 3 of q + 0x8000 */
+    subi r30, 0x80
+    sbci r22, 0xFF
+    sbci r23, 0xFF
+    brvc 81f               /* wrapped: q >= 2^31 - 2^15 */
+    rjmp near_far
+81:
+    muls r23, r23          /* S += h^2 */
+    add  r10, r0
+    adc  r11, r1
+    mul  r22, r22
+    add  r8, r0
+    adc  r9, r1
+    adc  r10, r19
+    adc  r11, r19
+    mulsu r23, r22
+    sbc  r11, r19
+    add  r9, r0
+    adc  r10, r1
+    adc  r11, r19
+    mulsu r23, r22
+    sbc  r11, r19
+    add  r9, r0
+    adc  r10, r1
+    adc  r11, r19
+    muls r23, r21          /* X += h l */
+    add  r26, r0
+    adc  r27, r1
+    mul  r22, r20
+    add  r24, r0
+    adc  r25, r1
+    adc  r26, r19
+    adc  r27, r19
+    mulsu r23, r20
+    sbc  r27, r19
+    add  r25, r0
+    adc  r26, r1
+    adc  r27, r19
+    mulsu r21, r22
+    sbc  r27, r19
+    add  r25, r0
+    adc  r26, r1
+    adc  r27, r19
+    muls r21, r21          /* L += lh^2 */
+    add  r16, r0
+    adc  r17, r1
+    adc  r18, r19
+.endm
+
+/* q[k] += m32x24(q[k], k = r18:r16), Y = q (m32x24 is in the section above: call) */
+.macro NEAR_SCALE k
+    ldd  r20, Y+4*\k+0
+    ldd  r21, Y+4*\k+1
+    ldd  r22, Y+4*\k+2
+    ldd  r23, Y+4*\k+3
+    call m32x24
+    add  r24, r20
+    adc  r25, r21
+    adc  r26, r22
+    adc  r27, r23
+    std  Y+4*\k+0, r24
+    std  Y+4*\k+1, r25
+    std  Y+4*\k+2, r26
+    std  Y+4*\k+3, r27
+.endm
+
+    .section .text.qahrs_quat_renormalize_near_avr,"ax",@progbits
+    .global qahrs_quat_renormalize_near_avr
+    .type qahrs_quat_renormalize_near_avr, @function
+qahrs_quat_renormalize_near_avr:
+    push r8
+    push r9
+    push r10
+    push r11
+    push r16
+    push r17
+    push r28
+    push r29
+    movw r28, r24          /* Y = q */
+    clr  r19               /* ZERO */
+    clr  r8
+    clr  r9
+    movw r10, r8
+    movw r24, r8
+    movw r26, r8
+    movw r16, r8
+    clr  r18
+    NEAR_SPLIT 0
+    NEAR_SPLIT 1
+    NEAR_SPLIT 2
+    NEAR_SPLIT 3
+    mov  r30, r11
+    andi r30, 0xC0
+    breq 6f
+    rjmp near_far
+6:
+    /* e = 4 S - 2^30 + ((X + 2^12) >> 13) + ((L + 2^13) >> 14) into r11:r8 */
+    lsl  r8
+    rol  r9
+    rol  r10
+    rol  r11
+    lsl  r8
+    rol  r9
+    rol  r10
+    rol  r11
+    subi r25, 0xF0         /* X + 0x1000 */
+    sbci r26, 0xFF
+    sbci r27, 0xFF
+    mov  r31, r27          /* r31:r27:r26 = bits 13..36 of X */
+    lsl  r31
+    sbc  r31, r31
+    lsl  r25
+    rol  r26
+    rol  r27
+    rol  r31
+    lsl  r25
+    rol  r26
+    rol  r27
+    rol  r31
+    lsl  r25
+    rol  r26
+    rol  r27
+    rol  r31
+    mov  r30, r31
+    lsl  r30
+    sbc  r30, r30
+    add  r8, r26
+    adc  r9, r27
+    adc  r10, r31
+    adc  r11, r30
+    subi r17, 0xE0         /* (L + 0x2000) >> 14, 0..4 */
+    sbci r18, 0xFF
+    lsl  r17
+    rol  r18
+    lsl  r17
+    rol  r18
+    add  r8, r18
+    adc  r9, r19
+    adc  r10, r19
+    adc  r11, r19
+    ldi  r20, 0x40
+    sub  r11, r20
+    /* series iff e + 2^23 is in (0, 2^24) */
+    movw r20, r8
+    movw r22, r10
+    subi r22, 0x80
+    sbci r23, 0xFF
+    tst  r23
+    breq 4f
+    rjmp near_far
+4:
+    or   r20, r21
+    or   r20, r22
+    brne 5f
+    rjmp near_far
+5:
+    /* a = |e| (24 bits) >> 7 into r22:r21 */
+    movw r20, r8
+    mov  r22, r10
+    sbrs r11, 7
+    rjmp 1f
+    com  r22
+    com  r21
+    neg  r20
+    sbci r21, 0xFF
+    sbci r22, 0xFF
+1:
+    lsl  r20
+    rol  r21
+    rol  r22
+    /* e2 = (a a) >> 16 into r27:r26 */
+    mul  r22, r22
+    movw r26, r0
+    mul  r21, r21
+    movw r24, r0
+    mul  r22, r21
+    add  r25, r0
+    adc  r26, r1
+    adc  r27, r19
+    add  r25, r0
+    adc  r26, r1
+    adc  r27, r19
+    /* t3 = (5 ((e2 a) >> 16) + 2^10) >> 11 into r20 */
+    mul  r27, r22
+    movw r30, r0
+    mul  r26, r21
+    mov  r16, r1
+    mul  r27, r21
+    add  r16, r0
+    adc  r30, r1
+    adc  r31, r19
+    mul  r26, r22
+    add  r16, r0
+    adc  r30, r1
+    adc  r31, r19
+    movw r16, r30          /* 5 m: r18:r17:r16 */
+    clr  r18
+    lsl  r16
+    rol  r17
+    rol  r18
+    lsl  r16
+    rol  r17
+    rol  r18
+    add  r16, r30
+    adc  r17, r31
+    adc  r18, r19
+    subi r17, 0xFC         /* + 0x400 */
+    sbci r18, 0xFF
+    lsr  r18               /* >> 11: bytes 2..1 >> 3 */
+    ror  r17
+    lsr  r18
+    ror  r17
+    lsr  r18
+    ror  r17
+    mov  r20, r17
+    /* t2 = (3 e2 + 4) >> 3 into r25:r24 */
+    movw r24, r26
+    clr  r23
+    lsl  r24
+    rol  r25
+    rol  r23
+    add  r24, r26
+    adc  r25, r27
+    adc  r23, r19
+    subi r24, 0xFC         /* + 4 */
+    sbci r25, 0xFF
+    sbci r23, 0xFF
+    lsr  r23
+    ror  r25
+    ror  r24
+    lsr  r23
+    ror  r25
+    ror  r24
+    lsr  r23
+    ror  r25
+    ror  r24
+    /* k = t2 -+ t3 - (e >> 1) into r18:r16 */
+    movw r16, r24
+    clr  r18
+    sbrs r11, 7
+    rjmp 2f
+    add  r16, r20
+    adc  r17, r19
+    adc  r18, r19
+    rjmp 3f
+2:
+    sub  r16, r20
+    sbc  r17, r19
+    sbc  r18, r19
+3:
+    movw r20, r8
+    mov  r22, r10
+    asr  r22
+    ror  r21
+    ror  r20
+    sub  r16, r20
+    sbc  r17, r21
+    sbc  r18, r22
+    NEAR_SCALE 0
+    NEAR_SCALE 1
+    NEAR_SCALE 2
+    NEAR_SCALE 3
+    clr  r1
+    pop  r29
+    pop  r28
+    pop  r17
+    pop  r16
+    pop  r11
+    pop  r10
+    pop  r9
+    pop  r8
+    ret
+near_far:
+    movw r24, r28
+    clr  r1
+    pop  r29
+    pop  r28
+    pop  r17
+    pop  r16
+    pop  r11
+    pop  r10
+    pop  r9
+    pop  r8
+    jmp  qahrs_quat_renormalize_avr
+    .size qahrs_quat_renormalize_near_avr, .-qahrs_quat_renormalize_near_avr
