@@ -46,23 +46,26 @@
  *    0.0016; gyro-only 0.05 deg/s for 600 s unchanged (exact mantissas), 200 deg/s for 360 deg
  *    0.0004 -> 0.0026 deg. A constant rate keeps a constant rounding error: a slow axis next to a
  *    fast one is off by at most 2^-15 of the fast rate (e.g. 0.017 deg/s next to 10 rad/s, one
- *    LSB of the LSM9DS1 at +-500 dps). The state is renormalised every step (series or precise
- *    rsqrt, error < 12 LSB).
+ *    LSB of the LSM9DS1 at +-500 dps). The state is renormalised every step by
+ *    qahrs_quat_renormalize_near (|q|^2 - 1 from the split q_i = h_i 2^16 + l_i with 16 x 16
+ *    products, to < 0.6 LSB; the series of 1/sqrt from two 16 x 16 products; exact 32 x 24
+ *    scaling; the precise rsqrt beyond |q|^2 - 1 = 2^-7): | |q| - 1 | <= 2.3 LSB measured in the
+ *    series range, 8.3-9.8 LSB before (test_madgwick_gyro_precision, 2026-12-21).
  *  - Nothing in the per-sample path divides or uses 64-bit arithmetic in C; products go through
  *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 11,045, IMU 6,537 cycles, pipeline 13,714 (11,262 / 6,759 / 13,936 with the 32 x 16 gyro
- * increment, 11,714 / 7,090 / 14,388 earlier that day, 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
+ * MARG 10,911, IMU 6,408 cycles, pipeline 13,585 (11,262 / 6,759 / 13,936 with the 32 x 16 gyro
+ * increment and the Q4.28 renormalisation, 11,714 / 7,090 / 14,388 earlier that day,
+ * 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
  * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
  * routines, listed on their own by bench_runner --profile): the two unit vectors ~1,180
  * each (precise rsqrt ~370, three 24-bit products), the MARG objective ~3,400 (rows of R 986,
  * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment 722-868 (twelve 16 x 16
  * products, was ~1,070 with 32 x 16; plus ~260 for the three theta products), the
- * renormalisation ~1,040 (series
- * branch: exact 32 x 24 products), the
- * gradient step ~1,000 (its block scaling ~300 included), the Jacobian products ~600, the block
+ * renormalisation ~900 (qahrs_quat_renormalize_near, ~1,040 before; four exact 32 x 24
+ * products), the gradient step ~1,000 (its block scaling ~300 included), the Jacobian products ~600, the block
  * scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now ~550. The
  * products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap to
  * the 10,000 target needs fewer or narrower products, not less glue. Every helper named in
