@@ -230,22 +230,14 @@ __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, co
     return 1u;
 }
 
-static int32_t clamp_gyro(int32_t w, int32_t lim)
-{
-    return w > lim ? lim : (w < -lim ? -lim : w);
-}
-
-/* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The block
+/* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The gyro clamp
+ * (|w dt/2| <= 0.75 rad per axis, aux[0]), theta = w dt/2 (three qahrs_mul_q16), the block
  * scaling of theta, the twelve 16 x 16 products, the step and the sums are one kernel
- * (qahrs_quat_add_dtheta16; its domain |theta_j| < 2^30 holds: the clamp bounds it by 0.75 rad). */
-static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, qahrs_dtheta_t *d,
+ * (qahrs_quat_add_gyro16). */
+static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, const qahrs_dtheta_t *d,
                       const int32_t *step)
 {
-    const int32_t lim = f->aux[0], hdt = f->half_dt_q;
-    d->t[0] = qahrs_mul_q16(clamp_gyro(gyro->x, lim), hdt); /* Q2.30 rad */
-    d->t[1] = qahrs_mul_q16(clamp_gyro(gyro->y, lim), hdt);
-    d->t[2] = qahrs_mul_q16(clamp_gyro(gyro->z, lim), hdt);
-    qahrs_quat_add_dtheta16(&f->q, d, step);
+    qahrs_quat_add_gyro16(&f->q, d->qs, gyro, step, f->half_dt_q, f->aux[0]);
     qahrs_quat_renormalize_near(&f->q);
 }
 

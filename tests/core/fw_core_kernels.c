@@ -22,7 +22,10 @@
  * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8,
  * 16 qahrs_quat_add_dtheta16, operands as op 11 with t_j sign-extended from bit 30 (its domain
  * [-2^30, 2^30)): checksum of q (odd weights),
- * 17 qahrs_quat_renormalize_near, operands and checksum as op 9.
+ * 17 qahrs_quat_renormalize_near, operands and checksum as op 9,
+ * 18 qahrs_quat_add_gyro16 with q, qs, step as op 11, w = {a_i+2, b_i+2, a_i+3},
+ * hdt = b_i+5 >> (2 + (b_i+5 & 15)) (unsigned), lim = a_i+5 >> max(1, bitlength(hdt) - 13)
+ * (unsigned; so that lim hdt / 2^16 < 2^29, the kernel's domain): checksum of q (odd weights).
  */
 #include <stdint.h>
 
@@ -174,6 +177,26 @@ int main(void)
 #undef KFW_AT
                 QAHRS_AVRSIM_START();
                 qahrs_quat_add_dtheta16(&q, &d, (i & 1u) ? st : NULL);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                              7u * (uint32_t)q.z);
+            } else if (op == 18) {
+#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
+                qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
+                const int32_t qh = g_b[KFW_AT(3u)], qh2 = g_a[KFW_AT(4u)];
+                const int16_t qs[4] = {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                       (int16_t)(qh2 >> 16)};
+                const qahrs_vec3_t w = {g_a[KFW_AT(2u)], g_b[KFW_AT(2u)], g_a[KFW_AT(3u)]};
+                const uint32_t hb = (uint32_t)g_b[KFW_AT(5u)];
+                const uint32_t hdt = hb >> (2u + (hb & 15u));
+                const uint8_t k = (uint8_t)(32u - qahrs_clz32(hdt));
+                const int32_t hl[2] = {(int32_t)hdt,
+                                       (int32_t)((uint32_t)g_a[KFW_AT(5u)] >> (k > 14u ? k - 13u : 1u))};
+                const int32_t st[4] = {g_b[KFW_AT(4u)], g_a[KFW_AT(5u)], g_b[KFW_AT(5u)],
+                                       g_a[KFW_AT(6u)]};
+#undef KFW_AT
+                QAHRS_AVRSIM_START();
+                qahrs_quat_add_gyro16(&q, qs, &w, (i & 1u) ? st : NULL, hl[0], hl[1]);
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                               7u * (uint32_t)q.z);

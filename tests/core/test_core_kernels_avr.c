@@ -221,6 +221,24 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                          7u * (uint32_t)q.z);
     }
+    if (op == 18) {
+#define AT(m) ((k + (m)) % n)
+        qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
+        const int32_t qh = b[AT(3u)], qh2 = a[AT(4u)];
+        const int16_t qs[4] = {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                               (int16_t)(qh2 >> 16)};
+        const qahrs_vec3_t w = {a[AT(2u)], b[AT(2u)], a[AT(3u)]};
+        const uint32_t hb = (uint32_t)b[AT(5u)];
+        const uint32_t hdt = hb >> (2u + (hb & 15u));
+        const unsigned kb = 32u - qahrs_clz32(hdt);
+        const int32_t hl[2] = {(int32_t)hdt,
+                               (int32_t)((uint32_t)a[AT(5u)] >> (kb > 14u ? kb - 13u : 1u))};
+        const int32_t st[4] = {b[AT(4u)], a[AT(5u)], b[AT(5u)], a[AT(6u)]};
+#undef AT
+        qahrs_quat_add_gyro16_c(&q, qs, &w, (k & 1u) ? st : NULL, hl[0], hl[1]);
+        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                         7u * (uint32_t)q.z);
+    }
     if (op == 12) {
         const unsigned j1 = (k + 1u) % n;
         int32_t g[4] = {a[k], b[k], a[j1], b[j1]}, st[4];
@@ -517,6 +535,15 @@ static void test_quat_add_dtheta16_bit_exact(void **state)
     check_op(16, "qahrs_quat_add_dtheta16");
 }
 
+/* The whole gyro increment (clamp, theta = w dt/2, qahrs_quat_add_dtheta16): w from the operand
+ * stream (edges, INT32_MIN/MAX, random magnitudes: clamped at +lim, at -lim and not), hdt and
+ * lim of random magnitudes inside the domain, with and without the step; checksum of q. */
+static void test_quat_add_gyro16_bit_exact(void **state)
+{
+    (void)state;
+    check_op(18, "qahrs_quat_add_gyro16");
+}
+
 /* Gradient step: g of every magnitude (block exponents from left shifts to 18-bit right
  * shifts, INT32_MIN, byte patterns, four equal components: s2 = 2^28 or 2^30, k = 2 or 0),
  * random bdt; checksum of the four steps. */
@@ -568,6 +595,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta16_bit_exact),
+        cmocka_unit_test(test_quat_add_gyro16_bit_exact),
         cmocka_unit_test(test_grad_step_bit_exact),
         cmocka_unit_test(test_quat_to_q15_bit_exact),
         cmocka_unit_test(test_marg_objective_bit_exact),

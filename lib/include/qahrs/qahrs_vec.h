@@ -435,6 +435,38 @@ void qahrs_quat_add_dtheta16_avr(qahrs_quat_t *q, const qahrs_dtheta_t *in, cons
 #endif
 
 /**
+ * @brief The Madgwick filter's whole gyro increment (portable reference): theta_j =
+ * qahrs_mul_q16(clamp(w_j, -lim, lim), hdt) (w in Q16.16 rad/s, hdt = dt/2 in Q2.30, lim >= 0),
+ * then qahrs_quat_add_dtheta16() with the Q1.15 copy qs and the step (may be NULL).
+ * Domain: round(lim hdt / 2^16) < 2^30 (the filter's clamp: 0.75 rad). On AVR
+ * qahrs_quat_add_gyro16() is a bit-exact kernel (port/avr/kernels/qahrs_dtheta_avr.S: the clamp
+ * and the three products without the C glue around them).
+ */
+static inline void qahrs_quat_add_gyro16_c(qahrs_quat_t *q, const int16_t qs[4],
+                                           const qahrs_vec3_t *w, const int32_t *step, int32_t hdt,
+                                           int32_t lim)
+{
+    qahrs_dtheta_t d;
+    const int32_t wv[3] = {w->x, w->y, w->z};
+    for (uint8_t j = 0; j < 3u; j++) {
+        const int32_t v = wv[j] > lim ? lim : (wv[j] < -lim ? -lim : wv[j]);
+        d.t[j] = qahrs_mul_q16(v, hdt);
+    }
+    for (uint8_t k = 0; k < 4u; k++) {
+        d.qs[k] = qs[k];
+    }
+    qahrs_quat_add_dtheta16_c(q, &d, step);
+}
+#if defined(QAHRS_AVR_KERNELS) && !defined(QAHRS_NO_DTHETA16_KERNEL)
+/** @brief AVR kernel of qahrs_quat_add_gyro16_c() (port/avr/kernels/qahrs_dtheta_avr.S). */
+void qahrs_quat_add_gyro16_avr(qahrs_quat_t *q, const int16_t *qs, const qahrs_vec3_t *w,
+                               const int32_t *step, int32_t hdt, int32_t lim);
+#define qahrs_quat_add_gyro16(q, qs, w, s, h, l) qahrs_quat_add_gyro16_avr((q), (qs), (w), (s), (h), (l))
+#else
+#define qahrs_quat_add_gyro16(q, qs, w, s, h, l) qahrs_quat_add_gyro16_c((q), (qs), (w), (s), (h), (l))
+#endif
+
+/**
  * @brief Renormalise a quaternion whose norm is near 1 (the Madgwick filter's, every step), in
  * place: e = |q|^2 - 1 (Q2.30) from the split q_i = h_i 2^16 + l_i (h_i = round(q_i / 2^16),
  * l_i = q_i mod 2^16 in [-2^15, 2^15)): 4 sum h_i^2 + round(sum h_i l_i / 2^13) +

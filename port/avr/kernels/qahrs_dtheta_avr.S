@@ -485,6 +485,7 @@ qahrs_quat_add_dtheta16_avr:
     ldd  r13, Y+9
     ldd  r14, Y+10
     ldd  r15, Y+11
+d16body:                   /* X = q, Y = qs - 12, Z = step, ZR = 0, t in r5:r2, r9:r6, r15:r12 */
     push r26               /* q */
     push r27
     D16MAG r3, r4, r5, 1
@@ -604,3 +605,94 @@ qahrs_quat_add_dtheta16_avr:
     pop  r2
     ret
     .size qahrs_quat_add_dtheta16_avr, .-qahrs_quat_add_dtheta16_avr
+
+/*
+ * qahrs_quat_add_gyro16_avr: kernel of qahrs_quat_add_gyro16_c (qahrs_vec.h): t_j =
+ * qahrs_mul_q16_avr(clamp(w_j, -lim, lim), hdt) straight into the registers of the kernel above,
+ * then its body. avr-gcc ABI: q r25:r24, qs r23:r22, w r21:r20, step r19:r18, hdt r17:r14,
+ * lim r13:r10. Same pushes as qahrs_quat_add_dtheta16_avr (its epilogue pops them).
+ */
+/* r25:r22 = clamp(w_j, -lim, lim) * hdt (Q16.16 product), Y = w */
+.macro G16THETA j
+    ldd  r22, Y+4*\j+0
+    ldd  r23, Y+4*\j+1
+    ldd  r24, Y+4*\j+2
+    ldd  r25, Y+4*\j+3
+    cp   r10, r22          /* lim < w: w = lim */
+    cpc  r11, r23
+    cpc  r12, r24
+    cpc  r13, r25
+    brge 71f
+    movw r22, r10
+    movw r24, r12
+    rjmp 72f
+71:
+    movw r18, r10          /* -lim */
+    movw r20, r12
+    com  r21
+    com  r20
+    com  r19
+    neg  r18
+    sbci r19, 0xFF
+    sbci r20, 0xFF
+    sbci r21, 0xFF
+    cp   r22, r18          /* w < -lim: w = -lim */
+    cpc  r23, r19
+    cpc  r24, r20
+    cpc  r25, r21
+    brge 72f
+    movw r22, r18
+    movw r24, r20
+72:
+    movw r18, r14          /* hdt */
+    movw r20, r16
+    call qahrs_mul_q16_avr
+.endm
+
+    .global qahrs_quat_add_gyro16_avr
+    .type qahrs_quat_add_gyro16_avr, @function
+qahrs_quat_add_gyro16_avr:
+    push r2
+    push r3
+    push r4
+    push r5
+    push r6
+    push r7
+    push r8
+    push r9
+    push r10
+    push r11
+    push r12
+    push r13
+    push r14
+    push r15
+    push r16
+    push r17
+    push r28
+    push r29
+    push r24               /* q */
+    push r25
+    push r22               /* qs */
+    push r23
+    push r18               /* step */
+    push r19
+    movw r28, r20          /* Y = w */
+    G16THETA 0
+    movw r2, r22
+    movw r4, r24
+    G16THETA 1
+    movw r6, r22
+    movw r8, r24
+    G16THETA 2
+    movw r12, r22
+    movw r14, r24
+    pop  r31               /* Z = step */
+    pop  r30
+    pop  r29               /* Y = qs - 12 (the body reads qs at Y+12) */
+    pop  r28
+    sbiw r28, 12
+    pop  r27               /* X = q */
+    pop  r26
+    clr  r10
+    rjmp d16body
+    .size qahrs_quat_add_gyro16_avr, .-qahrs_quat_add_gyro16_avr
