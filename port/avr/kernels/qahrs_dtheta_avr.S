@@ -381,7 +381,7 @@ qahrs_quat_add_dtheta_avr:
     sbc  \v3, \v3
 .endm
 
-    .section .text.qahrs_quat_add_dtheta16_avr,"ax",@progbits
+    .section .text.qahrs_quat_add_gyro16_avr,"ax",@progbits
 /* Local routine: q_k (Y) += round(A / 2^R) - step_k (Z, skipped when Z = 0); Y += 4, Z += 4.
  * Mode: D16_MF = 2^(8 - k) (0: R = 0, copy), T set: A first moved down a byte. Clobbers r0, r1,
  * r12..r15, r22..r27. */
@@ -448,43 +448,6 @@ d16fin:
     st   Y+, r24
     ret
 
-    .global qahrs_quat_add_dtheta16_avr
-    .type qahrs_quat_add_dtheta16_avr, @function
-qahrs_quat_add_dtheta16_avr:
-    push r2
-    push r3
-    push r4
-    push r5
-    push r6
-    push r7
-    push r8
-    push r9
-    push r10
-    push r11
-    push r12
-    push r13
-    push r14
-    push r15
-    push r16
-    push r17
-    push r28
-    push r29
-    movw r26, r24          /* X = q (until the products) */
-    movw r30, r20          /* Z = step */
-    movw r28, r22          /* Y = in */
-    clr  D16_ZR
-    ldd  r2, Y+0           /* t0 */
-    ldd  r3, Y+1
-    ldd  r4, Y+2
-    ldd  r5, Y+3
-    ldd  r6, Y+4           /* t1 */
-    ldd  r7, Y+5
-    ldd  r8, Y+6
-    ldd  r9, Y+7
-    ldd  r12, Y+8          /* t2 */
-    ldd  r13, Y+9
-    ldd  r14, Y+10
-    ldd  r15, Y+11
 d16body:                   /* X = q, Y = qs - 12, Z = step, ZR = 0, t in r5:r2, r9:r6, r15:r12 */
     push r26               /* q */
     push r27
@@ -604,7 +567,6 @@ d16body:                   /* X = q, Y = qs - 12, Z = step, ZR = 0, t in r5:r2, 
     pop  r3
     pop  r2
     ret
-    .size qahrs_quat_add_dtheta16_avr, .-qahrs_quat_add_dtheta16_avr
 
 /*
  * qahrs_quat_add_gyro16_avr: kernel of qahrs_quat_add_gyro16_c (qahrs_vec.h): t_j =
@@ -696,3 +658,46 @@ qahrs_quat_add_gyro16_avr:
     clr  r10
     rjmp d16body
     .size qahrs_quat_add_gyro16_avr, .-qahrs_quat_add_gyro16_avr
+
+/* The entry of qahrs_quat_add_dtheta16 (t from memory) in a section of its own: the filter calls
+ * only qahrs_quat_add_gyro16, whose section holds the shared body. */
+    .section .text.qahrs_quat_add_dtheta16_avr,"ax",@progbits
+    .global qahrs_quat_add_dtheta16_avr
+    .type qahrs_quat_add_dtheta16_avr, @function
+qahrs_quat_add_dtheta16_avr:
+    push r2
+    push r3
+    push r4
+    push r5
+    push r6
+    push r7
+    push r8
+    push r9
+    push r10
+    push r11
+    push r12
+    push r13
+    push r14
+    push r15
+    push r16
+    push r17
+    push r28
+    push r29
+    movw r26, r24          /* X = q (until the products) */
+    movw r30, r20          /* Z = step */
+    movw r28, r22          /* Y = in */
+    clr  D16_ZR
+    ldd  r2, Y+0           /* t0 */
+    ldd  r3, Y+1
+    ldd  r4, Y+2
+    ldd  r5, Y+3
+    ldd  r6, Y+4           /* t1 */
+    ldd  r7, Y+5
+    ldd  r8, Y+6
+    ldd  r9, Y+7
+    ldd  r12, Y+8          /* t2 */
+    ldd  r13, Y+9
+    ldd  r14, Y+10
+    ldd  r15, Y+11
+    jmp  d16body
+    .size qahrs_quat_add_dtheta16_avr, .-qahrs_quat_add_dtheta16_avr
