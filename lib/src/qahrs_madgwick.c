@@ -39,7 +39,8 @@
  *  - The attitude is Q2.30. theta = w dt/2 is Q2.30 (dt/2 is kept in Q2.30: 563,940 LSB at
  *    952 Hz, versus 34 LSB in Q16.16). q (x) theta (qahrs_quat_add_dtheta16) block scales theta
  *    to 16-bit mantissas (one power of two, rounded: theta itself below 2^15 LSB = 3e-5 rad, else
- *    an error <= 2^-15 of the largest |theta_j|, about as fine as the Q1.15 copy of q it multiplies),
+ *    an error <= 2^-15 of the largest |theta_j|, about as fine as the Q1.15 copy of q it
+ *    multiplies),
  *    takes twelve exact 16 x 16 products and rounds each component once (2026-12-21; before:
  *    twelve 32 x 16 products, each rounded). Measured (test_madgwick_precision worst case) IMU
  *    max 0.0224 -> 0.0162 deg, RMS 0.0027 -> 0.0040; MARG max 0.0314 -> 0.0345, RMS 0.0014 ->
@@ -56,21 +57,22 @@
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 10,911, IMU 6,408 cycles, pipeline 13,585 (11,262 / 6,759 / 13,936 with the 32 x 16 gyro
- * increment and the Q4.28 renormalisation, 11,714 / 7,090 / 14,388 earlier that day,
- * 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
+ * MARG 10,826, IMU 6,330 cycles, pipeline 13,500 (11,262 / 6,759 / 13,936 with the 32 x 16 gyro
+ * increment, the Q4.28 renormalisation and the C glue of integrate(), 11,714 / 7,090 / 14,388
+ * earlier that day, 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
  * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
  * routines, listed on their own by bench_runner --profile): the two unit vectors ~1,180
  * each (precise rsqrt ~370, three 24-bit products), the MARG objective ~3,400 (rows of R 986,
- * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment 722-868 (twelve 16 x 16
- * products, was ~1,070 with 32 x 16; plus ~260 for the three theta products), the
+ * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment 1,063-1,237
+ * (qahrs_quat_add_gyro16: the clamp, the three theta products ~260 and twelve 16 x 16 products; it
+ * was ~1,070 with 32 x 16 products plus ~260 and ~240 of C glue around them), the
  * renormalisation ~900 (qahrs_quat_renormalize_near, ~1,040 before; four exact 32 x 24
- * products), the gradient step ~1,000 (its block scaling ~300 included), the Jacobian products ~600, the block
- * scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now ~550. The
- * products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap to
- * the 10,000 target needs fewer or narrower products, not less glue. Every helper named in
- * the steps above is an AVR kernel (port/avr/kernels/README.md); the small out-of-line helpers
- * below keep avr-gcc's frames within its 64-byte displacement range.
+ * products), the gradient step ~1,000 (its block scaling ~300 included), the Jacobian products
+ * ~600, the block scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now
+ * ~550. The products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap
+ * to the 10,000 target needs fewer or narrower products, not less glue. Every helper named in the
+ * steps above is an AVR kernel (port/avr/kernels/README.md); the small out-of-line helpers below
+ * keep avr-gcc's frames within its 64-byte displacement range.
  */
 #include "qahrs/qahrs_madgwick.h"
 

@@ -190,8 +190,8 @@ int main(void)
                 const uint32_t hb = (uint32_t)g_b[KFW_AT(5u)];
                 const uint32_t hdt = hb >> (2u + (hb & 15u));
                 const uint8_t k = (uint8_t)(32u - qahrs_clz32(hdt));
-                const int32_t hl[2] = {(int32_t)hdt,
-                                       (int32_t)((uint32_t)g_a[KFW_AT(5u)] >> (k > 14u ? k - 13u : 1u))};
+                const uint8_t sh = (uint8_t)(k > 14u ? k - 13u : 1u);
+                const int32_t hl[2] = {(int32_t)hdt, (int32_t)((uint32_t)g_a[KFW_AT(5u)] >> sh)};
                 const int32_t st[4] = {g_b[KFW_AT(4u)], g_a[KFW_AT(5u)], g_b[KFW_AT(5u)],
                                        g_a[KFW_AT(6u)]};
 #undef KFW_AT

@@ -141,7 +141,8 @@ static void test_norm_stays_within_a_few_lsb(void **state)
              * of qahrs_quat_renormalize() also runs (< 12 LSB near 1, qahrs_vec.h) */
             const double th = ranges[r] / (2.0 * rates[k]);
             const double lim = 3.0 * th * th < 0.0078125 * 0.5 ? 3.0 : 12.0;
-            printf("  %6.1f Hz, rates +-%6.3f rad/s: max | |q| - 1 | = %.2f LSB (Q2.30, limit %.0f)\n",
+            printf("  %6.1f Hz, rates +-%6.3f rad/s: max | |q| - 1 | = %.2f LSB (Q2.30, "
+                   "limit %.0f)\n",
                    rates[k], ranges[r], worst, lim);
             assert_true(worst <= lim);
         }

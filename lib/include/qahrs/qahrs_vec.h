@@ -461,9 +461,11 @@ static inline void qahrs_quat_add_gyro16_c(qahrs_quat_t *q, const int16_t qs[4],
 /** @brief AVR kernel of qahrs_quat_add_gyro16_c() (port/avr/kernels/qahrs_dtheta_avr.S). */
 void qahrs_quat_add_gyro16_avr(qahrs_quat_t *q, const int16_t *qs, const qahrs_vec3_t *w,
                                const int32_t *step, int32_t hdt, int32_t lim);
-#define qahrs_quat_add_gyro16(q, qs, w, s, h, l) qahrs_quat_add_gyro16_avr((q), (qs), (w), (s), (h), (l))
+#define qahrs_quat_add_gyro16(q, qs, w, s, h, l) \
+    qahrs_quat_add_gyro16_avr((q), (qs), (w), (s), (h), (l))
 #else
-#define qahrs_quat_add_gyro16(q, qs, w, s, h, l) qahrs_quat_add_gyro16_c((q), (qs), (w), (s), (h), (l))
+#define qahrs_quat_add_gyro16(q, qs, w, s, h, l) \
+    qahrs_quat_add_gyro16_c((q), (qs), (w), (s), (h), (l))
 #endif
 
 /**

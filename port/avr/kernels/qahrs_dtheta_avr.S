@@ -1,8 +1,9 @@
 /*
  * qahrs_dtheta_avr.S: AVR (enhanced core) kernel for qahrs_quat_add_dtheta (C reference
  * qahrs_quat_add_dtheta_c in lib/include/qahrs/qahrs_vec.h), the gyro increment of the Madgwick
- * integration without the C glue around its twelve products (since 2026-12-21 the filter calls the
- * second kernel below, qahrs_quat_add_dtheta16_avr, 722-868 cycles against 1,025-1,128):
+ * integration without the C glue around its twelve products (since 2026-12-21 the filter calls
+ * qahrs_quat_add_gyro16_avr below instead: clamp, theta and qahrs_quat_add_dtheta16_avr's 16 x 16
+ * products, 1,063-1,237 cycles against ~1,570 for the C glue, 3 x qahrs_mul_q16 and this kernel):
  *   dq = qs (x) [0, t] with every product qahrs_mul_q15x32(t_j, qs_k) rounded on its own,
  *   q_i += dq_i - step_i (modulo 2^32; no step when step == NULL)
  *     dw = -(tx x + ty y + tz z)   dx = tx w + tz y - ty z
