@@ -37,27 +37,42 @@
  *    the fast rsqrt for the common length factor. Rounding, not floor: a floor bias points in a
  *    fixed direction and integrates into a yaw drift (measured: 0.07 deg in 120 s).
  *  - The attitude is Q2.30. theta = w dt/2 is Q2.30 (dt/2 is kept in Q2.30: 563,940 LSB at
- *    952 Hz, versus 34 LSB in Q16.16), q (x) theta uses 32 x 16 products with the Q1.15 q, and the
- *    state is renormalised every step (series or precise rsqrt, error < 12 LSB).
+ *    952 Hz, versus 34 LSB in Q16.16). q (x) theta (qahrs_quat_add_dtheta16) block scales theta
+ *    to 16-bit mantissas (one power of two, rounded: theta itself below 2^15 LSB = 3e-5 rad, else
+ *    an error <= 2^-15 of the largest |theta_j|, about as fine as the Q1.15 copy of q it
+ *    multiplies),
+ *    takes twelve exact 16 x 16 products and rounds each component once (2026-12-21; before:
+ *    twelve 32 x 16 products, each rounded). Measured (test_madgwick_precision worst case) IMU
+ *    max 0.0224 -> 0.0162 deg, RMS 0.0027 -> 0.0040; MARG max 0.0314 -> 0.0345, RMS 0.0014 ->
+ *    0.0016; gyro-only 0.05 deg/s for 600 s unchanged (exact mantissas), 200 deg/s for 360 deg
+ *    0.0004 -> 0.0026 deg. A constant rate keeps a constant rounding error: a slow axis next to a
+ *    fast one is off by at most 2^-15 of the fast rate (e.g. 0.017 deg/s next to 10 rad/s, one
+ *    LSB of the LSM9DS1 at +-500 dps). The state is renormalised every step by
+ *    qahrs_quat_renormalize_near (|q|^2 - 1 from the split q_i = h_i 2^16 + l_i with 16 x 16
+ *    products, to < 0.6 LSB; the series of 1/sqrt from two 16 x 16 products; exact 32 x 24
+ *    scaling; the precise rsqrt beyond |q|^2 - 1 = 2^-7): | |q| - 1 | <= 2.3 LSB measured in the
+ *    series range, 8.3-9.8 LSB before (test_madgwick_gyro_precision, 2026-12-21).
  *  - Nothing in the per-sample path divides or uses 64-bit arithmetic in C; products go through
  *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 11,262, IMU 6,759 cycles, pipeline 13,936 (11,714 / 7,090 / 14,388 earlier that day,
- * 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
+ * MARG 10,826, IMU 6,330 cycles, pipeline 13,500 (11,262 / 6,759 / 13,936 with the 32 x 16 gyro
+ * increment, the Q4.28 renormalisation and the C glue of integrate(), 11,714 / 7,090 / 14,388
+ * earlier that day, 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
  * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
  * routines, listed on their own by bench_runner --profile): the two unit vectors ~1,180
  * each (precise rsqrt ~370, three 24-bit products), the MARG objective ~3,400 (rows of R 986,
- * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment ~1,070 (twelve 32 x 16
- * products, plus ~260 for the three theta products), the renormalisation ~1,040 (series
- * branch: exact 32 x 24 products), the
- * gradient step ~1,000 (its block scaling ~300 included), the Jacobian products ~600, the block
- * scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now ~550. The
- * products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap to
- * the 10,000 target needs fewer or narrower products, not less glue. Every helper named in
- * the steps above is an AVR kernel (port/avr/kernels/README.md); the small out-of-line helpers
- * below keep avr-gcc's frames within its 64-byte displacement range.
+ * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment 1,063-1,237
+ * (qahrs_quat_add_gyro16: the clamp, the three theta products ~260 and twelve 16 x 16 products; it
+ * was ~1,070 with 32 x 16 products plus ~260 and ~240 of C glue around them), the
+ * renormalisation ~900 (qahrs_quat_renormalize_near, ~1,040 before; four exact 32 x 24
+ * products), the gradient step ~1,000 (its block scaling ~300 included), the Jacobian products
+ * ~600, the block scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now
+ * ~550. The products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap
+ * to the 10,000 target needs fewer or narrower products, not less glue. Every helper named in the
+ * steps above is an AVR kernel (port/avr/kernels/README.md); the small out-of-line helpers below
+ * keep avr-gcc's frames within its 64-byte displacement range.
  */
 #include "qahrs/qahrs_madgwick.h"
 
@@ -217,22 +232,15 @@ __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, co
     return 1u;
 }
 
-static int32_t clamp_gyro(int32_t w, int32_t lim)
-{
-    return w > lim ? lim : (w < -lim ? -lim : w);
-}
-
-/* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The twelve
- * 32 x 16 products, the step and the sums are one kernel (qahrs_quat_add_dtheta). */
-static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, qahrs_dtheta_t *d,
+/* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The gyro clamp
+ * (|w dt/2| <= 0.75 rad per axis, aux[0]), theta = w dt/2 (three qahrs_mul_q16), the block
+ * scaling of theta, the twelve 16 x 16 products, the step and the sums are one kernel
+ * (qahrs_quat_add_gyro16). */
+static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, const qahrs_dtheta_t *d,
                       const int32_t *step)
 {
-    const int32_t lim = f->aux[0], hdt = f->half_dt_q;
-    d->t[0] = qahrs_mul_q16(clamp_gyro(gyro->x, lim), hdt); /* Q2.30 rad */
-    d->t[1] = qahrs_mul_q16(clamp_gyro(gyro->y, lim), hdt);
-    d->t[2] = qahrs_mul_q16(clamp_gyro(gyro->z, lim), hdt);
-    qahrs_quat_add_dtheta(&f->q, d, step);
-    qahrs_quat_renormalize(&f->q);
+    qahrs_quat_add_gyro16(&f->q, d->qs, gyro, step, f->half_dt_q, f->aux[0]);
+    qahrs_quat_renormalize_near(&f->q);
 }
 
 void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,

@@ -19,7 +19,13 @@
  * 13 qahrs_quat_to_q15 of q = {a_i, b_i, a_i+1, b_i+1}: checksum of the four (odd weights),
  * 14 qahrs_marg_objective with q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3},
  * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights),
- * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8.
+ * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8,
+ * 16 qahrs_quat_add_dtheta16, operands as op 11 with t_j sign-extended from bit 30 (its domain
+ * [-2^30, 2^30)): checksum of q (odd weights),
+ * 17 qahrs_quat_renormalize_near, operands and checksum as op 9,
+ * 18 qahrs_quat_add_gyro16 with q, qs, step as op 11, w = {a_i+2, b_i+2, a_i+3},
+ * hdt = b_i+5 >> (2 + (b_i+5 & 15)) (unsigned), lim = a_i+5 >> max(1, bitlength(hdt) - 13)
+ * (unsigned; so that lim hdt / 2^16 < 2^29, the kernel's domain): checksum of q (odd weights).
  */
 #include <stdint.h>
 
@@ -119,6 +125,14 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                               7u * (uint32_t)q.z);
+            } else if (op == 17) {
+                const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
+                qahrs_quat_t q = {a, b, g_a[j], g_b[j]};
+                QAHRS_AVRSIM_START();
+                qahrs_quat_renormalize_near(&q);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                              7u * (uint32_t)q.z);
             } else if (op == 10) {
                 const uint8_t j = (uint8_t)((i + 1u) % n), k = (uint8_t)((i + 2u) % n);
                 const int32_t aj = g_a[j], bj = g_b[j], ak = g_a[k];
@@ -145,6 +159,44 @@ int main(void)
 #undef KFW_AT
                 QAHRS_AVRSIM_START();
                 qahrs_quat_add_dtheta(&q, &d, (i & 1u) ? st : NULL);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                              7u * (uint32_t)q.z);
+            } else if (op == 16) {
+#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
+#define KFW_T30(v) ((int32_t)((uint32_t)(v) << 1) >> 1)
+                qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
+                const int32_t qh = g_b[KFW_AT(3u)], qh2 = g_a[KFW_AT(4u)];
+                const qahrs_dtheta_t d = {{KFW_T30(g_a[KFW_AT(2u)]), KFW_T30(g_b[KFW_AT(2u)]),
+                                           KFW_T30(g_a[KFW_AT(3u)])},
+                                          {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                           (int16_t)(qh2 >> 16)}};
+                const int32_t st[4] = {g_b[KFW_AT(4u)], g_a[KFW_AT(5u)], g_b[KFW_AT(5u)],
+                                       g_a[KFW_AT(6u)]};
+#undef KFW_T30
+#undef KFW_AT
+                QAHRS_AVRSIM_START();
+                qahrs_quat_add_dtheta16(&q, &d, (i & 1u) ? st : NULL);
+                QAHRS_AVRSIM_STOP();
+                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                              7u * (uint32_t)q.z);
+            } else if (op == 18) {
+#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
+                qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
+                const int32_t qh = g_b[KFW_AT(3u)], qh2 = g_a[KFW_AT(4u)];
+                const int16_t qs[4] = {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                       (int16_t)(qh2 >> 16)};
+                const qahrs_vec3_t w = {g_a[KFW_AT(2u)], g_b[KFW_AT(2u)], g_a[KFW_AT(3u)]};
+                const uint32_t hb = (uint32_t)g_b[KFW_AT(5u)];
+                const uint32_t hdt = hb >> (2u + (hb & 15u));
+                const uint8_t k = (uint8_t)(32u - qahrs_clz32(hdt));
+                const uint8_t sh = (uint8_t)(k > 14u ? k - 13u : 1u);
+                const int32_t hl[2] = {(int32_t)hdt, (int32_t)((uint32_t)g_a[KFW_AT(5u)] >> sh)};
+                const int32_t st[4] = {g_b[KFW_AT(4u)], g_a[KFW_AT(5u)], g_b[KFW_AT(5u)],
+                                       g_a[KFW_AT(6u)]};
+#undef KFW_AT
+                QAHRS_AVRSIM_START();
+                qahrs_quat_add_gyro16(&q, qs, &w, (i & 1u) ? st : NULL, hl[0], hl[1]);
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                               7u * (uint32_t)q.z);

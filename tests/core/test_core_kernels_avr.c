@@ -106,7 +106,7 @@ static const int32_t edges[] = {0,
  * for |eps| < 2^-7), at the branch boundary, or far away (the precise branch, |q|^2 from 0.03,
  * below the clamp at 1/4, to 2.9); one pair in five instead puts q near an axis (one component
  * +-sqrt(1 + eps), the others tiny), eps in the series range and at its edges. */
-static void renorm_operands(long i, int32_t *a, int32_t *b)
+static void renorm_operands(long i, int32_t *a, int32_t *b, double edge_eps)
 {
     const double th = (double)rnd() / 4294967296.0 * 6.283185307179586;
     double eps;
@@ -115,7 +115,7 @@ static void renorm_operands(long i, int32_t *a, int32_t *b)
          * eps across the series range and its edges (d28 = +-(2^21 - 1) and beyond): the
          * extreme component and sign patterns of the series branch's 32 x 24 products */
         static const int32_t tiny[] = {0, 1, -1, 0xFF, -0x100, 0x7FFF, -0x8000, 0x1FF};
-        const double edge = ((rnd() & 1) ? 1.0 : -1.0) * (0.0078125 - 4e-9 * (rnd() % 5));
+        const double edge = ((rnd() & 1) ? 1.0 : -1.0) * (edge_eps - 4e-9 * (rnd() % 5));
         const double ee = (rnd() & 1) ? ((double)rnd() / 4294967296.0 - 0.5) * 0.0156 : edge;
         const double w = sqrt(1.0 + ee) * 1073741824.0;
         *a = (i & 1) ? tiny[rnd() % 8u] : (int32_t)lround((rnd() & 1) ? w : -w);
@@ -133,7 +133,7 @@ static void renorm_operands(long i, int32_t *a, int32_t *b)
         eps = (double)rnd() / 4294967296.0 * 2.9 - 0.97;
         break; /* far: 0.03 .. 2.9 */
     default:
-        eps = (i & 8) ? 0.0078125 : -0.0078125;
+        eps = (i & 8) ? edge_eps : -edge_eps;
         break; /* branch edge */
     }
     const double r = sqrt(0.5 * (1.0 + eps)) * 1073741824.0;
@@ -206,6 +206,39 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                          7u * (uint32_t)q.z);
     }
+    if (op == 16) {
+#define AT(m) ((k + (m)) % n)
+#define T30(v) ((int32_t)((uint32_t)(v) << 1) >> 1)
+        qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
+        const int32_t qh = b[AT(3u)], qh2 = a[AT(4u)];
+        const qahrs_dtheta_t d = {{T30(a[AT(2u)]), T30(b[AT(2u)]), T30(a[AT(3u)])},
+                                  {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                   (int16_t)(qh2 >> 16)}};
+        const int32_t st[4] = {b[AT(4u)], a[AT(5u)], b[AT(5u)], a[AT(6u)]};
+#undef T30
+#undef AT
+        qahrs_quat_add_dtheta16_c(&q, &d, (k & 1u) ? st : NULL);
+        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                         7u * (uint32_t)q.z);
+    }
+    if (op == 18) {
+#define AT(m) ((k + (m)) % n)
+        qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
+        const int32_t qh = b[AT(3u)], qh2 = a[AT(4u)];
+        const int16_t qs[4] = {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                               (int16_t)(qh2 >> 16)};
+        const qahrs_vec3_t w = {a[AT(2u)], b[AT(2u)], a[AT(3u)]};
+        const uint32_t hb = (uint32_t)b[AT(5u)];
+        const uint32_t hdt = hb >> (2u + (hb & 15u));
+        const unsigned kb = 32u - qahrs_clz32(hdt);
+        const int32_t hl[2] = {(int32_t)hdt,
+                               (int32_t)((uint32_t)a[AT(5u)] >> (kb > 14u ? kb - 13u : 1u))};
+        const int32_t st[4] = {b[AT(4u)], a[AT(5u)], b[AT(5u)], a[AT(6u)]};
+#undef AT
+        qahrs_quat_add_gyro16_c(&q, qs, &w, (k & 1u) ? st : NULL, hl[0], hl[1]);
+        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                         7u * (uint32_t)q.z);
+    }
     if (op == 12) {
         const unsigned j1 = (k + 1u) % n;
         int32_t g[4] = {a[k], b[k], a[j1], b[j1]}, st[4];
@@ -240,6 +273,12 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         qahrs_quat_to_q15(&q, o);
         return (int32_t)((uint32_t)(int32_t)o[0] + 3u * (uint32_t)(int32_t)o[1] +
                          5u * (uint32_t)(int32_t)o[2] + 7u * (uint32_t)(int32_t)o[3]);
+    }
+    if (op == 17) {
+        qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
+        qahrs_quat_renormalize_near(&q);
+        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
+                         7u * (uint32_t)q.z);
     }
     if (op == 9) {
         qahrs_quat_t q = {a[k], b[k], a[j], b[j]};
@@ -292,7 +331,16 @@ static void check_op(uint8_t op, const char *name)
         for (uint8_t k = 0; k < n; k++) {
             const long i = done + k;
             if (op == 9) {
-                renorm_operands(i, &a[k], &b[k]);
+                renorm_operands(i, &a[k], &b[k], 0.0078125);
+            } else if (op == 17) {
+                /* near-unit quaternions (series branch |e| < 2^23: |eps| < 2^-7) with its edge
+                 * at 2^-7, far ones, and one vector in four from the general operand stream
+                 * (components >= 1, INT32_MIN, byte patterns: the split's range test) */
+                if (i % 4 == 3) {
+                    operands(i, &a[k], &b[k]);
+                } else {
+                    renorm_operands(i, &a[k], &b[k], 0.0078125);
+                }
             } else if (op == 14 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 60000) {
                 /* filter-sized operands: every component in [-1/2, 1/2) (Q2.30) */
                 a[k] = (int32_t)(rnd() >> 2) - (1 << 29);
@@ -303,6 +351,25 @@ static void check_op(uint8_t op, const char *name)
                                               -0x40000000, INT32_MIN + 3};
                 a[k] = thr[rnd() % 6u] + (int32_t)(rnd() % 7u) - 3;
                 b[k] = (int32_t)((rnd() & 0xFFFF8000u) | 0x4000u);
+            } else if (op == 16 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 60000) {
+                /* the block scaling's rounding ties (t = m 2^s + 2^(s-1)), its saturation
+                 * (t just below 2^(15+s): round(t / 2^s) = 2^15 -> 32767), every s from 0 to
+                 * 15 in turn, one or three such t per vector, random qs, q, step */
+                const unsigned sh = (unsigned)(i % 16);
+                const uint32_t rr = rnd();
+                int32_t t;
+                if (sh == 0u) {
+                    t = (int32_t)(rr & 0xFFFFu) - 0x8000;
+                } else if (rr & 1u) {
+                    t = (int32_t)((((rr >> 1) & 0x7FFFu) << sh) | (1u << (sh - 1u)));
+                } else {
+                    t = (int32_t)((1u << (15u + sh)) - (1u << (sh - 1u))) + (int32_t)(rr % 5u) - 2;
+                }
+                if ((rr >> 20) & 1u) {
+                    t = -t;
+                }
+                a[k] = t;
+                b[k] = (i % 3 == 0) ? t : (int32_t)rnd();
             } else if (op == 11 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 45000) {
                 /* t = m 2^15 + 2^14 times an odd qs is an exact rounding tie of the product */
                 a[k] = (int32_t)((rnd() & 0xFFFF8000u) | 0x4000u);
@@ -431,6 +498,15 @@ static void test_quat_renormalize_bit_exact(void **state)
     check_op(9, "qahrs_quat_renormalize");
 }
 
+/* Madgwick renormalisation: |q|^2 within 2^-7 of 1 (series branch), at that edge (e = +-2^23
+ * and its lattice neighbours), near an axis, far from 1 and arbitrary components (the split's
+ * range test, the fallback to qahrs_quat_renormalize). */
+static void test_quat_renormalize_near_bit_exact(void **state)
+{
+    (void)state;
+    check_op(17, "qahrs_quat_renormalize_near");
+}
+
 /* Jacobian products: full-range 16-bit q and u, v (INT16_MIN, byte patterns, random), with and
  * without the J_x^T v part; checksum of the four sums. */
 static void test_quat_rows13_grad_bit_exact(void **state)
@@ -447,6 +523,25 @@ static void test_quat_add_dtheta_bit_exact(void **state)
 {
     (void)state;
     check_op(11, "qahrs_quat_add_dtheta");
+}
+
+/* Gyro increment with 16 x 16 products: the operands of op 11 with t in the kernel's domain
+ * [-2^30, 2^30) (every block exponent s = 0..15, both final-shift modes, the R = 0 copy), plus
+ * 30,000 vectors of block-scaling rounding ties and of the +2^15 saturation for every s, with
+ * and without the step; checksum of the four updated components. */
+static void test_quat_add_dtheta16_bit_exact(void **state)
+{
+    (void)state;
+    check_op(16, "qahrs_quat_add_dtheta16");
+}
+
+/* The whole gyro increment (clamp, theta = w dt/2, qahrs_quat_add_dtheta16): w from the operand
+ * stream (edges, INT32_MIN/MAX, random magnitudes: clamped at +lim, at -lim and not), hdt and
+ * lim of random magnitudes inside the domain, with and without the step; checksum of q. */
+static void test_quat_add_gyro16_bit_exact(void **state)
+{
+    (void)state;
+    check_op(18, "qahrs_quat_add_gyro16");
 }
 
 /* Gradient step: g of every magnitude (block exponents from left shifts to 18-bit right
@@ -496,8 +591,11 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_vec3_unit_q30_bit_exact),
         cmocka_unit_test(test_vec3_unit_q30_24_bit_exact),
         cmocka_unit_test(test_quat_renormalize_bit_exact),
+        cmocka_unit_test(test_quat_renormalize_near_bit_exact),
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
         cmocka_unit_test(test_quat_add_dtheta_bit_exact),
+        cmocka_unit_test(test_quat_add_dtheta16_bit_exact),
+        cmocka_unit_test(test_quat_add_gyro16_bit_exact),
         cmocka_unit_test(test_grad_step_bit_exact),
         cmocka_unit_test(test_quat_to_q15_bit_exact),
         cmocka_unit_test(test_marg_objective_bit_exact),
