@@ -168,14 +168,10 @@ static void block13(const int32_t *in, int16_t *out, uint8_t n)
 static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int32_t *a,
                         int32_t *step)
 {
-    const qahrs_quat_t *q = &f->q;
     int32_t fg[3], g[4];
     int16_t u[3];
-    /* f_g = r3 - a in Q3.29: a Q2.30 product equals twice the value in Q3.29 */
-    fg[0] = qahrs_mul_q30_24(q->x, q->z) - qahrs_mul_q30_24(q->w, q->y) - (a[0] >> 1);
-    fg[1] = qahrs_mul_q30_24(q->y, q->z) + qahrs_mul_q30_24(q->w, q->x) - (a[1] >> 1);
-    fg[2] = (int32_t)0x20000000L - qahrs_mul_q30_24(q->x, q->x) - qahrs_mul_q30_24(q->y, q->y) -
-            (a[2] >> 1);
+    /* f_g = r3 - a in Q3.29 (qahrs_vec.h; an AVR kernel where available) */
+    qahrs_imu_objective(&f->q, a, fg);
     /* (an all-zero f_g block scales to zeros and ends in g = 0 below: no test of its own) */
     block13(fg, u, 3);
     qahrs_quat_rows13_grad(qs, u, g, 0u); /* g = J_z^T u (halved) */
@@ -192,15 +188,15 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
  * 0, hz]. As |h| = |m| = 1, sqrt(hx^2 + hy^2) = sqrt(1 - hz^2): only hz = r3 . m is formed (saves
  * 11 products). */
 __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, const int32_t *a,
-                                                     const int32_t *m, int32_t *fv)
+                                                     const qahrs_vec3_prep_t *m, int32_t *fv)
 {
     /* qahrs_vec.h: the steps above as one function (an AVR kernel where available) */
-    qahrs_marg_objective(q, a, m, fv);
+    qahrs_marg_objective_l(q, a, m, fv);
 }
 
 /* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */
 __attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs,
-                                                   const int32_t *a, const int32_t *m,
+                                                   const int32_t *a, const qahrs_vec3_prep_t *m,
                                                    int32_t *step)
 {
     int32_t fv[6]; /* u, v (Q4.28) */
@@ -252,12 +248,13 @@ void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                 const qahrs_vec3_t *accel, const qahrs_vec3_t *mag)
 {
     qahrs_dtheta_t d;
-    int32_t a[3], m[3], step[4];
+    int32_t a[3], step[4];
+    qahrs_vec3_prep_t m;
     uint8_t have = 0;
     qahrs_quat_to_q15(&f->q, d.qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_q30_24(accel, a) == QAHRS_OK) {
-        if (qahrs_vec3_unit_q30_24(mag, m) == QAHRS_OK) {
-            have = grad_marg(f, d.qs, a, m, step);
+        if (qahrs_vec3_prep(mag, &m) == QAHRS_OK) {
+            have = grad_marg(f, d.qs, a, &m, step);
         } else {
             have = grad_imu(f, d.qs, a, step);
         }

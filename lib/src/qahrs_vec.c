@@ -312,6 +312,37 @@ int qahrs_vec3_unit_q30_24(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 }
 #endif
 
+/* ---- Madgwick gradient path: qahrs_vec3_prep (see qahrs_vec.h) ------------------------------ */
+/* On AVR the third entry of port/avr/kernels/qahrs_unit_avr.S (bit-exact with this C version:
+ * tests/core/test_core_kernels_avr). */
+#if defined(QAHRS_VEC3_UNIT_Q30_KERNEL)
+int qahrs_vec3_prep_avr(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p);
+
+int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p)
+{
+    return qahrs_vec3_prep_avr(v, p);
+}
+#else
+int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p)
+{
+    const int32_t in[3] = {v->x, v->y, v->z};
+    const uint32_t m = qahrs_abs32(in[0]) | qahrs_abs32(in[1]) | qahrs_abs32(in[2]);
+    if (m == 0u) {
+        p->c[0] = p->c[1] = p->c[2] = 0;
+        p->n28 = 0;
+        return QAHRS_ERR_DEGENERATE;
+    }
+    const uint8_t z = qahrs_clz32(m);
+    for (uint8_t i = 0; i < 3u; i++) {
+        p->c[i] = z >= 2u ? (int32_t)((uint32_t)in[i] << (uint8_t)(z - 2u))
+                          : in[i] >> (uint8_t)(2u - z);
+    }
+    p->n28 = SUMSQ_Q28(p->c, 3);
+    return QAHRS_OK;
+}
+#endif
+/* ---- end of the Madgwick gradient path block ------------------------------------------------ */
+
 int qahrs_vec3_normalize(const qahrs_vec3_t *v, qahrs_vec3_t *out)
 {
     qahrs_q30_t u[3];

@@ -20,6 +20,11 @@
  * 14 qahrs_marg_objective with q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3},
  * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights),
  * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8.
+ * Ops 40..42 (gradient path, fw_grad_ops() below): 40 qahrs_imu_objective with
+ * q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3}: checksum of fg (odd weights),
+ * 41 qahrs_vec3_prep, operands as op 8: checksum of c, n28 (odd weights) + 9 * status,
+ * 42 qahrs_marg_objective_l with q, a as op 40 and p = {{b_i+3, a_i+4, b_i+4}, a_i+5} (odd i:
+ * p = qahrs_vec3_prep of that vector, a realistic c and n28): checksum of the six outputs.
  */
 #include <stdint.h>
 
@@ -36,6 +41,50 @@ volatile int32_t g_a[KFW_BATCH];
 volatile int32_t g_b[KFW_BATCH];
 volatile int32_t g_r[KFW_BATCH];
 
+/* The gradient-path ops 40..42 (see the header); element i of a batch of n. */
+static int32_t fw_grad_ops(uint8_t op, uint8_t i, uint8_t n)
+{
+#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
+    const qahrs_quat_t q = {g_a[i], g_b[i], g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
+    const int32_t va[3] = {g_a[KFW_AT(2u)], g_b[KFW_AT(2u)], g_a[KFW_AT(3u)]};
+    uint32_t sum = 0;
+    if (op == 40) {
+        int32_t fg[3];
+        QAHRS_AVRSIM_START();
+        qahrs_imu_objective(&q, va, fg);
+        QAHRS_AVRSIM_STOP();
+        for (uint8_t t = 0; t < 3u; t++) {
+            sum += (uint32_t)(2u * t + 1u) * (uint32_t)fg[t];
+        }
+    } else if (op == 41) {
+        const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
+        const qahrs_vec3_t v = {g_a[i] >> ((uint32_t)g_b[i] & 31u), g_b[i],
+                                g_a[j] >> ((uint32_t)g_b[j] & 31u)};
+        qahrs_vec3_prep_t p;
+        QAHRS_AVRSIM_START();
+        const int rc = qahrs_vec3_prep(&v, &p);
+        QAHRS_AVRSIM_STOP();
+        sum = (uint32_t)p.c[0] + 3u * (uint32_t)p.c[1] + 5u * (uint32_t)p.c[2] + 7u * p.n28 +
+              9u * (uint32_t)rc;
+    } else if (op == 42) {
+        qahrs_vec3_prep_t p = {{g_b[KFW_AT(3u)], g_a[KFW_AT(4u)], g_b[KFW_AT(4u)]},
+                               (uint32_t)g_a[KFW_AT(5u)]};
+        if (i & 1u) {
+            const qahrs_vec3_t v = {p.c[0], p.c[1], p.c[2]};
+            (void)qahrs_vec3_prep(&v, &p);
+        }
+        int32_t fv[6];
+        QAHRS_AVRSIM_START();
+        qahrs_marg_objective_l(&q, va, &p, fv);
+        QAHRS_AVRSIM_STOP();
+        for (uint8_t t = 0; t < 6u; t++) {
+            sum += (uint32_t)(2u * t + 1u) * (uint32_t)fv[t];
+        }
+    }
+#undef KFW_AT
+    return (int32_t)sum;
+}
+
 int main(void)
 {
 #if defined(QAHRS_AVR_KERNELS)
@@ -51,7 +100,9 @@ int main(void)
         }
         for (uint8_t i = 0; i < n; i++) {
             int32_t a = g_a[i], b = g_b[i], r = 0;
-            if (op == 1) {
+            if (op >= 40u) {
+                r = fw_grad_ops(op, i, n);
+            } else if (op == 1) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_mul_q30_24(a, b);
                 QAHRS_AVRSIM_STOP();

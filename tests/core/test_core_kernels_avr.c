@@ -166,9 +166,49 @@ static void operands(long i, int32_t *a, int32_t *b)
     }
 }
 
+/* Host references of the gradient-path ops 40..42 (fw_core_kernels.c, fw_grad_ops()). */
+static int32_t reference_grad(uint8_t op, const int32_t *a, const int32_t *b, uint8_t k, uint8_t n)
+{
+#define AT(m) ((k + (m)) % n)
+    const qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
+    const int32_t va[3] = {a[AT(2u)], b[AT(2u)], a[AT(3u)]};
+    uint32_t sum = 0;
+    if (op == 40) {
+        int32_t fg[3];
+        qahrs_imu_objective_c(&q, va, fg);
+        for (unsigned t = 0; t < 3u; t++) {
+            sum += (uint32_t)(2u * t + 1u) * (uint32_t)fg[t];
+        }
+    } else if (op == 41) { /* host build: the C function */
+        const unsigned j = k + 1u < n ? k + 1u : 0u;
+        const qahrs_vec3_t v = {a[k] >> ((uint32_t)b[k] & 31u), b[k],
+                                a[j] >> ((uint32_t)b[j] & 31u)};
+        qahrs_vec3_prep_t p;
+        const int rc = qahrs_vec3_prep(&v, &p);
+        sum = (uint32_t)p.c[0] + 3u * (uint32_t)p.c[1] + 5u * (uint32_t)p.c[2] + 7u * p.n28 +
+              9u * (uint32_t)rc;
+    } else if (op == 42) {
+        qahrs_vec3_prep_t p = {{b[AT(3u)], a[AT(4u)], b[AT(4u)]}, (uint32_t)a[AT(5u)]};
+        if (k & 1u) {
+            const qahrs_vec3_t v = {p.c[0], p.c[1], p.c[2]};
+            (void)qahrs_vec3_prep(&v, &p);
+        }
+        int32_t fv[6];
+        qahrs_marg_objective_l_c(&q, va, &p, fv);
+        for (unsigned t = 0; t < 6u; t++) {
+            sum += (uint32_t)(2u * t + 1u) * (uint32_t)fv[t];
+        }
+    }
+#undef AT
+    return (int32_t)sum;
+}
+
 /* The host reference of op `op` for element k of a batch of n. */
 static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t k, uint8_t n)
 {
+    if (op >= 40u) {
+        return reference_grad(op, a, b, k, n);
+    }
     if (op == 1) {
         return qahrs_mul_q30_24_c(a[k], b[k]);
     }
@@ -293,7 +333,8 @@ static void check_op(uint8_t op, const char *name)
             const long i = done + k;
             if (op == 9) {
                 renorm_operands(i, &a[k], &b[k]);
-            } else if (op == 14 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 60000) {
+            } else if ((op == 14 || op == 40 || op == 42) && i >= NEDGES * NEDGES + 30000 &&
+                       i < NEDGES * NEDGES + 60000) {
                 /* filter-sized operands: every component in [-1/2, 1/2) (Q2.30) */
                 a[k] = (int32_t)(rnd() >> 2) - (1 << 29);
                 b[k] = (int32_t)(rnd() >> 2) - (1 << 29);
@@ -475,6 +516,33 @@ static void test_marg_objective_bit_exact(void **state)
     check_op(14, "qahrs_marg_objective");
 }
 
+/* IMU objective f_g = r3 - a: arbitrary int32 q, a (every wrap of the modulo-2^32 definition)
+ * and 30,000 filter-sized vectors; checksum of the three values. */
+static void test_imu_objective_bit_exact(void **state)
+{
+    (void)state;
+    check_op(40, "qahrs_imu_objective");
+}
+
+/* Field preparation (power-of-two scaling and |c|^2): components of every magnitude (as op 8:
+ * every clz, incl. z = 0 and 1, INT32_MIN), zero vectors (status -3); checksum of c, n28 and
+ * the status. */
+static void test_vec3_prep_bit_exact(void **state)
+{
+    (void)state;
+    check_op(41, "qahrs_vec3_prep");
+}
+
+/* Field-length-free MARG objective: arbitrary int32 q, a, c, n28 (n28 - bzh^2 <= 0 for the
+ * square root, both saturations of bxh15, bzh15, l4 from bits 15..30 of any n28), every other
+ * vector with p from qahrs_vec3_prep (realistic c, n28), and 30,000 filter-sized q, a;
+ * checksum of u and v. */
+static void test_marg_objective_l_bit_exact(void **state)
+{
+    (void)state;
+    check_op(42, "qahrs_marg_objective_l");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -501,6 +569,9 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_grad_step_bit_exact),
         cmocka_unit_test(test_quat_to_q15_bit_exact),
         cmocka_unit_test(test_marg_objective_bit_exact),
+        cmocka_unit_test(test_imu_objective_bit_exact),
+        cmocka_unit_test(test_vec3_prep_bit_exact),
+        cmocka_unit_test(test_marg_objective_l_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

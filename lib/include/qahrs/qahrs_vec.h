@@ -286,6 +286,100 @@ static inline void qahrs_marg_objective_c(const qahrs_quat_t *q, const int32_t a
 #define qahrs_marg_objective(q, a, m, fv) qahrs_marg_objective_c((q), (a), (m), (fv))
 #endif
 
+/* ---- Madgwick gradient path, field-length-free MARG objective and IMU objective ----------- */
+
+/**
+ * @brief Gravity objective of the Madgwick IMU step (portable reference): f_g = r3(q) - a in
+ * Q3.29 (a Q2.30 product equals twice the value in Q3.29), from six qahrs_mul_q30_24() products,
+ * modulo 2^32: fg[0] = xz - wy - (a0 >> 1), fg[1] = yz + wx - (a1 >> 1),
+ * fg[2] = 2^29 - xx - yy - (a2 >> 1). qahrs_imu_objective() is this, or on AVR a bit-exact
+ * kernel (port/avr/kernels/qahrs_rows_avr.S, second entry).
+ */
+static inline void qahrs_imu_objective_c(const qahrs_quat_t *q, const int32_t a[3], int32_t fg[3])
+{
+    const uint32_t xz = (uint32_t)qahrs_mul_q30_24_c(q->x, q->z);
+    const uint32_t wy = (uint32_t)qahrs_mul_q30_24_c(q->w, q->y);
+    const uint32_t yz = (uint32_t)qahrs_mul_q30_24_c(q->y, q->z);
+    const uint32_t wx = (uint32_t)qahrs_mul_q30_24_c(q->w, q->x);
+    const uint32_t xx = (uint32_t)qahrs_mul_q30_24_c(q->x, q->x);
+    const uint32_t yy = (uint32_t)qahrs_mul_q30_24_c(q->y, q->y);
+    fg[0] = (int32_t)(xz - wy - (uint32_t)(a[0] >> 1));
+    fg[1] = (int32_t)(yz + wx - (uint32_t)(a[1] >> 1));
+    fg[2] = (int32_t)(0x20000000u - xx - yy - (uint32_t)(a[2] >> 1));
+}
+#if defined(QAHRS_AVR_KERNELS)
+/** @brief AVR kernel of qahrs_imu_objective_c() (port/avr/kernels/qahrs_rows_avr.S), bit-exact. */
+void qahrs_imu_objective_avr(const void *q, const int32_t *a, int32_t *fg);
+#define qahrs_imu_objective(q, a, fg) qahrs_imu_objective_avr((q), (a), (fg))
+#else
+#define qahrs_imu_objective(q, a, fg) qahrs_imu_objective_c((q), (a), (fg))
+#endif
+
+/** @brief A vector scaled by a power of two for qahrs_marg_objective_l() (see qahrs_vec3_prep()). */
+typedef struct {
+    int32_t c[3];  /**< the vector times 2^s, largest |component| in [2^29, 2^30] (Q2.30: [1/2, 1]) */
+    uint32_t n28;  /**< qahrs_sumsq_q28(c, 3): |c|^2 in Q4.28, in [2^26, 3 * 2^28) */
+} qahrs_vec3_prep_t;
+
+/**
+ * @brief Scale a Q16.16 vector by a power of two (no rounding for inputs below 2^29) and form its
+ * squared length, the input of qahrs_marg_objective_l() instead of a unit vector: with
+ * z = clz(OR |v_i|), c_i = v_i * 2^(z - 2) for z >= 2, else v_i >> (2 - z) (arithmetic);
+ * n28 = qahrs_sumsq_q28(c, 3). No square root, no product of c. On AVR a bit-exact kernel
+ * (third entry of port/avr/kernels/qahrs_unit_avr.S).
+ * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (p zeroed).
+ */
+int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p);
+
+/**
+ * @brief MARG objective values and Jacobian weights from the UNNORMALISED field c of
+ * qahrs_vec3_prep() (portable reference), scaled by L^2 / 4 (L = |c|, in [1/2, 1.74)):
+ * with r = rows 1 and 3 of R(q) (qahrs_quat_rows13), bz = sum mul_q30_24(r3_j, c_j) (= hz),
+ * bzh = bz >> 1, bxh = qahrs_sqrt_q30(n28 - mul_q30(bzh, bzh)) (= sqrt(hx^2 + hy^2) / 2, since
+ * |h| = |c|: no unit field needed), bx = 2 bxh, bzh15, bxh15 their qahrs_q30_to_q15(),
+ * l4 = (int16_t)(n28 >> 15) (L^2 / 4 in Q1.15), fg_i = (r3_i >> 2) - (a_i >> 2),
+ * fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 3) - (c_i >> 3):
+ * fv[i] = u_i = mul_q15x32(fg_i, l4) + mul_q15x32(fb_i, bzh15), fv[3 + i] = v_i =
+ * mul_q15x32(fb_i, bxh15) (modulo 2^32). For a unit c this is qahrs_marg_objective() / 4 up to
+ * rounding; for any |c| it is (L^2 / 4) (u, v) of the unit field, and the common factor drops
+ * out of the normalised step. The field's length then needs no precision (the weight l4 only
+ * scales f_g against f_b, a relative error of < 2^-11), so m skips the precise 1/|m|.
+ * qahrs_marg_objective_l() is this, or on AVR a bit-exact kernel
+ * (port/avr/kernels/qahrs_objl_avr.S).
+ */
+static inline void qahrs_marg_objective_l_c(const qahrs_quat_t *q, const int32_t a[3],
+                                            const qahrs_vec3_prep_t *p, int32_t fv[6])
+{
+    int32_t r[6];
+    qahrs_quat_rows13(q, r);
+    const int32_t *r1 = &r[0], *r3 = &r[3], *c = p->c;
+    const int32_t bz = (int32_t)((uint32_t)qahrs_mul_q30_24(r3[0], c[0]) +
+                                 (uint32_t)qahrs_mul_q30_24(r3[1], c[1]) +
+                                 (uint32_t)qahrs_mul_q30_24(r3[2], c[2]));
+    const int32_t bzh = bz >> 1;
+    const int32_t bxh = qahrs_sqrt_q30((int32_t)(p->n28 - (uint32_t)qahrs_mul_q30(bzh, bzh)));
+    const int32_t bx = (int32_t)((uint32_t)bxh << 1);
+    const int16_t bxh15 = qahrs_q30_to_q15(bxh), bzh15 = qahrs_q30_to_q15(bzh);
+    const int16_t l4 = (int16_t)(uint16_t)(p->n28 >> 15);
+    for (uint8_t i = 0; i < 3u; i++) {
+        const int32_t fg = (int32_t)((uint32_t)(r3[i] >> 2) - (uint32_t)(a[i] >> 2));
+        const int32_t s = (int32_t)((uint32_t)qahrs_mul_q30_24(bx, r1[i]) +
+                                    (uint32_t)qahrs_mul_q30_24(bz, r3[i]));
+        const int32_t fb = (int32_t)((uint32_t)(s >> 3) - (uint32_t)(c[i] >> 3));
+        fv[i] = (int32_t)((uint32_t)qahrs_mul_q15x32(fg, l4) + (uint32_t)qahrs_mul_q15x32(fb, bzh15));
+        fv[3u + i] = qahrs_mul_q15x32(fb, bxh15);
+    }
+}
+#if defined(QAHRS_AVR_KERNELS)
+/** @brief AVR kernel of qahrs_marg_objective_l_c() (port/avr/kernels/qahrs_objl_avr.S), bit-exact. */
+void qahrs_marg_objective_l_avr(const void *q, const int32_t *a, const void *p, int32_t *fv);
+#define qahrs_marg_objective_l(q, a, p, fv) qahrs_marg_objective_l_avr((q), (a), (p), (fv))
+#else
+#define qahrs_marg_objective_l(q, a, p, fv) qahrs_marg_objective_l_c((q), (a), (p), (fv))
+#endif
+
+/* ---- end of the Madgwick gradient path block ------------------------------------------------ */
+
 /**
  * @brief Sum of squares of n int32 values divided by 2^32 (for Q2.30 inputs: the squared norm in
  * Q4.28), from 16 x 16 products only; underestimates by less than 2 LSB per value. Requires the result < 2^32.

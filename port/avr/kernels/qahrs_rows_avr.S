@@ -228,3 +228,119 @@ qahrs_quat_rows13_avr:
     pop  r4
     ret
     .size qahrs_quat_rows13_avr, .-qahrs_quat_rows13_avr
+
+/* qahrs_imu_objective_avr (C reference qahrs_imu_objective_c in lib/include/qahrs/qahrs_vec.h):
+ * f_g = r3(q) - a in Q3.29 from six products through the same local routine mul24, modulo 2^32:
+ *     fg[0] = xz - wy - (a0 >> 1),  fg[1] = yz + wx - (a1 >> 1),  fg[2] = 2^29 - xx - yy - (a2 >> 1)
+ * avr-gcc ABI: q in r25:r24, a in r23:r22, fg in r21:r20. Call-saved registers used are pushed.
+ * Bit-exact with the C reference (tests/core/test_core_kernels_avr, op 16). */
+
+/* r4..r7 -= (a_i >> 1), a_i at X (advanced by 4); X (r26, r27 = P3, P4) is free between products */
+.macro SUBA
+    movw r26, r14
+    ld   r18, X+
+    ld   r19, X+
+    ld   r20, X+
+    ld   r21, X+
+    movw r14, r26
+    asr  r21
+    ror  r20
+    ror  r19
+    ror  r18
+    sub  r4, r18
+    sbc  r5, r19
+    sbc  r6, r20
+    sbc  r7, r21
+.endm
+
+/* fg[k] = r4..r7 */
+.macro STFG k
+    std  Y+4*\k+0, r4
+    std  Y+4*\k+1, r5
+    std  Y+4*\k+2, r6
+    std  Y+4*\k+3, r7
+.endm
+
+    .global qahrs_imu_objective_avr
+    .type qahrs_imu_objective_avr, @function
+qahrs_imu_objective_avr:
+    push r4
+    push r5
+    push r6
+    push r7
+    push r14
+    push r15
+    push r16
+    push r17
+    push r28
+    push r29
+    movw r30, r24          /* Z = q */
+    movw r14, r22          /* a (walking) */
+    movw r28, r20          /* Y = fg */
+    clr  ZERO
+    /* fg[0] = xz - wy - (a0 >> 1) */
+    MUL24 OX, OZ
+    SAVE r4, r5, r6, r7
+    MUL24 OW, OY
+    sub  r4, P2
+    sbc  r5, P3
+    sbc  r6, P4
+    sbc  r7, P5
+    SUBA
+    STFG 0
+    /* fg[1] = yz + wx - (a1 >> 1) */
+    MUL24 OY, OZ
+    SAVE r4, r5, r6, r7
+    MUL24 OW, OX
+    add  r4, P2
+    adc  r5, P3
+    adc  r6, P4
+    adc  r7, P5
+    SUBA
+    STFG 1
+    /* fg[2] = 2^29 - (xx + yy + (a2 >> 1)) */
+    MUL24 OX, OX
+    SAVE r4, r5, r6, r7
+    MUL24 OY, OY
+    add  r4, P2
+    adc  r5, P3
+    adc  r6, P4
+    adc  r7, P5
+    movw r26, r14
+    ld   r18, X+
+    ld   r19, X+
+    ld   r20, X+
+    ld   r21, X+
+    asr  r21
+    ror  r20
+    ror  r19
+    ror  r18
+    add  r4, r18
+    adc  r5, r19
+    adc  r6, r20
+    adc  r7, r21
+    ldi  r18, 0x00         /* 2^29 - t */
+    ldi  r19, 0x00
+    ldi  r20, 0x00
+    ldi  r21, 0x20
+    sub  r18, r4
+    sbc  r19, r5
+    sbc  r20, r6
+    sbc  r21, r7
+    std  Y+8, r18
+    std  Y+9, r19
+    std  Y+10, r20
+    std  Y+11, r21
+    clr  r1
+    pop  r29
+    pop  r28
+    pop  r17
+    pop  r16
+    pop  r15
+    pop  r14
+    pop  r7
+    pop  r6
+    pop  r5
+    pop  r4
+    ret
+    .size qahrs_imu_objective_avr, .-qahrs_imu_objective_avr
