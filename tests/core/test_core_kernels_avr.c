@@ -187,6 +187,8 @@ static int32_t reference_grad(uint8_t op, const int32_t *a, const int32_t *b, ui
         const int rc = qahrs_vec3_prep(&v, &p);
         sum = (uint32_t)p.c[0] + 3u * (uint32_t)p.c[1] + 5u * (uint32_t)p.c[2] + 7u * p.n28 +
               9u * (uint32_t)rc;
+    } else if (op == 43) {
+        sum = (uint32_t)qahrs_sqrt_q30_nr_c(a[k]);
     } else if (op == 42) {
         qahrs_vec3_prep_t p = {{b[AT(3u)], a[AT(4u)], b[AT(4u)]}, (uint32_t)a[AT(5u)]};
         if (k & 1u) {
@@ -333,6 +335,9 @@ static void check_op(uint8_t op, const char *name)
             const long i = done + k;
             if (op == 9) {
                 renorm_operands(i, &a[k], &b[k]);
+            } else if (op == 43 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 60000) {
+                a[k] = (int32_t)(rnd() % (3u << 28)) + (1 << 24);
+                b[k] = 0;
             } else if ((op == 14 || op == 40 || op == 42) && i >= NEDGES * NEDGES + 30000 &&
                        i < NEDGES * NEDGES + 60000) {
                 /* filter-sized operands: every component in [-1/2, 1/2) (Q2.30) */
@@ -543,6 +548,14 @@ static void test_marg_objective_l_bit_exact(void **state)
     check_op(42, "qahrs_marg_objective_l");
 }
 
+/* Square root by one Newton step on the table rsqrt: every even shift (the operand stream's
+ * magnitudes), x <= 0, INT32_MAX, and 30,000 values in the filter's range [2^24, 3 2^28). */
+static void test_sqrt_q30_nr_bit_exact(void **state)
+{
+    (void)state;
+    check_op(43, "qahrs_sqrt_q30_nr");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -572,6 +585,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_imu_objective_bit_exact),
         cmocka_unit_test(test_vec3_prep_bit_exact),
         cmocka_unit_test(test_marg_objective_l_bit_exact),
+        cmocka_unit_test(test_sqrt_q30_nr_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

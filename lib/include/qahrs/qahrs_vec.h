@@ -332,10 +332,52 @@ typedef struct {
 int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p);
 
 /**
+ * @brief sqrt(x) for x in Q2.30 (portable reference), result Q2.30, 0 for x <= 0: one Newton
+ * (Heron) step on the fast table rsqrt instead of the precise rsqrt and a full product
+ * (qahrs_sqrt_q30()): k = clz(x) & ~1, t = (x << k) >> 2 (in [2^28, 2^30)),
+ * y0 = qahrs_rsqrt_mant_fast(x << k), e = y0 - 2^15, s0 = t + mul_q15x32(t, e) (~ sqrt(t)),
+ * r = t - mul_q30(s0, s0), s1 = s0 + ((mul16su((int16_t)((r + 2) >> 2), y0) + 2^13) >> 14)
+ * (|r| < 2^17 from the table bound, modulo 2^32); sqrt(x) = s1 2^(1 - k/2) (rounded half up
+ * for k >= 4). Relative error ~1e-9 (the residual of one step on a 3.2e-5 start, and the
+ * rounding of r), against ~1e-8 for qahrs_sqrt_q30(); on AVR a local routine of
+ * port/avr/kernels/qahrs_objl_avr.S (global entry qahrs_sqrt_q30_nr_avr, bit-exact).
+ */
+static inline int32_t qahrs_sqrt_q30_nr_c(int32_t x)
+{
+    if (x <= 0) {
+        return 0;
+    }
+    const uint8_t k = (uint8_t)(qahrs_clz32((uint32_t)x) & 0xFEu);
+    const uint32_t mm = (uint32_t)x << k;
+    const uint16_t y0 = qahrs_rsqrt_mant_fast(mm);
+    const int16_t e = (int16_t)(y0 - 32768u);
+    const int32_t t = (int32_t)(mm >> 2);
+    const int32_t s0 = (int32_t)((uint32_t)t + (uint32_t)qahrs_mul_q15x32(t, e));
+    const int32_t r = (int32_t)((uint32_t)t - (uint32_t)qahrs_mul_q30(s0, s0));
+    const int32_t corr =
+        (qahrs_mul16su((int16_t)(uint16_t)(((uint32_t)r + 2u) >> 2), y0) + 8192) >> 14;
+    const int32_t s1 = (int32_t)((uint32_t)s0 + (uint32_t)corr);
+    if (k == 0u) {
+        return (int32_t)((uint32_t)s1 << 1);
+    }
+    if (k == 2u) {
+        return s1;
+    }
+    return qahrs_rshift_round32(s1, (uint8_t)((k >> 1) - 1u));
+}
+#if defined(QAHRS_AVR_KERNELS)
+/** @brief AVR kernel of qahrs_sqrt_q30_nr_c() (port/avr/kernels/qahrs_objl_avr.S), bit-exact. */
+int32_t qahrs_sqrt_q30_nr_avr(int32_t x);
+#define qahrs_sqrt_q30_nr(x) qahrs_sqrt_q30_nr_avr(x)
+#else
+#define qahrs_sqrt_q30_nr(x) qahrs_sqrt_q30_nr_c(x)
+#endif
+
+/**
  * @brief MARG objective values and Jacobian weights from the UNNORMALISED field c of
  * qahrs_vec3_prep() (portable reference), scaled by L^2 / 4 (L = |c|, in [1/2, 1.74)):
  * with r = rows 1 and 3 of R(q) (qahrs_quat_rows13), bz = sum mul_q30_24(r3_j, c_j) (= hz),
- * bzh = bz >> 1, bxh = qahrs_sqrt_q30(n28 - mul_q30(bzh, bzh)) (= sqrt(hx^2 + hy^2) / 2, since
+ * bzh = bz >> 1, bxh = qahrs_sqrt_q30_nr_c(n28 - mul_q30(bzh, bzh)) (= sqrt(hx^2 + hy^2) / 2, since
  * |h| = |c|: no unit field needed), bx = 2 bxh, bzh15, bxh15 their qahrs_q30_to_q15(),
  * l4 = (int16_t)(n28 >> 15) (L^2 / 4 in Q1.15), fg_i = (r3_i >> 2) - (a_i >> 2),
  * fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 3) - (c_i >> 3):
@@ -357,7 +399,7 @@ static inline void qahrs_marg_objective_l_c(const qahrs_quat_t *q, const int32_t
                                  (uint32_t)qahrs_mul_q30_24(r3[1], c[1]) +
                                  (uint32_t)qahrs_mul_q30_24(r3[2], c[2]));
     const int32_t bzh = bz >> 1;
-    const int32_t bxh = qahrs_sqrt_q30((int32_t)(p->n28 - (uint32_t)qahrs_mul_q30(bzh, bzh)));
+    const int32_t bxh = qahrs_sqrt_q30_nr_c((int32_t)(p->n28 - (uint32_t)qahrs_mul_q30(bzh, bzh)));
     const int32_t bx = (int32_t)((uint32_t)bxh << 1);
     const int16_t bxh15 = qahrs_q30_to_q15(bxh), bzh15 = qahrs_q30_to_q15(bzh);
     const int16_t l4 = (int16_t)(uint16_t)(p->n28 >> 15);

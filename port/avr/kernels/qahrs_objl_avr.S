@@ -4,12 +4,13 @@
  * the unnormalised field c of qahrs_vec3_prep (struct: c[3] at +0, n28 at +12), scaled by
  * L^2 / 4 (L = |c|), the same operations in the same order without the C glue:
  *   r = rows 1 and 3 of R(q) (qahrs_quat_rows13_avr, written into fv as scratch)
- *   bz = sum mul_q30_24(r3_j, c_j), bzh = bz >> 1, bxh = qahrs_sqrt_q30(n28 - mul_q30(bzh, bzh)),
+ *   bz = sum mul_q30_24(r3_j, c_j), bzh = bz >> 1, bxh = sqrt_nr(n28 - mul_q30(bzh, bzh)),
  *   bx = 2 bxh, bxh15, bzh15 = qahrs_q30_to_q15(bxh, bzh), l4 = bits 15..30 of n28
  *   fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 3) - (c_i >> 3)
  *   fv_i = mul_q15x32(fg_i, l4) + mul_q15x32(fb_i, bzh15), fg_i = (r3_i >> 2) - (a_i >> 2),
  *   fv_3+i = mul_q15x32(fb_i, bxh15)
- * (modulo 2^32; the product kernels of this directory and the C qahrs_sqrt_q30). fv[i] holds
+ * (modulo 2^32; the product kernels of this directory; sqrt_nr = qahrs_sqrt_q30_nr_c, the local
+ * routine below, also global as qahrs_sqrt_q30_nr_avr). fv[i] holds
  * r1_i, then mul_q30_24(bx, r1_i), then fb_i, then the result; fv[3 + i] holds r3_i, then
  * mul_q15x32(fg_i, l4), then v_i. Bit-exact with the C reference (checked in simavr by
  * tests/core/test_core_kernels_avr, op 18).
@@ -185,6 +186,182 @@ q15:
 2:
     ret
 
+/* Local routine: r25:r22 = qahrs_sqrt_q30_nr_c(r25:r22) (qahrs_vec.h): Newton (Heron) step on
+ * the fast table rsqrt. Uses r6..r9 (t, then r), r14 (k/2), r15 (zero), r16, r17 (e, then y0)
+ * and four bytes of stack (s0) without saving them; clobbers r18..r27, r30, r31. */
+sqrt_nr:
+    mov  r18, r22          /* x <= 0: 0 */
+    or   r18, r23
+    or   r18, r24
+    or   r18, r25
+    breq 8f
+    tst  r25
+    brpl 1f
+8:
+    clr  r22
+    clr  r23
+    movw r24, r22
+    ret
+1:
+    clr  r14               /* k / 2: shift x left by 2 until bit 30 or 31 is set */
+    rjmp 3f
+2:
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+    inc  r14
+3:
+    cpi  r25, 0x40
+    brlo 2b
+    movw r6, r22           /* t = mm >> 2 */
+    movw r8, r24
+    lsr  r9
+    ror  r8
+    ror  r7
+    ror  r6
+    lsr  r9
+    ror  r8
+    ror  r7
+    ror  r6
+    call qahrs_rsqrt_mant_fast_avr
+    movw r16, r24          /* e = y0 - 2^15 */
+    subi r17, 0x80
+    movw r22, r6           /* s0 = t + mul_q15x32(t, e) */
+    movw r24, r8
+    movw r20, r16
+    call qahrs_mul_q15x32_avr
+    add  r22, r6
+    adc  r23, r7
+    adc  r24, r8
+    adc  r25, r9
+    push r22               /* s0 */
+    push r23
+    push r24
+    push r25
+    movw r18, r22          /* r = t - mul_q30(s0, s0) */
+    movw r20, r24
+    call qahrs_mul_q30_avr
+    sub  r6, r22
+    sbc  r7, r23
+    sbc  r8, r24
+    sbc  r9, r25
+    movw r22, r6           /* r' = low 16 bits of (r + 2) >> 2 */
+    mov  r24, r8
+    subi r22, 0xFE
+    sbci r23, 0xFF
+    sbci r24, 0xFF
+    lsr  r24
+    ror  r23
+    ror  r22
+    lsr  r24
+    ror  r23
+    ror  r22
+    subi r17, 0x80         /* y0 = e + 2^15 */
+    clr  r15
+    mul  r22, r16          /* P = r' * y0 (signed x unsigned) in r21:r18 */
+    movw r18, r0
+    mulsu r23, r17
+    movw r20, r0
+    mulsu r23, r16
+    sbc  r21, r15
+    add  r19, r0
+    adc  r20, r1
+    adc  r21, r15
+    mul  r22, r17
+    add  r19, r0
+    adc  r20, r1
+    adc  r21, r15
+    clr  r1
+    ldi  r22, 0x20         /* + 2^13 */
+    add  r19, r22
+    adc  r20, r15
+    adc  r21, r15
+    mov  r22, r21          /* corr = P >> 14 in [r23 r22 r21 r20] */
+    lsl  r22
+    sbc  r22, r22
+    lsl  r19
+    rol  r20
+    rol  r21
+    rol  r22
+    lsl  r19
+    rol  r20
+    rol  r21
+    rol  r22
+    mov  r23, r22
+    lsl  r23
+    sbc  r23, r23
+    movw r18, r20          /* corr in r21:r18 */
+    movw r20, r22
+    pop  r25               /* s1 = s0 + corr */
+    pop  r24
+    pop  r23
+    pop  r22
+    add  r22, r18
+    adc  r23, r19
+    adc  r24, r20
+    adc  r25, r21
+    /* sqrt(x) = s1 2^(1 - k/2): k/2 = 0: s1 << 1; 1: s1; else rounded >> (k/2 - 1) */
+    tst  r14
+    brne 4f
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+    ret
+4:
+    dec  r14
+    breq 7f
+    dec  r14               /* t = s1 >> (k/2 - 2), then (t >> 1) + (t & 1) */
+    breq 6f
+5:
+    asr  r25
+    ror  r24
+    ror  r23
+    ror  r22
+    dec  r14
+    brne 5b
+6:
+    mov  r18, r22
+    andi r18, 1
+    asr  r25
+    ror  r24
+    ror  r23
+    ror  r22
+    add  r22, r18
+    adc  r23, r15
+    adc  r24, r15
+    adc  r25, r15
+7:
+    ret
+
+    .global qahrs_sqrt_q30_nr_avr
+    .type qahrs_sqrt_q30_nr_avr, @function
+qahrs_sqrt_q30_nr_avr:
+    push r6
+    push r7
+    push r8
+    push r9
+    push r14
+    push r15
+    push r16
+    push r17
+    rcall sqrt_nr
+    pop  r17
+    pop  r16
+    pop  r15
+    pop  r14
+    pop  r9
+    pop  r8
+    pop  r7
+    pop  r6
+    ret
+    .size qahrs_sqrt_q30_nr_avr, .-qahrs_sqrt_q30_nr_avr
+
     .global qahrs_marg_objective_l_avr
     .type qahrs_marg_objective_l_avr, @function
 qahrs_marg_objective_l_avr:
@@ -234,7 +411,7 @@ qahrs_marg_objective_l_avr:
     sbc  r21, r25
     movw r22, r18
     movw r24, r20
-    call qahrs_sqrt_q30
+    rcall sqrt_nr
     movw BX0, r22          /* bxh */
     movw BX2, r24
     rcall q15              /* bxh15 */
