@@ -23,8 +23,9 @@
  * Ops 40..42 (gradient path, fw_grad_ops() below): 40 qahrs_imu_objective with
  * q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3}: checksum of fg (odd weights),
  * 41 qahrs_vec3_prep, operands as op 8: checksum of c, n28 (odd weights) + 9 * status,
- * 42 qahrs_marg_objective_l with q, a as op 40 and p = {{b_i+3, a_i+4, b_i+4}, a_i+5} (odd i:
- * p = qahrs_vec3_prep of that vector, a realistic c and n28): checksum of the six outputs,
+ * 42 qahrs_marg_objective_l with q, a as op 40 and p = {{b_i+3, a_i+4, b_i+4}, a_i+5 | 2^26}
+ * (the domain n28 >= 2^26; odd i: p = qahrs_vec3_prep of that vector if not zero, a realistic
+ * c and n28): checksum of the six outputs,
  * 43 qahrs_sqrt_q30_nr(a_i).
  */
 #include <stdint.h>
@@ -73,10 +74,13 @@ static int32_t fw_grad_ops(uint8_t op, uint8_t i, uint8_t n)
         QAHRS_AVRSIM_STOP();
     } else if (op == 42) {
         qahrs_vec3_prep_t p = {{g_b[KFW_AT(3u)], g_a[KFW_AT(4u)], g_b[KFW_AT(4u)]},
-                               (uint32_t)g_a[KFW_AT(5u)]};
+                               (uint32_t)g_a[KFW_AT(5u)] | 0x04000000u};
         if (i & 1u) {
             const qahrs_vec3_t v = {p.c[0], p.c[1], p.c[2]};
-            (void)qahrs_vec3_prep(&v, &p);
+            qahrs_vec3_prep_t pp;
+            if (qahrs_vec3_prep(&v, &pp) == 0) {
+                p = pp;
+            }
         }
         int32_t fv[6];
         QAHRS_AVRSIM_START();

@@ -190,10 +190,14 @@ static int32_t reference_grad(uint8_t op, const int32_t *a, const int32_t *b, ui
     } else if (op == 43) {
         sum = (uint32_t)qahrs_sqrt_q30_nr_c(a[k]);
     } else if (op == 42) {
-        qahrs_vec3_prep_t p = {{b[AT(3u)], a[AT(4u)], b[AT(4u)]}, (uint32_t)a[AT(5u)]};
+        qahrs_vec3_prep_t p = {{b[AT(3u)], a[AT(4u)], b[AT(4u)]},
+                               (uint32_t)a[AT(5u)] | 0x04000000u};
         if (k & 1u) {
             const qahrs_vec3_t v = {p.c[0], p.c[1], p.c[2]};
-            (void)qahrs_vec3_prep(&v, &p);
+            qahrs_vec3_prep_t pp;
+            if (qahrs_vec3_prep(&v, &pp) == 0) {
+                p = pp;
+            }
         }
         int32_t fv[6];
         qahrs_marg_objective_l_c(&q, va, &p, fv);
@@ -538,10 +542,10 @@ static void test_vec3_prep_bit_exact(void **state)
     check_op(41, "qahrs_vec3_prep");
 }
 
-/* Field-length-free MARG objective: arbitrary int32 q, a, c, n28 (n28 - bzh^2 <= 0 for the
- * square root, both saturations of bxh15, bzh15, l4 from bits 15..30 of any n28), every other
- * vector with p from qahrs_vec3_prep (realistic c, n28), and 30,000 filter-sized q, a;
- * checksum of u and v. */
+/* Field-length-free MARG objective: arbitrary int32 q, a, c and n28 >= 2^26 (the domain; every
+ * wrap of the modulo-2^32 definition, n28 - bzh^2 <= 0 for the square root, both saturations
+ * of bxh15, bzh15 and of the weights, kh = 0, 1, 2), every other vector with p from
+ * qahrs_vec3_prep (realistic c, n28), and 30,000 filter-sized q, a; checksum of u and v. */
 static void test_marg_objective_l_bit_exact(void **state)
 {
     (void)state;

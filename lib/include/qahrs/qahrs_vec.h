@@ -374,18 +374,29 @@ int32_t qahrs_sqrt_q30_nr_avr(int32_t x);
 #endif
 
 /**
+ * @brief Weight h / L^2 of qahrs_marg_objective_l_c() in Q2.14 (portable reference):
+ * sat16(round(mul16su(h15, y2h) / 2^(18 - 2 kh))) (half up), h15 = h / 2 in Q1.15,
+ * y2h = the top 16 bits of y^2 with y = qahrs_rsqrt_mant_fast(n28 << 2 kh).
+ */
+static inline int16_t qahrs_objl_weight_c(int16_t h15, uint16_t y2h, uint8_t kh)
+{
+    return qahrs_sat16(qahrs_rshift_round32(qahrs_mul16su(h15, y2h), (uint8_t)(18u - 2u * kh)));
+}
+
+/**
  * @brief MARG objective values and Jacobian weights from the UNNORMALISED field c of
- * qahrs_vec3_prep() (portable reference), scaled by L^2 / 4 (L = |c|, in [1/2, 1.74)):
- * with r = rows 1 and 3 of R(q) (qahrs_quat_rows13), bz = sum mul_q30_24(r3_j, c_j) (= hz),
- * bzh = bz >> 1, bxh = qahrs_sqrt_q30_nr_c(n28 - mul_q30(bzh, bzh)) (= sqrt(hx^2 + hy^2) / 2, since
- * |h| = |c|: no unit field needed), bx = 2 bxh, bzh15, bxh15 their qahrs_q30_to_q15(),
- * l4 = (int16_t)(n28 >> 15) (L^2 / 4 in Q1.15), fg_i = (r3_i >> 2) - (a_i >> 2),
- * fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 3) - (c_i >> 3):
- * fv[i] = u_i = mul_q15x32(fg_i, l4) + mul_q15x32(fb_i, bzh15), fv[3 + i] = v_i =
- * mul_q15x32(fb_i, bxh15) (modulo 2^32). For a unit c this is qahrs_marg_objective() / 4 up to
- * rounding; for any |c| it is (L^2 / 4) (u, v) of the unit field, and the common factor drops
- * out of the normalised step. The field's length then needs no precision (the weight l4 only
- * scales f_g against f_b, a relative error of < 2^-11), so m skips the precise 1/|m|.
+ * qahrs_vec3_prep() (portable reference; L = |c| in [1/2, 1.74), domain n28 >= 2^26):
+ * with r = rows 1 and 3 of R(q) (qahrs_quat_rows13), bz = sum mul_q30_24(r3_j, c_j) (= L hz),
+ * bzh = bz >> 1, bxh = qahrs_sqrt_q30_nr_c(n28 - mul_q30(bzh, bzh)) (= L sqrt(hx^2 + hy^2) / 2,
+ * since |h| = |c|: no unit field needed), bx = 2 bxh, bzh15, bxh15 their qahrs_q30_to_q15();
+ * 1/L^2 from the fast rsqrt: kh = (clz(n28) & ~1) / 2, y = qahrs_rsqrt_mant_fast(n28 << 2 kh),
+ * y2h = (y^2) >> 16, the weights wz = qahrs_objl_weight_c(bzh15, y2h, kh) (bz / L^2 = hz / L,
+ * Q2.14), wx = the same of bxh15; fg_i = (r3_i >> 2) - (a_i >> 2) (Q4.28),
+ * fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 1) - (c_i >> 1) (Q3.29, = L f_b):
+ * fv[i] = u_i = fg_i + mul_q15x32(fb_i, wz), fv[3 + i] = v_i = mul_q15x32(fb_i, wx) (Q4.28,
+ * modulo 2^32), i.e. u = f_g + bz f_b, v = bx f_b of the unit field (qahrs_marg_objective())
+ * up to rounding, for any |c|: the field's length needs no precision (1/L^2 only weights the
+ * small f_b against f_g, relative error ~1e-4), so m skips the precise 1/|m|.
  * qahrs_marg_objective_l() is this, or on AVR a bit-exact kernel
  * (port/avr/kernels/qahrs_objl_avr.S).
  */
@@ -402,14 +413,18 @@ static inline void qahrs_marg_objective_l_c(const qahrs_quat_t *q, const int32_t
     const int32_t bxh = qahrs_sqrt_q30_nr_c((int32_t)(p->n28 - (uint32_t)qahrs_mul_q30(bzh, bzh)));
     const int32_t bx = (int32_t)((uint32_t)bxh << 1);
     const int16_t bxh15 = qahrs_q30_to_q15(bxh), bzh15 = qahrs_q30_to_q15(bzh);
-    const int16_t l4 = (int16_t)(uint16_t)(p->n28 >> 15);
+    const uint8_t kh = (uint8_t)(qahrs_clz32(p->n28) >> 1);
+    const uint16_t y = qahrs_rsqrt_mant_fast(p->n28 << (uint8_t)(2u * kh));
+    const uint16_t y2h = (uint16_t)(qahrs_mul16u(y, y) >> 16);
+    const int16_t wz = qahrs_objl_weight_c(bzh15, y2h, kh);
+    const int16_t wx = qahrs_objl_weight_c(bxh15, y2h, kh);
     for (uint8_t i = 0; i < 3u; i++) {
         const int32_t fg = (int32_t)((uint32_t)(r3[i] >> 2) - (uint32_t)(a[i] >> 2));
         const int32_t s = (int32_t)((uint32_t)qahrs_mul_q30_24(bx, r1[i]) +
                                     (uint32_t)qahrs_mul_q30_24(bz, r3[i]));
-        const int32_t fb = (int32_t)((uint32_t)(s >> 3) - (uint32_t)(c[i] >> 3));
-        fv[i] = (int32_t)((uint32_t)qahrs_mul_q15x32(fg, l4) + (uint32_t)qahrs_mul_q15x32(fb, bzh15));
-        fv[3u + i] = qahrs_mul_q15x32(fb, bxh15);
+        const int32_t fb = (int32_t)((uint32_t)(s >> 1) - (uint32_t)(c[i] >> 1));
+        fv[i] = (int32_t)((uint32_t)fg + (uint32_t)qahrs_mul_q15x32(fb, wz));
+        fv[3u + i] = qahrs_mul_q15x32(fb, wx);
     }
 }
 #if defined(QAHRS_AVR_KERNELS)

@@ -1,19 +1,20 @@
 /*
  * qahrs_objl_avr.S: AVR kernel for qahrs_marg_objective_l (C reference qahrs_marg_objective_l_c in
  * lib/include/qahrs/qahrs_vec.h), the Madgwick MARG objective values and Jacobian weights from
- * the unnormalised field c of qahrs_vec3_prep (struct: c[3] at +0, n28 at +12), scaled by
- * L^2 / 4 (L = |c|), the same operations in the same order without the C glue:
+ * the unnormalised field c of qahrs_vec3_prep (struct: c[3] at +0, n28 at +12), the same
+ * operations in the same order without the C glue:
  *   r = rows 1 and 3 of R(q) (qahrs_quat_rows13_avr, written into fv as scratch)
  *   bz = sum mul_q30_24(r3_j, c_j), bzh = bz >> 1, bxh = sqrt_nr(n28 - mul_q30(bzh, bzh)),
- *   bx = 2 bxh, bxh15, bzh15 = qahrs_q30_to_q15(bxh, bzh), l4 = bits 15..30 of n28
- *   fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 3) - (c_i >> 3)
- *   fv_i = mul_q15x32(fg_i, l4) + mul_q15x32(fb_i, bzh15), fg_i = (r3_i >> 2) - (a_i >> 2),
- *   fv_3+i = mul_q15x32(fb_i, bxh15)
+ *   bx = 2 bxh, bxh15, bzh15 = qahrs_q30_to_q15(bxh, bzh)
+ *   kh = (clz(n28) & ~1) / 2, y = rsqrt_mant_fast(n28 << 2 kh), y2h = (y^2) >> 16,
+ *   wx, wz = wgt(bxh15), wgt(bzh15) (qahrs_objl_weight_c: h / L^2 in Q2.14)
+ *   fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 1) - (c_i >> 1)
+ *   fv_i = mul_q15x32(fb_i, wz) + (r3_i >> 2) - (a_i >> 2),  fv_3+i = mul_q15x32(fb_i, wx)
  * (modulo 2^32; the product kernels of this directory; sqrt_nr = qahrs_sqrt_q30_nr_c, the local
- * routine below, also global as qahrs_sqrt_q30_nr_avr). fv[i] holds
- * r1_i, then mul_q30_24(bx, r1_i), then fb_i, then the result; fv[3 + i] holds r3_i, then
- * mul_q15x32(fg_i, l4), then v_i. Bit-exact with the C reference (checked in simavr by
- * tests/core/test_core_kernels_avr, op 18).
+ * routine below, also global as qahrs_sqrt_q30_nr_avr). fv[i] holds r1_i, then
+ * mul_q30_24(bx, r1_i), then fb_i, then the result; fv[3 + i] holds r3_i until v_i. Domain
+ * n28 >= 2^26 (qahrs_vec3_prep of a non-zero vector). Bit-exact with the C reference (checked
+ * in simavr by tests/core/test_core_kernels_avr, op 42).
  *
  * avr-gcc ABI: q r25:r24, a r23:r22, p r21:r20, fv r19:r18. r2..r17, r28, r29 are pushed.
  */
@@ -90,8 +91,12 @@
 .endif
 .endm
 
-.macro LD4SAR3 ptr, off
-    LD4SAR2 \ptr, \off
+/* r21:r18 = [ptr + off] >> 1 (arithmetic) */
+.macro LD4SAR1 ptr, off
+    ldd  r18, \ptr+\off
+    ldd  r19, \ptr+\off+1
+    ldd  r20, \ptr+\off+2
+    ldd  r21, \ptr+\off+3
     asr  r21
     ror  r20
     ror  r19
@@ -111,49 +116,26 @@
     call qahrs_mul_q30_24_avr
     LDB  4*\i
     ADD4
-    asr  r25               /* >> 3 */
+    asr  r25               /* >> 1 */
     ror  r24
     ror  r23
     ror  r22
-    asr  r25
-    ror  r24
-    ror  r23
-    ror  r22
-    asr  r25
-    ror  r24
-    ror  r23
-    ror  r22
-    movw r30, r4           /* - (c_i >> 3): fb_i -> fv[i] */
-    LD4SAR3 Z, 4*\i
+    movw r30, r4           /* - (c_i >> 1): fb_i -> fv[i] */
+    LD4SAR1 Z, 4*\i
     SUB4
     ST4  4*\i
-    LD4SAR2 Y, 12+4*\i     /* fg_i = (r3_i >> 2) - (a_i >> 2) */
-    movw r22, r18
-    movw r24, r20
+    movw r20, r16          /* u_i = mul_q15x32(fb_i, wz) + (r3_i >> 2) - (a_i >> 2) */
+    call qahrs_mul_q15x32_avr
+    LD4SAR2 Y, 12+4*\i
+    ADD4
     movw r30, r2
     LD4SAR2 Z, 4*\i
     SUB4
-    movw r30, r4           /* l4 = bits 15..30 of n28 */
-    ldd  r19, Z+13
-    ldd  r20, Z+14
-    ldd  r21, Z+15
-    lsl  r19
-    rol  r20
-    rol  r21
-    call qahrs_mul_q15x32_avr  /* mul_q15x32(fg_i, l4) -> fv[3 + i] */
-    ST4  12+4*\i
-    LDB  4*\i              /* + mul_q15x32(fb_i, bzh15) */
-    movw r22, r18
-    movw r24, r20
-    movw r20, r16
-    call qahrs_mul_q15x32_avr
-    LDB  12+4*\i
-    ADD4
     LDB  4*\i              /* fb_i back, u_i out */
     ST4  4*\i
     movw r22, r18
     movw r24, r20
-    movw r20, r14          /* v_i = mul_q15x32(fb_i, bxh15) */
+    movw r20, r14          /* v_i = mul_q15x32(fb_i, wx) */
     call qahrs_mul_q15x32_avr
     ST4  12+4*\i
 .endm
@@ -184,6 +166,76 @@ q15:
     ldi  r24, 0x00
     ldi  r25, 0x80
 2:
+    ret
+
+/* Local routine: r25:r24 = qahrs_objl_weight_c(h15 = r23:r22, y2h = r21:r20, kh = r26)
+ * = sat16(round(mulsu(h15, y2h) / 2^(18 - 2 kh))); r27 = 0 on entry (kept); clobbers r18,
+ * r19, r22, r23. */
+wgt:
+    mul  r22, r20          /* P = h15 * y2h in [r25 r24 r19 r18] */
+    movw r18, r0
+    mulsu r23, r21
+    movw r24, r0
+    mulsu r23, r20
+    sbc  r25, r27
+    add  r19, r0
+    adc  r24, r1
+    adc  r25, r27
+    mul  r22, r21
+    add  r19, r0
+    adc  r24, r1
+    adc  r25, r27
+    clr  r1
+    mov  r23, r25          /* r23 = sign extension of P */
+    lsl  r23
+    sbc  r23, r23
+    cpi  r26, 1
+    brlo 3f
+    breq 2f
+    /* kh = 2: (P + 2^13) >> 14 = ([r23 r25 r24] << 2) | (r19 >> 6) */
+    subi r19, 0xE0         /* + 0x20 into byte 1 */
+    brcs 1f
+    subi r24, 0xFF
+    sbci r25, 0xFF
+    sbci r23, 0xFF
+1:
+    lsl  r19
+    rol  r24
+    rol  r25
+    rol  r23
+    lsl  r19
+    rol  r24
+    rol  r25
+    rol  r23
+    rjmp 4f
+2:  /* kh = 1: (P + 2^15) >> 16 = [r23 r25 r24] + carry */
+    subi r19, 0x80
+    brcs 4f
+    subi r24, 0xFF
+    sbci r25, 0xFF
+    sbci r23, 0xFF
+    rjmp 4f
+3:  /* kh = 0: (P + 2^17) >> 18 (fits in 15 bits) */
+    subi r24, 0xFE         /* + 2 into byte 2 */
+    sbci r25, 0xFF
+    asr  r25
+    ror  r24
+    asr  r25
+    ror  r24
+    ret
+4:  /* saturate [r23 r25 r24] to int16 */
+    mov  r22, r25
+    lsl  r22
+    sbc  r22, r22
+    cp   r22, r23
+    breq 5f
+    ldi  r24, 0xFF
+    ldi  r25, 0x7F
+    sbrs r23, 7
+    rjmp 5f
+    ldi  r24, 0x00
+    ldi  r25, 0x80
+5:
     ret
 
 /* Local routine: r25:r22 = qahrs_sqrt_q30_nr_c(r25:r22) (qahrs_vec.h): Newton (Heron) step on
@@ -427,6 +479,50 @@ qahrs_marg_objective_l_avr:
     ror  r23
     ror  r22
     rcall q15              /* bzh15 */
+    movw r16, r24
+    /* 1/L^2: kh = (clz(n28) & ~1) / 2, y = rsqrt_fast(n28 << 2 kh), y2h = (y^2) >> 16 */
+    movw r30, r4
+    ldd  r22, Z+12
+    ldd  r23, Z+13
+    ldd  r24, Z+14
+    ldd  r25, Z+15
+    clr  r26
+6:
+    cpi  r25, 0x40
+    brsh 7f
+    cpi  r26, 16           /* (n28 = 0, outside the domain: no endless loop) */
+    breq 7f
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+    inc  r26
+    rjmp 6b
+7:
+    push r26
+    call qahrs_rsqrt_mant_fast_avr
+    pop  r26
+    clr  r27
+    mul  r24, r24
+    movw r18, r0
+    mul  r25, r25
+    movw r20, r0
+    mul  r24, r25
+    add  r19, r0
+    adc  r20, r1
+    adc  r21, r27
+    add  r19, r0
+    adc  r20, r1
+    adc  r21, r27
+    movw r22, r14          /* wx = weight(bxh15) */
+    rcall wgt
+    movw r14, r24
+    movw r22, r16          /* wz = weight(bzh15) */
+    rcall wgt
     movw r16, r24
     OBJ 0
     OBJ 1
