@@ -5,7 +5,9 @@
  *   c = qahrs_block_scale16(g, 4 values, 14 bits)   (written into step[0..1] as scratch)
  *   s2 = sum c_i^2 (exact, modulo 2^32), k = clz(s2) & ~1, y = qahrs_rsqrt_mant_fast(s2 << k)
  *   kq = mul_q15x32(bdt, y >> 1), step_i = mul_q15x32(kq, c_i) << min(k/2, 2)  (i = 3..0)
- * (the block, rsqrt and product kernels of this directory). The steps are written from i = 3
+ * (the block, rsqrt and product kernels of this directory; for 0 <= kq < 2^24, the filter's case
+ * for beta dt < 2^-6, the four products are formed inline from the three low bytes of kq, see
+ * STEP24: the same bits). The steps are written from i = 3
  * down, so that step[i] only overwrites mantissas already used. Domain: g not all zero (then
  * s2 is in [2^26, 2^30]). Bit-exact with the C reference (checked in simavr by
  * tests/core/test_core_kernels_avr).
@@ -62,6 +64,69 @@
     std  Y+4*\i+1, r23
     std  Y+4*\i+2, r24
     std  Y+4*\i+3, r25
+.endm
+
+/* step[i] = mul_q15x32(kq, c_i) << r16 for 0 <= kq < 2^24 (kq = [0 r20 r19 r18]): the exact
+ * 40-bit product c_i * kq from six byte products (MULSU for the signed high byte of c_i; the
+ * sign extension by `sbc` as in qahrs_mul_avr.S), + 2^14, bits 15..46: the same bits as the
+ * qahrs_mul_q15x32_avr call of STEP without the call and the dropped top byte. r17 = 0. */
+.macro STEP24 i
+    ldd  r22, Y+2*\i       /* c_i: r23 (signed) r22 */
+    ldd  r23, Y+2*\i+1
+    mul  r22, r18          /* cl k0: bytes 0, 1 */
+    movw r24, r0
+    mul  r22, r20          /* cl k2: bytes 2, 3 */
+    movw r26, r0
+    clr  r30
+    mulsu r23, r19         /* ch k1: bytes 2, 3, sign into byte 4 */
+    sbc  r30, r17
+    add  r26, r0
+    adc  r27, r1
+    adc  r30, r17
+    mul  r22, r19          /* cl k1: bytes 1, 2 */
+    add  r25, r0
+    adc  r26, r1
+    adc  r27, r17
+    adc  r30, r17
+    mulsu r23, r18         /* ch k0: bytes 1, 2, sign into bytes 3, 4 */
+    sbc  r27, r17
+    sbc  r30, r17
+    add  r25, r0
+    adc  r26, r1
+    adc  r27, r17
+    adc  r30, r17
+    mulsu r23, r20         /* ch k2: bytes 3, 4 (its sign beyond the 40 bits) */
+    add  r27, r0
+    adc  r30, r1
+    subi r25, 0xC0         /* + 2^14 (0x40 into byte 1; C set when no carry) */
+    brcs 1f
+    subi r26, 0xFF
+    sbci r27, 0xFF
+    sbci r30, 0xFF
+1:
+    mov  r31, r30          /* bits 15..46: [sign r30 r27 r26 | bit 7 of r25] << 1 */
+    lsl  r31
+    sbc  r31, r31
+    lsl  r25
+    rol  r26
+    rol  r27
+    rol  r30
+    rol  r31
+    mov  r21, r16          /* << k/2 */
+    tst  r21
+    breq 3f
+2:
+    lsl  r26
+    rol  r27
+    rol  r30
+    rol  r31
+    dec  r21
+    brne 2b
+3:
+    std  Y+4*\i+0, r26
+    std  Y+4*\i+1, r27
+    std  Y+4*\i+2, r30
+    std  Y+4*\i+3, r31
 .endm
 
     .section .text.qahrs_grad_step_avr,"ax",@progbits
@@ -123,10 +188,24 @@ qahrs_grad_step_avr:
     brlo 5f
     ldi  r16, 2
 5:
+    tst  r15               /* 0 <= kq < 2^24: the 24-bit products (r17 is still 0) */
+    breq 8f
+    rjmp 6f                /* (beyond a branch's reach) */
+8:
+    movw r18, r12
+    mov  r20, r14
+    STEP24 3
+    STEP24 2
+    STEP24 1
+    STEP24 0
+    clr  r1
+    rjmp 7f
+6:
     STEP 3
     STEP 2
     STEP 1
     STEP 0
+7:
     pop  r29
     pop  r28
     pop  r17
