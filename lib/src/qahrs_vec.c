@@ -313,8 +313,8 @@ int qahrs_vec3_unit_q30_24(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 #endif
 
 /* ---- Madgwick gradient path: qahrs_vec3_prep (see qahrs_vec.h) ------------------------------ */
-/* On AVR the third entry of port/avr/kernels/qahrs_unit_avr.S (bit-exact with this C version:
- * tests/core/test_core_kernels_avr). */
+/* On AVR the kernel port/avr/kernels/qahrs_prep_avr.S (bit-exact with this C version:
+ * tests/core/test_core_kernels_avr, op 41). */
 #if defined(QAHRS_VEC3_UNIT_Q30_KERNEL)
 int qahrs_vec3_prep_avr(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p);
 

@@ -326,7 +326,7 @@ typedef struct {
  * squared length, the input of qahrs_marg_objective_l() instead of a unit vector: with
  * z = clz(OR |v_i|), c_i = v_i * 2^(z - 2) for z >= 2, else v_i >> (2 - z) (arithmetic);
  * n28 = qahrs_sumsq_q28(c, 3). No square root, no product of c. On AVR a bit-exact kernel
- * (third entry of port/avr/kernels/qahrs_unit_avr.S).
+ * (port/avr/kernels/qahrs_prep_avr.S).
  * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (p zeroed).
  */
 int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p);

@@ -46,36 +46,7 @@
     std  Y+\off+3, r25
 .endm
 
-/* c_i >>= 1 (arithmetic) in place at Y + off */
-.macro HALVE off
-    ldd  r25, Y+\off+3
-    ldd  r24, Y+\off+2
-    ldd  r23, Y+\off+1
-    ldd  r22, Y+\off+0
-    asr  r25
-    ror  r24
-    ror  r23
-    ror  r22
-    std  Y+\off+0, r22
-    std  Y+\off+1, r23
-    std  Y+\off+2, r24
-    std  Y+\off+3, r25
-.endm
-
     .section .text.qahrs_vec3_unit_q30_avr,"ax",@progbits
-    .global qahrs_vec3_prep_avr
-    .type qahrs_vec3_prep_avr, @function
-qahrs_vec3_prep_avr:
-    push r12
-    push r13
-    push r14
-    push r15
-    push r28
-    push r29
-    ldi  r26, 2            /* r13 = 2: qahrs_vec3_prep (c >> 1, n28; no rsqrt, no products) */
-    mov  r13, r26
-    rjmp 0f
-    .size qahrs_vec3_prep_avr, .-qahrs_vec3_prep_avr
     .global qahrs_vec3_unit_q30_24_avr
     .type qahrs_vec3_unit_q30_24_avr, @function
 qahrs_vec3_unit_q30_24_avr:
@@ -145,10 +116,8 @@ qahrs_vec3_unit_q30_avr:
     mov  r21, r18
     tst  r21
     brne 4f
-    /* m == 0: u = 0 (and n28 = 0 for the prep entry), return -3 */
+    /* m == 0: u = 0, return -3 */
     ldi  r26, 12
-    sbrc r13, 1
-    ldi  r26, 16
 3:
     st   Y+, r1
     dec  r26
@@ -239,8 +208,6 @@ qahrs_vec3_unit_q30_avr:
     clr  r1                /* (the multiplies used it) */
 20:
     sbiw r28, 12           /* Y = u */
-    sbrc r13, 1
-    rjmp 50f               /* the prep entry */
     movw r24, r28          /* n28 = qahrs_sumsq_q28(u, 3) */
     ldi  r22, 3
     call qahrs_sumsq_q28_avr
@@ -292,20 +259,6 @@ qahrs_vec3_unit_q30_avr:
     UPROD24 0
     UPROD24 4
     UPROD24 8
-    rjmp 89f
-50:
-    /* qahrs_vec3_prep: c = (v << (z - 1)) >> 1 = v * 2^(z - 2) (v >> 2 for z = 0, v >> 1 for
-     * z = 1), largest |c| in [2^29, 2^30]; n28 = qahrs_sumsq_q28(c, 3) at p + 12 */
-    HALVE 0
-    HALVE 4
-    HALVE 8
-    movw r24, r28
-    ldi  r22, 3
-    call qahrs_sumsq_q28_avr
-    std  Y+12, r22
-    std  Y+13, r23
-    std  Y+14, r24
-    std  Y+15, r25
 89:
     clr  r24               /* QAHRS_OK */
     clr  r25
