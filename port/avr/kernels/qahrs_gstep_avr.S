@@ -66,36 +66,34 @@
     std  Y+4*\i+3, r25
 .endm
 
-/* step[i] = mul_q15x32(kq, c_i) << r16 for 0 <= kq < 2^24 (kq = [0 r20 r19 r18]): the exact
- * 40-bit product c_i * kq from six byte products (MULSU for the signed high byte of c_i; the
- * sign extension by `sbc` as in qahrs_mul_avr.S), + 2^14, bits 15..46: the same bits as the
- * qahrs_mul_q15x32_avr call of STEP without the call and the dropped top byte. r17 = 0. */
-.macro STEP24 i
-    ldd  r22, Y+2*\i       /* c_i: r23 (signed) r22 */
-    ldd  r23, Y+2*\i+1
-    mul  r22, r18          /* cl k0: bytes 0, 1 */
+/* [r31 r30 r27 r26] = mul_q15x32(a, c) for 0 <= a < 2^24 (a = [0 r20 r19 r18], c = r23:r22):
+ * the exact 40-bit product c * a from six byte products (MULSU for the signed high byte of c;
+ * the sign extension by `sbc` as in qahrs_mul_avr.S), + 2^14, bits 15..46: the same bits as a
+ * qahrs_mul_q15x32_avr call, without the call and the zero top byte of a. r17 = 0. */
+.macro PROD24
+    mul  r22, r18          /* cl a0: bytes 0, 1 */
     movw r24, r0
-    mul  r22, r20          /* cl k2: bytes 2, 3 */
+    mul  r22, r20          /* cl a2: bytes 2, 3 */
     movw r26, r0
     clr  r30
-    mulsu r23, r19         /* ch k1: bytes 2, 3, sign into byte 4 */
+    mulsu r23, r19         /* ch a1: bytes 2, 3, sign into byte 4 */
     sbc  r30, r17
     add  r26, r0
     adc  r27, r1
     adc  r30, r17
-    mul  r22, r19          /* cl k1: bytes 1, 2 */
+    mul  r22, r19          /* cl a1: bytes 1, 2 */
     add  r25, r0
     adc  r26, r1
     adc  r27, r17
     adc  r30, r17
-    mulsu r23, r18         /* ch k0: bytes 1, 2, sign into bytes 3, 4 */
+    mulsu r23, r18         /* ch a0: bytes 1, 2, sign into bytes 3, 4 */
     sbc  r27, r17
     sbc  r30, r17
     add  r25, r0
     adc  r26, r1
     adc  r27, r17
     adc  r30, r17
-    mulsu r23, r20         /* ch k2: bytes 3, 4 (its sign beyond the 40 bits) */
+    mulsu r23, r20         /* ch a2: bytes 3, 4 (its sign beyond the 40 bits) */
     add  r27, r0
     adc  r30, r1
     subi r25, 0xC0         /* + 2^14 (0x40 into byte 1; C set when no carry) */
@@ -112,6 +110,13 @@
     rol  r27
     rol  r30
     rol  r31
+.endm
+
+/* step[i] = mul_q15x32(kq, c_i) << r16 for 0 <= kq < 2^24 (kq = [0 r20 r19 r18]) */
+.macro STEP24 i
+    ldd  r22, Y+2*\i       /* c_i: r23 (signed) r22 */
+    ldd  r23, Y+2*\i+1
+    PROD24
     mov  r21, r16          /* << k/2 */
     tst  r21
     breq 3f
@@ -176,14 +181,26 @@ qahrs_grad_step_avr:
     rjmp 3b
 4:
     call qahrs_rsqrt_mant_fast_avr /* y in r25:r24 */
-    movw r20, r24          /* kq = mul_q15x32(bdt, y >> 1) */
-    lsr  r21
-    ror  r20
+    movw r22, r24          /* kq = mul_q15x32(bdt, y >> 1) */
+    lsr  r23
+    ror  r22
+    tst  r15               /* 0 <= bdt < 2^24 (the filter's case): inline, r17 is 0 */
+    brne 9f
+    movw r18, r12
+    mov  r20, r14
+    PROD24
+    movw r12, r26
+    movw r14, r30
+    clr  r1
+    rjmp 10f
+9:
+    movw r20, r22
     movw r22, r12
     movw r24, r14
     call qahrs_mul_q15x32_avr
     movw r12, r22
     movw r14, r24
+10:
     cpi  r16, 3            /* the final shift: k = 0, 2 -> 0, 1; else 2 */
     brlo 5f
     ldi  r16, 2
