@@ -238,7 +238,7 @@ void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
     int32_t a[3], step[4];
     uint8_t have = 0;
     qahrs_quat_to_q15(&f->q, d.qs);
-    if (f->beta_q != 0 && qahrs_vec3_unit_q30_24(accel, a) == QAHRS_OK) {
+    if (f->beta_q != 0 && qahrs_vec3_unit_nr(accel, a) == QAHRS_OK) {
         have = grad_imu(f, d.qs, a, step);
     }
     integrate(f, gyro, &d, have ? step : NULL);
@@ -252,7 +252,7 @@ void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
     qahrs_vec3_prep_t m;
     uint8_t have = 0;
     qahrs_quat_to_q15(&f->q, d.qs);
-    if (f->beta_q != 0 && qahrs_vec3_unit_q30_24(accel, a) == QAHRS_OK) {
+    if (f->beta_q != 0 && qahrs_vec3_unit_nr(accel, a) == QAHRS_OK) {
         if (qahrs_vec3_prep(mag, &m) == QAHRS_OK) {
             have = grad_marg(f, d.qs, a, &m, step);
         } else {

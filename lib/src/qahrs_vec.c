@@ -341,6 +341,40 @@ int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p)
     return QAHRS_OK;
 }
 #endif
+
+/* qahrs_vec3_unit_nr (see qahrs_vec.h); on AVR the kernel port/avr/kernels/qahrs_unitnr_avr.S
+ * (bit-exact with this C version: tests/core/test_core_kernels_avr, op 44). */
+#if defined(QAHRS_VEC3_UNIT_Q30_KERNEL)
+int qahrs_vec3_unit_nr_avr(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
+
+int qahrs_vec3_unit_nr(const qahrs_vec3_t *v, qahrs_q30_t u[3])
+{
+    return qahrs_vec3_unit_nr_avr(v, u);
+}
+#else
+int qahrs_vec3_unit_nr(const qahrs_vec3_t *v, qahrs_q30_t u[3])
+{
+    const int32_t in[3] = {v->x, v->y, v->z};
+    const uint32_t m = qahrs_abs32(in[0]) | qahrs_abs32(in[1]) | qahrs_abs32(in[2]);
+    if (m == 0u) {
+        u[0] = u[1] = u[2] = 0;
+        return QAHRS_ERR_DEGENERATE;
+    }
+    const uint8_t z = qahrs_clz32(m);
+    int32_t c[3];
+    for (uint8_t i = 0; i < 3u; i++) {
+        c[i] = z == 0u ? in[i] >> 1 : (int32_t)((uint32_t)in[i] << (uint8_t)(z - 1u));
+    }
+    const uint32_t n28 = SUMSQ_Q28(c, 3); /* [2^28, 3.01 2^30) */
+    const uint8_t k = (uint8_t)(qahrs_clz32(n28) & 0xFEu); /* 0 or 2 */
+    const int32_t y = qahrs_rsqrt_mant_nr16_c(n28 << k);
+    const int32_t kk = k >= 4u ? y : qahrs_rshift_round32(y, (uint8_t)(2u - (k >> 1)));
+    for (uint8_t i = 0; i < 3u; i++) {
+        u[i] = qahrs_mul_q30_24(c[i], kk);
+    }
+    return QAHRS_OK;
+}
+#endif
 /* ---- end of the Madgwick gradient path block ------------------------------------------------ */
 
 int qahrs_vec3_normalize(const qahrs_vec3_t *v, qahrs_vec3_t *out)

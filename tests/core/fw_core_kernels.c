@@ -26,7 +26,7 @@
  * 42 qahrs_marg_objective_l with q, a as op 40 and p = {{b_i+3, a_i+4, b_i+4}, a_i+5 | 2^26}
  * (the domain n28 >= 2^26; odd i: p = qahrs_vec3_prep of that vector if not zero, a realistic
  * c and n28): checksum of the six outputs,
- * 43 qahrs_sqrt_q30_nr(a_i).
+ * 43 qahrs_sqrt_q30_nr(a_i), 44 qahrs_vec3_unit_nr, operands and checksum as op 8.
  */
 #include <stdint.h>
 
@@ -68,6 +68,15 @@ static int32_t fw_grad_ops(uint8_t op, uint8_t i, uint8_t n)
         QAHRS_AVRSIM_STOP();
         sum = (uint32_t)p.c[0] + 3u * (uint32_t)p.c[1] + 5u * (uint32_t)p.c[2] + 7u * p.n28 +
               9u * (uint32_t)rc;
+    } else if (op == 44) {
+        const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
+        const qahrs_vec3_t v = {g_a[i] >> ((uint32_t)g_b[i] & 31u), g_b[i],
+                                g_a[j] >> ((uint32_t)g_b[j] & 31u)};
+        int32_t u[3];
+        QAHRS_AVRSIM_START();
+        const int rc = qahrs_vec3_unit_nr(&v, u);
+        QAHRS_AVRSIM_STOP();
+        sum = (uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] + 7u * (uint32_t)rc;
     } else if (op == 43) {
         QAHRS_AVRSIM_START();
         sum = (uint32_t)qahrs_sqrt_q30_nr(g_a[i]);

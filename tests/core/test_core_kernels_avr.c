@@ -189,6 +189,13 @@ static int32_t reference_grad(uint8_t op, const int32_t *a, const int32_t *b, ui
               9u * (uint32_t)rc;
     } else if (op == 43) {
         sum = (uint32_t)qahrs_sqrt_q30_nr_c(a[k]);
+    } else if (op == 44) { /* host build: the C function */
+        const unsigned j = k + 1u < n ? k + 1u : 0u;
+        const qahrs_vec3_t v = {a[k] >> ((uint32_t)b[k] & 31u), b[k],
+                                a[j] >> ((uint32_t)b[j] & 31u)};
+        int32_t u[3];
+        const int rc = qahrs_vec3_unit_nr(&v, u);
+        sum = (uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] + 7u * (uint32_t)rc;
     } else if (op == 42) {
         qahrs_vec3_prep_t p = {{b[AT(3u)], a[AT(4u)], b[AT(4u)]},
                                (uint32_t)a[AT(5u)] | 0x04000000u};
@@ -560,6 +567,14 @@ static void test_sqrt_q30_nr_bit_exact(void **state)
     check_op(43, "qahrs_sqrt_q30_nr");
 }
 
+/* The Madgwick filter's unit vector (inline 1/sqrt with the 16 x 16 correction), the same
+ * operands as op 8: every magnitude, zero vectors, INT32_MIN; checksum of u and the status. */
+static void test_vec3_unit_nr_bit_exact(void **state)
+{
+    (void)state;
+    check_op(44, "qahrs_vec3_unit_nr");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -590,6 +605,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_vec3_prep_bit_exact),
         cmocka_unit_test(test_marg_objective_l_bit_exact),
         cmocka_unit_test(test_sqrt_q30_nr_bit_exact),
+        cmocka_unit_test(test_vec3_unit_nr_bit_exact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -315,6 +315,39 @@ void qahrs_imu_objective_avr(const void *q, const int32_t *a, int32_t *fg);
 #define qahrs_imu_objective(q, a, fg) qahrs_imu_objective_c((q), (a), (fg))
 #endif
 
+/**
+ * @brief 1/sqrt of a normalised mantissa (portable reference), qahrs_rsqrt_mant() with the last
+ * of its three 32 x 16 products (the correction, |d| < 2^17) as one 16 x 16 product:
+ * y0 = qahrs_rsqrt_mant_fast(m), e = y0 - 2^15, x = m >> 2, t1 = x + mul_q15x32(x, e),
+ * t2 = t1 + mul_q15x32(t1, e), d = 2^30 - t2, corr = (mul16su((int16_t)((d + 2) >> 2), y0)
+ * + 2^13) >> 14 (= d y0 / 2^16, modulo 2^32), y1 = (y0 << 15) + corr (unsigned), saturated at
+ * 2^31 - 1. Q2.30, relative error ~1e-9. On AVR inline in port/avr/kernels/qahrs_unitnr_avr.S.
+ */
+static inline int32_t qahrs_rsqrt_mant_nr16_c(uint32_t m)
+{
+    const uint16_t y0 = qahrs_rsqrt_mant_fast(m);
+    const int16_t e = (int16_t)(y0 - 32768u);
+    const int32_t x = (int32_t)(m >> 2);
+    const int32_t t1 = (int32_t)((uint32_t)x + (uint32_t)qahrs_mul_q15x32(x, e));
+    const int32_t t2 = (int32_t)((uint32_t)t1 + (uint32_t)qahrs_mul_q15x32(t1, e));
+    const uint32_t d = (uint32_t)QAHRS_Q30_ONE - (uint32_t)t2;
+    const int32_t corr = (qahrs_mul16su((int16_t)(uint16_t)((d + 2u) >> 2), y0) + 8192) >> 14;
+    const uint32_t y1 = ((uint32_t)y0 << 15) + (uint32_t)corr;
+    return y1 > 0x7FFFFFFFu ? (int32_t)0x7FFFFFFF : (int32_t)y1;
+}
+
+/**
+ * @brief Unit vector in Q2.30 for the Madgwick filter: qahrs_vec3_unit_q30_24() with the common
+ * factor 1/|c| from qahrs_rsqrt_mant_nr16_c() (the same to ~1e-9) instead of qahrs_rsqrt_mant():
+ * c = the largest |component| shifted into [2^30, 2^31) (v >> 1 for clz 0), n28 =
+ * qahrs_sumsq_q28(c, 3), k = clz(n28) & ~1, y = qahrs_rsqrt_mant_nr16_c(n28 << k),
+ * kk = round(y / 2^(2 - k/2)), u_i = qahrs_mul_q30_24(c_i, kk). On AVR a bit-exact kernel
+ * (port/avr/kernels/qahrs_unitnr_avr.S, its own section: the THF firmware keeps only
+ * qahrs_vec3_unit_q30).
+ * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
+ */
+int qahrs_vec3_unit_nr(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
+
 /** @brief A vector scaled by a power of two for qahrs_marg_objective_l() (see qahrs_vec3_prep()). */
 typedef struct {
     int32_t c[3];  /**< the vector times 2^s, largest |component| in [2^29, 2^30] (Q2.30: [1/2, 1]) */

@@ -1,0 +1,328 @@
+/*
+ * qahrs_unitnr_avr.S: AVR kernel for qahrs_vec3_unit_nr (lib/src/qahrs_vec.c; the C function is
+ * the reference), the Madgwick filter's unit vector: qahrs_unit_avr.S's 24-bit path with the
+ * precise 1/sqrt inline and its last product as one 16 x 16 product (qahrs_rsqrt_mant_nr16_c,
+ * qahrs_vec.h):
+ *   m = OR |v_i|; m == 0 -> u = 0, return QAHRS_ERR_DEGENERATE (-3);
+ *   z = clz(m); c_i = v_i >> 1 if z == 0, else v_i << (z - 1)   (largest |c| in [2^30, 2^31])
+ *   n28 = qahrs_sumsq_q28(c, 3); k = clz(n28) & ~1 (0 or 2); m' = n28 << k
+ *   y0 = rsqrt_mant_fast(m'), e = y0 - 2^15, x = m' >> 2, t1 = x + mul_q15x32(x, e),
+ *   t2 = t1 + mul_q15x32(t1, e), d = 2^30 - t2, corr = (mulsu((d + 2) >> 2, y0) + 2^13) >> 14,
+ *   y = sat((y0 << 15) + corr), kk = round(y / 2^(2 - k/2)), u_i = qahrs_mul_q30_24(c_i, kk)
+ * c is kept in u[] between the steps; the products are the kernels of this directory (the
+ * 24-bit one through its register entry). Its own section: the THF firmware, which uses
+ * qahrs_vec3_unit_q30 only, does not keep it. Bit-exact with the C version (checked in simavr
+ * by tests/core/test_core_kernels_avr, op 44).
+ *
+ * avr-gcc ABI: v in r25:r24, u in r23:r22; int result in r25:r24. r12..r17, r28, r29 pushed.
+ */
+
+/* u_i = qahrs_mul_q30_24(c_i, kk) in place at Y + off (register entry, kk >> 8 in r21:r19) */
+.macro UPROD24 off
+    ldd  r23, Y+\off+1
+    ldd  r18, Y+\off+2
+    ldd  r22, Y+\off+3
+    call qahrs_mul_q30_24_avr_regs
+    std  Y+\off+0, r22
+    std  Y+\off+1, r23
+    std  Y+\off+2, r24
+    std  Y+\off+3, r25
+.endm
+
+/* r15:r12 += qahrs_mul_q15x32(r15:r12, e = r17:r16) */
+.macro ADD_TIMES_E
+    movw r22, r12
+    movw r24, r14
+    movw r20, r16
+    call qahrs_mul_q15x32_avr
+    add  r12, r22
+    adc  r13, r23
+    adc  r14, r24
+    adc  r15, r25
+.endm
+
+    .section .text.qahrs_vec3_unit_nr_avr,"ax",@progbits
+    .global qahrs_vec3_unit_nr_avr
+    .type qahrs_vec3_unit_nr_avr, @function
+qahrs_vec3_unit_nr_avr:
+    push r12
+    push r13
+    push r14
+    push r15
+    push r16
+    push r17
+    push r28
+    push r29
+    movw r30, r24          /* Z = v */
+    movw r28, r22          /* Y = u */
+    /* m = OR |v_i| in r18..r21 */
+    clr  r18
+    clr  r19
+    movw r20, r18
+    ldi  r26, 3
+1:
+    ld   r22, Z+
+    ld   r23, Z+
+    ld   r24, Z+
+    ld   r25, Z+
+    sbrs r25, 7
+    rjmp 2f
+    com  r25
+    com  r24
+    com  r23
+    neg  r22
+    sbci r23, 0xFF
+    sbci r24, 0xFF
+    sbci r25, 0xFF
+2:
+    or   r18, r22
+    or   r19, r23
+    or   r20, r24
+    or   r21, r25
+    dec  r26
+    brne 1b
+    sbiw r30, 12           /* Z = v again */
+    /* z = clz(m) into r26: whole zero bytes, then the bits of the top non-zero byte */
+    clr  r26
+    tst  r21
+    brne 4f
+    ldi  r26, 8
+    mov  r21, r20
+    tst  r21
+    brne 4f
+    ldi  r26, 16
+    mov  r21, r19
+    tst  r21
+    brne 4f
+    ldi  r26, 24
+    mov  r21, r18
+    tst  r21
+    brne 4f
+    /* m == 0: u = 0, return -3 */
+    ldi  r26, 12
+3:
+    st   Y+, r1
+    dec  r26
+    brne 3b
+    ldi  r24, 0xFD
+    ldi  r25, 0xFF
+    rjmp 90f
+4:
+    sbrc r21, 7            /* bits: shift the top byte left until its bit 7 is set */
+    rjmp 5f
+    inc  r26
+    lsl  r21
+    rjmp 4b
+5:
+    /* c_i into u[i] */
+    ldi  r27, 3
+    tst  r26
+    brne 7f
+6:                         /* z == 0: c = v >> 1 */
+    ld   r22, Z+
+    ld   r23, Z+
+    ld   r24, Z+
+    ld   r25, Z+
+    asr  r25
+    ror  r24
+    ror  r23
+    ror  r22
+    st   Y+, r22
+    st   Y+, r23
+    st   Y+, r24
+    st   Y+, r25
+    dec  r27
+    brne 6b
+    rjmp 20f
+7:
+    dec  r26               /* k = z - 1: whole bytes r19, bits r20 */
+    mov  r19, r26
+    lsr  r19
+    lsr  r19
+    lsr  r19
+    mov  r21, r26
+    andi r21, 7
+    ldi  r20, 1            /* the bits as a multiply by M = 2^bits (r20; bits 0: M = 1) */
+    tst  r21
+    breq 8f
+71:
+    lsl  r20
+    dec  r21
+    brne 71b
+8:
+    ld   r22, Z+
+    ld   r23, Z+
+    ld   r24, Z+
+    ld   r25, Z+
+    mov  r21, r19
+    tst  r21
+    breq 10f
+9:
+    mov  r25, r24          /* << 8 */
+    mov  r24, r23
+    mov  r23, r22
+    clr  r22
+    dec  r21
+    brne 9b
+10:
+    cpi  r20, 1
+    breq 12f
+    /* c * M: the low part of byte j * M (low bits zero) and the high part of byte j-1 * M (its
+     * top bits) do not overlap: combined by OR, no carries; the top byte's high part drops out */
+    mul  r25, r20
+    mov  r25, r0
+    mul  r24, r20
+    or   r25, r1
+    mov  r24, r0
+    mul  r23, r20
+    or   r24, r1
+    mov  r23, r0
+    mul  r22, r20
+    or   r23, r1
+    mov  r22, r0
+12:
+    st   Y+, r22
+    st   Y+, r23
+    st   Y+, r24
+    st   Y+, r25
+    dec  r27
+    brne 8b
+    clr  r1                /* (the multiplies used it) */
+20:
+    sbiw r28, 12           /* Y = u */
+    movw r24, r28          /* n28 = qahrs_sumsq_q28(u, 3) */
+    ldi  r22, 3
+    call qahrs_sumsq_q28_avr
+    /* k = 2 when n28 < 2^30 (clz 2 or 3): n28 << 2 */
+    clt
+    cpi  r25, 0x40
+    brsh 21f
+    set
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+    lsl  r22
+    rol  r23
+    rol  r24
+    rol  r25
+21:
+    /* y = rsqrt_mant_nr16(m' = r25:r22) (T is kept: the kernels called do not touch it) */
+    movw r12, r22          /* x = m' >> 2 */
+    movw r14, r24
+    lsr  r15
+    ror  r14
+    ror  r13
+    ror  r12
+    lsr  r15
+    ror  r14
+    ror  r13
+    ror  r12
+    call qahrs_rsqrt_mant_fast_avr
+    movw r16, r24          /* e = y0 - 2^15 */
+    subi r17, 0x80
+    ADD_TIMES_E            /* t1 = x + x e */
+    ADD_TIMES_E            /* t2 = t1 + t1 e */
+    movw r22, r12          /* d = 2^30 - t2 (24 bits reach the result) */
+    mov  r24, r14
+    com  r24
+    com  r23
+    neg  r22
+    sbci r23, 0xFF
+    sbci r24, 0xFF
+    subi r22, 0xFE         /* r' = low 16 bits of (d + 2) >> 2 */
+    sbci r23, 0xFF
+    sbci r24, 0xFF
+    lsr  r24
+    ror  r23
+    ror  r22
+    lsr  r24
+    ror  r23
+    ror  r22
+    subi r17, 0x80         /* y0 = e + 2^15 */
+    clr  r15               /* zero */
+    mul  r22, r16          /* P = r' y0 (signed x unsigned) in r21:r18 */
+    movw r18, r0
+    mulsu r23, r17
+    movw r20, r0
+    mulsu r23, r16
+    sbc  r21, r15
+    add  r19, r0
+    adc  r20, r1
+    adc  r21, r15
+    mul  r22, r17
+    add  r19, r0
+    adc  r20, r1
+    adc  r21, r15
+    clr  r1
+    ldi  r22, 0x20         /* + 2^13 */
+    add  r19, r22
+    adc  r20, r15
+    adc  r21, r15
+    mov  r12, r21          /* corr = P >> 14 in [r13 r12 r21 r20] */
+    lsl  r12
+    sbc  r12, r12
+    lsl  r19
+    rol  r20
+    rol  r21
+    rol  r12
+    lsl  r19
+    rol  r20
+    rol  r21
+    rol  r12
+    mov  r13, r12
+    lsl  r13
+    sbc  r13, r13
+    movw r24, r16          /* y0 << 15 */
+    clr  r23
+    lsr  r25
+    ror  r24
+    ror  r23
+    clr  r22
+    add  r22, r20          /* + corr */
+    adc  r23, r21
+    adc  r24, r12
+    adc  r25, r13
+    sbrs r25, 7            /* > 2^31 - 1 (unsigned): saturate */
+    rjmp 23f
+    ldi  r22, 0xFF
+    ldi  r23, 0xFF
+    ldi  r24, 0xFF
+    ldi  r25, 0x7F
+23:
+    brts 22f
+    asr  r25               /* k == 0: t = y >> 1 */
+    ror  r24
+    ror  r23
+    ror  r22
+22:
+    /* round(t / 2) = (t >> 1) + (t & 1) */
+    mov  r18, r22
+    andi r18, 1
+    asr  r25
+    ror  r24
+    ror  r23
+    ror  r22
+    add  r22, r18
+    adc  r23, r1
+    adc  r24, r1
+    adc  r25, r1
+    mov  r19, r23          /* kk >> 8 for the 24-bit products */
+    mov  r20, r24
+    mov  r21, r25
+    UPROD24 0
+    UPROD24 4
+    UPROD24 8
+    clr  r24               /* QAHRS_OK */
+    clr  r25
+90:
+    pop  r29
+    pop  r28
+    pop  r17
+    pop  r16
+    pop  r15
+    pop  r14
+    pop  r13
+    pop  r12
+    ret
+    .size qahrs_vec3_unit_nr_avr, .-qahrs_vec3_unit_nr_avr
