@@ -161,25 +161,21 @@ static void block13(const int32_t *in, int16_t *out, uint8_t n)
     qahrs_block_scale16(in, out, n, 13u);
 }
 
-/* IMU gradient step (beta dt grad f_g / |grad f_g|, Q2.30). Returns 0 if the gradient vanishes.
+/* IMU gradient step (beta dt grad f_g / |grad f_g|, Q2.30; 0 if the gradient vanishes).
  * f_g is formed from the Q2.30 attitude and the Q2.30 unit accelerometer vector: near
  * convergence |f_g| is tiny and its direction must stay exact to the last bits; the Jacobian
  * (a direction only) uses the Q1.15 copy of q. */
-static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int32_t *a,
-                        int32_t *step)
+static void grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int32_t *a,
+                     int32_t *step)
 {
     int32_t fg[3], g[4];
     int16_t u[3];
     /* f_g = r3 - a in Q3.29 (qahrs_vec.h; an AVR kernel where available) */
     qahrs_imu_objective(&f->q, a, fg);
-    /* (an all-zero f_g block scales to zeros and ends in g = 0 below: no test of its own) */
+    /* (an all-zero f_g block scales to zeros, g = 0, and the step is then 0: no test) */
     block13(fg, u, 3);
     qahrs_quat_rows13_grad(qs, u, g, 0u); /* g = J_z^T u (halved) */
-    if ((g[0] | g[1] | g[2] | g[3]) == 0) {
-        return 0u;
-    }
     gradient_step(g, f->beta_q, step);
-    return 1u;
 }
 
 /* Objective values of the MARG step, f_g = r3 - a and f_b = bx r1 + bz r3 - m in Q4.28, and
@@ -194,23 +190,19 @@ __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, cons
     qahrs_marg_objective_l(q, a, m, fv);
 }
 
-/* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */
-__attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs,
-                                                   const int32_t *a, const qahrs_vec3_prep_t *m,
-                                                   int32_t *step)
+/* MARG gradient step, Q2.30 (0 if the gradient vanishes). */
+__attribute__((noinline)) static void grad_marg(const qahrs_madgwick_t *f, const int16_t *qs,
+                                                const int32_t *a, const qahrs_vec3_prep_t *m,
+                                                int32_t *step)
 {
     int32_t fv[6]; /* u, v (Q4.28) */
     marg_objective(&f->q, a, m, fv);
-    /* (all-zero u, v block scale to zeros and end in g = 0 below: no test of their own) */
+    /* (all-zero u, v block scale to zeros, g = 0, and the step is then 0: no test) */
     int32_t g[4];
     int16_t uv[6];
     block13(fv, uv, 6);                    /* one block scale: u = uv[0..2], v = uv[3..5] */
     qahrs_quat_rows13_grad(qs, uv, g, 1u); /* g = J_z^T u + J_x^T v (halved) */
-    if ((g[0] | g[1] | g[2] | g[3]) == 0) {
-        return 0u;
-    }
     gradient_step(g, f->beta_q, step);
-    return 1u;
 }
 
 static int32_t clamp_gyro(int32_t w, int32_t lim)
@@ -239,7 +231,8 @@ void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
     uint8_t have = 0;
     qahrs_quat_to_q15(&f->q, d.qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_nr(accel, a) == QAHRS_OK) {
-        have = grad_imu(f, d.qs, a, step);
+        grad_imu(f, d.qs, a, step);
+        have = 1u;
     }
     integrate(f, gyro, &d, have ? step : NULL);
 }
@@ -254,10 +247,11 @@ void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
     qahrs_quat_to_q15(&f->q, d.qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_nr(accel, a) == QAHRS_OK) {
         if (qahrs_vec3_prep(mag, &m) == QAHRS_OK) {
-            have = grad_marg(f, d.qs, a, &m, step);
+            grad_marg(f, d.qs, a, &m, step);
         } else {
-            have = grad_imu(f, d.qs, a, step);
+            grad_imu(f, d.qs, a, step);
         }
+        have = 1u;
     }
     integrate(f, gyro, &d, have ? step : NULL);
 }

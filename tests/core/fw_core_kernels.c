@@ -15,7 +15,8 @@
  * qs = 16-bit halves of b_i+3, a_i+4, step = {b_i+4, a_i+5, b_i+5, a_i+6} when i & 1, else
  * NULL: checksum of q (odd weights),
  * 12 qahrs_grad_step with g = {a_i, b_i, a_i+1, b_i+1} (all four = a_i when i mod 7 = 3; g_0 = 1
- * for an all-zero g, outside the domain), bdt = a_i+2: checksum of step (odd weights),
+ * for an all-zero g from the operands; g = 0 when i mod 61 = 7), bdt = a_i+2: checksum of step
+ * (odd weights),
  * 13 qahrs_quat_to_q15 of q = {a_i, b_i, a_i+1, b_i+1}: checksum of the four (odd weights),
  * 14 qahrs_marg_objective with q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3},
  * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights),
@@ -225,6 +226,9 @@ int main(void)
                 }
                 if ((g[0] | g[1] | g[2] | g[3]) == 0) {
                     g[0] = 1;
+                }
+                if (i % 61u == 7u) { /* g = 0: step = 0 */
+                    g[0] = g[1] = g[2] = g[3] = 0;
                 }
                 const int32_t bdt = g_a[(uint8_t)((i + 2u) % n)];
                 QAHRS_AVRSIM_START();

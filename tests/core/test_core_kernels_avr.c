@@ -268,6 +268,9 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         if ((g[0] | g[1] | g[2] | g[3]) == 0) {
             g[0] = 1;
         }
+        if (k % 61u == 7u) { /* g = 0: step = 0 */
+            g[0] = g[1] = g[2] = g[3] = 0;
+        }
         qahrs_grad_step_c(g, a[(k + 2u) % n], st);
         return (int32_t)((uint32_t)st[0] + 3u * (uint32_t)st[1] + 5u * (uint32_t)st[2] +
                          7u * (uint32_t)st[3]);

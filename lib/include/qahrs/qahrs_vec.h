@@ -213,7 +213,7 @@ int32_t qahrs_rsqrt_mant(uint32_t m);
 
 /**
  * @brief Madgwick gradient step (portable reference): step = bdt g / |g| in the format of bdt
- * (Q2.30 in the filter), for any int32 g not all zero, 0 <= bdt. g is block scaled to 14-bit
+ * (Q2.30 in the filter), for any int32 g (g = 0: step = 0), 0 <= bdt. g is block scaled to 14-bit
  * mantissas c (qahrs_block_scale16(g, c, 4, 14), rounded), s2 = sum c_i^2 in [2^26, 2^30],
  * k = clz(s2) & ~1 (0, 2 or 4), y = qahrs_rsqrt_mant_fast(s2 << k), kq = mul_q15x32(bdt, y >> 1),
  * step_i = mul_q15x32(kq, c_i) << k/2 (modulo 2^32).
@@ -226,6 +226,10 @@ static inline void qahrs_grad_step_c(const int32_t g[4], int32_t bdt, int32_t st
     uint32_t s2 = 0;
     for (uint8_t i = 0; i < 4u; i++) {
         s2 += (uint32_t)qahrs_mul16(c[i], c[i]);
+    }
+    if (s2 == 0u) { /* g = 0: no step (the filter then needs no test of its own) */
+        step[0] = step[1] = step[2] = step[3] = 0;
+        return;
     }
     const uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu);
     const uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));

@@ -8,8 +8,8 @@
  * (the block, rsqrt and product kernels of this directory; for 0 <= kq < 2^24, the filter's case
  * for beta dt < 2^-6, the four products are formed inline from the three low bytes of kq, see
  * STEP24: the same bits). The steps are written from i = 3
- * down, so that step[i] only overwrites mantissas already used. Domain: g not all zero (then
- * s2 is in [2^26, 2^30]). Bit-exact with the C reference (checked in simavr by
+ * down, so that step[i] only overwrites mantissas already used. g = 0 (s2 = 0) gives step = 0;
+ * else s2 is in [2^26, 2^30]. Bit-exact with the C reference (checked in simavr by
  * tests/core/test_core_kernels_avr).
  *
  * avr-gcc ABI: g r25:r24, bdt r23:r20, step r19:r18. r12..r17, r28, r29 are pushed.
@@ -162,6 +162,18 @@ qahrs_grad_step_avr:
     SQ 2
     SQ 3
     clr  r1
+    mov  r16, r22          /* g = 0 (s2 = 0): step = 0 */
+    or   r16, r23
+    or   r16, r24
+    or   r16, r25
+    brne 11f
+    ldi  r16, 16
+12:
+    st   Y+, r1
+    dec  r16
+    brne 12b
+    rjmp 7f
+11:
     /* k / 2 into r16: shift s2 left by 2 until bit 30 or 31 is set (at most 15 times) */
     clr  r16
 3:
