@@ -14,7 +14,13 @@
  *   grad = J_z^T (f_g + bz f_b) + J_x^T (bx f_b)
  * which needs 20 products instead of the 36 of the expanded report form.
  *
- * b: since |h| = |m| = 1, sqrt(hx^2 + hy^2) = sqrt(1 - hz^2), so only hz = r3 . m is formed.
+ * b: since |h| = |m|, sqrt(hx^2 + hy^2) = sqrt(|m|^2 - hz^2), so only hz = r3 . m is formed.
+ * The field is not normalised (qahrs_vec3_prep: a power-of-two scaling c and |c|^2, no square
+ * root): with L = |c|, b = [sqrt(|c|^2 - hz^2), 0, hz] is L times the unit-field b, f_b is
+ * L times the unit-field f_b, so the weights bz / L^2 and bx / L^2 (from the fast rsqrt of
+ * |c|^2, qahrs_marg_objective_l) give u = f_g + bz f_b and v = bx f_b of the unit field. A
+ * length error of the field then only weights the small f_b against f_g (relative ~1e-4)
+ * instead of leaving a radial residual in f_b (which needed |m| to ~1e-6: 3e-5 gave 0.2 deg).
  *
  * Precision split (see qahrs_formats.h), chosen by measurement against the double reference
  * (tests/core/test_madgwick_precision.c):
@@ -25,12 +31,16 @@
  *    with m and b use the top 24 bits of each Q2.30 operand (qahrs_mul_q30_24, 9 byte products on
  *    AVR instead of 16; rows 1 and 3 of R in one kernel, qahrs_quat_rows13): measured fixed vs
  *    double max 0.023 deg (IMU) / 0.012 deg (MARG), against 0.014 / 0.010 with full 32-bit
- *    products. The normalisation of a, m keeps the precise 1/|c| but its three products are
- *    24-bit too (qahrs_vec3_unit_q30_24, |u| = 1 to ~1.3e-6; -120 cycles per vector): a length
- *    error leaves a radial residual that changes the normalised step, measured (2026-12-21,
- *    test_madgwick_precision worst case) MARG max 0.0115 -> 0.0314 deg, RMS 0.0006 -> 0.0014,
- *    IMU max 0.0226 -> 0.0224, RMS 0.0028 -> 0.0027 (limits 0.1 / 0.05). bz^2 under the square
- *    root stays a full product.
+ *    products. The normalisation of a keeps a precise 1/|c| (qahrs_vec3_unit_nr: table rsqrt
+ *    and one Newton step, ~1e-9) and 24-bit final products (|u| = 1 to ~1.3e-6): a length error
+ *    of a leaves a radial residual in f_g that changes the normalised step (for gravity the
+ *    reference has length 1, so the trick used for the field does not apply). bx comes from one
+ *    Newton step on the table rsqrt (qahrs_sqrt_q30_nr, ~1e-9; bx needs ~1e-6: f_b cancels),
+ *    bzh^2 under the square root stays a full product. Measured (2026-12-21,
+ *    test_madgwick_precision worst case, limits 0.1 / 0.05 deg): IMU max 0.0224 -> 0.0135 deg,
+ *    RMS 0.0027 -> 0.0028; MARG max 0.0314 -> 0.0228, RMS 0.0014 -> 0.0008 (the worst case is
+ *    beta 0.1 at 59.5 Hz, where the filter chatters by beta dt = 0.1 deg per step and any
+ *    perturbation moves the maximum by ~0.01-0.03 deg).
  *  - The Jacobian products only shape a direction: u = f_g + bz f_b and v = bx f_b are block
  *    scaled (one power of two, rounded 13-bit mantissas) and multiplied with the Q1.15 copy of q
  *    in exact 16 x 16 products. The gradient step beta dt g/|g| uses rounded 14-bit mantissas and
@@ -44,16 +54,19 @@
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 11,262, IMU 6,759 cycles, pipeline 13,936 (11,714 / 7,090 / 14,388 earlier that day,
- * 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
- * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
- * routines, listed on their own by bench_runner --profile): the two unit vectors ~1,180
- * each (precise rsqrt ~370, three 24-bit products), the MARG objective ~3,400 (rows of R 986,
- * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment ~1,070 (twelve 32 x 16
- * products, plus ~260 for the three theta products), the renormalisation ~1,040 (series
- * branch: exact 32 x 24 products), the
- * gradient step ~1,000 (its block scaling ~300 included), the Jacobian products ~600, the block
- * scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now ~550. The
+ * MARG 10,367, IMU 6,483 cycles, pipeline 13,048 (11,262 / 6,759 / 13,936 before the gradient
+ * path changes of that day, 11,714 / 7,090 / 14,388 earlier, 12,374 / 7,519 on 2026-12-13).
+ * Where the MARG time goes (kernel cycles per call from tests/core/test_core_kernels_avr, which
+ * include the local routines, listed on their own by bench_runner --profile): the unit vector
+ * of a ~1,120 (was 1,180: precise rsqrt inline, its correction as a 16 x 16 product), the field
+ * preparation ~470 (was a second unit vector, ~1,180), the MARG objective ~3,390 (rows of R 986,
+ * sqrt ~330, 1/L^2 ~150, nine 24-bit and six 32 x 16 products), the gyro increment ~1,070
+ * (twelve 32 x 16 products, plus ~260 for the three theta products), the renormalisation
+ * ~1,040 (series branch: exact 32 x 24 products), the gradient step ~1,000 (its block scaling
+ * ~300 included; for beta dt < 2^-6 its five 32 x 16 products are formed inline from 24-bit
+ * operands, the same bits: bench profile 332 own + 5 x 66 in qahrs_mul_q15x32_avr -> 537 own),
+ * the Jacobian products ~600, the block scaling of u, v ~450, the Q1.15 copy of q ~130; the IMU
+ * objective f_g ~690 (an asm kernel since 2026-12-21); the C glue of this file is now ~480. The
  * products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap to
  * the 10,000 target needs fewer or narrower products, not less glue. Every helper named in
  * the steps above is an AVR kernel (port/avr/kernels/README.md); the small out-of-line helpers

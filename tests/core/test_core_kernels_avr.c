@@ -3,7 +3,8 @@
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
  * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
  * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S, qahrs_dtheta_avr.S, qahrs_gstep_avr.S,
- * qahrs_q15_avr.S, qahrs_objm_avr.S), firmware built at the shipping
+ * qahrs_q15_avr.S, qahrs_objm_avr.S, qahrs_objl_avr.S, qahrs_prep_avr.S, qahrs_unitnr_avr.S),
+ * firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
  * sign-boundary patterns of the 24-bit operand, Q2.30 unit values), edge x random, exact rounding

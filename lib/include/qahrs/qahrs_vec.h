@@ -262,6 +262,7 @@ qahrs_q30_t qahrs_sqrt_q30(qahrs_q30_t x);
  * fv[i] = u_i = (r3_i >> 2) - (a_i >> 2) + mul_q15x32(fb_i, bz15), fv[3 + i] = v_i =
  * mul_q15x32(fb_i, bx15) (Q4.28 for a unit q and unit Q2.30 a, m; modulo 2^32).
  * qahrs_marg_objective() is this, or on AVR a bit-exact kernel (port/avr/kernels/qahrs_objm_avr.S).
+ * (The filter uses qahrs_marg_objective_l() since 2026-12-21: no unit field needed.)
  */
 static inline void qahrs_marg_objective_c(const qahrs_quat_t *q, const int32_t a[3],
                                           const int32_t m[3], int32_t fv[6])
@@ -501,8 +502,9 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
  * taken from the top 24 bits of both operands (qahrs_mul_q30_24(): 9 byte products on AVR
  * instead of 16). The common factor is the same precise 1/|c|; each component is off by up to
  * ~770 LSB = 7e-7 more (the dropped low bytes of c and 1/|c|; tests/core/test_vec measures 616),
- * so |u| = 1 to ~1.3e-6. Used by the Madgwick filter for a and m (qahrs_madgwick.c); on AVR a
- * bit-exact kernel (port/avr/kernels/qahrs_unit_avr.S).
+ * so |u| = 1 to ~1.3e-6. Used by the Madgwick filter for a and m until 2026-12-21 (now
+ * qahrs_vec3_unit_nr() and qahrs_vec3_prep()); on AVR a bit-exact kernel
+ * (port/avr/kernels/qahrs_unit_avr.S).
  * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
  */
 int qahrs_vec3_unit_q30_24(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
