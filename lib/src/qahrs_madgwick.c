@@ -54,7 +54,7 @@
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 10,367, IMU 6,483 cycles, pipeline 13,048 (11,262 / 6,759 / 13,936 before the gradient
+ * MARG 10,311, IMU 6,427 cycles, pipeline 12,988 (11,262 / 6,759 / 13,936 before the gradient
  * path changes of that day, 11,714 / 7,090 / 14,388 earlier, 12,374 / 7,519 on 2026-12-13).
  * Where the MARG time goes (kernel cycles per call from tests/core/test_core_kernels_avr, which
  * include the local routines, listed on their own by bench_runner --profile): the unit vector
@@ -65,7 +65,8 @@
  * ~1,040 (series branch: exact 32 x 24 products), the gradient step ~1,000 (its block scaling
  * ~300 included; for beta dt < 2^-6 its five 32 x 16 products are formed inline from 24-bit
  * operands, the same bits: bench profile 332 own + 5 x 66 in qahrs_mul_q15x32_avr -> 537 own),
- * the Jacobian products ~600, the block scaling of u, v ~450, the Q1.15 copy of q ~130; the IMU
+ * the Jacobian products ~600, the block scaling of u, v ~420 (no loops for the bit length and
+ * the shift multiplier since 2026-12-21: ~30 less per call), the Q1.15 copy of q ~130; the IMU
  * objective f_g ~690 (an asm kernel since 2026-12-21); the C glue of this file is now ~480. The
  * products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap to
  * the 10,000 target needs fewer or narrower products, not less glue. Every helper named in

@@ -4,7 +4,8 @@
  *     m = OR |in_i|,  s = bitlength(m) - bits,
  *     out_i = low 16 bits of round(in_i / 2^s) (half up) for s > 0, of in_i * 2^-s for s <= 0.
  *
- * Pass 1 ORs the magnitudes; the bit length comes from the top non-zero byte. Pass 2 shifts each
+ * Pass 1 ORs the magnitudes; the bit length comes from the top non-zero byte (halving steps,
+ * no loop; likewise the multiplier 2^(8 - bits) below, since 2026-12-21). Pass 2 shifts each
  * value: s > 0 as t = in >> (s - 1) (byte moves for the multiple of 8, then the remaining bits
  * by one multiply of the 3-byte window by 2^(8 - bits): only bits 0..16 of t reach the result,
  * which fits in 17 bits) and (t + 1) >> 1;
@@ -88,13 +89,26 @@ qahrs_block_scale16_avr:
     brne 5f
     ldi  X0, 0
     mov  X1, M0
-    rjmp 5f
-4:
-    lsr  X1
-    inc  X0
 5:
-    tst  X1
-    brne 4b
+    /* + bit length of X1 (0..8) by halving steps: 4, 2, 1 bits, then the last bit */
+    cpi  X1, 0x10
+    brlo 6f
+    swap X1
+    andi X1, 0x0F
+    subi X0, -4
+6:
+    cpi  X1, 4
+    brlo 7f
+    lsr  X1
+    lsr  X1
+    subi X0, -2
+7:
+    cpi  X1, 2
+    brlo 8f
+    lsr  X1
+    subi X0, -1
+8:
+    add  X0, X1
     sub  X0, BITS          /* s = bit length - bits */
     mov  S, X0
     movw r26, r30          /* X = in again */
@@ -121,12 +135,18 @@ qahrs_block_scale16_avr:
     ldi  NBIT, 0
     tst  TMP
     breq 10f
+    neg  TMP               /* M = 2^(8 - b) from the bits of t = 8 - b (1..7) */
+    subi TMP, -8
     ldi  NBIT, 1
+    sbrc TMP, 0
+    ldi  NBIT, 2
+    sbrs TMP, 1
+    rjmp 9f
+    lsl  NBIT
+    lsl  NBIT
 9:
-    lsl  NBIT              /* M = 2^(8 - b): shift 1 left 8 - b times */
-    inc  TMP
-    cpi  TMP, 8
-    brlo 9b
+    sbrc TMP, 2
+    swap NBIT
 10:
     ld   X0, X+
     ld   X1, X+
