@@ -54,11 +54,12 @@
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
  * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 10,311, IMU 6,427 cycles, pipeline 12,988 (11,262 / 6,759 / 13,936 before the gradient
+ * MARG 10,288, IMU 6,404 cycles, pipeline 12,965 (11,262 / 6,759 / 13,936 before the gradient
  * path changes of that day, 11,714 / 7,090 / 14,388 earlier, 12,374 / 7,519 on 2026-12-13).
  * Where the MARG time goes (kernel cycles per call from tests/core/test_core_kernels_avr, which
  * include the local routines, listed on their own by bench_runner --profile): the unit vector
- * of a ~1,120 (was 1,180: precise rsqrt inline, its correction as a 16 x 16 product), the field
+ * of a ~1,090 (was 1,180: precise rsqrt and squared norm inline, the rsqrt's correction as a
+ * 16 x 16 product), the field
  * preparation ~470 (was a second unit vector, ~1,180), the MARG objective ~3,390 (rows of R 986,
  * sqrt ~330, 1/L^2 ~150, nine 24-bit and six 32 x 16 products), the gyro increment ~1,070
  * (twelve 32 x 16 products, plus ~260 for the three theta products), the renormalisation

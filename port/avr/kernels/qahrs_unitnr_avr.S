@@ -9,8 +9,8 @@
  *   y0 = rsqrt_mant_fast(m'), e = y0 - 2^15, x = m' >> 2, t1 = x + mul_q15x32(x, e),
  *   t2 = t1 + mul_q15x32(t1, e), d = 2^30 - t2, corr = (mulsu((d + 2) >> 2, y0) + 2^13) >> 14,
  *   y = sat((y0 << 15) + corr), kk = round(y / 2^(2 - k/2)), u_i = qahrs_mul_q30_24(c_i, kk)
- * c is kept in u[] between the steps; the products are the kernels of this directory (the
- * 24-bit one through its register entry). Its own section: the THF firmware, which uses
+ * c is kept in u[] between the steps; the squared norm is the qahrs_sumsq_avr.S loop inline, the
+ * products are the kernels of this directory (the 24-bit one through its register entry). Its own section: the THF firmware, which uses
  * qahrs_vec3_unit_q30 only, does not keep it. Bit-exact with the C version (checked in simavr
  * by tests/core/test_core_kernels_avr, op 44).
  *
@@ -190,9 +190,76 @@ qahrs_vec3_unit_nr_avr:
     clr  r1                /* (the multiplies used it) */
 20:
     sbiw r28, 12           /* Y = u */
-    movw r24, r28          /* n28 = qahrs_sumsq_q28(u, 3) */
-    ldi  r22, 3
-    call qahrs_sumsq_q28_avr
+    movw r26, r28          /* n28 = qahrs_sumsq_q28(u, 3), inline (the qahrs_sumsq_avr.S loop) */
+    ldi  r16, 3
+    mov  r15, r16
+    clr  r17
+    clr  r18
+    clr  r19
+    movw r20, r18
+31:
+    ld   r22, X+
+    ld   r23, X+
+    ld   r24, X+
+    ld   r25, X+
+    sbrs r25, 7
+    rjmp 32f
+    com  r25                /* |c| = -c (INT32_MIN -> 2^31 as unsigned) */
+    com  r24
+    com  r23
+    neg  r22
+    sbci r23, 0xFF
+    sbci r24, 0xFF
+    sbci r25, 0xFF
+32:
+    /* acc += h^2, h = r25:r24 */
+    mul  r24, r24
+    add  r18, r0
+    adc  r19, r1
+    adc  r20, r17
+    adc  r21, r17
+    mul  r25, r25
+    add  r20, r0
+    adc  r21, r1
+    mul  r24, r25
+    add  r19, r0
+    adc  r20, r1
+    adc  r21, r17
+    add  r19, r0
+    adc  r20, r1
+    adc  r21, r17
+    /* t = h l + 2^14, bytes r30..r16 */
+    mul  r24, r22            /* h0 l0 */
+    mov  r30, r1
+    ldi  r31, 0x40
+    add  r30, r31
+    clr  r31                /* clr keeps C */
+    adc  r31, r17
+    clr  r16
+    mul  r24, r23            /* h0 l1 */
+    add  r30, r0
+    adc  r31, r1
+    adc  r16, r17
+    mul  r25, r22            /* h1 l0 */
+    add  r30, r0
+    adc  r31, r1
+    adc  r16, r17
+    mul  r25, r23            /* h1 l1 */
+    add  r31, r0
+    adc  r16, r1
+    /* acc += t >> 15 = ((r16:r31:r30) << 1) >> 8 (t < 2^31: nothing above r16) */
+    lsl  r30
+    rol  r31
+    rol  r16
+    add  r18, r31
+    adc  r19, r16
+    adc  r20, r17
+    adc  r21, r17
+    dec  r15
+    brne 31b
+    movw r22, r18
+    movw r24, r20
+    clr  r1
     /* k = 2 when n28 < 2^30 (clz 2 or 3): n28 << 2 */
     clt
     cpi  r25, 0x40
