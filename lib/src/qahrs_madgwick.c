@@ -14,7 +14,13 @@
  *   grad = J_z^T (f_g + bz f_b) + J_x^T (bx f_b)
  * which needs 20 products instead of the 36 of the expanded report form.
  *
- * b: since |h| = |m| = 1, sqrt(hx^2 + hy^2) = sqrt(1 - hz^2), so only hz = r3 . m is formed.
+ * b: since |h| = |m|, sqrt(hx^2 + hy^2) = sqrt(|m|^2 - hz^2), so only hz = r3 . m is formed.
+ * The field is not normalised (qahrs_vec3_prep: a power-of-two scaling c and |c|^2, no square
+ * root): with L = |c|, b = [sqrt(|c|^2 - hz^2), 0, hz] is L times the unit-field b, f_b is
+ * L times the unit-field f_b, so the weights bz / L^2 and bx / L^2 (from the fast rsqrt of
+ * |c|^2, qahrs_marg_objective_l) give u = f_g + bz f_b and v = bx f_b of the unit field. A
+ * length error of the field then only weights the small f_b against f_g (relative ~1e-4)
+ * instead of leaving a radial residual in f_b (which needed |m| to ~1e-6: 3e-5 gave 0.2 deg).
  *
  * Precision split (see qahrs_formats.h), chosen by measurement against the double reference
  * (tests/core/test_madgwick_precision.c):
@@ -25,12 +31,16 @@
  *    with m and b use the top 24 bits of each Q2.30 operand (qahrs_mul_q30_24, 9 byte products on
  *    AVR instead of 16; rows 1 and 3 of R in one kernel, qahrs_quat_rows13): measured fixed vs
  *    double max 0.023 deg (IMU) / 0.012 deg (MARG), against 0.014 / 0.010 with full 32-bit
- *    products. The normalisation of a, m keeps the precise 1/|c| but its three products are
- *    24-bit too (qahrs_vec3_unit_q30_24, |u| = 1 to ~1.3e-6; -120 cycles per vector): a length
- *    error leaves a radial residual that changes the normalised step, measured (2026-12-21,
- *    test_madgwick_precision worst case) MARG max 0.0115 -> 0.0314 deg, RMS 0.0006 -> 0.0014,
- *    IMU max 0.0226 -> 0.0224, RMS 0.0028 -> 0.0027 (limits 0.1 / 0.05). bz^2 under the square
- *    root stays a full product.
+ *    products. The normalisation of a keeps a precise 1/|c| (qahrs_vec3_unit_nr: table rsqrt
+ *    and one Newton step, ~1e-9) and 24-bit final products (|u| = 1 to ~1.3e-6): a length error
+ *    of a leaves a radial residual in f_g that changes the normalised step (for gravity the
+ *    reference has length 1, so the trick used for the field does not apply). bx comes from one
+ *    Newton step on the table rsqrt (qahrs_sqrt_q30_nr, ~1e-9; bx needs ~1e-6: f_b cancels),
+ *    bzh^2 under the square root stays a full product. Measured (2026-12-21,
+ *    test_madgwick_precision worst case, limits 0.1 / 0.05 deg): IMU max 0.0224 -> 0.0135 deg,
+ *    RMS 0.0027 -> 0.0028; MARG max 0.0314 -> 0.0228, RMS 0.0014 -> 0.0008 (the worst case is
+ *    beta 0.1 at 59.5 Hz, where the filter chatters by beta dt = 0.1 deg per step and any
+ *    perturbation moves the maximum by ~0.01-0.03 deg).
  *  - The Jacobian products only shape a direction: u = f_g + bz f_b and v = bx f_b are block
  *    scaled (one power of two, rounded 13-bit mantissas) and multiplied with the Q1.15 copy of q
  *    in exact 16 x 16 products. The gradient step beta dt g/|g| uses rounded 14-bit mantissas and
@@ -56,23 +66,27 @@
  *    the qahrs_fixed.h / qahrs_vec.h primitives (AVR kernels from port/avr/kernels/, each
  *    bit-exact with its C reference: tests/avr/test_kernels_avr, tests/core/test_core_kernels_avr).
  *
- * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21):
- * MARG 10,826, IMU 6,330 cycles, pipeline 13,500 (11,262 / 6,759 / 13,936 with the 32 x 16 gyro
- * increment, the Q4.28 renormalisation and the C glue of integrate(), 11,714 / 7,090 / 14,388
- * earlier that day, 12,374 / 7,519 on 2026-12-13). Where the MARG time goes
- * (kernel cycles per call from tests/core/test_core_kernels_avr, which include the local
- * routines, listed on their own by bench_runner --profile): the two unit vectors ~1,180
- * each (precise rsqrt ~370, three 24-bit products), the MARG objective ~3,400 (rows of R 986,
- * sqrt ~650, nine 24-bit and six 32 x 16 products), the gyro increment 1,063-1,237
- * (qahrs_quat_add_gyro16: the clamp, the three theta products ~260 and twelve 16 x 16 products; it
- * was ~1,070 with 32 x 16 products plus ~260 and ~240 of C glue around them), the
- * renormalisation ~900 (qahrs_quat_renormalize_near, ~1,040 before; four exact 32 x 24
- * products), the gradient step ~1,000 (its block scaling ~300 included), the Jacobian products
- * ~600, the block scaling of u, v ~450, the Q1.15 copy of q ~130; the C glue of this file is now
- * ~550. The products themselves are near their AVR minimum (~45-110 cycles each): the remaining gap
- * to the 10,000 target needs fewer or narrower products, not less glue. Every helper named in the
- * steps above is an AVR kernel (port/avr/kernels/README.md); the small out-of-line helpers below
- * keep avr-gcc's frames within its 64-byte displacement range.
+ * Speed (bench/, atmega328p @ 16 MHz, -O2, worst case over the bench trajectory, 2026-12-21,
+ * both halves merged): MARG 9,849, IMU 5,971 cycles, pipeline 12,528 (the targets 10,000 / 6,000 /
+ * 14,000 are met and gated in bench/budgets.txt). The gradient half alone gave 10,288 / 6,404 /
+ * 12,965, the integration half alone 10,826 / 6,330 / 13,500; before both 11,262 / 6,759 / 13,936
+ * (11,714 / 7,090 / 14,388 earlier that day, 12,374 / 7,519 on 2026-12-13). Precision of the merged
+ * filter (test_madgwick_precision worst case, limits 0.1 / 0.05 deg): IMU max 0.0196 / RMS 0.0040,
+ * MARG max 0.0360 / RMS 0.0013 deg; the maximum sits at beta 0.1, 59.5 Hz, where the filter
+ * chatters by about one beta dt step, and moves by 0.01-0.03 deg with any change of rounding.
+ * Where the MARG time goes (kernel cycles per call from tests/core/test_core_kernels_avr, which
+ * include the local routines, listed on their own by bench_runner --profile): the unit vector
+ * of a ~1,090 (precise rsqrt and squared norm inline, the rsqrt's correction as a 16 x 16
+ * product), the field preparation ~470 (power-of-two scaling and |c|^2: the field's length needs
+ * no precision, it was a second unit vector of ~1,180), the MARG objective ~3,390 (rows of R 986,
+ * bx by one Newton step ~330, 1/L^2 ~150, nine 24-bit and six 32 x 16 products), the gyro
+ * increment with the clamp and theta 1,063-1,237 (twelve 16 x 16 products), the renormalisation
+ * ~900, the gradient step ~1,000 (its block scaling ~300 included; for beta dt < 2^-6 its five
+ * 32 x 16 products are formed inline from 24-bit operands, the same bits), the Jacobian products
+ * ~600, the block scaling of u, v ~420, the Q1.15 copy of q ~130; the IMU objective f_g ~690 (an
+ * asm kernel); the C glue of this file ~400. Every helper named in the steps above is an AVR
+ * kernel (port/avr/kernels/README.md); the small out-of-line helpers below keep avr-gcc's frames
+ * within its 64-byte displacement range.
  */
 #include "qahrs/qahrs_madgwick.h"
 
@@ -176,29 +190,21 @@ static void block13(const int32_t *in, int16_t *out, uint8_t n)
     qahrs_block_scale16(in, out, n, 13u);
 }
 
-/* IMU gradient step (beta dt grad f_g / |grad f_g|, Q2.30). Returns 0 if the gradient vanishes.
+/* IMU gradient step (beta dt grad f_g / |grad f_g|, Q2.30; 0 if the gradient vanishes).
  * f_g is formed from the Q2.30 attitude and the Q2.30 unit accelerometer vector: near
  * convergence |f_g| is tiny and its direction must stay exact to the last bits; the Jacobian
  * (a direction only) uses the Q1.15 copy of q. */
-static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int32_t *a,
-                        int32_t *step)
+static void grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int32_t *a,
+                     int32_t *step)
 {
-    const qahrs_quat_t *q = &f->q;
     int32_t fg[3], g[4];
     int16_t u[3];
-    /* f_g = r3 - a in Q3.29: a Q2.30 product equals twice the value in Q3.29 */
-    fg[0] = qahrs_mul_q30_24(q->x, q->z) - qahrs_mul_q30_24(q->w, q->y) - (a[0] >> 1);
-    fg[1] = qahrs_mul_q30_24(q->y, q->z) + qahrs_mul_q30_24(q->w, q->x) - (a[1] >> 1);
-    fg[2] = (int32_t)0x20000000L - qahrs_mul_q30_24(q->x, q->x) - qahrs_mul_q30_24(q->y, q->y) -
-            (a[2] >> 1);
-    /* (an all-zero f_g block scales to zeros and ends in g = 0 below: no test of its own) */
+    /* f_g = r3 - a in Q3.29 (qahrs_vec.h; an AVR kernel where available) */
+    qahrs_imu_objective(&f->q, a, fg);
+    /* (an all-zero f_g block scales to zeros, g = 0, and the step is then 0: no test) */
     block13(fg, u, 3);
     qahrs_quat_rows13_grad(qs, u, g, 0u); /* g = J_z^T u (halved) */
-    if ((g[0] | g[1] | g[2] | g[3]) == 0) {
-        return 0u;
-    }
     gradient_step(g, f->beta_q, step);
-    return 1u;
 }
 
 /* Objective values of the MARG step, f_g = r3 - a and f_b = bx r1 + bz r3 - m in Q4.28, and
@@ -207,29 +213,25 @@ static uint8_t grad_imu(const qahrs_madgwick_t *f, const int16_t *qs, const int3
  * 0, hz]. As |h| = |m| = 1, sqrt(hx^2 + hy^2) = sqrt(1 - hz^2): only hz = r3 . m is formed (saves
  * 11 products). */
 __attribute__((noinline)) static void marg_objective(const qahrs_quat_t *q, const int32_t *a,
-                                                     const int32_t *m, int32_t *fv)
+                                                     const qahrs_vec3_prep_t *m, int32_t *fv)
 {
     /* qahrs_vec.h: the steps above as one function (an AVR kernel where available) */
-    qahrs_marg_objective(q, a, m, fv);
+    qahrs_marg_objective_l(q, a, m, fv);
 }
 
-/* MARG gradient step, Q2.30. Returns 0 if the gradient vanishes. */
-__attribute__((noinline)) static uint8_t grad_marg(const qahrs_madgwick_t *f, const int16_t *qs,
-                                                   const int32_t *a, const int32_t *m,
-                                                   int32_t *step)
+/* MARG gradient step, Q2.30 (0 if the gradient vanishes). */
+__attribute__((noinline)) static void grad_marg(const qahrs_madgwick_t *f, const int16_t *qs,
+                                                const int32_t *a, const qahrs_vec3_prep_t *m,
+                                                int32_t *step)
 {
     int32_t fv[6]; /* u, v (Q4.28) */
     marg_objective(&f->q, a, m, fv);
-    /* (all-zero u, v block scale to zeros and end in g = 0 below: no test of their own) */
+    /* (all-zero u, v block scale to zeros, g = 0, and the step is then 0: no test) */
     int32_t g[4];
     int16_t uv[6];
     block13(fv, uv, 6);                    /* one block scale: u = uv[0..2], v = uv[3..5] */
     qahrs_quat_rows13_grad(qs, uv, g, 1u); /* g = J_z^T u + J_x^T v (halved) */
-    if ((g[0] | g[1] | g[2] | g[3]) == 0) {
-        return 0u;
-    }
     gradient_step(g, f->beta_q, step);
-    return 1u;
 }
 
 /* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The gyro clamp
@@ -250,8 +252,9 @@ void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
     int32_t a[3], step[4];
     uint8_t have = 0;
     qahrs_quat_to_q15(&f->q, d.qs);
-    if (f->beta_q != 0 && qahrs_vec3_unit_q30_24(accel, a) == QAHRS_OK) {
-        have = grad_imu(f, d.qs, a, step);
+    if (f->beta_q != 0 && qahrs_vec3_unit_nr(accel, a) == QAHRS_OK) {
+        grad_imu(f, d.qs, a, step);
+        have = 1u;
     }
     integrate(f, gyro, &d, have ? step : NULL);
 }
@@ -260,15 +263,17 @@ void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                 const qahrs_vec3_t *accel, const qahrs_vec3_t *mag)
 {
     qahrs_dtheta_t d;
-    int32_t a[3], m[3], step[4];
+    int32_t a[3], step[4];
+    qahrs_vec3_prep_t m;
     uint8_t have = 0;
     qahrs_quat_to_q15(&f->q, d.qs);
-    if (f->beta_q != 0 && qahrs_vec3_unit_q30_24(accel, a) == QAHRS_OK) {
-        if (qahrs_vec3_unit_q30_24(mag, m) == QAHRS_OK) {
-            have = grad_marg(f, d.qs, a, m, step);
+    if (f->beta_q != 0 && qahrs_vec3_unit_nr(accel, a) == QAHRS_OK) {
+        if (qahrs_vec3_prep(mag, &m) == QAHRS_OK) {
+            grad_marg(f, d.qs, a, &m, step);
         } else {
-            have = grad_imu(f, d.qs, a, step);
+            grad_imu(f, d.qs, a, step);
         }
+        have = 1u;
     }
     integrate(f, gyro, &d, have ? step : NULL);
 }

@@ -213,7 +213,7 @@ int32_t qahrs_rsqrt_mant(uint32_t m);
 
 /**
  * @brief Madgwick gradient step (portable reference): step = bdt g / |g| in the format of bdt
- * (Q2.30 in the filter), for any int32 g not all zero, 0 <= bdt. g is block scaled to 14-bit
+ * (Q2.30 in the filter), for any int32 g (g = 0: step = 0), 0 <= bdt. g is block scaled to 14-bit
  * mantissas c (qahrs_block_scale16(g, c, 4, 14), rounded), s2 = sum c_i^2 in [2^26, 2^30],
  * k = clz(s2) & ~1 (0, 2 or 4), y = qahrs_rsqrt_mant_fast(s2 << k), kq = mul_q15x32(bdt, y >> 1),
  * step_i = mul_q15x32(kq, c_i) << k/2 (modulo 2^32).
@@ -226,6 +226,10 @@ static inline void qahrs_grad_step_c(const int32_t g[4], int32_t bdt, int32_t st
     uint32_t s2 = 0;
     for (uint8_t i = 0; i < 4u; i++) {
         s2 += (uint32_t)qahrs_mul16(c[i], c[i]);
+    }
+    if (s2 == 0u) { /* g = 0: no step (the filter then needs no test of its own) */
+        step[0] = step[1] = step[2] = step[3] = 0;
+        return;
     }
     const uint8_t k = (uint8_t)(qahrs_clz32(s2) & 0xFEu);
     const uint16_t y = qahrs_rsqrt_mant_fast((uint32_t)qahrs_shl32((int32_t)s2, k));
@@ -258,6 +262,7 @@ qahrs_q30_t qahrs_sqrt_q30(qahrs_q30_t x);
  * fv[i] = u_i = (r3_i >> 2) - (a_i >> 2) + mul_q15x32(fb_i, bz15), fv[3 + i] = v_i =
  * mul_q15x32(fb_i, bx15) (Q4.28 for a unit q and unit Q2.30 a, m; modulo 2^32).
  * qahrs_marg_objective() is this, or on AVR a bit-exact kernel (port/avr/kernels/qahrs_objm_avr.S).
+ * (The filter uses qahrs_marg_objective_l() since 2026-12-21: no unit field needed.)
  */
 static inline void qahrs_marg_objective_c(const qahrs_quat_t *q, const int32_t a[3],
                                           const int32_t m[3], int32_t fv[6])
@@ -286,6 +291,190 @@ static inline void qahrs_marg_objective_c(const qahrs_quat_t *q, const int32_t a
 #define qahrs_marg_objective(q, a, m, fv) qahrs_marg_objective_c((q), (a), (m), (fv))
 #endif
 
+/* ---- Madgwick gradient path, field-length-free MARG objective and IMU objective ----------- */
+
+/**
+ * @brief Gravity objective of the Madgwick IMU step (portable reference): f_g = r3(q) - a in
+ * Q3.29 (a Q2.30 product equals twice the value in Q3.29), from six qahrs_mul_q30_24() products,
+ * modulo 2^32: fg[0] = xz - wy - (a0 >> 1), fg[1] = yz + wx - (a1 >> 1),
+ * fg[2] = 2^29 - xx - yy - (a2 >> 1). qahrs_imu_objective() is this, or on AVR a bit-exact
+ * kernel (port/avr/kernels/qahrs_rows_avr.S, second entry).
+ */
+static inline void qahrs_imu_objective_c(const qahrs_quat_t *q, const int32_t a[3], int32_t fg[3])
+{
+    const uint32_t xz = (uint32_t)qahrs_mul_q30_24_c(q->x, q->z);
+    const uint32_t wy = (uint32_t)qahrs_mul_q30_24_c(q->w, q->y);
+    const uint32_t yz = (uint32_t)qahrs_mul_q30_24_c(q->y, q->z);
+    const uint32_t wx = (uint32_t)qahrs_mul_q30_24_c(q->w, q->x);
+    const uint32_t xx = (uint32_t)qahrs_mul_q30_24_c(q->x, q->x);
+    const uint32_t yy = (uint32_t)qahrs_mul_q30_24_c(q->y, q->y);
+    fg[0] = (int32_t)(xz - wy - (uint32_t)(a[0] >> 1));
+    fg[1] = (int32_t)(yz + wx - (uint32_t)(a[1] >> 1));
+    fg[2] = (int32_t)(0x20000000u - xx - yy - (uint32_t)(a[2] >> 1));
+}
+#if defined(QAHRS_AVR_KERNELS)
+/** @brief AVR kernel of qahrs_imu_objective_c() (port/avr/kernels/qahrs_rows_avr.S), bit-exact. */
+void qahrs_imu_objective_avr(const void *q, const int32_t *a, int32_t *fg);
+#define qahrs_imu_objective(q, a, fg) qahrs_imu_objective_avr((q), (a), (fg))
+#else
+#define qahrs_imu_objective(q, a, fg) qahrs_imu_objective_c((q), (a), (fg))
+#endif
+
+/**
+ * @brief 1/sqrt of a normalised mantissa (portable reference), qahrs_rsqrt_mant() with the last
+ * of its three 32 x 16 products (the correction, |d| < 2^17) as one 16 x 16 product:
+ * y0 = qahrs_rsqrt_mant_fast(m), e = y0 - 2^15, x = m >> 2, t1 = x + mul_q15x32(x, e),
+ * t2 = t1 + mul_q15x32(t1, e), d = 2^30 - t2, corr = (mul16su((int16_t)((d + 2) >> 2), y0)
+ * + 2^13) >> 14 (= d y0 / 2^16, modulo 2^32), y1 = (y0 << 15) + corr (unsigned), saturated at
+ * 2^31 - 1. Q2.30, relative error ~1e-9. On AVR inline in port/avr/kernels/qahrs_unitnr_avr.S.
+ */
+static inline int32_t qahrs_rsqrt_mant_nr16_c(uint32_t m)
+{
+    const uint16_t y0 = qahrs_rsqrt_mant_fast(m);
+    const int16_t e = (int16_t)(y0 - 32768u);
+    const int32_t x = (int32_t)(m >> 2);
+    const int32_t t1 = (int32_t)((uint32_t)x + (uint32_t)qahrs_mul_q15x32(x, e));
+    const int32_t t2 = (int32_t)((uint32_t)t1 + (uint32_t)qahrs_mul_q15x32(t1, e));
+    const uint32_t d = (uint32_t)QAHRS_Q30_ONE - (uint32_t)t2;
+    const int32_t corr = (qahrs_mul16su((int16_t)(uint16_t)((d + 2u) >> 2), y0) + 8192) >> 14;
+    const uint32_t y1 = ((uint32_t)y0 << 15) + (uint32_t)corr;
+    return y1 > 0x7FFFFFFFu ? (int32_t)0x7FFFFFFF : (int32_t)y1;
+}
+
+/**
+ * @brief Unit vector in Q2.30 for the Madgwick filter: qahrs_vec3_unit_q30_24() with the common
+ * factor 1/|c| from qahrs_rsqrt_mant_nr16_c() (the same to ~1e-9) instead of qahrs_rsqrt_mant():
+ * c = the largest |component| shifted into [2^30, 2^31) (v >> 1 for clz 0), n28 =
+ * qahrs_sumsq_q28(c, 3), k = clz(n28) & ~1, y = qahrs_rsqrt_mant_nr16_c(n28 << k),
+ * kk = round(y / 2^(2 - k/2)), u_i = qahrs_mul_q30_24(c_i, kk). On AVR a bit-exact kernel
+ * (port/avr/kernels/qahrs_unitnr_avr.S, its own section: the THF firmware keeps only
+ * qahrs_vec3_unit_q30).
+ * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
+ */
+int qahrs_vec3_unit_nr(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
+
+/** @brief A vector scaled by a power of two for qahrs_marg_objective_l() (see qahrs_vec3_prep()). */
+typedef struct {
+    int32_t c[3];  /**< the vector times 2^s, largest |component| in [2^29, 2^30] (Q2.30: [1/2, 1]) */
+    uint32_t n28;  /**< qahrs_sumsq_q28(c, 3): |c|^2 in Q4.28, in [2^26, 3 * 2^28) */
+} qahrs_vec3_prep_t;
+
+/**
+ * @brief Scale a Q16.16 vector by a power of two (no rounding for inputs below 2^29) and form its
+ * squared length, the input of qahrs_marg_objective_l() instead of a unit vector: with
+ * z = clz(OR |v_i|), c_i = v_i * 2^(z - 2) for z >= 2, else v_i >> (2 - z) (arithmetic);
+ * n28 = qahrs_sumsq_q28(c, 3). No square root, no product of c. On AVR a bit-exact kernel
+ * (port/avr/kernels/qahrs_prep_avr.S).
+ * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (p zeroed).
+ */
+int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p);
+
+/**
+ * @brief sqrt(x) for x in Q2.30 (portable reference), result Q2.30, 0 for x <= 0: one Newton
+ * (Heron) step on the fast table rsqrt instead of the precise rsqrt and a full product
+ * (qahrs_sqrt_q30()): k = clz(x) & ~1, t = (x << k) >> 2 (in [2^28, 2^30)),
+ * y0 = qahrs_rsqrt_mant_fast(x << k), e = y0 - 2^15, s0 = t + mul_q15x32(t, e) (~ sqrt(t)),
+ * r = t - mul_q30(s0, s0), s1 = s0 + ((mul16su((int16_t)((r + 2) >> 2), y0) + 2^13) >> 14)
+ * (|r| < 2^17 from the table bound, modulo 2^32); sqrt(x) = s1 2^(1 - k/2) (rounded half up
+ * for k >= 4). Relative error ~1e-9 (the residual of one step on a 3.2e-5 start, and the
+ * rounding of r), against ~1e-8 for qahrs_sqrt_q30(); on AVR a local routine of
+ * port/avr/kernels/qahrs_objl_avr.S (global entry qahrs_sqrt_q30_nr_avr, bit-exact).
+ */
+static inline int32_t qahrs_sqrt_q30_nr_c(int32_t x)
+{
+    if (x <= 0) {
+        return 0;
+    }
+    const uint8_t k = (uint8_t)(qahrs_clz32((uint32_t)x) & 0xFEu);
+    const uint32_t mm = (uint32_t)x << k;
+    const uint16_t y0 = qahrs_rsqrt_mant_fast(mm);
+    const int16_t e = (int16_t)(y0 - 32768u);
+    const int32_t t = (int32_t)(mm >> 2);
+    const int32_t s0 = (int32_t)((uint32_t)t + (uint32_t)qahrs_mul_q15x32(t, e));
+    const int32_t r = (int32_t)((uint32_t)t - (uint32_t)qahrs_mul_q30(s0, s0));
+    const int32_t corr =
+        (qahrs_mul16su((int16_t)(uint16_t)(((uint32_t)r + 2u) >> 2), y0) + 8192) >> 14;
+    const int32_t s1 = (int32_t)((uint32_t)s0 + (uint32_t)corr);
+    if (k == 0u) {
+        return (int32_t)((uint32_t)s1 << 1);
+    }
+    if (k == 2u) {
+        return s1;
+    }
+    return qahrs_rshift_round32(s1, (uint8_t)((k >> 1) - 1u));
+}
+#if defined(QAHRS_AVR_KERNELS)
+/** @brief AVR kernel of qahrs_sqrt_q30_nr_c() (port/avr/kernels/qahrs_objl_avr.S), bit-exact. */
+int32_t qahrs_sqrt_q30_nr_avr(int32_t x);
+#define qahrs_sqrt_q30_nr(x) qahrs_sqrt_q30_nr_avr(x)
+#else
+#define qahrs_sqrt_q30_nr(x) qahrs_sqrt_q30_nr_c(x)
+#endif
+
+/**
+ * @brief Weight h / L^2 of qahrs_marg_objective_l_c() in Q2.14 (portable reference):
+ * sat16(round(mul16su(h15, y2h) / 2^(18 - 2 kh))) (half up), h15 = h / 2 in Q1.15,
+ * y2h = the top 16 bits of y^2 with y = qahrs_rsqrt_mant_fast(n28 << 2 kh).
+ */
+static inline int16_t qahrs_objl_weight_c(int16_t h15, uint16_t y2h, uint8_t kh)
+{
+    return qahrs_sat16(qahrs_rshift_round32(qahrs_mul16su(h15, y2h), (uint8_t)(18u - 2u * kh)));
+}
+
+/**
+ * @brief MARG objective values and Jacobian weights from the UNNORMALISED field c of
+ * qahrs_vec3_prep() (portable reference; L = |c| in [1/2, 1.74), domain n28 >= 2^26):
+ * with r = rows 1 and 3 of R(q) (qahrs_quat_rows13), bz = sum mul_q30_24(r3_j, c_j) (= L hz),
+ * bzh = bz >> 1, bxh = qahrs_sqrt_q30_nr_c(n28 - mul_q30(bzh, bzh)) (= L sqrt(hx^2 + hy^2) / 2,
+ * since |h| = |c|: no unit field needed), bx = 2 bxh, bzh15, bxh15 their qahrs_q30_to_q15();
+ * 1/L^2 from the fast rsqrt: kh = (clz(n28) & ~1) / 2, y = qahrs_rsqrt_mant_fast(n28 << 2 kh),
+ * y2h = (y^2) >> 16, the weights wz = qahrs_objl_weight_c(bzh15, y2h, kh) (bz / L^2 = hz / L,
+ * Q2.14), wx = the same of bxh15; fg_i = (r3_i >> 2) - (a_i >> 2) (Q4.28),
+ * fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 1) - (c_i >> 1) (Q3.29, = L f_b):
+ * fv[i] = u_i = fg_i + mul_q15x32(fb_i, wz), fv[3 + i] = v_i = mul_q15x32(fb_i, wx) (Q4.28,
+ * modulo 2^32), i.e. u = f_g + bz f_b, v = bx f_b of the unit field (qahrs_marg_objective())
+ * up to rounding, for any |c|: the field's length needs no precision (1/L^2 only weights the
+ * small f_b against f_g, relative error ~1e-4), so m skips the precise 1/|m|.
+ * qahrs_marg_objective_l() is this, or on AVR a bit-exact kernel
+ * (port/avr/kernels/qahrs_objl_avr.S).
+ */
+static inline void qahrs_marg_objective_l_c(const qahrs_quat_t *q, const int32_t a[3],
+                                            const qahrs_vec3_prep_t *p, int32_t fv[6])
+{
+    int32_t r[6];
+    qahrs_quat_rows13(q, r);
+    const int32_t *r1 = &r[0], *r3 = &r[3], *c = p->c;
+    const int32_t bz = (int32_t)((uint32_t)qahrs_mul_q30_24(r3[0], c[0]) +
+                                 (uint32_t)qahrs_mul_q30_24(r3[1], c[1]) +
+                                 (uint32_t)qahrs_mul_q30_24(r3[2], c[2]));
+    const int32_t bzh = bz >> 1;
+    const int32_t bxh = qahrs_sqrt_q30_nr_c((int32_t)(p->n28 - (uint32_t)qahrs_mul_q30(bzh, bzh)));
+    const int32_t bx = (int32_t)((uint32_t)bxh << 1);
+    const int16_t bxh15 = qahrs_q30_to_q15(bxh), bzh15 = qahrs_q30_to_q15(bzh);
+    const uint8_t kh = (uint8_t)(qahrs_clz32(p->n28) >> 1);
+    const uint16_t y = qahrs_rsqrt_mant_fast(p->n28 << (uint8_t)(2u * kh));
+    const uint16_t y2h = (uint16_t)(qahrs_mul16u(y, y) >> 16);
+    const int16_t wz = qahrs_objl_weight_c(bzh15, y2h, kh);
+    const int16_t wx = qahrs_objl_weight_c(bxh15, y2h, kh);
+    for (uint8_t i = 0; i < 3u; i++) {
+        const int32_t fg = (int32_t)((uint32_t)(r3[i] >> 2) - (uint32_t)(a[i] >> 2));
+        const int32_t s = (int32_t)((uint32_t)qahrs_mul_q30_24(bx, r1[i]) +
+                                    (uint32_t)qahrs_mul_q30_24(bz, r3[i]));
+        const int32_t fb = (int32_t)((uint32_t)(s >> 1) - (uint32_t)(c[i] >> 1));
+        fv[i] = (int32_t)((uint32_t)fg + (uint32_t)qahrs_mul_q15x32(fb, wz));
+        fv[3u + i] = qahrs_mul_q15x32(fb, wx);
+    }
+}
+#if defined(QAHRS_AVR_KERNELS)
+/** @brief AVR kernel of qahrs_marg_objective_l_c() (port/avr/kernels/qahrs_objl_avr.S), bit-exact. */
+void qahrs_marg_objective_l_avr(const void *q, const int32_t *a, const void *p, int32_t *fv);
+#define qahrs_marg_objective_l(q, a, p, fv) qahrs_marg_objective_l_avr((q), (a), (p), (fv))
+#else
+#define qahrs_marg_objective_l(q, a, p, fv) qahrs_marg_objective_l_c((q), (a), (p), (fv))
+#endif
+
+/* ---- end of the Madgwick gradient path block ------------------------------------------------ */
+
 /**
  * @brief Sum of squares of n int32 values divided by 2^32 (for Q2.30 inputs: the squared norm in
  * Q4.28), from 16 x 16 products only; underestimates by less than 2 LSB per value. Requires the result < 2^32.
@@ -313,8 +502,9 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
  * taken from the top 24 bits of both operands (qahrs_mul_q30_24(): 9 byte products on AVR
  * instead of 16). The common factor is the same precise 1/|c|; each component is off by up to
  * ~770 LSB = 7e-7 more (the dropped low bytes of c and 1/|c|; tests/core/test_vec measures 616),
- * so |u| = 1 to ~1.3e-6. Used by the Madgwick filter for a and m (qahrs_madgwick.c); on AVR a
- * bit-exact kernel (port/avr/kernels/qahrs_unit_avr.S).
+ * so |u| = 1 to ~1.3e-6. Used by the Madgwick filter for a and m until 2026-12-21 (now
+ * qahrs_vec3_unit_nr() and qahrs_vec3_prep()); on AVR a bit-exact kernel
+ * (port/avr/kernels/qahrs_unit_avr.S).
  * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
  */
 int qahrs_vec3_unit_q30_24(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
