@@ -186,14 +186,17 @@ MC_HOT MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], i
     return 1;
 }
 
+/* xx, xy, xz, yy, yz, zz (graded order): the pairs a <= b */
 MC_HOT static void products2(const int16_t u[3], int32_t p2[6])
 {
-    p2[0] = qahrs_mul16(u[0], u[0]);
-    p2[1] = qahrs_mul16(u[0], u[1]);
-    p2[2] = qahrs_mul16(u[0], u[2]);
-    p2[3] = qahrs_mul16(u[1], u[1]);
-    p2[4] = qahrs_mul16(u[1], u[2]);
-    p2[5] = qahrs_mul16(u[2], u[2]);
+    const int16_t *a = u, *b = u;
+    uint8_t k;
+    for (k = 6u; k != 0u; k--) {
+        *p2++ = qahrs_mul16(*a, *b);
+        if (++b == u + 3) {
+            b = ++a;
+        }
+    }
 }
 
 /* Factors of the sums of degree 3 (high nibble: degree-2 product, low nibble: axis), in the
@@ -354,7 +357,8 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 /* The solve (once, off the sample loop): smaller code without these (avr-gcc 5.4, measured in the
  * bench map: -118 B; the sampling functions above keep the plain options). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
-#pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
+#pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im", "no-tree-pta", \
+                     "no-ira-hoist-pressure", "ira-region=one")
 #endif
 
 /* Exponents of the monomials in base 5 (a 25 + b 5 + c for x^a y^b z^c), graded order. */
