@@ -355,10 +355,11 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 /* ---------------------------------------------------------------- moments (exact, integer) */
 
 /* The solve (once, off the sample loop): smaller code without these (avr-gcc 5.4, measured in the
- * bench map: -118 B; the sampling functions above keep the plain options). */
+ * bench map: -118 B for the first three, -40 B for the other four on 2026-12-21; the sampling
+ * functions above keep the plain options). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
-#pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im", "no-tree-pta", \
-                     "no-ira-hoist-pressure", "ira-region=one")
+#pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
+#pragma GCC optimize("no-tree-pta", "no-shrink-wrap", "no-ipa-pure-const", "no-tree-slsr")
 #endif
 
 /* Exponents of the monomials in base 5 (a 25 + b 5 + c for x^a y^b z^c), graded order. */
@@ -384,7 +385,7 @@ static MC_NOINLINE uint8_t mono_find(uint8_t code)
  * visited before the one it reads: descending graded index). Integer arithmetic: the result is
  * the binomial expansion's, exactly; every intermediate is below 2^58.
  */
-static MC_NOINLINE void recentre(int64_t *m, const int16_t cen[3])
+static MC_ONCE void recentre(int64_t *m, const int16_t cen[3])
 {
     uint8_t ax, r, i;
     for (ax = 0; ax < 3u; ax++) {
@@ -453,12 +454,18 @@ static MC_NOINLINE float fsqrt(float a)
 /* *dst = round(a 2^q), saturated to +-INT32_MAX (NaN gives INT32_MAX) */
 static MC_NOINLINE void put_fix(int32_t *dst, float a, int8_t q)
 {
-    float x = a * (q == 30 ? 1073741824.0f : 65536.0f); /* exact scaling */
+    union {
+        float f;
+        uint32_t u;
+    } x;
     int32_t r = INT32_MAX;
-    if (x <= -2147483520.0f) {
+    x.f = a * (q == 30 ? 1073741824.0f : 65536.0f); /* exact scaling */
+    if (x.f <= -2147483520.0f) {
         r = -INT32_MAX;
-    } else if (x < 2147483520.0f) {
-        r = (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
+    } else if (x.f < 2147483520.0f) {
+        /* half away from zero; the sign bit instead of x < 0 (-0 rounds to 0 either way;
+         * x + -0.5 is x - 0.5 exactly) */
+        r = (int32_t)(x.f + ((x.u >> 31) != 0u ? -0.5f : 0.5f));
     }
     *dst = r;
 }
@@ -478,7 +485,7 @@ static MC_NOINLINE float dots(const float *a, const float *b, uint8_t stride, ui
 
 /* Jacobi rotation in the plane (p, q): m <- J' m J (columns, then rows), v <- v J; for each,
  * (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
-static MC_NOINLINE void rot3(float *m, float *v, uint8_t p, uint8_t q, float c, float s)
+static MC_ONCE void rot3(float *m, float *v, uint8_t p, uint8_t q, float c, float s)
 {
     uint8_t k, i;
     for (k = 0; k < 3u; k++) {
@@ -635,7 +642,7 @@ static MC_ONCE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
 
 /* 3. quadric with the constant fixed to 1: back substitution in L^T theta = (0, .., l99);
  * 4. measured residual = corrected residual + noise part (raw minus corrected moments). */
-static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
+static MC_ONCE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i, j;
     float *th = w->theta;
@@ -684,7 +691,7 @@ static MC_ONCE void jacobi3(float *m, float *v)
 static const uint8_t amat_t[9] QAHRS_PROGMEM = {0, 3, 4, 3, 1, 5, 4, 5, 2};
 
 /* 6. eigen-decomposition A = V diag(lam_A) V', centre, k and the eigenvalues of M = A / k. */
-static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
+static MC_ONCE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i;
     float kk = -1.0f; /* k = h'Ah - c */
@@ -882,10 +889,25 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     put_fix(&res->soft_unc_axial_pct, sig[3] * ph, 16);
 }
 
+/* stages 1-6 (their frame is gone before the result stage's starts: stack) */
+static MC_NOINLINE int st_fit(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
+                              qahrs_magcal_work_t *w)
+{
+    mc_geo_t *g = &w->geo;
+    int rc = st_moments(mc, cfg, w, g);
+    if (rc == QAHRS_OK) {
+        rc = st_factor(w, &g->e2);
+    }
+    if (rc != QAHRS_OK) {
+        return rc;
+    }
+    st_quadric(w, g);
+    return st_geometry(w, g);
+}
+
 int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                        qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
-    mc_geo_t *g;
     int rc;
 
     if (mc == 0 || cfg == 0 || w == 0 || res == 0 || cfg->lsb_ugauss == 0u) {
@@ -898,7 +920,6 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
             p[z] = 0u; /* (each stage writes the work fields it reads later) */
         }
     }
-    g = &w->geo;
     res->n = mc->n;
     if (mc->pending) {
         return QAHRS_ERR_STATE; /* qahrs_magcal_finish() first */
@@ -907,15 +928,7 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES || mc->bins == 0u) {
         return QAHRS_ERR_DEGENERATE;
     }
-    rc = st_moments(mc, cfg, w, g);
-    if (rc == QAHRS_OK) {
-        rc = st_factor(w, &g->e2);
-    }
-    if (rc != QAHRS_OK) {
-        return rc;
-    }
-    st_quadric(w, g);
-    rc = st_geometry(w, g);
+    rc = st_fit(mc, cfg, w);
     if (rc != QAHRS_OK) {
         return rc;
     }
