@@ -19,6 +19,7 @@
 
 #include "qahrs/qahrs_port.h"
 
+#include <stddef.h>
 #include <string.h>
 
 /* No fused multiply-add in the float solve (bit-exact with avr-libc, which has none). */
@@ -355,11 +356,12 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 /* ---------------------------------------------------------------- moments (exact, integer) */
 
 /* The solve (once, off the sample loop): smaller code without these (avr-gcc 5.4, measured in the
- * bench map: -118 B for the first three, -40 B for the other four on 2026-12-21; the sampling
+ * bench map: -118 B for the first three, -108 B for the other five on 2026-12-21; the sampling
  * functions above keep the plain options). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
 #pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
-#pragma GCC optimize("no-tree-pta", "no-shrink-wrap", "no-ipa-pure-const", "no-tree-slsr")
+#pragma GCC optimize("no-tree-pta", "no-ipa-pure-const", "no-tree-slsr", "no-tree-ter")
+#pragma GCC optimize("no-ira-hoist-pressure")
 #endif
 
 /* Exponents of the monomials in base 5 (a 25 + b 5 + c for x^a y^b z^c), graded order. */
@@ -553,6 +555,10 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
     {23, 0, 1, 0x04},  {10, 1, -3, 0x0c}, {22, 6, -3, 0x0c}, {21, 5, -3, 0x0c}, {20, 4, -6, 0x0c},
     {20, 0, 3, 0x00}};
 
+_Static_assert(offsetof(qahrs_magcal_t, s2) == 12u && offsetof(qahrs_magcal_t, s4) ==
+                                                          offsetof(qahrs_magcal_t, s3) + 80u,
+               "state layout: s1 s2 and s3 s4 adjacent");
+
 /* 1. centre, moments of v = u - mean, noise correction. */
 static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                               qahrs_magcal_work_t *w, mc_geo_t *g)
@@ -567,18 +573,21 @@ static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_confi
     }
     /* raw sums, graded order: n, degree 1 and 2 (int32), degree 3 and 4 (two words each) */
     w->cm[0] = (int64_t)mc->n;
-    for (i = 0; i < 9u; i++) {
-        w->cm[1u + i] = (int64_t)(i < 3u ? mc->s1[i] : mc->s2[i - 3u]);
+    for (i = 0; i < 9u; i++) { /* s1 and s2 are the first 9 words of the state */
+        int32_t v;
+        memcpy(&v, (const uint8_t *)mc + 4u * i, 4u);
+        w->cm[1u + i] = (int64_t)v;
     }
-    for (i = 0; i < 25u; i++) {
-        const qahrs_magcal_sum64_t *sm = (i < 10u) ? &mc->s3[i] : &mc->s4[i - 10u];
 #if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
     __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-        memcpy(&w->cm[10u + i], sm, 8u); /* the two words are the int64's */
+    /* s3 and s4 (adjacent): the two words of each are the int64's */
+    memcpy(&w->cm[10], (const uint8_t *)mc + offsetof(qahrs_magcal_t, s3), 25u * 8u);
 #else
+    for (i = 0; i < 25u; i++) {
+        const qahrs_magcal_sum64_t *sm = (i < 10u) ? &mc->s3[i] : &mc->s4[i - 10u];
         w->cm[10u + i] = (int64_t)((uint64_t)sm->hi << 32 | sm->lo); /* two's complement (GCC) */
-#endif
     }
+#endif
     recentre(w->cm, g->cen);
     /* in place: mu[i] (bytes 4i..4i+3) overlays cm[i / 2], read before */
     for (i = 0; i < 35u; i++) {
@@ -731,10 +740,11 @@ static MC_ONCE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
  * the same form with pa = (A^-1 f, 0) and pb = (h, 1): the gradient over the parameter of
  * monomial x_p x_q is (pa_p pb_q + pa_q pb_p) / 2 (for a linear one q = 3).
  */
-/* Rows of unc.fr (p1, p2, c, A^-1 f, h) for each of the 9 functions, pa | pb << 3: the centre
- * along p1, p2, c, then the soft-iron entries p1p1, p2p2, p1p2, p1c, p2c, cc. */
-static const uint8_t pair_t[9] QAHRS_PROGMEM = {0x23, 0x23, 0x23, 0x00, 0x09,
-                                                0x08, 0x10, 0x11, 0x12};
+/* Rows of unc.fr (p1, p2, c, A^-1 f, h) for each of the 9 functions, pa | pb << 3 | k << 6: the
+ * centre along p1, p2, c, then the soft-iron entries p1p1, p2p2, p1p2, p1c, p2c, cc; k the sigma
+ * they go to (hard across, soft across, hard along, soft along). */
+static const uint8_t pair_t[9] QAHRS_PROGMEM = {0x23, 0x23, 0xA3, 0x40, 0x49,
+                                                0x48, 0x50, 0x51, 0xD2};
 
 /* sigma of gv . theta per unit of sqrt(e2 / n): |L^-1 gv| (forward substitution, 9x9 block) */
 static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, const float *pb)
@@ -860,7 +870,7 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     cross_unit(&fr[4], &fr[8], &fr[0]);
     cross_unit(&fr[8], &fr[0], &fr[4]);
     for (j = 0; j < 9u; j++) {
-        uint8_t pq = QAHRS_PGM_READ_U8(&pair_t[j]), k = (uint8_t)(j >= 3u);
+        uint8_t pq = QAHRS_PGM_READ_U8(&pair_t[j]), k = (uint8_t)(pq >> 6);
         float sj;
         if (j < 3u) { /* row 3 = A^-1 fr[j] = V diag(1 / lam_A) V' fr[j] */
             float t[3];
@@ -871,11 +881,8 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
                 fr[12u + i] = dot3(&g->v[i * 3u], t, 1u);
             }
         }
-        sj = unc_sigma(w, &fr[(pq & 7u) * 4u], &fr[(pq >> 3) * 4u]);
-        if (j == 2u || j == 8u) {
-            k += 2u; /* along (written once: sig >= 0) */
-        }
-        if (sj > sig[k]) {
+        sj = unc_sigma(w, &fr[(pq & 7u) * 4u], &fr[((pq >> 3) & 7u) * 4u]);
+        if (sj > sig[k]) { /* (the along ones written once: sig >= 0) */
             sig[k] = sj;
         }
     }
