@@ -362,6 +362,12 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 #pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
 #pragma GCC optimize("no-tree-pta", "no-ipa-pure-const", "no-tree-slsr", "no-tree-ter")
 #pragma GCC optimize("no-ira-hoist-pressure")
+/* and for two stages, on top (bench map 2026-12-21: -12 B and -24 B) */
+#define MC_OPT_FIT    __attribute__((optimize("reorder-blocks", "caller-saves")))
+#define MC_OPT_RESULT __attribute__((optimize("no-split-wide-types", "ira-region=one")))
+#else
+#define MC_OPT_FIT
+#define MC_OPT_RESULT
 #endif
 
 /* Exponents of the monomials in base 5 (a 25 + b 5 + c for x^a y^b z^c), graded order. */
@@ -564,6 +570,7 @@ static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_confi
                               qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i;
+    float nf;
     float *s_v = g->s_v;
     for (i = 0; i < 3u; i++) { /* round(mean), |u| <= 1023: the dividend stays positive */
         g->cen[i] = (int16_t)((int16_t)(((uint32_t)(mc->s1[i] + 1024 * (int32_t)mc->n) +
@@ -590,8 +597,9 @@ static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_confi
 #endif
     recentre(w->cm, g->cen);
     /* in place: mu[i] (bytes 4i..4i+3) overlays cm[i / 2], read before */
+    nf = (float)mc->n;
     for (i = 0; i < 35u; i++) {
-        w->mu[i] = (float)w->cm[i] / (float)mc->n;
+        w->mu[i] = (float)w->cm[i] / nf;
     }
     for (i = 0; i < 35u; i++) {
         w->nz[i] = 0.0f;
@@ -784,8 +792,9 @@ static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
 
 /* 7. shape (axis ratio, det-1 square root S, radius), field, offset in counts, residual and
  * noise in mgauss, 8. uncertainty */
-static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                                  qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
+static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
+                                                const qahrs_magcal_config_t *cfg,
+                                                qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
     mc_geo_t *g = &w->geo;
     float *fr = w->unc.fr;
@@ -897,8 +906,8 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
 }
 
 /* stages 1-6 (their frame is gone before the result stage's starts: stack) */
-static MC_NOINLINE int st_fit(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                              qahrs_magcal_work_t *w)
+static MC_NOINLINE MC_OPT_FIT int st_fit(const qahrs_magcal_t *mc,
+                                         const qahrs_magcal_config_t *cfg, qahrs_magcal_work_t *w)
 {
     mc_geo_t *g = &w->geo;
     int rc = st_moments(mc, cfg, w, g);
