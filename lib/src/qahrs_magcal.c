@@ -11,9 +11,12 @@
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
  * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 8,938 B linked plus 1,316 B of avr-libc float and 544 B of libgcc (before this round 9,893 +
- * 1,518 + 616 B; the 64-bit fixed-point solve before that: 18,085 B), solve 1.07 M cycles
- * (before 1.36 M; fixed point 3.7 M), work area 670 B, results bit-identical to before.
+ * 8,456 B linked plus 1,316 B of avr-libc float and 544 B of libgcc (8,938 B after the first size
+ * round, 9,893 + 1,518 + 616 B before it; the 64-bit fixed-point solve before that: 18,085 B),
+ * solve 1.06 M cycles (before 1.36 M; fixed point 3.7 M), 154 B of stack (before 176 B) plus the
+ * 670 B work area; add 8,524 cycles worst in the bench, 8,947 (offer + finish) in
+ * test_magcal_avr (the looped degree-2 products: +106 cycles per product pass for 150 B); results
+ * bit-identical to before.
  */
 #include "qahrs/qahrs_magcal.h"
 
