@@ -11,14 +11,18 @@
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
  * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 8,938 B linked plus 1,316 B of avr-libc float and 544 B of libgcc (before this round 9,893 +
- * 1,518 + 616 B; the 64-bit fixed-point solve before that: 18,085 B), solve 1.07 M cycles
- * (before 1.36 M; fixed point 3.7 M), work area 670 B, results bit-identical to before.
+ * 8,456 B linked plus 1,316 B of avr-libc float and 544 B of libgcc (8,938 B after the first size
+ * round, 9,893 + 1,518 + 616 B before it; the 64-bit fixed-point solve before that: 18,085 B),
+ * solve 1.06 M cycles (before 1.36 M; fixed point 3.7 M), 154 B of stack (before 176 B) plus the
+ * 670 B work area; add 8,524 cycles worst in the bench, 8,947 (offer + finish) in
+ * test_magcal_avr (the looped degree-2 products: +106 cycles per product pass for 150 B); results
+ * bit-identical to before.
  */
 #include "qahrs/qahrs_magcal.h"
 
 #include "qahrs/qahrs_port.h"
 
+#include <stddef.h>
 #include <string.h>
 
 /* No fused multiply-add in the float solve (bit-exact with avr-libc, which has none). */
@@ -186,14 +190,17 @@ MC_HOT MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], i
     return 1;
 }
 
+/* xx, xy, xz, yy, yz, zz (graded order): the pairs a <= b */
 MC_HOT static void products2(const int16_t u[3], int32_t p2[6])
 {
-    p2[0] = qahrs_mul16(u[0], u[0]);
-    p2[1] = qahrs_mul16(u[0], u[1]);
-    p2[2] = qahrs_mul16(u[0], u[2]);
-    p2[3] = qahrs_mul16(u[1], u[1]);
-    p2[4] = qahrs_mul16(u[1], u[2]);
-    p2[5] = qahrs_mul16(u[2], u[2]);
+    const int16_t *a = u, *b = u;
+    uint8_t k;
+    for (k = 6u; k != 0u; k--) {
+        *p2++ = qahrs_mul16(*a, *b);
+        if (++b == u + 3) {
+            b = ++a;
+        }
+    }
 }
 
 /* Factors of the sums of degree 3 (high nibble: degree-2 product, low nibble: axis), in the
@@ -352,9 +359,18 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 /* ---------------------------------------------------------------- moments (exact, integer) */
 
 /* The solve (once, off the sample loop): smaller code without these (avr-gcc 5.4, measured in the
- * bench map: -118 B; the sampling functions above keep the plain options). */
+ * bench map: -118 B for the first three, -108 B for the other five on 2026-12-21; the sampling
+ * functions above keep the plain options). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
 #pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
+#pragma GCC optimize("no-tree-pta", "no-ipa-pure-const", "no-tree-slsr", "no-tree-ter")
+#pragma GCC optimize("no-ira-hoist-pressure")
+/* and for two stages, on top (bench map 2026-12-21: -12 B and -24 B) */
+#define MC_OPT_FIT    __attribute__((optimize("reorder-blocks", "caller-saves")))
+#define MC_OPT_RESULT __attribute__((optimize("no-split-wide-types", "ira-region=one")))
+#else
+#define MC_OPT_FIT
+#define MC_OPT_RESULT
 #endif
 
 /* Exponents of the monomials in base 5 (a 25 + b 5 + c for x^a y^b z^c), graded order. */
@@ -380,7 +396,7 @@ static MC_NOINLINE uint8_t mono_find(uint8_t code)
  * visited before the one it reads: descending graded index). Integer arithmetic: the result is
  * the binomial expansion's, exactly; every intermediate is below 2^58.
  */
-static MC_NOINLINE void recentre(int64_t *m, const int16_t cen[3])
+static MC_ONCE void recentre(int64_t *m, const int16_t cen[3])
 {
     uint8_t ax, r, i;
     for (ax = 0; ax < 3u; ax++) {
@@ -449,12 +465,18 @@ static MC_NOINLINE float fsqrt(float a)
 /* *dst = round(a 2^q), saturated to +-INT32_MAX (NaN gives INT32_MAX) */
 static MC_NOINLINE void put_fix(int32_t *dst, float a, int8_t q)
 {
-    float x = a * (q == 30 ? 1073741824.0f : 65536.0f); /* exact scaling */
+    union {
+        float f;
+        uint32_t u;
+    } x;
     int32_t r = INT32_MAX;
-    if (x <= -2147483520.0f) {
+    x.f = a * (q == 30 ? 1073741824.0f : 65536.0f); /* exact scaling */
+    if (x.f <= -2147483520.0f) {
         r = -INT32_MAX;
-    } else if (x < 2147483520.0f) {
-        r = (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
+    } else if (x.f < 2147483520.0f) {
+        /* half away from zero; the sign bit instead of x < 0 (-0 rounds to 0 either way;
+         * x + -0.5 is x - 0.5 exactly) */
+        r = (int32_t)(x.f + ((x.u >> 31) != 0u ? -0.5f : 0.5f));
     }
     *dst = r;
 }
@@ -474,7 +496,7 @@ static MC_NOINLINE float dots(const float *a, const float *b, uint8_t stride, ui
 
 /* Jacobi rotation in the plane (p, q): m <- J' m J (columns, then rows), v <- v J; for each,
  * (x[i s], y[i s]) <- (c x - s y, s x + c y), i < 3 */
-static MC_NOINLINE void rot3(float *m, float *v, uint8_t p, uint8_t q, float c, float s)
+static MC_ONCE void rot3(float *m, float *v, uint8_t p, uint8_t q, float c, float s)
 {
     uint8_t k, i;
     for (k = 0; k < 3u; k++) {
@@ -542,11 +564,16 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
     {23, 0, 1, 0x04},  {10, 1, -3, 0x0c}, {22, 6, -3, 0x0c}, {21, 5, -3, 0x0c}, {20, 4, -6, 0x0c},
     {20, 0, 3, 0x00}};
 
+_Static_assert(offsetof(qahrs_magcal_t, s2) == 12u && offsetof(qahrs_magcal_t, s4) ==
+                                                          offsetof(qahrs_magcal_t, s3) + 80u,
+               "state layout: s1 s2 and s3 s4 adjacent");
+
 /* 1. centre, moments of v = u - mean, noise correction. */
 static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                               qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i;
+    float nf;
     float *s_v = g->s_v;
     for (i = 0; i < 3u; i++) { /* round(mean), |u| <= 1023: the dividend stays positive */
         g->cen[i] = (int16_t)((int16_t)(((uint32_t)(mc->s1[i] + 1024 * (int32_t)mc->n) +
@@ -556,22 +583,26 @@ static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_confi
     }
     /* raw sums, graded order: n, degree 1 and 2 (int32), degree 3 and 4 (two words each) */
     w->cm[0] = (int64_t)mc->n;
-    for (i = 0; i < 9u; i++) {
-        w->cm[1u + i] = (int64_t)(i < 3u ? mc->s1[i] : mc->s2[i - 3u]);
+    for (i = 0; i < 9u; i++) { /* s1 and s2 are the first 9 words of the state */
+        int32_t v;
+        memcpy(&v, (const uint8_t *)mc + 4u * i, 4u);
+        w->cm[1u + i] = (int64_t)v;
     }
-    for (i = 0; i < 25u; i++) {
-        const qahrs_magcal_sum64_t *sm = (i < 10u) ? &mc->s3[i] : &mc->s4[i - 10u];
 #if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
     __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-        memcpy(&w->cm[10u + i], sm, 8u); /* the two words are the int64's */
+    /* s3 and s4 (adjacent): the two words of each are the int64's */
+    memcpy(&w->cm[10], (const uint8_t *)mc + offsetof(qahrs_magcal_t, s3), 25u * 8u);
 #else
+    for (i = 0; i < 25u; i++) {
+        const qahrs_magcal_sum64_t *sm = (i < 10u) ? &mc->s3[i] : &mc->s4[i - 10u];
         w->cm[10u + i] = (int64_t)((uint64_t)sm->hi << 32 | sm->lo); /* two's complement (GCC) */
-#endif
     }
+#endif
     recentre(w->cm, g->cen);
     /* in place: mu[i] (bytes 4i..4i+3) overlays cm[i / 2], read before */
+    nf = (float)mc->n;
     for (i = 0; i < 35u; i++) {
-        w->mu[i] = (float)w->cm[i] / (float)mc->n;
+        w->mu[i] = (float)w->cm[i] / nf;
     }
     for (i = 0; i < 35u; i++) {
         w->nz[i] = 0.0f;
@@ -631,7 +662,7 @@ static MC_ONCE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
 
 /* 3. quadric with the constant fixed to 1: back substitution in L^T theta = (0, .., l99);
  * 4. measured residual = corrected residual + noise part (raw minus corrected moments). */
-static MC_NOINLINE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
+static MC_ONCE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i, j;
     float *th = w->theta;
@@ -680,7 +711,7 @@ static MC_ONCE void jacobi3(float *m, float *v)
 static const uint8_t amat_t[9] QAHRS_PROGMEM = {0, 3, 4, 3, 1, 5, 4, 5, 2};
 
 /* 6. eigen-decomposition A = V diag(lam_A) V', centre, k and the eigenvalues of M = A / k. */
-static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
+static MC_ONCE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i;
     float kk = -1.0f; /* k = h'Ah - c */
@@ -720,10 +751,11 @@ static MC_NOINLINE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
  * the same form with pa = (A^-1 f, 0) and pb = (h, 1): the gradient over the parameter of
  * monomial x_p x_q is (pa_p pb_q + pa_q pb_p) / 2 (for a linear one q = 3).
  */
-/* Rows of unc.fr (p1, p2, c, A^-1 f, h) for each of the 9 functions, pa | pb << 3: the centre
- * along p1, p2, c, then the soft-iron entries p1p1, p2p2, p1p2, p1c, p2c, cc. */
-static const uint8_t pair_t[9] QAHRS_PROGMEM = {0x23, 0x23, 0x23, 0x00, 0x09,
-                                                0x08, 0x10, 0x11, 0x12};
+/* Rows of unc.fr (p1, p2, c, A^-1 f, h) for each of the 9 functions, pa | pb << 3 | k << 6: the
+ * centre along p1, p2, c, then the soft-iron entries p1p1, p2p2, p1p2, p1c, p2c, cc; k the sigma
+ * they go to (hard across, soft across, hard along, soft along). */
+static const uint8_t pair_t[9] QAHRS_PROGMEM = {0x23, 0x23, 0xA3, 0x40, 0x49,
+                                                0x48, 0x50, 0x51, 0xD2};
 
 /* sigma of gv . theta per unit of sqrt(e2 / n): |L^-1 gv| (forward substitution, 9x9 block) */
 static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, const float *pb)
@@ -763,8 +795,9 @@ static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
 
 /* 7. shape (axis ratio, det-1 square root S, radius), field, offset in counts, residual and
  * noise in mgauss, 8. uncertainty */
-static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
-                                  qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
+static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
+                                                const qahrs_magcal_config_t *cfg,
+                                                qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
     mc_geo_t *g = &w->geo;
     float *fr = w->unc.fr;
@@ -849,7 +882,7 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     cross_unit(&fr[4], &fr[8], &fr[0]);
     cross_unit(&fr[8], &fr[0], &fr[4]);
     for (j = 0; j < 9u; j++) {
-        uint8_t pq = QAHRS_PGM_READ_U8(&pair_t[j]), k = (uint8_t)(j >= 3u);
+        uint8_t pq = QAHRS_PGM_READ_U8(&pair_t[j]), k = (uint8_t)(pq >> 6);
         float sj;
         if (j < 3u) { /* row 3 = A^-1 fr[j] = V diag(1 / lam_A) V' fr[j] */
             float t[3];
@@ -860,11 +893,8 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
                 fr[12u + i] = dot3(&g->v[i * 3u], t, 1u);
             }
         }
-        sj = unc_sigma(w, &fr[(pq & 7u) * 4u], &fr[(pq >> 3) * 4u]);
-        if (j == 2u || j == 8u) {
-            k += 2u; /* along (written once: sig >= 0) */
-        }
-        if (sj > sig[k]) {
+        sj = unc_sigma(w, &fr[(pq & 7u) * 4u], &fr[((pq >> 3) & 7u) * 4u]);
+        if (sj > sig[k]) { /* (the along ones written once: sig >= 0) */
             sig[k] = sj;
         }
     }
@@ -878,10 +908,25 @@ static MC_NOINLINE void st_result(const qahrs_magcal_t *mc, const qahrs_magcal_c
     put_fix(&res->soft_unc_axial_pct, sig[3] * ph, 16);
 }
 
+/* stages 1-6 (their frame is gone before the result stage's starts: stack) */
+static MC_NOINLINE MC_OPT_FIT int st_fit(const qahrs_magcal_t *mc,
+                                         const qahrs_magcal_config_t *cfg, qahrs_magcal_work_t *w)
+{
+    mc_geo_t *g = &w->geo;
+    int rc = st_moments(mc, cfg, w, g);
+    if (rc == QAHRS_OK) {
+        rc = st_factor(w, &g->e2);
+    }
+    if (rc != QAHRS_OK) {
+        return rc;
+    }
+    st_quadric(w, g);
+    return st_geometry(w, g);
+}
+
 int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
                        qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
-    mc_geo_t *g;
     int rc;
 
     if (mc == 0 || cfg == 0 || w == 0 || res == 0 || cfg->lsb_ugauss == 0u) {
@@ -894,7 +939,6 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
             p[z] = 0u; /* (each stage writes the work fields it reads later) */
         }
     }
-    g = &w->geo;
     res->n = mc->n;
     if (mc->pending) {
         return QAHRS_ERR_STATE; /* qahrs_magcal_finish() first */
@@ -903,15 +947,7 @@ int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cf
     if (mc->n < QAHRS_MAGCAL_MIN_SAMPLES || mc->bins == 0u) {
         return QAHRS_ERR_DEGENERATE;
     }
-    rc = st_moments(mc, cfg, w, g);
-    if (rc == QAHRS_OK) {
-        rc = st_factor(w, &g->e2);
-    }
-    if (rc != QAHRS_OK) {
-        return rc;
-    }
-    st_quadric(w, g);
-    rc = st_geometry(w, g);
+    rc = st_fit(mc, cfg, w);
     if (rc != QAHRS_OK) {
         return rc;
     }
