@@ -242,14 +242,8 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 {
     return qahrs_vec3_unit_q30_avr(v, u);
 }
-
-int qahrs_vec3_unit_q30_24(const qahrs_vec3_t *v, qahrs_q30_t u[3])
-{
-    return qahrs_vec3_unit_q30_24_avr(v, u);
-}
 #else
-/* narrow = 0: qahrs_vec3_unit_q30, 1: qahrs_vec3_unit_q30_24 (the same up to the products) */
-static int unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3], uint8_t narrow)
+int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 {
     uint32_t c[3] = {(uint32_t)v->x, (uint32_t)v->y, (uint32_t)v->z};
     const uint32_t m =
@@ -296,19 +290,9 @@ static int unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3], uint8_t narrow)
     const int32_t cs[3] = {(int32_t)c[0], (int32_t)c[1], (int32_t)c[2]};
     int32_t kk = qahrs_inv_norm_q30(SUMSQ_Q28(cs, 3)); /* norm^2 in [1, 12) */
     for (uint8_t i = 0; i < 3u; i++) {
-        u[i] = narrow ? qahrs_mul_q30_24(cs[i], kk) : qahrs_mul_q30(cs[i], kk);
+        u[i] = qahrs_mul_q30(cs[i], kk);
     }
     return QAHRS_OK;
-}
-
-int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
-{
-    return unit_q30(v, u, 0u);
-}
-
-int qahrs_vec3_unit_q30_24(const qahrs_vec3_t *v, qahrs_q30_t u[3])
-{
-    return unit_q30(v, u, 1u);
 }
 #endif
 

@@ -11,22 +11,20 @@
  * 9 qahrs_quat_renormalize of {a_i, b_i, a_i+1, b_i+1}: checksum of q (odd weights),
  * 10 qahrs_quat_rows13_grad with q = 16-bit halves of a_i, b_i, uv = halves of a_i+1, b_i+1,
  * a_i+2, with_v = i & 1: checksum of g (odd weights),
- * 11 qahrs_quat_add_dtheta with q = {a_i, b_i, a_i+1, b_i+1}, t = {a_i+2, b_i+2, a_i+3},
- * qs = 16-bit halves of b_i+3, a_i+4, step = {b_i+4, a_i+5, b_i+5, a_i+6} when i & 1, else
- * NULL: checksum of q (odd weights),
  * 12 qahrs_grad_step with g = {a_i, b_i, a_i+1, b_i+1} (all four = a_i when i mod 7 = 3; g_0 = 1
  * for an all-zero g from the operands; g = 0 when i mod 61 = 7), bdt = a_i+2: checksum of step
  * (odd weights),
  * 13 qahrs_quat_to_q15 of q = {a_i, b_i, a_i+1, b_i+1}: checksum of the four (odd weights),
- * 14 qahrs_marg_objective with q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3},
- * m = {b_i+3, a_i+4, b_i+4}: checksum of the six outputs (odd weights),
- * 15 qahrs_vec3_unit_q30_24, operands and checksum as op 8,
- * 16 qahrs_quat_add_dtheta16, operands as op 11 with t_j sign-extended from bit 30 (its domain
- * [-2^30, 2^30)): checksum of q (odd weights),
+ * 16 qahrs_quat_add_gyro16 with hdt = 2^16 and lim = 2^30 - 1, so that theta = w exactly (the
+ * body qahrs_quat_add_dtheta16_c on any t of its domain), q, qs, step as op 18,
+ * w_j = {a_i+2, b_i+2, a_i+3} sign-extended from bit 30 ([-2^30, 2^30)): checksum of q,
  * 17 qahrs_quat_renormalize_near, operands and checksum as op 9,
- * 18 qahrs_quat_add_gyro16 with q, qs, step as op 11, w = {a_i+2, b_i+2, a_i+3},
+ * 18 qahrs_quat_add_gyro16 with q = {a_i, b_i, a_i+1, b_i+1}, qs = 16-bit halves of b_i+3, a_i+4,
+ * step = {b_i+4, a_i+5, b_i+5, a_i+6} when i & 1, else NULL, w = {a_i+2, b_i+2, a_i+3},
  * hdt = b_i+5 >> (2 + (b_i+5 & 15)) (unsigned), lim = a_i+5 >> max(1, bitlength(hdt) - 13)
- * (unsigned; so that lim hdt / 2^16 < 2^29, the kernel's domain): checksum of q (odd weights).
+ * (unsigned; so that lim hdt / 2^16 < 2^29, inside the kernel's domain): checksum of q (odd
+ * weights). (Ops 11, 14 and 15, the kernels of qahrs_quat_add_dtheta, qahrs_marg_objective and
+ * qahrs_vec3_unit_q30_24, went with those functions on 2026-12-21; the numbers stay free.)
  * Ops 40..42 (gradient path, fw_grad_ops() below): 40 qahrs_imu_objective with
  * q = {a_i, b_i, a_i+1, b_i+1}, a = {a_i+2, b_i+2, a_i+3}: checksum of fg (odd weights),
  * 41 qahrs_vec3_prep, operands as op 8: checksum of c, n28 (odd weights) + 9 * status,
@@ -170,21 +168,14 @@ int main(void)
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant_fast((uint32_t)a | 0x40000000u);
                 QAHRS_AVRSIM_STOP();
-            } else if (op == 8 || op == 15) {
+            } else if (op == 8) {
                 const uint8_t j = (uint8_t)(i + 1u < n ? i + 1u : 0u);
                 const qahrs_vec3_t v = {a >> ((uint32_t)b & 31u), b,
                                         g_a[j] >> ((uint32_t)g_b[j] & 31u)};
                 int32_t u[3];
-                int rc;
-                if (op == 8) {
-                    QAHRS_AVRSIM_START();
-                    rc = qahrs_vec3_unit_q30(&v, u);
-                    QAHRS_AVRSIM_STOP();
-                } else {
-                    QAHRS_AVRSIM_START();
-                    rc = qahrs_vec3_unit_q30_24(&v, u);
-                    QAHRS_AVRSIM_STOP();
-                }
+                QAHRS_AVRSIM_START();
+                const int rc = qahrs_vec3_unit_q30(&v, u);
+                QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
                               7u * (uint32_t)rc);
             } else if (op == 9) {
@@ -217,36 +208,21 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)g[0] + 3u * (uint32_t)g[1] + 5u * (uint32_t)g[2] +
                               7u * (uint32_t)g[3]);
-            } else if (op == 11) {
-#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
-                qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
-                const int32_t qh = g_b[KFW_AT(3u)], qh2 = g_a[KFW_AT(4u)];
-                const qahrs_dtheta_t d = {{g_a[KFW_AT(2u)], g_b[KFW_AT(2u)], g_a[KFW_AT(3u)]},
-                                          {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
-                                           (int16_t)(qh2 >> 16)}};
-                const int32_t st[4] = {g_b[KFW_AT(4u)], g_a[KFW_AT(5u)], g_b[KFW_AT(5u)],
-                                       g_a[KFW_AT(6u)]};
-#undef KFW_AT
-                QAHRS_AVRSIM_START();
-                qahrs_quat_add_dtheta(&q, &d, (i & 1u) ? st : NULL);
-                QAHRS_AVRSIM_STOP();
-                r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
-                              7u * (uint32_t)q.z);
             } else if (op == 16) {
 #define KFW_AT(k) ((uint8_t)((i + (k)) % n))
 #define KFW_T30(v) ((int32_t)((uint32_t)(v) << 1) >> 1)
                 qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
                 const int32_t qh = g_b[KFW_AT(3u)], qh2 = g_a[KFW_AT(4u)];
-                const qahrs_dtheta_t d = {{KFW_T30(g_a[KFW_AT(2u)]), KFW_T30(g_b[KFW_AT(2u)]),
-                                           KFW_T30(g_a[KFW_AT(3u)])},
-                                          {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
-                                           (int16_t)(qh2 >> 16)}};
+                const int16_t qs[4] = {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                                       (int16_t)(qh2 >> 16)};
+                const qahrs_vec3_t w = {KFW_T30(g_a[KFW_AT(2u)]), KFW_T30(g_b[KFW_AT(2u)]),
+                                        KFW_T30(g_a[KFW_AT(3u)])};
                 const int32_t st[4] = {g_b[KFW_AT(4u)], g_a[KFW_AT(5u)], g_b[KFW_AT(5u)],
                                        g_a[KFW_AT(6u)]};
 #undef KFW_T30
 #undef KFW_AT
                 QAHRS_AVRSIM_START();
-                qahrs_quat_add_dtheta16(&q, &d, (i & 1u) ? st : NULL);
+                qahrs_quat_add_gyro16(&q, qs, &w, (i & 1u) ? st : NULL, 0x10000L, 0x3FFFFFFFL);
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                               7u * (uint32_t)q.z);
@@ -297,21 +273,6 @@ int main(void)
                 QAHRS_AVRSIM_STOP();
                 r = (int32_t)((uint32_t)(int32_t)o[0] + 3u * (uint32_t)(int32_t)o[1] +
                               5u * (uint32_t)(int32_t)o[2] + 7u * (uint32_t)(int32_t)o[3]);
-            } else if (op == 14) {
-#define KFW_AT(k) ((uint8_t)((i + (k)) % n))
-                const qahrs_quat_t q = {a, b, g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
-                const int32_t va[3] = {g_a[KFW_AT(2u)], g_b[KFW_AT(2u)], g_a[KFW_AT(3u)]};
-                const int32_t vm[3] = {g_b[KFW_AT(3u)], g_a[KFW_AT(4u)], g_b[KFW_AT(4u)]};
-#undef KFW_AT
-                int32_t fv[6];
-                QAHRS_AVRSIM_START();
-                qahrs_marg_objective(&q, va, vm, fv);
-                QAHRS_AVRSIM_STOP();
-                uint32_t sum = 0;
-                for (uint8_t t = 0; t < 6u; t++) {
-                    sum += (uint32_t)(2u * t + 1u) * (uint32_t)fv[t];
-                }
-                r = (int32_t)sum;
             } else if (op == 7) {
                 QAHRS_AVRSIM_START();
                 r = qahrs_rsqrt_mant((uint32_t)a | 0x40000000u);

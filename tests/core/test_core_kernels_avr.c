@@ -3,7 +3,7 @@
  * qahrs_mul24_avr.S, qahrs_sumsq_avr.S, qahrs_rows_avr.S,
  * qahrs_block_avr.S, qahrs_rsqrt_avr.S,
  * qahrs_unit_avr.S, qahrs_renorm_avr.S, qahrs_jt_avr.S, qahrs_dtheta_avr.S, qahrs_gstep_avr.S,
- * qahrs_q15_avr.S, qahrs_objm_avr.S, qahrs_objl_avr.S, qahrs_prep_avr.S, qahrs_unitnr_avr.S),
+ * qahrs_q15_avr.S, qahrs_objl_avr.S, qahrs_prep_avr.S, qahrs_unitnr_avr.S),
  * firmware built at the shipping
  * optimisation level, run in simavr and compared with the portable C reference on the host: >=
  * 100,000 vectors per kernel: all pairs of edge values (INT32_MIN/MAX, 0, +-1, byte-boundary and
@@ -227,11 +227,11 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return qahrs_mul_q30_24_c(a[k], b[k]);
     }
     const uint8_t j = (uint8_t)(k + 1u < n ? k + 1u : 0u);
-    if (op == 8 || op == 15) { /* host build: the C functions */
+    if (op == 8) { /* host build: the C function */
         const qahrs_vec3_t v = {a[k] >> ((uint32_t)b[k] & 31u), b[k],
                                 a[j] >> ((uint32_t)b[j] & 31u)};
         int32_t u[3];
-        const int rc = op == 8 ? qahrs_vec3_unit_q30(&v, u) : qahrs_vec3_unit_q30_24(&v, u);
+        const int rc = qahrs_vec3_unit_q30(&v, u);
         return (int32_t)((uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] +
                          7u * (uint32_t)rc);
     }
@@ -247,31 +247,18 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         return (int32_t)((uint32_t)g[0] + 3u * (uint32_t)g[1] + 5u * (uint32_t)g[2] +
                          7u * (uint32_t)g[3]);
     }
-    if (op == 11) {
-#define AT(m) ((k + (m)) % n)
-        qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
-        const int32_t qh = b[AT(3u)], qh2 = a[AT(4u)];
-        const qahrs_dtheta_t d = {{a[AT(2u)], b[AT(2u)], a[AT(3u)]},
-                                  {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
-                                   (int16_t)(qh2 >> 16)}};
-        const int32_t st[4] = {b[AT(4u)], a[AT(5u)], b[AT(5u)], a[AT(6u)]};
-#undef AT
-        qahrs_quat_add_dtheta_c(&q, &d, (k & 1u) ? st : NULL);
-        return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
-                         7u * (uint32_t)q.z);
-    }
-    if (op == 16) {
+    if (op == 16) { /* the gyro increment with theta = w exactly (hdt = 2^16) */
 #define AT(m) ((k + (m)) % n)
 #define T30(v) ((int32_t)((uint32_t)(v) << 1) >> 1)
         qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
         const int32_t qh = b[AT(3u)], qh2 = a[AT(4u)];
-        const qahrs_dtheta_t d = {{T30(a[AT(2u)]), T30(b[AT(2u)]), T30(a[AT(3u)])},
-                                  {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
-                                   (int16_t)(qh2 >> 16)}};
+        const int16_t qs[4] = {(int16_t)qh, (int16_t)(qh >> 16), (int16_t)qh2,
+                               (int16_t)(qh2 >> 16)};
+        const qahrs_vec3_t w = {T30(a[AT(2u)]), T30(b[AT(2u)]), T30(a[AT(3u)])};
         const int32_t st[4] = {b[AT(4u)], a[AT(5u)], b[AT(5u)], a[AT(6u)]};
 #undef T30
 #undef AT
-        qahrs_quat_add_dtheta16_c(&q, &d, (k & 1u) ? st : NULL);
+        qahrs_quat_add_gyro16_c(&q, qs, &w, (k & 1u) ? st : NULL, 0x10000L, 0x3FFFFFFFL);
         return (int32_t)((uint32_t)q.w + 3u * (uint32_t)q.x + 5u * (uint32_t)q.y +
                          7u * (uint32_t)q.z);
     }
@@ -308,20 +295,6 @@ static int32_t reference(uint8_t op, const int32_t *a, const int32_t *b, uint8_t
         qahrs_grad_step_c(g, a[(k + 2u) % n], st);
         return (int32_t)((uint32_t)st[0] + 3u * (uint32_t)st[1] + 5u * (uint32_t)st[2] +
                          7u * (uint32_t)st[3]);
-    }
-    if (op == 14) {
-#define AT(m) ((k + (m)) % n)
-        const qahrs_quat_t q = {a[k], b[k], a[AT(1u)], b[AT(1u)]};
-        const int32_t va[3] = {a[AT(2u)], b[AT(2u)], a[AT(3u)]};
-        const int32_t vm[3] = {b[AT(3u)], a[AT(4u)], b[AT(4u)]};
-#undef AT
-        int32_t fv[6];
-        qahrs_marg_objective_c(&q, va, vm, fv);
-        uint32_t sum = 0;
-        for (unsigned t = 0; t < 6u; t++) {
-            sum += (uint32_t)(2u * t + 1u) * (uint32_t)fv[t];
-        }
-        return (int32_t)sum;
     }
     if (op == 13) { /* host build: the C function */
         const unsigned j1 = (k + 1u) % n;
@@ -401,7 +374,7 @@ static void check_op(uint8_t op, const char *name)
             } else if (op == 43 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 60000) {
                 a[k] = (int32_t)(rnd() % (3u << 28)) + (1 << 24);
                 b[k] = 0;
-            } else if ((op == 14 || op == 40 || op == 42) && i >= NEDGES * NEDGES + 30000 &&
+            } else if ((op == 40 || op == 42) && i >= NEDGES * NEDGES + 30000 &&
                        i < NEDGES * NEDGES + 60000) {
                 /* filter-sized operands: every component in [-1/2, 1/2) (Q2.30) */
                 a[k] = (int32_t)(rnd() >> 2) - (1 << 29);
@@ -431,10 +404,6 @@ static void check_op(uint8_t op, const char *name)
                 }
                 a[k] = t;
                 b[k] = (i % 3 == 0) ? t : (int32_t)rnd();
-            } else if (op == 11 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 45000) {
-                /* t = m 2^15 + 2^14 times an odd qs is an exact rounding tie of the product */
-                a[k] = (int32_t)((rnd() & 0xFFFF8000u) | 0x4000u);
-                b[k] = (int32_t)(rnd() | 0x00010001u);
             } else {
                 operands(i, &a[k], &b[k]);
             }
@@ -544,13 +513,6 @@ static void test_vec3_unit_q30_bit_exact(void **state)
     check_op(8, "qahrs_vec3_unit_q30");
 }
 
-/* The Madgwick filter's unit vector (24-bit final products), the same operands as op 8. */
-static void test_vec3_unit_q30_24_bit_exact(void **state)
-{
-    (void)state;
-    check_op(15, "qahrs_vec3_unit_q30_24");
-}
-
 /* Quaternion renormalisation: |q|^2 within 2^-7 of 1 (series branch, as in the filter), at
  * the branch boundary and far from 1 (precise rsqrt branch). */
 static void test_quat_renormalize_bit_exact(void **state)
@@ -576,27 +538,20 @@ static void test_quat_rows13_grad_bit_exact(void **state)
     check_op(10, "qahrs_quat_rows13_grad");
 }
 
-/* Gyro increment of the integration: full-range int32 t and q, 16-bit qs (INT16_MIN, byte
- * patterns, random) from the operand stream, with and without the step; checksum of the four
- * updated components. Each of the twelve products sees edge x edge, edge x random, rounding ties
- * (t with bit 14 patterns) and random operands. */
-static void test_quat_add_dtheta_bit_exact(void **state)
+/* The body of the gyro increment (qahrs_quat_add_dtheta16_c's 16 x 16 products) on any t of its
+ * domain [-2^30, 2^30): qahrs_quat_add_gyro16 with hdt = 2^16 (theta = w exactly) and
+ * lim = 2^30 - 1, full-range q, 16-bit qs, t from the operand stream (every block exponent
+ * s = 0..15, both final-shift modes, the R = 0 copy), plus 30,000 vectors of block-scaling
+ * rounding ties and of the +2^15 saturation for every s, with and without the step; checksum of
+ * the four updated components. (The same vectors as the former entry qahrs_quat_add_dtheta16_avr
+ * had: it went on 2026-12-21, the filter enters the body through qahrs_quat_add_gyro16.) */
+static void test_quat_add_dtheta16_body_bit_exact(void **state)
 {
     (void)state;
-    check_op(11, "qahrs_quat_add_dtheta");
+    check_op(16, "qahrs_quat_add_gyro16 (theta = w: dtheta16 body)");
 }
 
-/* Gyro increment with 16 x 16 products: the operands of op 11 with t in the kernel's domain
- * [-2^30, 2^30) (every block exponent s = 0..15, both final-shift modes, the R = 0 copy), plus
- * 30,000 vectors of block-scaling rounding ties and of the +2^15 saturation for every s, with
- * and without the step; checksum of the four updated components. */
-static void test_quat_add_dtheta16_bit_exact(void **state)
-{
-    (void)state;
-    check_op(16, "qahrs_quat_add_dtheta16");
-}
-
-/* The whole gyro increment (clamp, theta = w dt/2, qahrs_quat_add_dtheta16): w from the operand
+/* The whole gyro increment (clamp, theta = w dt/2, the dtheta16 body): w from the operand
  * stream (edges, INT32_MIN/MAX, random magnitudes: clamped at +lim, at -lim and not), hdt and
  * lim of random magnitudes inside the domain, with and without the step; checksum of q. */
 static void test_quat_add_gyro16_bit_exact(void **state)
@@ -620,15 +575,6 @@ static void test_quat_to_q15_bit_exact(void **state)
 {
     (void)state;
     check_op(13, "qahrs_quat_to_q15");
-}
-
-/* MARG objective: arbitrary int32 q, a, m (every wrap of the modulo-2^32 definition, bz^2 > 1
- * so that the square root sees x <= 0, both saturations of bx15, bz15) and 30,000 filter-sized
- * vectors (components in [-1/2, 1/2)); checksum of u and v. */
-static void test_marg_objective_bit_exact(void **state)
-{
-    (void)state;
-    check_op(14, "qahrs_marg_objective");
 }
 
 /* IMU objective f_g = r3 - a: arbitrary int32 q, a (every wrap of the modulo-2^32 definition)
@@ -693,16 +639,13 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_rsqrt_mant_fast_bit_exact),
         cmocka_unit_test(test_rsqrt_mant_bit_exact),
         cmocka_unit_test(test_vec3_unit_q30_bit_exact),
-        cmocka_unit_test(test_vec3_unit_q30_24_bit_exact),
         cmocka_unit_test(test_quat_renormalize_bit_exact),
         cmocka_unit_test(test_quat_renormalize_near_bit_exact),
         cmocka_unit_test(test_quat_rows13_grad_bit_exact),
-        cmocka_unit_test(test_quat_add_dtheta_bit_exact),
-        cmocka_unit_test(test_quat_add_dtheta16_bit_exact),
+        cmocka_unit_test(test_quat_add_dtheta16_body_bit_exact),
         cmocka_unit_test(test_quat_add_gyro16_bit_exact),
         cmocka_unit_test(test_grad_step_bit_exact),
         cmocka_unit_test(test_quat_to_q15_bit_exact),
-        cmocka_unit_test(test_marg_objective_bit_exact),
         cmocka_unit_test(test_imu_objective_bit_exact),
         cmocka_unit_test(test_vec3_prep_bit_exact),
         cmocka_unit_test(test_marg_objective_l_bit_exact),

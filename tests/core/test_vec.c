@@ -80,7 +80,7 @@ static void check_unit(const qahrs_vec3_t *v, double *e15, double *e30, double *
     qahrs_q30_t u30[3], u24[3];
     assert_int_equal(qahrs_vec3_unit_q15(v, u15), QAHRS_OK);
     assert_int_equal(qahrs_vec3_unit_q30(v, u30), QAHRS_OK);
-    assert_int_equal(qahrs_vec3_unit_q30_24(v, u24), QAHRS_OK);
+    assert_int_equal(qahrs_vec3_unit_nr(v, u24), QAHRS_OK);
     for (int i = 0; i < 3; i++) {
         double ref = d[i] / n;
         double a = fabs((double)u15[i] / 32768.0 - ref), b = fabs(q30_to_dbl(u30[i]) - ref);
@@ -123,9 +123,10 @@ static void test_normalise_never_overflows_and_is_accurate(void **state)
            e15 * 32768.0, e30, e30 * 1073741824.0);
     assert_true(e15 < 3.0 / 32768.0);
     assert_true(e30 < 8.0 / 1073741824.0);
-    /* 24-bit products: the dropped low bytes of c and 1/|c| cost < (2^31 + 2^30) / 2^22 = 768
-     * LSB beyond the precise version's 8 */
-    printf("  unit vector (24-bit products, qahrs_vec3_unit_q30_24) max component error %.3g "
+    /* The Madgwick filter's unit vector (24-bit products, 1/|c| by qahrs_rsqrt_mant_nr16_c, 1e-9
+     * of 1/|c| from the precise one): the dropped low bytes of c and 1/|c| cost
+     * < (2^31 + 2^30) / 2^22 = 768 LSB beyond the precise version's 8 */
+    printf("  unit vector (24-bit products, qahrs_vec3_unit_nr) max component error %.3g "
            "(%.1f LSB)\n",
            e24, e24 * 1073741824.0);
     assert_true(e24 < 777.0 / 1073741824.0);
@@ -142,7 +143,7 @@ static void test_zero_vector_is_degenerate_not_divided(void **state)
     assert_int_equal(qahrs_vec3_unit_q30(&z, u30), QAHRS_ERR_DEGENERATE);
     assert_int_equal(u30[0] | u30[1] | u30[2], 0);
     u30[0] = u30[1] = u30[2] = 1;
-    assert_int_equal(qahrs_vec3_unit_q30_24(&z, u30), QAHRS_ERR_DEGENERATE);
+    assert_int_equal(qahrs_vec3_unit_nr(&z, u30), QAHRS_ERR_DEGENERATE);
     assert_int_equal(qahrs_vec3_normalize(&z, &o), QAHRS_ERR_DEGENERATE);
     for (int i = 0; i < 3; i++) {
         assert_int_equal(u15[i], 0);

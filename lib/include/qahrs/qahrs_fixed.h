@@ -76,19 +76,12 @@ int32_t qahrs_rsqrt_mant_avr(uint32_t m);
 #define QAHRS_RSQRT_MANT_KERNELS 1
 int qahrs_vec3_unit_q30_avr(const void *v, int32_t *u); /**< qahrs_vec3_unit_q30() kernel */
 #define QAHRS_VEC3_UNIT_Q30_KERNEL 1
-/** @brief qahrs_vec3_unit_q30_24() kernel (second entry of qahrs_unit_avr.S). */
-int qahrs_vec3_unit_q30_24_avr(const void *v, int32_t *u);
 void qahrs_quat_renormalize_avr(void *q); /**< qahrs_quat_renormalize() kernel */
 #define QAHRS_QUAT_RENORMALIZE_KERNEL 1
 /** @brief Speed helper: AVR kernel of the Jacobian products J_z^T u + J_x^T v
  * (qahrs_quat_rows13_grad, C reference in qahrs_vec.h), bit-exact. */
 void qahrs_quat_rows13_grad_avr(const int16_t *q, const int16_t *uv, int32_t *g, uint8_t with_v);
 #define QAHRS_QUAT_ROWS13_GRAD_KERNEL(q, uv, g, f) qahrs_quat_rows13_grad_avr((q), (uv), (g), (f))
-
-/** @brief Speed helper: AVR kernel of the gyro increment q += qs (x) [0, t] - step
- * (qahrs_quat_add_dtheta, C reference in qahrs_vec.h), bit-exact. */
-void qahrs_quat_add_dtheta_avr(void *q, const void *in, const int32_t *step);
-#define QAHRS_QUAT_ADD_DTHETA_KERNEL(q, in, s) qahrs_quat_add_dtheta_avr((q), (in), (s))
 
 /** @brief Speed helper: AVR kernel of the Madgwick gradient step bdt g / |g|
  * (qahrs_grad_step, C reference in qahrs_vec.h), bit-exact. */
@@ -97,11 +90,6 @@ void qahrs_grad_step_avr(const int32_t *g, int32_t bdt, int32_t *step);
 
 void qahrs_quat_to_q15_avr(const void *q, int16_t *out); /**< qahrs_quat_to_q15() kernel */
 #define QAHRS_QUAT_TO_Q15_KERNEL 1
-
-/** @brief Speed helper: AVR kernel of the Madgwick MARG objective and Jacobian weights
- * (qahrs_marg_objective, C reference in qahrs_vec.h), bit-exact. */
-void qahrs_marg_objective_avr(const void *q, const int32_t *a, const int32_t *m, int32_t *fv);
-#define QAHRS_MARG_OBJECTIVE_KERNEL(q, a, m, fv) qahrs_marg_objective_avr((q), (a), (m), (fv))
 
 /* 16 x 16 -> 32 products inline (18-19 cycles, no call; avr-gcc would call __mulsuhisi3 or
  * __umulhisi3). MULSU takes r16..r23 only, hence the "a" constraints. r1 is restored to zero. */

@@ -138,47 +138,11 @@ static inline void qahrs_quat_rows13_grad_c(const int16_t q[4], const int16_t *u
 #define qahrs_quat_rows13_grad(q, uv, g, f) qahrs_quat_rows13_grad_c((q), (uv), (g), (f))
 #endif
 
-/** @brief Input of qahrs_quat_add_dtheta(): the rotation increment and the Q1.15 attitude copy. */
+/** @brief Input of qahrs_quat_add_dtheta16_c(): the rotation increment and the Q1.15 attitude copy. */
 typedef struct {
     int32_t t[3];  /**< half rotation angle w dt / 2 per axis (Q2.30 rad) */
     int16_t qs[4]; /**< q as Q1.15 (w, x, y, z), e.g. from qahrs_quat_to_q15() */
 } qahrs_dtheta_t;
-
-/**
- * @brief Gyro increment of the quaternion integration (portable reference):
- * q += qs (x) [0, t] - step, modulo 2^32 per component, every product
- * qahrs_mul_q15x32(t_j, qs_k) rounded on its own (step may be NULL: no step):
- * dw = -(tx x + ty y + tz z), dx = tx w + tz y - ty z, dy = ty w - tz x + tx z,
- * dz = tz w + ty x - tx y. qahrs_quat_add_dtheta() is this, or on AVR a bit-exact kernel
- * (port/avr/kernels/qahrs_dtheta_avr.S).
- */
-static inline void qahrs_quat_add_dtheta_c(qahrs_quat_t *q, const qahrs_dtheta_t *in,
-                                           const int32_t *step)
-{
-    const int32_t tx = in->t[0], ty = in->t[1], tz = in->t[2];
-    const int16_t w = in->qs[0], x = in->qs[1], y = in->qs[2], z = in->qs[3];
-#define QAHRS_M15U(a, b) ((uint32_t)qahrs_mul_q15x32((a), (b)))
-    uint32_t dw = 0u - QAHRS_M15U(tx, x) - QAHRS_M15U(ty, y) - QAHRS_M15U(tz, z);
-    uint32_t dx = QAHRS_M15U(tx, w) + QAHRS_M15U(tz, y) - QAHRS_M15U(ty, z);
-    uint32_t dy = QAHRS_M15U(ty, w) - QAHRS_M15U(tz, x) + QAHRS_M15U(tx, z);
-    uint32_t dz = QAHRS_M15U(tz, w) + QAHRS_M15U(ty, x) - QAHRS_M15U(tx, y);
-#undef QAHRS_M15U
-    if (step != NULL) {
-        dw -= (uint32_t)step[0];
-        dx -= (uint32_t)step[1];
-        dy -= (uint32_t)step[2];
-        dz -= (uint32_t)step[3];
-    }
-    q->w = (int32_t)((uint32_t)q->w + dw);
-    q->x = (int32_t)((uint32_t)q->x + dx);
-    q->y = (int32_t)((uint32_t)q->y + dy);
-    q->z = (int32_t)((uint32_t)q->z + dz);
-}
-#if defined(QAHRS_QUAT_ADD_DTHETA_KERNEL)
-#define qahrs_quat_add_dtheta(q, in, s) QAHRS_QUAT_ADD_DTHETA_KERNEL((q), (in), (s))
-#else
-#define qahrs_quat_add_dtheta(q, in, s) qahrs_quat_add_dtheta_c((q), (in), (s))
-#endif
 
 /**
  * @brief Portable reference of qahrs_sumsq_q28(): with |c_i| = h 2^16 + l (unsigned halves),
@@ -254,43 +218,6 @@ fix16_t qahrs_rsqrt_q30(qahrs_q30_t x);
 /** @brief sqrt(x) for x in Q2.30 (x >= 0, i.e. [0, 2)), result Q2.30 (relative error < 1e-8). */
 qahrs_q30_t qahrs_sqrt_q30(qahrs_q30_t x);
 
-/**
- * @brief Objective values of the Madgwick MARG step and their Jacobian weights (portable
- * reference; see qahrs_madgwick.c): with r = rows 1 and 3 of R(q) (qahrs_quat_rows13),
- * bz = sum mul_q30_24(r3_j, m_j), bx = qahrs_sqrt_q30(2^30 - mul_q30(bz, bz)), bx15, bz15 their
- * qahrs_q30_to_q15(), fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 2) - (m_i >> 2):
- * fv[i] = u_i = (r3_i >> 2) - (a_i >> 2) + mul_q15x32(fb_i, bz15), fv[3 + i] = v_i =
- * mul_q15x32(fb_i, bx15) (Q4.28 for a unit q and unit Q2.30 a, m; modulo 2^32).
- * qahrs_marg_objective() is this, or on AVR a bit-exact kernel (port/avr/kernels/qahrs_objm_avr.S).
- * (The filter uses qahrs_marg_objective_l() since 2026-12-21: no unit field needed.)
- */
-static inline void qahrs_marg_objective_c(const qahrs_quat_t *q, const int32_t a[3],
-                                          const int32_t m[3], int32_t fv[6])
-{
-    int32_t r[6];
-    qahrs_quat_rows13(q, r);
-    const int32_t *r1 = &r[0], *r3 = &r[3];
-    const int32_t bz = (int32_t)((uint32_t)qahrs_mul_q30_24(r3[0], m[0]) +
-                                 (uint32_t)qahrs_mul_q30_24(r3[1], m[1]) +
-                                 (uint32_t)qahrs_mul_q30_24(r3[2], m[2]));
-    const int32_t bx =
-        qahrs_sqrt_q30((int32_t)(0x40000000u - (uint32_t)qahrs_mul_q30(bz, bz)));
-    const int16_t bx15 = qahrs_q30_to_q15(bx), bz15 = qahrs_q30_to_q15(bz);
-    for (uint8_t i = 0; i < 3u; i++) {
-        const int32_t fg = (int32_t)((uint32_t)(r3[i] >> 2) - (uint32_t)(a[i] >> 2));
-        const int32_t s = (int32_t)((uint32_t)qahrs_mul_q30_24(bx, r1[i]) +
-                                    (uint32_t)qahrs_mul_q30_24(bz, r3[i]));
-        const int32_t fb = (int32_t)((uint32_t)(s >> 2) - (uint32_t)(m[i] >> 2));
-        fv[i] = (int32_t)((uint32_t)fg + (uint32_t)qahrs_mul_q15x32(fb, bz15));
-        fv[3u + i] = qahrs_mul_q15x32(fb, bx15);
-    }
-}
-#if defined(QAHRS_MARG_OBJECTIVE_KERNEL)
-#define qahrs_marg_objective(q, a, m, fv) QAHRS_MARG_OBJECTIVE_KERNEL((q), (a), (m), (fv))
-#else
-#define qahrs_marg_objective(q, a, m, fv) qahrs_marg_objective_c((q), (a), (m), (fv))
-#endif
-
 /* ---- Madgwick gradient path, field-length-free MARG objective and IMU objective ----------- */
 
 /**
@@ -342,8 +269,9 @@ static inline int32_t qahrs_rsqrt_mant_nr16_c(uint32_t m)
 }
 
 /**
- * @brief Unit vector in Q2.30 for the Madgwick filter: qahrs_vec3_unit_q30_24() with the common
- * factor 1/|c| from qahrs_rsqrt_mant_nr16_c() (the same to ~1e-9) instead of qahrs_rsqrt_mant():
+ * @brief Unit vector in Q2.30 for the Madgwick filter: the steps of qahrs_vec3_unit_q30() with
+ * 24-bit final products (qahrs_mul_q30_24()) and the common factor 1/|c| from
+ * qahrs_rsqrt_mant_nr16_c() (the same to ~1e-9) instead of qahrs_rsqrt_mant():
  * c = the largest |component| shifted into [2^30, 2^31) (v >> 1 for clz 0), n28 =
  * qahrs_sumsq_q28(c, 3), k = clz(n28) & ~1, y = qahrs_rsqrt_mant_nr16_c(n28 << k),
  * kk = round(y / 2^(2 - k/2)), u_i = qahrs_mul_q30_24(c_i, kk). On AVR a bit-exact kernel
@@ -432,7 +360,7 @@ static inline int16_t qahrs_objl_weight_c(int16_t h15, uint16_t y2h, uint8_t kh)
  * Q2.14), wx = the same of bxh15; fg_i = (r3_i >> 2) - (a_i >> 2) (Q4.28),
  * fb_i = ((mul_q30_24(bx, r1_i) + mul_q30_24(bz, r3_i)) >> 1) - (c_i >> 1) (Q3.29, = L f_b):
  * fv[i] = u_i = fg_i + mul_q15x32(fb_i, wz), fv[3 + i] = v_i = mul_q15x32(fb_i, wx) (Q4.28,
- * modulo 2^32), i.e. u = f_g + bz f_b, v = bx f_b of the unit field (qahrs_marg_objective())
+ * modulo 2^32), i.e. u = f_g + bz f_b, v = bx f_b of the unit field (f_b of m / |m|)
  * up to rounding, for any |c|: the field's length needs no precision (1/L^2 only weights the
  * small f_b against f_g, relative error ~1e-4), so m skips the precise 1/|m|.
  * qahrs_marg_objective_l() is this, or on AVR a bit-exact kernel
@@ -498,18 +426,6 @@ int qahrs_vec3_unit_q15(const qahrs_vec3_t *v, qahrs_q15_t u[3]);
 int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
 
 /**
- * @brief Unit vector in Q2.30, faster: qahrs_vec3_unit_q30() with the three final products
- * taken from the top 24 bits of both operands (qahrs_mul_q30_24(): 9 byte products on AVR
- * instead of 16). The common factor is the same precise 1/|c|; each component is off by up to
- * ~770 LSB = 7e-7 more (the dropped low bytes of c and 1/|c|; tests/core/test_vec measures 616),
- * so |u| = 1 to ~1.3e-6. Used by the Madgwick filter for a and m until 2026-12-21 (now
- * qahrs_vec3_unit_nr() and qahrs_vec3_prep()); on AVR a bit-exact kernel
- * (port/avr/kernels/qahrs_unit_avr.S).
- * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (u set to 0).
- */
-int qahrs_vec3_unit_q30_24(const qahrs_vec3_t *v, qahrs_q30_t u[3]);
-
-/**
  * @brief Normalise a Q16.16 vector to a Q16.16 unit vector (out may alias v).
  * @return QAHRS_OK, or QAHRS_ERR_DEGENERATE for a zero vector (out set to 0).
  */
@@ -572,13 +488,16 @@ fix16_t qahrs_fix16_from_q30(qahrs_q30_t x);
  * t is block scaled to int16 mantissas: s = max(0, bitlength(OR (t_j ^ (t_j >> 31))) - 15) (the
  * bit length of the signed values: every t_j is in [-2^(s+15), 2^(s+15))),
  * tm_j = round(t_j / 2^s) (half up, +2^15 saturated to 32767; t_j itself when s = 0, i.e. every
- * t_j in [-2^15, 2^15) is used exactly); the four sums A_k of exact qahrs_mul16() products (the
- * signs and pairings of qahrs_quat_add_dtheta_c()) are formed modulo 2^32 and each rounded once:
+ * t_j in [-2^15, 2^15) is used exactly); the four sums A_k of exact qahrs_mul16() products,
+ * A_w = -(tx x + ty y + tz z), A_x = tx w + tz y - ty z, A_y = ty w - tz x + tx z,
+ * A_z = tz w + ty x - tx y (tm_j for t_j, qs = [w x y z]), are formed modulo 2^32 and each
+ * rounded once:
  * dq_k = round(A_k / 2^(15 - s)) (half up). Domain: t_j in [-2^30, 2^30) (s <= 15; the filter's
  * gyro clamp keeps |t_j| <= 0.75 rad); outside it the shift becomes a left shift by s - 15.
  * Error against the exact increment: <= 2^(s-1) per t_j (relative <= 2^-15 of max |t_j|) and
- * 1/2 LSB per component, against 3/2 LSB for qahrs_quat_add_dtheta_c(). On AVR
- * qahrs_quat_add_dtheta16() is a bit-exact kernel (port/avr/kernels/qahrs_dtheta_avr.S).
+ * 1/2 LSB per component, against 3/2 LSB for twelve 32 x 16 products rounded one by one (the
+ * filter's increment until 2026-12-21). The body of the qahrs_quat_add_gyro16() kernel
+ * (port/avr/kernels/qahrs_dtheta_avr.S); no kernel entry of its own since 2026-12-21.
  */
 static inline void qahrs_quat_add_dtheta16_c(qahrs_quat_t *q, const qahrs_dtheta_t *in,
                                              const int32_t *step)
@@ -616,18 +535,11 @@ static inline void qahrs_quat_add_dtheta16_c(qahrs_quat_t *q, const qahrs_dtheta
         c[k] = (int32_t)((uint32_t)c[k] + d);
     }
 }
-#if defined(QAHRS_AVR_KERNELS) && !defined(QAHRS_NO_DTHETA16_KERNEL)
-/** @brief AVR kernel of qahrs_quat_add_dtheta16_c() (port/avr/kernels/qahrs_dtheta_avr.S). */
-void qahrs_quat_add_dtheta16_avr(qahrs_quat_t *q, const qahrs_dtheta_t *in, const int32_t *step);
-#define qahrs_quat_add_dtheta16(q, in, s) qahrs_quat_add_dtheta16_avr((q), (in), (s))
-#else
-#define qahrs_quat_add_dtheta16(q, in, s) qahrs_quat_add_dtheta16_c((q), (in), (s))
-#endif
 
 /**
  * @brief The Madgwick filter's whole gyro increment (portable reference): theta_j =
  * qahrs_mul_q16(clamp(w_j, -lim, lim), hdt) (w in Q16.16 rad/s, hdt = dt/2 in Q2.30, lim >= 0),
- * then qahrs_quat_add_dtheta16() with the Q1.15 copy qs and the step (may be NULL).
+ * then qahrs_quat_add_dtheta16_c() with the Q1.15 copy qs and the step (may be NULL).
  * Domain: round(lim hdt / 2^16) < 2^30 (the filter's clamp: 0.75 rad). On AVR
  * qahrs_quat_add_gyro16() is a bit-exact kernel (port/avr/kernels/qahrs_dtheta_avr.S: the clamp
  * and the three products without the C glue around them).

@@ -1,269 +1,14 @@
 /*
- * qahrs_dtheta_avr.S: AVR (enhanced core) kernel for qahrs_quat_add_dtheta (C reference
- * qahrs_quat_add_dtheta_c in lib/include/qahrs/qahrs_vec.h), the gyro increment of the Madgwick
- * integration without the C glue around its twelve products (since 2026-12-21 the filter calls
- * qahrs_quat_add_gyro16_avr below instead: clamp, theta and qahrs_quat_add_dtheta16_avr's 16 x 16
- * products, 1,063-1,237 cycles against ~1,570 for the C glue, 3 x qahrs_mul_q16 and this kernel):
- *   dq = qs (x) [0, t] with every product qahrs_mul_q15x32(t_j, qs_k) rounded on its own,
- *   q_i += dq_i - step_i (modulo 2^32; no step when step == NULL)
- *     dw = -(tx x + ty y + tz z)   dx = tx w + tz y - ty z
- *     dy = ty w - tz x + tx z      dz = tz w + ty x - tx y
- * The four sums stay in registers (r2..r17), t_j is loaded once for its four products.
- *
- * Product (local routine prod): X = t * b + 2^14 (t signed 32, b signed 16), result = bits 15..46.
- * Only bits below 2^48 matter, so the signed product is formed modulo 2^48 from unsigned byte
- * products: t b = t_u b_u - 2^16 t_u [b < 0] - 2^32 b_u [t < 0] (mod 2^48), t_u, b_u the
- * operands' bit patterns read as unsigned. The unsigned column sums go into P1..P5 (bytes 1..5;
- * byte 0 is a0*b0's low byte only and never carries; the rounding 2^14 is 0x40 in byte 1); the
- * partial sums after column c stay below 2^(8c + 18), so the third byte of every addition
- * absorbs its carry. Then the two corrections, and bits 15..46 = ([P1..P5] << 1) bytes 2..5.
- * Bit-exact with the C reference (checked in simavr by tests/core/test_core_kernels_avr).
- *
- * avr-gcc ABI: q r25:r24, in r23:r22 (qahrs_dtheta_t: t[3] at 0, qs[4] at 12), step r21:r20.
- * r2..r17, r28, r29 are pushed; r1 is zero again on return.
- */
-
-#define B0 r18
-#define B1 r19
-#define T0 r20
-#define T1 r21
-#define T2 r22
-#define T3 r23
-#define P1 r24
-#define P2 r25
-#define P3 r26
-#define P4 r27
-#define P5 r30
-#define ZERO r31
-
-#define QW 12
-#define QX 14
-#define QY 16
-#define QZ 18
-
-/* T = in->t[j] (Y = in) */
-.macro LDT j
-    ldd  T0, Y+4*\j+0
-    ldd  T1, Y+4*\j+1
-    ldd  T2, Y+4*\j+2
-    ldd  T3, Y+4*\j+3
-.endm
-
-/* P2..P5 = qahrs_mul_q15x32(T, in->qs[k]) (off = byte offset of qs[k]) */
-.macro PROD off
-    ldd  B0, Y+\off
-    ldd  B1, Y+\off+1
-    rcall prod
-.endm
-
-.macro ADD4 a0, a1, a2, a3
-    add  \a0, P2
-    adc  \a1, P3
-    adc  \a2, P4
-    adc  \a3, P5
-.endm
-
-.macro SUB4 a0, a1, a2, a3
-    sub  \a0, P2
-    sbc  \a1, P3
-    sbc  \a2, P4
-    sbc  \a3, P5
-.endm
-
-/* a -= step[k] (Z walks the step vector) */
-.macro SUBSTEP a0, a1, a2, a3
-    ld   P1, Z+
-    ld   P2, Z+
-    ld   P3, Z+
-    ld   P4, Z+
-    sub  \a0, P1
-    sbc  \a1, P2
-    sbc  \a2, P3
-    sbc  \a3, P4
-.endm
-
-    .section .text.qahrs_quat_add_dtheta_avr,"ax",@progbits
-/* Local routine: P2..P5 = bits 15..46 of T * B + 2^14 (T, B kept; r0, r1, P1 clobbered). */
-prod:
-    ldi  P1, 0x40          /* rounding 2^14 */
-    clr  P2
-    clr  P3
-    clr  P4
-    clr  P5
-    mul  T0, B0            /* column 0: only the high byte reaches byte 1 */
-    add  P1, r1
-    adc  P2, ZERO
-    mul  T1, B0            /* column 1 */
-    add  P1, r0
-    adc  P2, r1
-    adc  P3, ZERO
-    mul  T0, B1
-    add  P1, r0
-    adc  P2, r1
-    adc  P3, ZERO
-    mul  T2, B0            /* column 2 */
-    add  P2, r0
-    adc  P3, r1
-    adc  P4, ZERO
-    mul  T1, B1
-    add  P2, r0
-    adc  P3, r1
-    adc  P4, ZERO
-    mul  T3, B0            /* column 3 */
-    add  P3, r0
-    adc  P4, r1
-    adc  P5, ZERO
-    mul  T2, B1
-    add  P3, r0
-    adc  P4, r1
-    adc  P5, ZERO
-    mul  T3, B1            /* column 4 (carry out of byte 5: modulo 2^48) */
-    add  P4, r0
-    adc  P5, r1
-    sbrs B1, 7             /* b < 0: - 2^16 t_u */
-    rjmp 1f
-    sub  P2, T0
-    sbc  P3, T1
-    sbc  P4, T2
-    sbc  P5, T3
-1:
-    sbrs T3, 7             /* t < 0: - 2^32 b_u */
-    rjmp 2f
-    sub  P4, B0
-    sbc  P5, B1
-2:
-    lsl  P1                /* bits 15..46 */
-    rol  P2
-    rol  P3
-    rol  P4
-    rol  P5
-    ret
-
-    .global qahrs_quat_add_dtheta_avr
-    .type qahrs_quat_add_dtheta_avr, @function
-qahrs_quat_add_dtheta_avr:
-    push r2
-    push r3
-    push r4
-    push r5
-    push r6
-    push r7
-    push r8
-    push r9
-    push r10
-    push r11
-    push r12
-    push r13
-    push r14
-    push r15
-    push r16
-    push r17
-    push r28
-    push r29
-    push r24               /* q, for the stores */
-    push r25
-    movw r28, r22          /* Y = in */
-    movw r30, r24          /* Z = q: the sums start at q */
-    ld   r2, Z+
-    ld   r3, Z+
-    ld   r4, Z+
-    ld   r5, Z+
-    ld   r6, Z+
-    ld   r7, Z+
-    ld   r8, Z+
-    ld   r9, Z+
-    ld   r10, Z+
-    ld   r11, Z+
-    ld   r12, Z+
-    ld   r13, Z+
-    ld   r14, Z+
-    ld   r15, Z+
-    ld   r16, Z+
-    ld   r17, Z+
-    cp   r20, r1           /* step == NULL? (r1 is zero on entry) */
-    cpc  r21, r1
-    breq 1f
-    movw r30, r20
-    SUBSTEP r2, r3, r4, r5
-    SUBSTEP r6, r7, r8, r9
-    SUBSTEP r10, r11, r12, r13
-    SUBSTEP r14, r15, r16, r17
-1:
-    clr  ZERO
-    LDT 0                  /* tx: dw -= tx x, dx += tx w, dy += tx z, dz -= tx y */
-    PROD QX
-    SUB4 r2, r3, r4, r5
-    PROD QW
-    ADD4 r6, r7, r8, r9
-    PROD QZ
-    ADD4 r10, r11, r12, r13
-    PROD QY
-    SUB4 r14, r15, r16, r17
-    LDT 1                  /* ty: dw -= ty y, dx -= ty z, dy += ty w, dz += ty x */
-    PROD QY
-    SUB4 r2, r3, r4, r5
-    PROD QZ
-    SUB4 r6, r7, r8, r9
-    PROD QW
-    ADD4 r10, r11, r12, r13
-    PROD QX
-    ADD4 r14, r15, r16, r17
-    LDT 2                  /* tz: dw -= tz z, dx += tz y, dy -= tz x, dz += tz w */
-    PROD QZ
-    SUB4 r2, r3, r4, r5
-    PROD QY
-    ADD4 r6, r7, r8, r9
-    PROD QX
-    SUB4 r10, r11, r12, r13
-    PROD QW
-    ADD4 r14, r15, r16, r17
-    pop  r31               /* Z = q */
-    pop  r30
-    st   Z+, r2
-    st   Z+, r3
-    st   Z+, r4
-    st   Z+, r5
-    st   Z+, r6
-    st   Z+, r7
-    st   Z+, r8
-    st   Z+, r9
-    st   Z+, r10
-    st   Z+, r11
-    st   Z+, r12
-    st   Z+, r13
-    st   Z+, r14
-    st   Z+, r15
-    st   Z+, r16
-    st   Z+, r17
-    clr  r1
-    pop  r29
-    pop  r28
-    pop  r17
-    pop  r16
-    pop  r15
-    pop  r14
-    pop  r13
-    pop  r12
-    pop  r11
-    pop  r10
-    pop  r9
-    pop  r8
-    pop  r7
-    pop  r6
-    pop  r5
-    pop  r4
-    pop  r3
-    pop  r2
-    ret
-    .size qahrs_quat_add_dtheta_avr, .-qahrs_quat_add_dtheta_avr
-
-/*
- * qahrs_quat_add_dtheta16_avr: kernel of qahrs_quat_add_dtheta16_c (lib/include/qahrs/qahrs_vec.h),
- * the Madgwick filter's gyro increment with 16 x 16 products:
+ * qahrs_dtheta_avr.S: AVR (enhanced core) kernel of qahrs_quat_add_gyro16_c
+ * (lib/include/qahrs/qahrs_vec.h), the Madgwick filter's whole gyro increment: the gyro clamp,
+ * t_j = qahrs_mul_q16(clamp(w_j, -lim, lim), hdt), then the body of qahrs_quat_add_dtheta16_c
+ * (q += qs (x) [0, t] - step with 16 x 16 products):
  *   s = max(0, bitlength(OR (t_j ^ sign)) - 15), tm_j = round(t_j / 2^s) (+2^15 -> 32767),
- *   A_k = sum of exact tm x qs products (signs as above), q_k += round(A_k / 2^(15 - s)) - step_k.
+ *   A_w = -(tx x + ty y + tz z), A_x = tx w + tz y - ty z, A_y = ty w - tz x + tx z,
+ *   A_z = tz w + ty x - tx y (exact tm x qs products, modulo 2^32),
+ *   q_k += round(A_k / 2^(15 - s)) - step_k (no step when step == NULL).
  * Domain t_j in [-2^30, 2^30) (s <= 15). Bit-exact with the C reference (checked in simavr by
- * tests/core/test_core_kernels_avr).
+ * tests/core/test_core_kernels_avr, ops 16 and 18).
  *
  * Both variable shifts are a byte move and one multiplication by a power of two:
  *  - tm_j: v = t_j (s <= 8) or floor(t_j / 2^8) (s >= 9) plus 2^b, b = s - 1 or s - 9, then
@@ -275,8 +20,9 @@ qahrs_quat_add_dtheta_avr:
  * four MUL/MULS/MULSU of qahrs_mul16_avr on registers (MULSU needs r16..r23: the qs operand is
  * copied to r23:r22 with one MOVW).
  *
- * avr-gcc ABI: q r25:r24, in r23:r22 (t[3] at 0, qs[4] at 12), step r21:r20 (may be NULL).
- * r2..r17, r28, r29 are pushed; r1 is zero again on return.
+ * Until 2026-12-21 this file also held qahrs_quat_add_dtheta_avr (twelve 32 x 16 products
+ * rounded one by one, 1,022-1,123 cycles) and an entry of the body with t from memory
+ * (qahrs_quat_add_dtheta16_avr); the filter called neither any more and both went.
  */
 #define D16_ZR r10
 #define D16_MF r11
@@ -571,9 +317,10 @@ d16body:                   /* X = q, Y = qs - 12, Z = step, ZR = 0, t in r5:r2, 
 
 /*
  * qahrs_quat_add_gyro16_avr: kernel of qahrs_quat_add_gyro16_c (qahrs_vec.h): t_j =
- * qahrs_mul_q16_avr(clamp(w_j, -lim, lim), hdt) straight into the registers of the kernel above,
- * then its body. avr-gcc ABI: q r25:r24, qs r23:r22, w r21:r20, step r19:r18, hdt r17:r14,
- * lim r13:r10. Same pushes as qahrs_quat_add_dtheta16_avr (its epilogue pops them).
+ * qahrs_mul_q16_avr(clamp(w_j, -lim, lim), hdt) straight into the registers of the body above,
+ * then the body. avr-gcc ABI: q r25:r24, qs r23:r22, w r21:r20, step r19:r18, hdt r17:r14,
+ * lim r13:r10. r2..r17, r28, r29 are pushed here (the body's epilogue pops them); r1 is zero
+ * again on return.
  */
 /* r25:r22 = clamp(w_j, -lim, lim) * hdt (Q16.16 product), Y = w */
 .macro G16THETA j
@@ -659,46 +406,3 @@ qahrs_quat_add_gyro16_avr:
     clr  r10
     rjmp d16body
     .size qahrs_quat_add_gyro16_avr, .-qahrs_quat_add_gyro16_avr
-
-/* The entry of qahrs_quat_add_dtheta16 (t from memory) in a section of its own: the filter calls
- * only qahrs_quat_add_gyro16, whose section holds the shared body. */
-    .section .text.qahrs_quat_add_dtheta16_avr,"ax",@progbits
-    .global qahrs_quat_add_dtheta16_avr
-    .type qahrs_quat_add_dtheta16_avr, @function
-qahrs_quat_add_dtheta16_avr:
-    push r2
-    push r3
-    push r4
-    push r5
-    push r6
-    push r7
-    push r8
-    push r9
-    push r10
-    push r11
-    push r12
-    push r13
-    push r14
-    push r15
-    push r16
-    push r17
-    push r28
-    push r29
-    movw r26, r24          /* X = q (until the products) */
-    movw r30, r20          /* Z = step */
-    movw r28, r22          /* Y = in */
-    clr  D16_ZR
-    ldd  r2, Y+0           /* t0 */
-    ldd  r3, Y+1
-    ldd  r4, Y+2
-    ldd  r5, Y+3
-    ldd  r6, Y+4           /* t1 */
-    ldd  r7, Y+5
-    ldd  r8, Y+6
-    ldd  r9, Y+7
-    ldd  r12, Y+8          /* t2 */
-    ldd  r13, Y+9
-    ldd  r14, Y+10
-    ldd  r15, Y+11
-    jmp  d16body
-    .size qahrs_quat_add_dtheta16_avr, .-qahrs_quat_add_dtheta16_avr

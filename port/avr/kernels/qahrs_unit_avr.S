@@ -7,9 +7,8 @@
  *   kk = qahrs_inv_norm_q30(n28): k = clz(n28) & ~1 (0 or 2), y = qahrs_rsqrt_mant(n28 << k),
  *        kk = round(y / 2^(2 - k/2)) (half up)
  *   u_i = qahrs_mul_q30(c_i, kk); return 0
- * qahrs_vec3_unit_q30_24_avr (kernel of qahrs_vec3_unit_q30_24, same file of lib/src) is the same
- * with u_i = qahrs_mul_q30_24(c_i, kk) (the qahrs_mul_q30_24_avr kernel through its register
- * entry qahrs_mul_q30_24_avr_regs: ~75 instead of ~140 cycles per component incl. loads/stores).
+ * (Until 2026-12-21 a second entry, qahrs_vec3_unit_q30_24_avr, took 24-bit final products; the
+ * Madgwick filter uses qahrs_unitnr_avr.S since, and the entry went with its C function.)
  * c is kept in u[] (the caller's output) between the steps; the products and rsqrt are the
  * qahrs_sumsq_q28_avr, qahrs_rsqrt_mant_avr and qahrs_mul_q30_avr kernels. Bit-exact with the C
  * version (checked in simavr by tests/core/test_core_kernels_avr).
@@ -32,34 +31,7 @@
     std  Y+\off+3, r25
 .endm
 
-/* u_i = qahrs_mul_q30_24(c_i, kk) in place at Y + off: the kernel's register entry with the
- * top bytes of c_i loaded where it wants them (a1 r23, a2 r18, a3 r22; byte 0 is not used) and
- * those of kk kept in r21:r19 (the kernel leaves them) */
-.macro UPROD24 off
-    ldd  r23, Y+\off+1
-    ldd  r18, Y+\off+2
-    ldd  r22, Y+\off+3
-    call qahrs_mul_q30_24_avr_regs
-    std  Y+\off+0, r22
-    std  Y+\off+1, r23
-    std  Y+\off+2, r24
-    std  Y+\off+3, r25
-.endm
-
     .section .text.qahrs_vec3_unit_q30_avr,"ax",@progbits
-    .global qahrs_vec3_unit_q30_24_avr
-    .type qahrs_vec3_unit_q30_24_avr, @function
-qahrs_vec3_unit_q30_24_avr:
-    push r12
-    push r13
-    push r14
-    push r15
-    push r28
-    push r29
-    clr  r13               /* r13 = 1: the 24-bit products (r13 is free until kk) */
-    inc  r13
-    rjmp 0f
-    .size qahrs_vec3_unit_q30_24_avr, .-qahrs_vec3_unit_q30_24_avr
     .global qahrs_vec3_unit_q30_avr
     .type qahrs_vec3_unit_q30_avr, @function
 qahrs_vec3_unit_q30_avr:
@@ -69,8 +41,6 @@ qahrs_vec3_unit_q30_avr:
     push r15
     push r28
     push r29
-    clr  r13               /* r13 = 0: qahrs_mul_q30 */
-0:
     movw r30, r24          /* Z = v */
     movw r28, r22          /* Y = u */
     /* m = OR |v_i| in r18..r21 */
@@ -243,23 +213,12 @@ qahrs_vec3_unit_q30_avr:
     adc  r23, r1
     adc  r24, r1
     adc  r25, r1
-    tst  r13               /* the _24 entry */
-    brne 40f
     movw r12, r22          /* kk */
     movw r14, r24
     /* u_i = qahrs_mul_q30(c_i, kk) in place */
     UPROD 0
     UPROD 4
     UPROD 8
-    rjmp 89f
-40:
-    mov  r19, r23          /* kk >> 8 for the 24-bit products */
-    mov  r20, r24
-    mov  r21, r25
-    UPROD24 0
-    UPROD24 4
-    UPROD24 8
-89:
     clr  r24               /* QAHRS_OK */
     clr  r25
 90:
