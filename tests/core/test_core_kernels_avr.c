@@ -167,6 +167,151 @@ static void operands(long i, int32_t *a, int32_t *b)
     }
 }
 
+/* Op 44 (qahrs_vec3_unit_nr) stream. The kernel's 1/|c| ends in kk, whose low byte the three
+ * 24-bit final products drop: an error of one LSB in y (the correction's rounding, the inline
+ * squared norm's rounding) reaches u only when it moves kk >> 8, i.e. for about one vector in
+ * 300, and a wrong rounding constant of the correction corr = (P + 2^13) >> 14 changes corr only
+ * for P within 2^8 of a rounding step: ~2 random vectors in 120,000 see such a mutation.
+ * unit_nr_probe() runs the reference's steps up to kk (qahrs_vec.h, for choosing vectors only; the
+ * expected values still come from qahrs_vec3_unit_nr itself) and returns
+ * 1: an error of +-1 in y moves kk >> 8 (reaches u), 2: an error of +-1 in corr does, with
+ *    P + 2^13 within 2^8 of a multiple of 2^14 (the corr rounding at stake),
+ * 4: y saturated at 2^31 - 1 (m' = 2^30 + small: the table's first entry 65535), 8: P + 2^13 is
+ *    an exact multiple of 2^14 (a rounding tie of the correction). */
+static int32_t unit_nr_kk(int32_t y, uint8_t k)
+{
+    return k >= 4u ? y : qahrs_rshift_round32(y, (uint8_t)(2u - (k >> 1)));
+}
+
+static int32_t unit_nr_y(uint16_t y0, int32_t corr)
+{
+    const uint32_t y1 = ((uint32_t)y0 << 15) + (uint32_t)corr;
+    return y1 > 0x7FFFFFFFu ? INT32_MAX : (int32_t)y1;
+}
+
+static unsigned unit_nr_probe(const qahrs_vec3_t *v)
+{
+    const int32_t in[3] = {v->x, v->y, v->z};
+    const uint32_t m = qahrs_abs32(in[0]) | qahrs_abs32(in[1]) | qahrs_abs32(in[2]);
+    if (m == 0u) {
+        return 0u;
+    }
+    const uint8_t z = qahrs_clz32(m);
+    int32_t c[3];
+    for (unsigned i = 0; i < 3u; i++) {
+        c[i] = z == 0u ? in[i] >> 1 : (int32_t)((uint32_t)in[i] << (z - 1u));
+    }
+    const uint32_t n28 = qahrs_sumsq_q28_c(c, 3);
+    const uint8_t k = (uint8_t)(qahrs_clz32(n28) & 0xFEu);
+    const uint32_t mm = n28 << k;
+    const uint16_t y0 = qahrs_rsqrt_mant_fast(mm);
+    const int16_t e = (int16_t)(y0 - 32768u);
+    const int32_t x = (int32_t)(mm >> 2);
+    const int32_t t1 = (int32_t)((uint32_t)x + (uint32_t)qahrs_mul_q15x32(x, e));
+    const int32_t t2 = (int32_t)((uint32_t)t1 + (uint32_t)qahrs_mul_q15x32(t1, e));
+    const uint32_t d = (uint32_t)QAHRS_Q30_ONE - (uint32_t)t2;
+    const int32_t p = qahrs_mul16su((int16_t)(uint16_t)((d + 2u) >> 2), y0) + 8192;
+    const int32_t corr = p >> 14, y = unit_nr_y(y0, corr);
+    assert_int_equal(y, qahrs_rsqrt_mant_nr16_c(mm)); /* the probe follows the reference */
+    const int32_t kh = unit_nr_kk(y, k) >> 8;
+    unsigned f = 0;
+    if (unit_nr_kk(y == INT32_MAX ? y : y + 1, k) >> 8 != kh || unit_nr_kk(y - 1, k) >> 8 != kh) {
+        f |= 1u;
+    }
+    const uint32_t pr = (uint32_t)p & 0x3FFFu;
+    if ((pr >= 0x3F00u && unit_nr_kk(unit_nr_y(y0, corr + 1), k) >> 8 != kh) ||
+        (pr < 0x100u && unit_nr_kk(unit_nr_y(y0, corr - 1), k) >> 8 != kh)) {
+        f |= 2u;
+    }
+    if (((uint32_t)y0 << 15) + (uint32_t)corr > 0x7FFFFFFFu) {
+        f |= 4u;
+    }
+    if (pr == 0u) {
+        f |= 8u;
+    }
+    return f;
+}
+
+/* The op-44 vector of element k of a batch (fw_core_kernels.c: as op 8). */
+static qahrs_vec3_t unit_nr_vec(const int32_t *a, const int32_t *b, unsigned k, unsigned n)
+{
+    const unsigned j = k + 1u < n ? k + 1u : 0u;
+    const qahrs_vec3_t v = {a[k] >> ((uint32_t)b[k] & 31u), b[k], a[j] >> ((uint32_t)b[j] & 31u)};
+    return v;
+}
+
+#define UNR_FIRST (NEDGES * NEDGES + 30000)
+#define UNR_END   (NEDGES * NEDGES + 90000)
+static int unr_sat(long i) /* one special vector in eight: the saturation of y */
+{
+    return i % 8 == 5;
+}
+
+/* Starting operands of special element k (global index i): vector k is (a_k >> s_k, b_k,
+ * a_k+1 >> s_k+1), s = b & 31. A saturation vector is (0 or -1, +-(2^30 + 32 j) | 31, 0 or -1):
+ * s = 31 for it and for the element after it (whose x is its z); the others have s = 0 and
+ * components of random size. */
+static void unit_nr_operands(long i, long iprev, int32_t *a, int32_t *b)
+{
+    if (unr_sat(i)) {
+        const uint32_t j = rnd() % 64u;
+        const int32_t m = (int32_t)(0x40000000u + 32u * j);
+        *a = (int32_t)rnd();
+        *b = (int32_t)((((rnd() & 1) ? (uint32_t)m : 0u - (uint32_t)m) & ~31u) | 31u);
+        return;
+    }
+    *a = (int32_t)rnd() >> (rnd() % 3u);
+    *b = (int32_t)(((uint32_t)((int32_t)rnd() >> (rnd() % 4u)) & ~31u) |
+                   (unr_sat(iprev) ? 31u : 0u));
+}
+
+static long unr_stats[5]; /* vectors with flag 1, 2, 4, 8 of unit_nr_probe; of which searched */
+
+/* Moves each non-saturation special vector of the batch onto flag 1 (one in eight onto flags 1
+ * and 2) by stepping its z (a_k+1, when s_k+1 = 0) or its y (b_k by multiples of 32, keeping s):
+ * the nearest such step within the search range; unchanged when none is found. Element k's
+ * steps change no earlier vector. */
+static void unit_nr_stream(int32_t *a, int32_t *b, unsigned n, long done)
+{
+    for (unsigned k = 0; k < n; k++) {
+        const long i = done + (long)k;
+        if (i < UNR_FIRST || i >= UNR_END || unr_sat(i)) {
+            continue;
+        }
+        const unsigned want = (i % 8 == 1) ? 3u : 1u;
+        const long tries = want == 3u ? 20000 : 3000;
+        const int use_a = k + 1u < n && ((uint32_t)b[k + 1u] & 31u) == 0u;
+        int32_t *var = use_a ? &a[k + 1u] : &b[k];
+        const int32_t v0 = *var, unit = use_a ? 1 : 32;
+        int32_t best = v0;
+        int found = 0;
+        for (long t = 0; t < tries; t++) {
+            const long st = (t & 1) ? (t + 1) / 2 : -(t / 2);
+            *var = (int32_t)((uint32_t)v0 + (uint32_t)(st * unit));
+            const qahrs_vec3_t v = unit_nr_vec(a, b, k, n);
+            const unsigned f = unit_nr_probe(&v);
+            if ((f & want) == want) {
+                best = *var;
+                found = 2;
+                break;
+            }
+            if (!found && (f & 1u)) {
+                best = *var;
+                found = 1;
+            }
+        }
+        *var = best;
+        unr_stats[4] += found != 0;
+    }
+    for (unsigned k = 0; k < n; k++) {
+        const qahrs_vec3_t v = unit_nr_vec(a, b, k, n);
+        const unsigned f = unit_nr_probe(&v);
+        for (unsigned q = 0; q < 4u; q++) {
+            unr_stats[q] += (f >> q) & 1u;
+        }
+    }
+}
+
 /* Host references of the gradient-path ops 40..42 (fw_core_kernels.c, fw_grad_ops()). */
 static int32_t reference_grad(uint8_t op, const int32_t *a, const int32_t *b, uint8_t k, uint8_t n)
 {
@@ -379,6 +524,8 @@ static void check_op(uint8_t op, const char *name)
                 /* filter-sized operands: every component in [-1/2, 1/2) (Q2.30) */
                 a[k] = (int32_t)(rnd() >> 2) - (1 << 29);
                 b[k] = (int32_t)(rnd() >> 2) - (1 << 29);
+            } else if (op == 44 && i >= UNR_FIRST && i < UNR_END) {
+                unit_nr_operands(i, done + (long)((k + n - 1u) % n), &a[k], &b[k]);
             } else if (op == 13 && i >= NEDGES * NEDGES + 30000 && i < NEDGES * NEDGES + 45000) {
                 /* the saturation thresholds and the wrap of x + 2^14, +-3, and rounding ties */
                 static const int32_t thr[] = {0x3FFFC000, -0x40004000, 0x7FFFC000, 0x40000000,
@@ -408,6 +555,9 @@ static void check_op(uint8_t op, const char *name)
                 operands(i, &a[k], &b[k]);
             }
         }
+        if (op == 44) {
+            unit_nr_stream(a, b, n, done);
+        }
         assert_int_equal(qahrs_avrsim_write_sym(sim, "g_a", 0, a, 4u * n), 0);
         assert_int_equal(qahrs_avrsim_write_sym(sim, "g_b", 0, b, 4u * n), 0);
         assert_int_equal(qahrs_avrsim_write_sym(sim, "g_op", 0, &op, 1), 0);
@@ -431,6 +581,13 @@ static void check_op(uint8_t op, const char *name)
     printf("  %s: %ld vectors, %ld mismatches; cycles/call min %llu mean %.1f max %llu\n", name,
            done, mism, (unsigned long long)st.min, (double)st.sum / (double)st.count,
            (unsigned long long)st.max);
+    if (op == 44) {
+        printf("  %s stream: %ld vectors where a +-1 error of y reaches u, %ld where a +-1 error of "
+               "the correction's rounding does, %ld with y saturated, %ld exact correction ties "
+               "(%ld of %ld searched vectors placed)\n",
+               name, unr_stats[0], unr_stats[1], unr_stats[2], unr_stats[3], unr_stats[4],
+               (UNR_END - UNR_FIRST) * 7 / 8);
+    }
     assert_int_equal(st.count, done);
     assert_int_equal(mism, 0);
 }
@@ -652,5 +809,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sqrt_q30_nr_bit_exact),
         cmocka_unit_test(test_vec3_unit_nr_bit_exact),
     };
+    if (getenv("QAHRS_TEST_FILTER")) { /* e.g. QAHRS_TEST_FILTER='*unit_nr*': those cases only */
+        cmocka_set_test_filter(getenv("QAHRS_TEST_FILTER"));
+    }
     return cmocka_run_group_tests(tests, setup, teardown);
 }
