@@ -47,7 +47,8 @@
  *    the fast rsqrt for the common length factor. Rounding, not floor: a floor bias points in a
  *    fixed direction and integrates into a yaw drift (measured: 0.07 deg in 120 s).
  *  - The attitude is Q2.30. theta = w dt/2 is Q2.30 (dt/2 is kept in Q2.30: 563,940 LSB at
- *    952 Hz, versus 34 LSB in Q16.16). q (x) theta (qahrs_quat_add_dtheta16) block scales theta
+ *    952 Hz, versus 34 LSB in Q16.16). q (x) theta (qahrs_quat_add_gyro16, whose body is
+ *    qahrs_quat_add_dtheta16_c) block scales theta
  *    to 16-bit mantissas (one power of two, rounded: theta itself below 2^15 LSB = 3e-5 rad, else
  *    an error <= 2^-15 of the largest |theta_j|, about as fine as the Q1.15 copy of q it
  *    multiplies),
@@ -86,7 +87,11 @@
  * ~600, the block scaling of u, v ~420, the Q1.15 copy of q ~130; the IMU objective f_g ~690 (an
  * asm kernel); the C glue of this file ~400. Every helper named in the steps above is an AVR
  * kernel (port/avr/kernels/README.md); the small out-of-line helpers below keep avr-gcc's frames
- * within its 64-byte displacement range.
+ * within its 64-byte displacement range. The helpers the filter stopped calling in the speed round
+ * (qahrs_marg_objective, qahrs_vec3_unit_q30_24, qahrs_quat_add_dtheta and the entry
+ * qahrs_quat_add_dtheta16_avr) went with their kernels and test ops on 2026-12-21: the same
+ * cycles and results (the firmware had already dropped them; bench_fixed_core.elf 29,368 ->
+ * 29,332 B from the test entry of the square root moved out of the kept section).
  */
 #include "qahrs/qahrs_madgwick.h"
 

@@ -582,9 +582,9 @@ static void check_op(uint8_t op, const char *name)
            done, mism, (unsigned long long)st.min, (double)st.sum / (double)st.count,
            (unsigned long long)st.max);
     if (op == 44) {
-        printf("  %s stream: %ld vectors where a +-1 error of y reaches u, %ld where a +-1 error of "
-               "the correction's rounding does, %ld with y saturated, %ld exact correction ties "
-               "(%ld of %ld searched vectors placed)\n",
+        printf("  %s stream: %ld vectors where a +-1 error of y reaches u, %ld where a +-1 "
+               "error of the correction's rounding does, %ld with y saturated, %ld exact "
+               "correction ties (%ld of %ld searched vectors placed)\n",
                name, unr_stats[0], unr_stats[1], unr_stats[2], unr_stats[3], unr_stats[4],
                (UNR_END - UNR_FIRST) * 7 / 8);
     }

@@ -138,7 +138,7 @@ static inline void qahrs_quat_rows13_grad_c(const int16_t q[4], const int16_t *u
 #define qahrs_quat_rows13_grad(q, uv, g, f) qahrs_quat_rows13_grad_c((q), (uv), (g), (f))
 #endif
 
-/** @brief Input of qahrs_quat_add_dtheta16_c(): the rotation increment and the Q1.15 attitude copy. */
+/** @brief Input of qahrs_quat_add_dtheta16_c(): the rotation increment and the Q1.15 copy of q. */
 typedef struct {
     int32_t t[3];  /**< half rotation angle w dt / 2 per axis (Q2.30 rad) */
     int16_t qs[4]; /**< q as Q1.15 (w, x, y, z), e.g. from qahrs_quat_to_q15() */

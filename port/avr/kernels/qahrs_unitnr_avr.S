@@ -1,8 +1,8 @@
 /*
  * qahrs_unitnr_avr.S: AVR kernel for qahrs_vec3_unit_nr (lib/src/qahrs_vec.c; the C function is
- * the reference), the Madgwick filter's unit vector: qahrs_unit_avr.S's 24-bit path with the
- * precise 1/sqrt inline and its last product as one 16 x 16 product (qahrs_rsqrt_mant_nr16_c,
- * qahrs_vec.h):
+ * the reference), the Madgwick filter's unit vector: the steps of qahrs_unit_avr.S with 24-bit
+ * final products, the precise 1/sqrt inline and its last product as one 16 x 16 product
+ * (qahrs_rsqrt_mant_nr16_c, qahrs_vec.h):
  *   m = OR |v_i|; m == 0 -> u = 0, return QAHRS_ERR_DEGENERATE (-3);
  *   z = clz(m); c_i = v_i >> 1 if z == 0, else v_i << (z - 1)   (largest |c| in [2^30, 2^31])
  *   n28 = qahrs_sumsq_q28(c, 3); k = clz(n28) & ~1 (0 or 2); m' = n28 << k
@@ -12,7 +12,10 @@
  * c is kept in u[] between the steps; the squared norm is the qahrs_sumsq_avr.S loop inline, the
  * products are the kernels of this directory (the 24-bit one through its register entry). Its own section: the THF firmware, which uses
  * qahrs_vec3_unit_q30 only, does not keep it. Bit-exact with the C version (checked in simavr
- * by tests/core/test_core_kernels_avr, op 44).
+ * by tests/core/test_core_kernels_avr, op 44: 120,000 vectors, 52,500 of them placed where a
+ * one-LSB error of y or of the correction's rounding reaches u through the 24-bit products,
+ * 7,500 at the saturation of y; a +2^8 mutation of the 2^13 rounding constant fails 1,230 of
+ * them, 2 before the placed vectors, 2026-12-21: port/avr/kernels/README.md).
  *
  * avr-gcc ABI: v in r25:r24, u in r23:r22; int result in r25:r24. r12..r17, r28, r29 pushed.
  */
