@@ -25,6 +25,8 @@
 #define BZ2 r12
 
 /* r21:r18 = [ptr + off] >> 2 (arithmetic) */
+#include "qahrs_nr16.inc"
+
 .macro LD4SAR2 ptr, off
     ldd  r18, \ptr+\off
     ldd  r19, \ptr+\off+1
@@ -313,26 +315,7 @@ sqrt_nr:
     lsr  r24
     ror  r23
     ror  r22
-    subi r17, 0x80         /* y0 = e + 2^15 */
-    clr  r15
-    mul  r22, r16          /* P = r' * y0 (signed x unsigned) in r21:r18 */
-    movw r18, r0
-    mulsu r23, r17
-    movw r20, r0
-    mulsu r23, r16
-    sbc  r21, r15
-    add  r19, r0
-    adc  r20, r1
-    adc  r21, r15
-    mul  r22, r17
-    add  r19, r0
-    adc  r20, r1
-    adc  r21, r15
-    clr  r1
-    ldi  r22, 0x20         /* + 2^13 */
-    add  r19, r22
-    adc  r20, r15
-    adc  r21, r15
+    QAHRS_NR16_CORR_P      /* qahrs_nr16.inc: y0 = e + 2^15; r21:r18 = r' y0 + 2^13; r15 = 0 */
     mov  r22, r21          /* corr = P >> 14 in [r23 r22 r21 r20] */
     lsl  r22
     sbc  r22, r22

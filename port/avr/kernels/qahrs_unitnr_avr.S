@@ -22,6 +22,7 @@
 
 /* u_i = qahrs_mul_q30_24(c_i, kk) in place at Y + off (register entry, kk >> 8 in r21:r19) */
 #include "qahrs_unit_scale.inc"
+#include "qahrs_nr16.inc"
 
 .macro UPROD24 off
     ldd  r23, Y+\off+1
@@ -173,26 +174,7 @@ qahrs_vec3_unit_nr_avr:
     lsr  r24
     ror  r23
     ror  r22
-    subi r17, 0x80         /* y0 = e + 2^15 */
-    clr  r15               /* zero */
-    mul  r22, r16          /* P = r' y0 (signed x unsigned) in r21:r18 */
-    movw r18, r0
-    mulsu r23, r17
-    movw r20, r0
-    mulsu r23, r16
-    sbc  r21, r15
-    add  r19, r0
-    adc  r20, r1
-    adc  r21, r15
-    mul  r22, r17
-    add  r19, r0
-    adc  r20, r1
-    adc  r21, r15
-    clr  r1
-    ldi  r22, 0x20         /* + 2^13 */
-    add  r19, r22
-    adc  r20, r15
-    adc  r21, r15
+    QAHRS_NR16_CORR_P      /* qahrs_nr16.inc: y0 = e + 2^15; r21:r18 = r' y0 + 2^13; r15 = 0 */
     mov  r12, r21          /* corr = P >> 14 in [r13 r12 r21 r20] */
     lsl  r12
     sbc  r12, r12
