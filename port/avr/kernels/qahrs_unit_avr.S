@@ -60,23 +60,7 @@ qahrs_vec3_unit_q30_avr:
     rol  r25
 21:
     call qahrs_rsqrt_mant_avr   /* y (T flag is kept: the kernels do not touch SREG.T) */
-    brts 22f
-    asr  r25               /* k == 0: t = y >> 1 */
-    ror  r24
-    ror  r23
-    ror  r22
-22:
-    /* round(t / 2) = (t >> 1) + (t & 1) */
-    mov  r18, r22
-    andi r18, 1
-    asr  r25
-    ror  r24
-    ror  r23
-    ror  r22
-    add  r22, r18
-    adc  r23, r1
-    adc  r24, r1
-    adc  r25, r1
+    QAHRS_UNIT_KK_ROUND    /* qahrs_unit_scale.inc: kk = round(y / 2^(2 - k/2)) in r25:r22 */
     movw r12, r22          /* kk */
     movw r14, r24
     /* u_i = qahrs_mul_q30(c_i, kk) in place */

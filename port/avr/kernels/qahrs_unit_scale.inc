@@ -5,6 +5,8 @@
  * r12..r17): r24:r25 = v, r22:r23 = u. It saves r28/r29, sets Z = v, Y = u; m = OR |v_i|
  * (m == 0: to the caller's label 90, the degenerate exit); z = clz(m); c_i = v_i >> 1 or
  * v_i << (z - 1) into u[]; leaves Y = u. Numeric labels 1..20 and 71 are the macro's.
+ * QAHRS_UNIT_KK_ROUND (second macro, after the rsqrt): in r25:r22 = y, T set when k = 2; out
+ * r25:r22 = kk = round(y / 2^(2 - k/2)) (half up), r18 clobbered, r1 = 0 expected. Label 22.
  */
 .macro QAHRS_UNIT_SCALE_C
     push r28
@@ -146,4 +148,24 @@
     clr  r1                /* (the multiplies used it) */
 20:
     sbiw r28, 12           /* Y = u */
+.endm
+
+.macro QAHRS_UNIT_KK_ROUND
+    brts 22f
+    asr  r25               /* k == 0: t = y >> 1 */
+    ror  r24
+    ror  r23
+    ror  r22
+22:
+    /* round(t / 2) = (t >> 1) + (t & 1) */
+    mov  r18, r22
+    andi r18, 1
+    asr  r25
+    ror  r24
+    ror  r23
+    ror  r22
+    add  r22, r18
+    adc  r23, r1
+    adc  r24, r1
+    adc  r25, r1
 .endm

@@ -206,23 +206,7 @@ qahrs_vec3_unit_nr_avr:
     ldi  r24, 0xFF
     ldi  r25, 0x7F
 23:
-    brts 22f
-    asr  r25               /* k == 0: t = y >> 1 */
-    ror  r24
-    ror  r23
-    ror  r22
-22:
-    /* round(t / 2) = (t >> 1) + (t & 1) */
-    mov  r18, r22
-    andi r18, 1
-    asr  r25
-    ror  r24
-    ror  r23
-    ror  r22
-    add  r22, r18
-    adc  r23, r1
-    adc  r24, r1
-    adc  r25, r1
+    QAHRS_UNIT_KK_ROUND    /* qahrs_unit_scale.inc: kk = round(y / 2^(2 - k/2)) in r25:r22 */
     mov  r19, r23          /* kk >> 8 for the 24-bit products */
     mov  r20, r24
     mov  r21, r25
