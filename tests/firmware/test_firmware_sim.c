@@ -905,11 +905,16 @@ static int g_have_record;
 
 /* The calibration firmware's own session on the virtual LSM9DS1 (its magnetometer at 80 Hz):
  * "cal", 120 s of by-hand rotation (+-45 deg tilt) with other_iron()'s distortion, "end"; the
- * record it leaves in EEPROM (once per run of this program). */
-static int device_record(void)
+ * record it leaves in EEPROM (once per run of this program). Without --record-fw the calling
+ * test is skipped (cmocka's skip() leaves the test from here). */
+static void device_record(void)
 {
+    if (!g_record_fw) {
+        printf("  no --record-fw (the calibration firmware): not run\n");
+        skip();
+    }
     if (g_have_record) {
-        return 1;
+        return;
     }
     const double rate = 80.0, t_session = 120.0;
     qahrs_sim_config_t c;
@@ -955,7 +960,6 @@ static int device_record(void)
            rms);
     assert_true(rms < 1.0);
     g_have_record = 1;
-    return 1;
 }
 
 /* Boot the attitude firmware (g_elf) at `rate` (boot_cmd selects it when not the default) with
@@ -1027,10 +1031,6 @@ static double boot_with_record(const uint8_t *rec, double t_move, char *msg, siz
 static void test_record_from_calibration_fw_loaded_heading_within_1deg(void **state)
 {
     (void)state;
-    if (!g_record_fw) {
-        printf("  no --record-fw (the calibration firmware): not run\n");
-        skip();
-    }
     device_record();
     char msg[128];
     double rms = boot_with_record(g_record, 30.0, msg, sizeof msg);
@@ -1047,10 +1047,6 @@ static void test_record_from_calibration_fw_loaded_heading_within_1deg(void **st
 static void test_record_from_calibration_fw_loaded_119hz_heading_within_1deg(void **state)
 {
     (void)state;
-    if (!g_record_fw) {
-        printf("  no --record-fw (the calibration firmware): not run\n");
-        skip();
-    }
     device_record();
     char msg[128];
     double rms = boot_with_record_at(119.0, "odr 119\n", g_record, 30.0, msg, sizeof msg);
@@ -1063,10 +1059,6 @@ static void test_record_from_calibration_fw_loaded_119hz_heading_within_1deg(voi
 static void test_record_bad_crc_reported_config_used(void **state)
 {
     (void)state;
-    if (!g_record_fw) {
-        printf("  no --record-fw (the calibration firmware): not run\n");
-        skip();
-    }
     device_record();
     uint8_t bad[QAHRS_MAGCAL_RECORD_BYTES];
     memcpy(bad, g_record, sizeof bad);
