@@ -239,46 +239,46 @@ __attribute__((noinline)) static void grad_marg(const qahrs_madgwick_t *f, const
     gradient_step(g, f->beta_q, step);
 }
 
-/* q <- normalise(q + q (x) [0, w dt/2] - step); d->qs holds the Q1.15 copy of q. The gyro clamp
+/* q <- normalise(q + q (x) [0, w dt/2] - step); qs is the Q1.15 copy of q. The gyro clamp
  * (|w dt/2| <= 0.75 rad per axis, aux[0]), theta = w dt/2 (three qahrs_mul_q16), the block
  * scaling of theta, the twelve 16 x 16 products, the step and the sums are one kernel
  * (qahrs_quat_add_gyro16). */
-static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, const qahrs_dtheta_t *d,
+static void integrate(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro, const int16_t *qs,
                       const int32_t *step)
 {
-    qahrs_quat_add_gyro16(&f->q, d->qs, gyro, step, f->half_dt_q, f->aux[0]);
+    qahrs_quat_add_gyro16(&f->q, qs, gyro, step, f->half_dt_q, f->aux[0]);
     qahrs_quat_renormalize_near(&f->q);
 }
 
 void qahrs_madgwick_update_imu(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                const qahrs_vec3_t *accel)
 {
-    qahrs_dtheta_t d;
+    int16_t qs[4]; /* Q1.15 copy of q */
     int32_t a[3], step[4];
     uint8_t have = 0;
-    qahrs_quat_to_q15(&f->q, d.qs);
+    qahrs_quat_to_q15(&f->q, qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_nr(accel, a) == QAHRS_OK) {
-        grad_imu(f, d.qs, a, step);
+        grad_imu(f, qs, a, step);
         have = 1u;
     }
-    integrate(f, gyro, &d, have ? step : NULL);
+    integrate(f, gyro, qs, have ? step : NULL);
 }
 
 void qahrs_madgwick_update_marg(qahrs_madgwick_t *f, const qahrs_vec3_t *gyro,
                                 const qahrs_vec3_t *accel, const qahrs_vec3_t *mag)
 {
-    qahrs_dtheta_t d;
+    int16_t qs[4]; /* Q1.15 copy of q */
     int32_t a[3], step[4];
     qahrs_vec3_prep_t m;
     uint8_t have = 0;
-    qahrs_quat_to_q15(&f->q, d.qs);
+    qahrs_quat_to_q15(&f->q, qs);
     if (f->beta_q != 0 && qahrs_vec3_unit_nr(accel, a) == QAHRS_OK) {
         if (qahrs_vec3_prep(mag, &m) == QAHRS_OK) {
-            grad_marg(f, d.qs, a, &m, step);
+            grad_marg(f, qs, a, &m, step);
         } else {
-            grad_imu(f, d.qs, a, step);
+            grad_imu(f, qs, a, step);
         }
         have = 1u;
     }
-    integrate(f, gyro, &d, have ? step : NULL);
+    integrate(f, gyro, qs, have ? step : NULL);
 }
