@@ -462,25 +462,6 @@ static MC_NOINLINE float fsqrt(float a)
     return x.f;
 }
 
-/* *dst = round(a 2^q), saturated to +-INT32_MAX (NaN gives INT32_MAX) */
-static MC_NOINLINE void put_fix(int32_t *dst, float a, int8_t q)
-{
-    union {
-        float f;
-        uint32_t u;
-    } x;
-    int32_t r = INT32_MAX;
-    x.f = a * (q == 30 ? 1073741824.0f : 65536.0f); /* exact scaling */
-    if (x.f <= -2147483520.0f) {
-        r = -INT32_MAX;
-    } else if (x.f < 2147483520.0f) {
-        /* half away from zero; the sign bit instead of x < 0 (-0 rounds to 0 either way;
-         * x + -0.5 is x - 0.5 exactly) */
-        r = (int32_t)(x.f + ((x.u >> 31) != 0u ? -0.5f : 0.5f));
-    }
-    *dst = r;
-}
-
 /* sum a[i] b[i stride], i < n */
 static MC_NOINLINE float dots(const float *a, const float *b, uint8_t stride, uint8_t n)
 {
@@ -793,16 +774,42 @@ static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
     unit3(c);
 }
 
+/* Indices of the results in unc.out: the int32 fields of qahrs_magcal_result_t in order. */
+enum {
+    MC_S = 0,
+    MC_H = 9,
+    MC_FIELD = 12,
+    MC_RMS,
+    MC_NOISE,
+    MC_HARD,
+    MC_SOFT,
+    MC_HARD_AX,
+    MC_SOFT_AX,
+    MC_RATIO,
+    MC_NOUT
+};
+_Static_assert(offsetof(qahrs_magcal_result_t, h) == 4u * MC_H &&
+                   offsetof(qahrs_magcal_result_t, field_gauss) == 4u * MC_FIELD &&
+                   offsetof(qahrs_magcal_result_t, rms_mgauss) == 4u * MC_RMS &&
+                   offsetof(qahrs_magcal_result_t, noise_mgauss) == 4u * MC_NOISE &&
+                   offsetof(qahrs_magcal_result_t, hard_unc_pct) == 4u * MC_HARD &&
+                   offsetof(qahrs_magcal_result_t, soft_unc_pct) == 4u * MC_SOFT &&
+                   offsetof(qahrs_magcal_result_t, hard_unc_axial_pct) == 4u * MC_HARD_AX &&
+                   offsetof(qahrs_magcal_result_t, soft_unc_axial_pct) == 4u * MC_SOFT_AX &&
+                   offsetof(qahrs_magcal_result_t, axis_ratio) == 4u * MC_RATIO,
+               "result layout: 20 int32 in the order of unc.out");
+
 /* 7. shape (axis ratio, det-1 square root S, radius), field, offset in counts, residual and
- * noise in mgauss, 8. uncertainty */
+ * noise in mgauss, 8. uncertainty; into unc.out, then every result through one rounding */
 static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
                                                 const qahrs_magcal_config_t *cfg,
                                                 qahrs_magcal_work_t *w, qahrs_magcal_result_t *res)
 {
     mc_geo_t *g = &w->geo;
+    float *out = w->unc.out;
     float *fr = w->unc.fr;
     float *vg = w->unc.z; /* V diag(g), then the forward substitution */
-    float sig[4] = {0.0f, 0.0f, 0.0f, 0.0f}; /* hard across, soft across, hard along, soft along */
+    float *sig = &out[MC_HARD]; /* hard across, soft across, hard along, soft along */
     float lam_min, lam_max, prod, cb, lsb, fld, se, ph, k2, nsum = 0.0f;
     uint8_t i, j, kmin = 0;
     lam_min = lam_max = prod = g->lam[0];
@@ -816,7 +823,7 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
         }
         prod *= l;
     }
-    put_fix(&res->axis_ratio, fsqrt(lam_max / lam_min), 16);
+    out[MC_RATIO] = fsqrt(lam_max / lam_min);
     /* cube root of det M by Newton from above */
     cb = lam_max;
     for (i = 0; i < 80u; i++) {
@@ -834,29 +841,32 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     }
     for (i = 0; i < 3u; i++) {
         for (j = 0; j < 3u; j++) {
-            put_fix(&res->s[i][j], dot3(&vg[i * 3u], &g->v[j * 3u], 1u), 30);
+            out[MC_S + i * 3u + j] = dot3(&vg[i * 3u], &g->v[j * 3u], 1u);
         }
     }
     g->rw = 1.0f / fsqrt(cb); /* radius, u units */
     lsb = (float)cfg->lsb_ugauss;
     fld = g->rw * lsb * 0.016f; /* mgauss: 16 counts per u */
-    put_fix(&res->field_gauss, fld * 0.001f, 16);
+    out[MC_FIELD] = fld * 0.001f;
     for (i = 0; i < 3u; i++) {
-        put_fix(&res->h[i],
-                (float)((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]) + 16.0f * g->h[i], 16);
+        out[MC_H + i] =
+            (float)((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]) + 16.0f * g->h[i];
         nsum += (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]);
     }
     se = fsqrt(g->e2); /* RMS algebraic residual */
     /* radial RMS / R = se / (2 |k|) */
     k2 = 2.0f * fabs_(g->kk);
-    put_fix(&res->rms_mgauss, fld * se / k2, 16);
+    out[MC_RMS] = fld * se / k2;
     /* plus (16 lsb)^2 / 12 per axis, ugauss^2 */
-    put_fix(&res->noise_mgauss, fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) * 0.001f, 16);
+    out[MC_NOISE] = fsqrt(nsum / 3.0f + lsb * lsb * (64.0f / 3.0f)) * 0.001f;
 
     /* rows of 4 (homogeneous): p1, p2, c, A^-1 f, h. c = -h / |h|; a frame of any orientation
      * when |h| < R / 64 (the mean is the centre) */
     for (i = 0; i < 20u; i++) {
         fr[i] = 0.0f;
+    }
+    for (i = 0; i < 4u; i++) {
+        sig[i] = 0.0f;
     }
     if (dot3(g->h, g->h, 1u) < g->rw * g->rw * (1.0f / 4096.0f)) {
         fr[10] = 1.0f;
@@ -901,11 +911,31 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     /* pct = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft], lam_A = |k| cb
      * the geometric-mean eigenvalue of A */
     ph = 100.0f * se / (fsqrt((float)mc->n) * g->rw);
-    put_fix(&res->hard_unc_pct, sig[0] * ph, 16);
-    put_fix(&res->hard_unc_axial_pct, sig[2] * ph, 16);
-    ph *= g->rw / (k2 * cb);
-    put_fix(&res->soft_unc_pct, sig[1] * ph, 16);
-    put_fix(&res->soft_unc_axial_pct, sig[3] * ph, 16);
+    k2 = ph * (g->rw / (k2 * cb));
+    for (i = 0; i < 4u; i++) {
+        sig[i] *= (i & 1u) ? k2 : ph;
+    }
+
+    /* round(out 2^q) (Q30 for S, Q16 the others), saturated to +-INT32_MAX (NaN: INT32_MAX) */
+    {
+        int32_t *dst = (int32_t *)(void *)res;
+        for (i = 0; i < MC_NOUT; i++) {
+            union {
+                float f;
+                uint32_t u;
+            } x;
+            int32_t r = INT32_MAX;
+            x.f = out[i] * (i < MC_H ? 1073741824.0f : 65536.0f); /* exact scaling */
+            if (x.f <= -2147483520.0f) {
+                r = -INT32_MAX;
+            } else if (x.f < 2147483520.0f) {
+                /* half away from zero; the sign bit instead of x < 0 (-0 rounds to 0 either
+                 * way; x + -0.5 is x - 0.5 exactly) */
+                r = (int32_t)(x.f + ((x.u >> 31) != 0u ? -0.5f : 0.5f));
+            }
+            dst[i] = r;
+        }
+    }
 }
 
 /* stages 1-6 (their frame is gone before the result stage's starts: stack) */
