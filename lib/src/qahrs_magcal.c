@@ -642,7 +642,8 @@ static MC_ONCE int st_factor(qahrs_magcal_work_t *w, float *e2corr)
 }
 
 /* 3. quadric with the constant fixed to 1: back substitution in L^T theta = (0, .., l99);
- * 4. measured residual = corrected residual + noise part (raw minus corrected moments). */
+ * 4. measured residual = corrected residual + noise part (raw minus corrected moments).
+ * (acc is minus the sum: the same value, x - y = -(-x + y), without a negation) */
 static MC_ONCE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i, j;
@@ -651,9 +652,9 @@ static MC_ONCE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
     for (i = 9u; i-- > 0u;) {
         float acc = 0.0f;
         for (j = (uint8_t)(i + 1u); j < 10u; j++) {
-            acc += w->l[lidx(j, i)] * th[j];
+            acc -= w->l[lidx(j, i)] * th[j];
         }
-        th[i] = -acc / w->l[lidx(i, i)];
+        th[i] = acc / w->l[lidx(i, i)];
     }
     for (i = 0; i < 10u; i++) {
         for (j = 0; j < 10u; j++) {
@@ -700,11 +701,11 @@ static MC_ONCE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     float *a = g->a;
     for (i = 0; i < 9u; i++) { /* A from theta (x2 y2 z2 xy xz yz): halved off the diagonal */
         float ti = w->theta[QAHRS_PGM_READ_U8(&amat_t[i])];
-        a[i] = (i % 4u == 0u) ? ti : 0.5f * ti;
+        a[i] = ((i % 4u == 0u) ? 1.0f : 0.5f) * ti; /* (1 ti is ti) */
     }
     jacobi3(a, g->v);
     for (i = 0; i < 3u; i++) { /* h = -A^-1 b / 2, in the eigenbasis: t = V'h */
-        t[i] = -dot3(&w->theta[6], &g->v[i], 3u) / (2.0f * a[i * 4u]);
+        t[i] = dot3(&w->theta[6], &g->v[i], 3u) / (-2.0f * a[i * 4u]); /* (-x / y = x / -y) */
         kk += a[i * 4u] * t[i] * t[i];
     }
     g->kk = kk;
@@ -812,8 +813,9 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     float *sig = &out[MC_HARD]; /* hard across, soft across, hard along, soft along */
     float lam_min, lam_max, prod, cb, lsb, fld, se, ph, k2, nsum = 0.0f;
     uint8_t i, j, kmin = 0;
-    lam_min = lam_max = prod = g->lam[0];
-    for (i = 1; i < 3u; i++) {
+    lam_min = lam_max = g->lam[0];
+    prod = 1.0f;
+    for (i = 0; i < 3u; i++) {
         float l = g->lam[i];
         if (l < lam_min) {
             lam_min = l;
@@ -848,9 +850,9 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     lsb = (float)cfg->lsb_ugauss;
     fld = g->rw * lsb * 0.016f; /* mgauss: 16 counts per u */
     out[MC_FIELD] = fld * 0.001f;
-    for (i = 0; i < 3u; i++) {
+    for (i = 0; i < 3u; i++) { /* |cen| <= 1023: 16 cen fits 16 bits */
         out[MC_H + i] =
-            (float)((int32_t)mc->r0[i] + 16 * (int32_t)g->cen[i]) + 16.0f * g->h[i];
+            (float)((int32_t)mc->r0[i] + (int16_t)(g->cen[i] * 16)) + 16.0f * g->h[i];
         nsum += (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]);
     }
     se = fsqrt(g->e2); /* RMS algebraic residual */
@@ -924,14 +926,16 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
                 float f;
                 uint32_t u;
             } x;
+            uint32_t mag;
             int32_t r = INT32_MAX;
             x.f = out[i] * (i < MC_H ? 1073741824.0f : 65536.0f); /* exact scaling */
-            if (x.f <= -2147483520.0f) {
-                r = -INT32_MAX;
-            } else if (x.f < 2147483520.0f) {
+            mag = x.u & 0x7FFFFFFFu; /* |x| as an IEEE single, ordered as the integers */
+            if (mag < 0x4EFFFFFFu) { /* |x| < 2147483520, the largest float below 2^31 */
                 /* half away from zero; the sign bit instead of x < 0 (-0 rounds to 0 either
                  * way; x + -0.5 is x - 0.5 exactly) */
                 r = (int32_t)(x.f + ((x.u >> 31) != 0u ? -0.5f : 0.5f));
+            } else if ((x.u >> 31) != 0u && mag <= 0x7F800000u) {
+                r = -INT32_MAX; /* x <= -2147483520 (not NaN) */
             }
             dst[i] = r;
         }
