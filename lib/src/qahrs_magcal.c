@@ -545,6 +545,8 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
     {23, 0, 1, 0x04},  {10, 1, -3, 0x0c}, {22, 6, -3, 0x0c}, {21, 5, -3, 0x0c}, {20, 4, -6, 0x0c},
     {20, 0, 3, 0x00}};
 
+_Static_assert(offsetof(qahrs_magcal_work_t, nz) == offsetof(qahrs_magcal_work_t, mu) + 140u,
+               "work layout: nz follows mu (mz)");
 _Static_assert(offsetof(qahrs_magcal_t, s2) == 12u && offsetof(qahrs_magcal_t, s4) ==
                                                           offsetof(qahrs_magcal_t, s3) + 80u,
                "state layout: s1 s2 and s3 s4 adjacent");
@@ -582,11 +584,8 @@ static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_confi
     recentre(w->cm, g->cen);
     /* in place: mu[i] (bytes 4i..4i+3) overlays cm[i / 2], read before */
     nf = (float)mc->n;
-    for (i = 0; i < 35u; i++) {
-        w->mu[i] = (float)w->cm[i] / nf;
-    }
-    for (i = 0; i < 35u; i++) {
-        w->nz[i] = 0.0f;
+    for (i = 0; i < 70u; i++) { /* mu, then nz = 0 */
+        w->mz[i] = (i < 35u) ? (float)w->cm[i] / nf : 0.0f;
     }
     /* noise variance per axis in u^2: sigma^2 / (16 lsb)^2 + 1/12 (the reduction step) */
     for (i = 0; i < 3u; i++) {
@@ -739,14 +738,15 @@ static MC_ONCE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
 static const uint8_t pair_t[9] QAHRS_PROGMEM = {0x23, 0x23, 0xA3, 0x40, 0x49,
                                                 0x48, 0x50, 0x51, 0xD2};
 
-/* sigma of gv . theta per unit of sqrt(e2 / n): |L^-1 gv| (forward substitution, 9x9 block) */
+/* twice the sigma of gv . theta per unit of sqrt(e2 / n): |L^-1 2 gv| (forward substitution,
+ * 9x9 block; the factor 2 is exact in every step, the caller takes it out with the scale) */
 static MC_NOINLINE float unc_sigma(qahrs_magcal_work_t *w, const float *pa, const float *pb)
 {
     float *z = w->unc.z;
     uint8_t i;
     for (i = 0; i < 9u; i++) {
         uint8_t t = QAHRS_PGM_READ_U8(&axes_t[i]), p = (uint8_t)(t & 3u), q = (uint8_t)(t >> 2);
-        z[i] = 0.5f * (pa[p] * pb[q] + pa[q] * pb[p]);
+        z[i] = pa[p] * pb[q] + pa[q] * pb[p];
     }
     fwd_row(w->l, z, z, 9u);
     return fsqrt(dotn(z, z, 9u));
@@ -767,10 +767,11 @@ static MC_NOINLINE void unit3(float *v)
 /* c = unit(a x b) */
 static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
 {
-    uint8_t i;
-    for (i = 0; i < 3u; i++) {
-        uint8_t j = (uint8_t)(i == 2u ? 0u : i + 1u), k = (uint8_t)(j == 2u ? 0u : j + 1u);
+    uint8_t i, j = 1u, k = 2u;
+    for (i = 0; i < 3u; i++) { /* (i, j, k): (0, 1, 2), (1, 2, 0), (2, 0, 1) */
         c[i] = a[j] * b[k] - a[k] * b[j];
+        j = k;
+        k = i;
     }
     unit3(c);
 }
@@ -912,7 +913,7 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     }
     /* pct = 100 se sig / (sqrt(n) R) [hard], 100 se sig / (sqrt(n) 2 lam_A) [soft], lam_A = |k| cb
      * the geometric-mean eigenvalue of A */
-    ph = 100.0f * se / (fsqrt((float)mc->n) * g->rw);
+    ph = 50.0f * se / (fsqrt((float)mc->n) * g->rw); /* 100 / 2: unc_sigma gives 2 sigma */
     k2 = ph * (g->rw / (k2 * cb));
     for (i = 0; i < 4u; i++) {
         sig[i] *= (i & 1u) ? k2 : ph;

@@ -151,21 +151,21 @@ typedef struct {
  * come first (8-bit targets reach the first 64 bytes of a structure with displacement loads). */
 typedef struct {
     float e2;       /* measured mean squared algebraic residual */
-    float kk;       /* k = h'Ah - 1 */
     float rw;       /* radius, u units */
+    float kk;       /* k = h'Ah - 1 */
     float h[3];     /* centre in v */
-    float lam[3];   /* eigenvalues of M = A / k */
     float s_v[4];   /* noise variance per axis, u^2 (and 1) */
-    int16_t cen[3]; /* integer mean of u */
     float a[9];     /* A (quadric v'Av + b'v + 1 = 0, v = u - cen), row-major; then its
                        eigenvalues (diagonal) */
+    float lam[3];   /* eigenvalues of M = A / k */
     float v[9];     /* eigenvectors of A (columns) */
+    int16_t cen[3]; /* integer mean of u */
 } qahrs_magcal_geo_t;
 
 /** @brief Internal: scratch of the uncertainty stage (part of qahrs_magcal_work_t). */
 typedef struct {
-    float out[20]; /* the results in the order of qahrs_magcal_result_t (before put_fix) */
     float fr[20];  /* rows of 4 (homogeneous): frame p1, p2, c, A^-1 times a frame vector, h */
+    float out[20]; /* the results in the order of qahrs_magcal_result_t, before the rounding */
     float z[9];    /* forward substitution */
 } qahrs_magcal_unc_t;
 
@@ -175,17 +175,18 @@ typedef struct {
  * The solve computes in float (isolated in qahrs_magcal.c; the sample path is integer).
  */
 typedef struct {
+    float theta[10];        /**< quadric (constant term 1) */
+    qahrs_magcal_geo_t geo; /**< internal */
     union {
         struct {
             float mu[35]; /**< centred, noise-corrected moments (stages 1-4) */
             float nz[35]; /**< their noise corrections (corrected - raw) */
         };
+        float mz[70];           /**< internal, mu and nz as one array */
         int64_t cm[35];         /**< internal, exact centred sums (stage 1, before mu) */
         qahrs_magcal_unc_t unc; /**< internal, uncertainty stage (after the moments are done) */
     };
     float l[55];            /**< Cholesky factor, packed lower triangle */
-    float theta[10];        /**< quadric (constant term 1) */
-    qahrs_magcal_geo_t geo; /**< internal */
 } qahrs_magcal_work_t;
 
 /** @brief Result of a solve; every field is finite and filled whenever the fit got that far. */
