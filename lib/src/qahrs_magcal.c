@@ -814,6 +814,13 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     float *sig = &out[MC_HARD]; /* hard across, soft across, hard along, soft along */
     float lam_min, lam_max, prod, cb, lsb, fld, se, ph, k2, nsum = 0.0f;
     uint8_t i, j, kmin = 0;
+    {
+        uint8_t *p = (uint8_t *)&w->unc; /* fr and the maxima sig start at 0 (+0.0f: all bits 0) */
+        _Static_assert(offsetof(qahrs_magcal_unc_t, z) == 160u, "unc: fr and out first");
+        for (i = 0; i < (uint8_t)offsetof(qahrs_magcal_unc_t, z); i++) {
+            p[i] = 0u;
+        }
+    }
     lam_min = lam_max = g->lam[0];
     prod = 1.0f;
     for (i = 0; i < 3u; i++) {
@@ -838,13 +845,16 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     }
     for (i = 0; i < 3u; i++) { /* S = V diag(sqrt(lam / cb)) V' */
         float gi = fsqrt(g->lam[i] / cb);
-        for (j = 0; j < 3u; j++) {
-            vg[j * 3u + i] = g->v[j * 3u + i] * gi;
+        for (j = i; j < 9u; j += 3u) { /* column i */
+            vg[j] = g->v[j] * gi;
         }
     }
-    for (i = 0; i < 3u; i++) {
-        for (j = 0; j < 3u; j++) {
-            out[MC_S + i * 3u + j] = dot3(&vg[i * 3u], &g->v[j * 3u], 1u);
+    {
+        float *o = &out[MC_S];
+        for (i = 0; i < 9u; i += 3u) {
+            for (j = 0; j < 9u; j += 3u) {
+                *o++ = dot3(&vg[i], &g->v[j], 1u);
+            }
         }
     }
     g->rw = 1.0f / fsqrt(cb); /* radius, u units */
@@ -865,12 +875,6 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
 
     /* rows of 4 (homogeneous): p1, p2, c, A^-1 f, h. c = -h / |h|; a frame of any orientation
      * when |h| < R / 64 (the mean is the centre) */
-    for (i = 0; i < 20u; i++) {
-        fr[i] = 0.0f;
-    }
-    for (i = 0; i < 4u; i++) {
-        sig[i] = 0.0f;
-    }
     if (dot3(g->h, g->h, 1u) < g->rw * g->rw * (1.0f / 4096.0f)) {
         fr[10] = 1.0f;
     } else {
@@ -903,7 +907,7 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
                 t[i] = dot3(&fr[j * 4u], &g->v[i], 3u) / g->a[i * 4u];
             }
             for (i = 0; i < 3u; i++) {
-                fr[12u + i] = dot3(&g->v[i * 3u], t, 1u);
+                fr[12u + i] = dots(t, &g->v[i * 3u], 1u, 3u); /* (the same products) */
             }
         }
         sj = unc_sigma(w, &fr[(pq & 7u) * 4u], &fr[((pq >> 3) & 7u) * 4u]);
