@@ -147,19 +147,20 @@ typedef struct {
     uint32_t bins;        /**< visited bins (bit mask) */
 } qahrs_magcal_progress_t;
 
-/** @brief Internal: geometry of the fit (part of qahrs_magcal_work_t; fields not API). The scalars
- * come first (8-bit targets reach the first 64 bytes of a structure with displacement loads). */
+/** @brief Internal: geometry of the fit (part of qahrs_magcal_work_t; fields not API). The order
+ * is the smallest code measured on AVR (2026-12-21): the scalars in the first 64 bytes, which
+ * 8-bit targets reach with displacement loads. */
 typedef struct {
+    int16_t cen[3]; /* integer mean of u */
     float e2;       /* measured mean squared algebraic residual */
     float rw;       /* radius, u units */
     float kk;       /* k = h'Ah - 1 */
+    float v[9];     /* eigenvectors of A (columns) */
     float h[3];     /* centre in v */
     float s_v[4];   /* noise variance per axis, u^2 (and 1) */
     float a[9];     /* A (quadric v'Av + b'v + 1 = 0, v = u - cen), row-major; then its
                        eigenvalues (diagonal) */
     float lam[3];   /* eigenvalues of M = A / k */
-    float v[9];     /* eigenvectors of A (columns) */
-    int16_t cen[3]; /* integer mean of u */
 } qahrs_magcal_geo_t;
 
 /** @brief Internal: scratch of the uncertainty stage (part of qahrs_magcal_work_t). */
@@ -174,7 +175,7 @@ typedef struct {
  * overlay any buffer not in use while the solve runs; big arrays live here, not on the stack).
  * The solve computes in float (isolated in qahrs_magcal.c; the sample path is integer).
  */
-typedef struct {
+typedef struct { /* (order: code size on AVR, see qahrs_magcal_geo_t) */
     float theta[10];        /**< quadric (constant term 1) */
     qahrs_magcal_geo_t geo; /**< internal */
     union {
