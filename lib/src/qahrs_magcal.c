@@ -665,6 +665,31 @@ static MC_ONCE void st_quadric(qahrs_magcal_work_t *w, mc_geo_t *g)
     }
 }
 
+/* Indices of the results in unc.out: the int32 fields of qahrs_magcal_result_t in order. */
+enum {
+    MC_S = 0,
+    MC_H = 9,
+    MC_FIELD = 12,
+    MC_RMS,
+    MC_NOISE,
+    MC_HARD,
+    MC_SOFT,
+    MC_HARD_AX,
+    MC_SOFT_AX,
+    MC_RATIO,
+    MC_NOUT
+};
+_Static_assert(offsetof(qahrs_magcal_result_t, h) == 4u * MC_H &&
+                   offsetof(qahrs_magcal_result_t, field_gauss) == 4u * MC_FIELD &&
+                   offsetof(qahrs_magcal_result_t, rms_mgauss) == 4u * MC_RMS &&
+                   offsetof(qahrs_magcal_result_t, noise_mgauss) == 4u * MC_NOISE &&
+                   offsetof(qahrs_magcal_result_t, hard_unc_pct) == 4u * MC_HARD &&
+                   offsetof(qahrs_magcal_result_t, soft_unc_pct) == 4u * MC_SOFT &&
+                   offsetof(qahrs_magcal_result_t, hard_unc_axial_pct) == 4u * MC_HARD_AX &&
+                   offsetof(qahrs_magcal_result_t, soft_unc_axial_pct) == 4u * MC_SOFT_AX &&
+                   offsetof(qahrs_magcal_result_t, axis_ratio) == 4u * MC_RATIO,
+               "result layout: 20 int32 in the order of unc.out");
+
 /* 5. cyclic Jacobi: m (symmetric, row-major) becomes diagonal, v (row-major) its eigenvectors
  * (columns). Six sweeps (a 3x3 converges to float precision in three or four; later rotations
  * are identities or ulp-sized). */
@@ -692,7 +717,7 @@ static MC_ONCE void jacobi3(float *m, float *v)
 static const uint8_t amat_t[9] QAHRS_PROGMEM = {0, 3, 4, 3, 1, 5, 4, 5, 2};
 
 /* 6. eigen-decomposition A = V diag(lam_A) V', centre, k and the eigenvalues of M = A / k. */
-static MC_ONCE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
+static MC_ONCE int st_geometry(const qahrs_magcal_t *mc, qahrs_magcal_work_t *w, mc_geo_t *g)
 {
     uint8_t i;
     float kk = -1.0f; /* k = h'Ah - c */
@@ -710,6 +735,9 @@ static MC_ONCE int st_geometry(const qahrs_magcal_work_t *w, mc_geo_t *g)
     g->kk = kk;
     for (i = 0; i < 3u; i++) {
         g->h[i] = dot3(&g->v[i * 3u], t, 1u);
+        /* the offset in counts (unc is free from here: the moments are done); |cen| <= 1023 */
+        w->unc.out[MC_H + i] =
+            (float)((int32_t)mc->r0[i] + (int16_t)(g->cen[i] * 16)) + 16.0f * g->h[i];
         g->lam[i] = a[i * 4u] / kk;
         if (!(g->lam[i] > 0.0f) || !(g->lam[i] < 1e30f)) {
             return QAHRS_ERR_MAGCAL_COVERAGE; /* not an ellipsoid */
@@ -776,30 +804,6 @@ static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
     unit3(c);
 }
 
-/* Indices of the results in unc.out: the int32 fields of qahrs_magcal_result_t in order. */
-enum {
-    MC_S = 0,
-    MC_H = 9,
-    MC_FIELD = 12,
-    MC_RMS,
-    MC_NOISE,
-    MC_HARD,
-    MC_SOFT,
-    MC_HARD_AX,
-    MC_SOFT_AX,
-    MC_RATIO,
-    MC_NOUT
-};
-_Static_assert(offsetof(qahrs_magcal_result_t, h) == 4u * MC_H &&
-                   offsetof(qahrs_magcal_result_t, field_gauss) == 4u * MC_FIELD &&
-                   offsetof(qahrs_magcal_result_t, rms_mgauss) == 4u * MC_RMS &&
-                   offsetof(qahrs_magcal_result_t, noise_mgauss) == 4u * MC_NOISE &&
-                   offsetof(qahrs_magcal_result_t, hard_unc_pct) == 4u * MC_HARD &&
-                   offsetof(qahrs_magcal_result_t, soft_unc_pct) == 4u * MC_SOFT &&
-                   offsetof(qahrs_magcal_result_t, hard_unc_axial_pct) == 4u * MC_HARD_AX &&
-                   offsetof(qahrs_magcal_result_t, soft_unc_axial_pct) == 4u * MC_SOFT_AX &&
-                   offsetof(qahrs_magcal_result_t, axis_ratio) == 4u * MC_RATIO,
-               "result layout: 20 int32 in the order of unc.out");
 
 /* 7. shape (axis ratio, det-1 square root S, radius), field, offset in counts, residual and
  * noise in mgauss, 8. uncertainty; into unc.out, then every result through one rounding */
@@ -815,9 +819,13 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     float lam_min, lam_max, prod, cb, lsb, fld, se, ph, k2, nsum = 0.0f;
     uint8_t i, j, kmin = 0;
     {
-        uint8_t *p = (uint8_t *)&w->unc; /* fr and the maxima sig start at 0 (+0.0f: all bits 0) */
-        _Static_assert(offsetof(qahrs_magcal_unc_t, z) == 160u, "unc: fr and out first");
-        for (i = 0; i < (uint8_t)offsetof(qahrs_magcal_unc_t, z); i++) {
+        /* the frame and the maxima sig start at 0 (+0.0f: all bits 0); out[MC_H..] are set */
+        uint8_t *p = (uint8_t *)&w->unc + 4u * MC_HARD; /* sig to the end of fr */
+        _Static_assert(offsetof(qahrs_magcal_unc_t, out) == 0u &&
+                           offsetof(qahrs_magcal_unc_t, fr) == 4u * MC_NOUT &&
+                           offsetof(qahrs_magcal_unc_t, z) == 8u * MC_NOUT,
+                       "unc: out, fr, z");
+        for (i = 0; i < 4u * (2u * MC_NOUT - MC_HARD); i++) {
             p[i] = 0u;
         }
     }
@@ -861,9 +869,7 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     lsb = (float)cfg->lsb_ugauss;
     fld = g->rw * lsb * 0.016f; /* mgauss: 16 counts per u */
     out[MC_FIELD] = fld * 0.001f;
-    for (i = 0; i < 3u; i++) { /* |cen| <= 1023: 16 cen fits 16 bits */
-        out[MC_H + i] =
-            (float)((int32_t)mc->r0[i] + (int16_t)(g->cen[i] * 16)) + 16.0f * g->h[i];
+    for (i = 0; i < 3u; i++) { /* (out[MC_H..] from stage 6) */
         nsum += (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]);
     }
     se = fsqrt(g->e2); /* RMS algebraic residual */
@@ -960,7 +966,7 @@ static MC_NOINLINE MC_OPT_FIT int st_fit(const qahrs_magcal_t *mc,
         return rc;
     }
     st_quadric(w, g);
-    return st_geometry(w, g);
+    return st_geometry(mc, w, g);
 }
 
 int qahrs_magcal_solve(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,

@@ -165,8 +165,8 @@ typedef struct {
 
 /** @brief Internal: scratch of the uncertainty stage (part of qahrs_magcal_work_t). */
 typedef struct {
-    float fr[20];  /* rows of 4 (homogeneous): frame p1, p2, c, A^-1 times a frame vector, h */
     float out[20]; /* the results in the order of qahrs_magcal_result_t, before the rounding */
+    float fr[20];  /* rows of 4 (homogeneous): frame p1, p2, c, A^-1 times a frame vector, h */
     float z[9];    /* forward substitution */
 } qahrs_magcal_unc_t;
 
