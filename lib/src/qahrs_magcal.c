@@ -359,15 +359,19 @@ int qahrs_magcal_progress(const qahrs_magcal_t *mc, qahrs_magcal_progress_t *p)
 /* ---------------------------------------------------------------- moments (exact, integer) */
 
 /* The solve (once, off the sample loop): smaller code without these (avr-gcc 5.4, measured in the
- * bench map: -118 B for the first three, -108 B for the other five on 2026-12-21; the sampling
- * functions above keep the plain options). */
+ * bench map, 2026-12-21: -118 B for the first line (then with no-reorder-blocks, which the code
+ * of the third size round no longer wants: -14 B without it), -108 B for the next five, -28 B for
+ * no-ipa-sra; the sampling functions above keep the plain options). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVR__)
-#pragma GCC optimize("no-move-loop-invariants", "no-reorder-blocks", "no-tree-loop-im")
+#pragma GCC optimize("no-move-loop-invariants", "no-tree-loop-im")
 #pragma GCC optimize("no-tree-pta", "no-ipa-pure-const", "no-tree-slsr", "no-tree-ter")
-#pragma GCC optimize("no-ira-hoist-pressure")
-/* and for two stages, on top (bench map 2026-12-21: -12 B and -24 B) */
-#define MC_OPT_FIT    __attribute__((optimize("reorder-blocks", "caller-saves")))
-#define MC_OPT_RESULT __attribute__((optimize("no-split-wide-types", "ira-region=one")))
+#pragma GCC optimize("no-ira-hoist-pressure", "no-ipa-sra")
+/* and for two stages, on top (bench map 2026-12-21: rename-registers -4 B, no-tree-dominator-opts
+ * -8 B; the others were tuned before) */
+#define MC_OPT_FIT    __attribute__((optimize("caller-saves", "rename-registers")))
+#define MC_OPT_RESULT                                                                              \
+    __attribute__((optimize("no-split-wide-types", "ira-region=one", "no-tree-dominator-opts",     \
+                            "caller-saves")))
 #else
 #define MC_OPT_FIT
 #define MC_OPT_RESULT
