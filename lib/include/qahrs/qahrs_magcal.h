@@ -156,8 +156,8 @@ typedef struct {
     float rw;       /* radius, u units */
     float kk;       /* k = h'Ah - 1 */
     float v[9];     /* eigenvectors of A (columns) */
-    float h[3];     /* centre in v */
     float s_v[4];   /* noise variance per axis, u^2 (and 1) */
+    float h[3];     /* centre in v */
     float a[9];     /* A (quadric v'Av + b'v + 1 = 0, v = u - cen), row-major; then its
                        eigenvalues (diagonal) */
     float lam[3];   /* eigenvalues of M = A / k */
