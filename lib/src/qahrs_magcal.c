@@ -11,12 +11,13 @@
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
  * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 8,456 B linked plus 1,316 B of avr-libc float and 544 B of libgcc (8,938 B after the first size
- * round, 9,893 + 1,518 + 616 B before it; the 64-bit fixed-point solve before that: 18,085 B),
- * solve 1.06 M cycles (before 1.36 M; fixed point 3.7 M), 154 B of stack (before 176 B) plus the
- * 670 B work area; add 8,524 cycles worst in the bench, 8,947 (offer + finish) in
+ * 8,142 B linked (issue 7: <= 8,192 B) plus 1,316 B of avr-libc float and 544 B of libgcc
+ * (8,456 B before the third size round, 8,938 B after the first, 9,893 + 1,518 + 616 B before it;
+ * the 64-bit fixed-point solve before that: 18,085 B), solve 1.05 M cycles (before 1.36 M; fixed
+ * point 3.7 M), 134 B of stack (154 B before the third size round, 176 B before the second) plus
+ * the 670 B work area; add 8,524 cycles worst in the bench, 8,947 (offer + finish) in
  * test_magcal_avr (the looped degree-2 products: +106 cycles per product pass for 150 B); results
- * bit-identical to before.
+ * bit-identical to before (every size round).
  */
 #include "qahrs/qahrs_magcal.h"
 
@@ -424,7 +425,7 @@ static MC_ONCE void recentre(int64_t *m, const int16_t cen[3])
  * it, not for the sample path): the 64-bit fixed-point solve it replaces was ~16 KB of inline
  * 64-bit code on 8-bit targets. The float part is isolated here: the streamed sums are exact
  * integers, re-centred exactly in int64 and only then converted; every result leaves through
- * put_fix() (saturated, never NaN).
+ * the rounding loop at the end of st_result() (saturated, never NaN).
  * Bit-exact with the host: only +, -, *, /, int -> float conversions (IEEE round-to-nearest in
  * avr-libc/libgcc and on SSE hosts), comparisons and integer operations on the bits of a float
  * are used: no libm function (the square root is Newton's iteration in those operations). Hosts
@@ -873,7 +874,7 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
     lsb = (float)cfg->lsb_ugauss;
     fld = g->rw * lsb * 0.016f; /* mgauss: 16 counts per u */
     out[MC_FIELD] = fld * 0.001f;
-    for (i = 0; i < 3u; i++) { /* (out[MC_H..] from stage 6) */
+    for (i = 0; i < 3u; i++) { /* (out[MC_H..] is set by stage 6) */
         nsum += (float)((uint32_t)cfg->noise_ugauss[i] * cfg->noise_ugauss[i]);
     }
     se = fsqrt(g->e2); /* RMS algebraic residual */
@@ -935,7 +936,7 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
 
     /* round(out 2^q) (Q30 for S, Q16 the others), saturated to +-INT32_MAX (NaN: INT32_MAX) */
     {
-        int32_t *dst = (int32_t *)(void *)res;
+        uint8_t *dst = (uint8_t *)res; /* the int32 fields in order (static-asserted) */
         for (i = 0; i < MC_NOUT; i++) {
             union {
                 float f;
@@ -952,7 +953,8 @@ static MC_NOINLINE MC_OPT_RESULT void st_result(const qahrs_magcal_t *mc,
             } else if ((x.u >> 31) != 0u && mag <= 0x7F800000u) {
                 r = -INT32_MAX; /* x <= -2147483520 (not NaN) */
             }
-            dst[i] = r;
+            memcpy(dst, &r, 4u);
+            dst += 4u;
         }
     }
 }
