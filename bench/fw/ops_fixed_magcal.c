@@ -45,7 +45,21 @@ static void offer_run(uint16_t i)
     rc = qahrs_magcal_offer(&mc, raw);
     QAHRS_AVRSIM_STOP();
     bench_sink(&rc, sizeof rc);
-    (void)qahrs_magcal_finish(&mc); /* untimed: measured by the next op */
+    (void)qahrs_magcal_finish(&mc); /* untimed: measured by the next ops */
+}
+
+/* one part per call, as in a loop: offer (untimed) when no part waits, then time one step; over
+ * the trajectory every part is timed about 50 times */
+static void step_run(uint16_t i)
+{
+    load(i);
+    if (mc.pending == 0u) {
+        (void)qahrs_magcal_offer(&mc, raw); /* untimed */
+    }
+    QAHRS_AVRSIM_START();
+    rc = qahrs_magcal_step(&mc);
+    QAHRS_AVRSIM_STOP();
+    bench_sink(&rc, sizeof rc);
 }
 
 static void finish_run(uint16_t i)
@@ -63,5 +77,6 @@ void bench_group_fixed_magcal(void)
 {
     bench_run_op(PSTR("magcal_add|fixed|qahrs_magcal,@libgcc"), magcal_setup, add_run);
     bench_run_op(PSTR("magcal_offer|fixed|qahrs_magcal,@libgcc"), magcal_setup, offer_run);
+    bench_run_op(PSTR("magcal_step|fixed|qahrs_magcal,@libgcc"), magcal_setup, step_run);
     bench_run_op(PSTR("magcal_finish|fixed|qahrs_magcal,@libgcc"), magcal_setup, finish_run);
 }

@@ -105,52 +105,6 @@ MC_HOT static uint8_t axis_class(int32_t d, int32_t half)
     return 1u;
 }
 
-/* sum += v, 32-bit operations only */
-MC_HOT static inline void sum_add32(qahrs_magcal_sum64_t *sm, int32_t v)
-{
-    uint32_t old = sm->lo;
-    uint32_t lo = old + (uint32_t)v;
-    int32_t hi = sm->hi;
-    if (v < 0) {
-        hi--; /* sign extension of v */
-    }
-    if (lo < old) {
-        hi++; /* carry */
-    }
-    sm->lo = lo;
-    sm->hi = hi;
-}
-
-/* sum += v (|v| < 2^62), the 64-bit addition done as two 32-bit ones */
-MC_HOT static inline void sum_add64(qahrs_magcal_sum64_t *sm, int64_t v)
-{
-    uint32_t vl;
-    int32_t vh;
-    uint32_t lo;
-    int32_t hi;
-#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
-    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-    /* the two words directly (C11 union punning; avoids a 64-bit shift call on 8-bit targets) */
-    union {
-        int64_t v;
-        uint32_t w[2];
-    } pun;
-    pun.v = v;
-    vl = pun.w[0];
-    vh = (int32_t)pun.w[1];
-#else
-    vl = (uint32_t)((uint64_t)v & 0xFFFFFFFFu);
-    vh = (int32_t)(v >> 32); /* arithmetic shift (GCC, see qahrs_fixed.h) */
-#endif
-    lo = sm->lo + vl;
-    hi = sm->hi + vh;
-    if (lo < vl) {
-        hi++; /* carry */
-    }
-    sm->lo = lo;
-    sm->hi = hi;
-}
-
 /* Acceptance rule and reduction: 1 accepted (u filled), 0 skipped, or an error. */
 MC_HOT MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], int16_t u[3])
 {
@@ -190,53 +144,37 @@ MC_HOT MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], i
     return 1;
 }
 
-/* xx, xy, xz, yy, yz, zz (graded order): the pairs a <= b */
-MC_HOT static void products2(const int16_t u[3], int32_t p2[6])
+/* The factors of the sums of degree 2 to 4 for u: f = {xx, xy, xz, yy, yz, zz (graded order: the
+ * pairs a <= b), x, y, z} */
+MC_HOT static MC_ONCE void factors(const int16_t u[3], int32_t f[9])
 {
-    const int16_t *a = u, *b = u;
-    uint8_t k;
-    for (k = 6u; k != 0u; k--) {
-        *p2++ = qahrs_mul16(*a, *b);
-        if (++b == u + 3) {
-            b = ++a;
+    int32_t *p = f;
+    uint8_t a, b;
+    for (a = 0; a < 3u; a++) {
+        f[6u + a] = u[a];
+        for (b = a; b < 3u; b++) {
+            *p++ = qahrs_mul16(u[a], u[b]);
         }
     }
 }
 
-/* Factors of the sums of degree 3 (high nibble: degree-2 product, low nibble: axis), in the
- * graded order of the sums. */
-static const uint8_t cube_t[10] QAHRS_PROGMEM = {0x00, 0x01, 0x02, 0x11, 0x12,
-                                                 0x22, 0x31, 0x32, 0x42, 0x52};
+/* The sums of degree 3 and 4 (s34: s3 then s4, graded order) as products f[a] f[b] of two
+ * factors, a | b << 4 (degree 3: a degree-2 product times an axis; every factor below 2^20 in
+ * magnitude, inside the domain of qahrs_acc_mul24). */
+static const uint8_t high_t[25] QAHRS_PROGMEM = {
+    0x60, 0x70, 0x80, 0x71, 0x81, 0x82, 0x73, 0x83, 0x84, 0x85, 0x00, 0x10, 0x20,
+    0x30, 0x40, 0x50, 0x31, 0x41, 0x51, 0x52, 0x33, 0x43, 0x53, 0x54, 0x55};
 
-/* p u for |p| < 2^20 (a degree-2 product) and |u| <= 1023, exact in int32, from two 16 x 16-bit
- * products: p = ph 2^16 + pl with pl in 0..65535, |ph| <= 16. */
-MC_HOT static inline int32_t cube(int32_t p, int16_t u)
-{
-    uint16_t pl = (uint16_t)((uint32_t)p & 0xFFFFu);
-    int16_t ph = (int16_t)(p >> 16); /* arithmetic (GCC) */
-    return (int32_t)((uint32_t)qahrs_mul16(ph, u) << 16) + qahrs_mul16su(u, pl);
-}
-
-/* Factors of the sums of degree 4 (high and low nibble: two degree-2 products), in the graded
- * order of the sums. */
-static const uint8_t quart_t[15] QAHRS_PROGMEM = {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x13, 0x14,
-                                                  0x15, 0x25, 0x33, 0x34, 0x35, 0x45, 0x55};
-
-/* Degrees 1..3, the count and the coverage bins. */
-MC_HOT MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3],
-                                              const int32_t p2[6])
+/* Degrees 1 and 2, the count and the coverage bins. */
+MC_HOT static MC_ONCE void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3],
+                                              const int32_t f[9])
 {
     uint8_t i;
     for (i = 0; i < 3u; i++) {
         mc->s1[i] += u[i];
     }
     for (i = 0; i < 6u; i++) {
-        mc->s2[i] += p2[i];
-    }
-    /* |u| <= 1023: every cubic fits int32. */
-    for (i = 0; i < 10u; i++) {
-        uint8_t t = QAHRS_PGM_READ_U8(&cube_t[i]);
-        sum_add32(&mc->s3[i], cube(p2[t >> 4], u[t & 15u]));
+        mc->s2[i] += f[i];
     }
     mc->n++;
     {
@@ -271,50 +209,77 @@ MC_HOT MC_NOINLINE static void accumulate_low(qahrs_magcal_t *mc, const int16_t 
     }
 }
 
-/* Degree 4: every quartic fits 41 bits. */
-MC_HOT MC_NOINLINE static void accumulate_quartic(qahrs_magcal_t *mc, const int32_t p2[6])
+/* Degrees 3 and 4: the sums i = first .. end - 1 of s34 (exact: 41 bits at most). */
+MC_HOT static MC_ONCE void accumulate_high(qahrs_magcal_t *mc, const int32_t f[9],
+                                               uint8_t first, uint8_t end)
 {
     uint8_t i;
-    for (i = 0; i < 15u; i++) {
-        uint8_t t = QAHRS_PGM_READ_U8(&quart_t[i]);
-        sum_add64(&mc->s4[i], (int64_t)p2[t >> 4] * p2[t & 15u]);
+    for (i = first; i < end; i++) {
+        uint8_t t = QAHRS_PGM_READ_U8(&high_t[i]);
+        qahrs_acc_mul24(&mc->s34[i], &f[t & 15u], &f[t >> 4]);
     }
+}
+
+/*
+ * The parts of an accepted sample's sums, in the order qahrs_magcal_step() does them; mc->pending
+ * is the next part (0: none waits). Part 1: degrees 1 and 2, the count and coverage, and 4 of the
+ * 25 sums of degrees 3 and 4; parts 2..4: 7 sums each. Each part recomputes the factors from pend[]
+ * (0.3 k cycles; keeping them would take 36 B of state).
+ */
+#define MC_PART_LOW 1u
+#define MC_PART_END 5u
+
+/* The sums of sample u: degrees 1-2 with the count and coverage when low is set, then the sums
+ * h0 .. h1 - 1 of degrees 3-4 (one frame for the factors, shared by add() and step()) */
+MC_HOT MC_NOINLINE static void sum_sample(qahrs_magcal_t *mc, const int16_t u[3], uint8_t low,
+                                   uint8_t h0, uint8_t h1)
+{
+    int32_t f[9];
+    factors(u, f);
+    if (low) {
+        accumulate_low(mc, u, f);
+    }
+    accumulate_high(mc, f, h0, h1);
+}
+
+int qahrs_magcal_step(qahrs_magcal_t *mc)
+{
+    uint8_t part, h1;
+    if (mc == 0) {
+        return QAHRS_ERR_INVAL;
+    }
+    part = mc->pending;
+    if (part == 0u) {
+        return 0;
+    }
+    /* part 1: degrees 1-2 and the sums 0..3; part p > 1: the sums 7 p - 10 .. 7 p - 4 */
+    h1 = (uint8_t)(7u * part - 3u);
+    sum_sample(mc, mc->pend, part == MC_PART_LOW, part == MC_PART_LOW ? 0u : (uint8_t)(h1 - 7u),
+               h1);
+    part++;
+    mc->pending = (uint8_t)(part == MC_PART_END ? 0u : part);
+    return 1;
 }
 
 int qahrs_magcal_finish(qahrs_magcal_t *mc)
 {
-    if (mc == 0) {
-        return QAHRS_ERR_INVAL;
+    int rc = qahrs_magcal_step(mc);
+    if (rc == 1) {
+        while (qahrs_magcal_step(mc) == 1) {
+        }
     }
-    if (!mc->pending) {
-        return 0;
-    }
-    {
-        int32_t p2[6];
-        products2(mc->pend, p2);
-        accumulate_quartic(mc, p2);
-    }
-    mc->pending = 0u;
-    return 1;
+    return rc;
 }
 
 int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3])
 {
-    int16_t u[3];
     int rc;
-    uint8_t i;
     if (mc == 0 || raw == 0) {
         return QAHRS_ERR_INVAL;
     }
-    rc = accept(mc, raw, u);
+    rc = accept(mc, raw, mc->pend);
     if (rc == 1) {
-        int32_t p2[6];
-        products2(u, p2);
-        accumulate_low(mc, u, p2);
-        for (i = 0; i < 3u; i++) {
-            mc->pend[i] = u[i];
-        }
-        mc->pending = 1u;
+        mc->pending = MC_PART_LOW;
     }
     return rc;
 }
@@ -326,15 +291,10 @@ int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3])
     if (mc == 0 || raw == 0) {
         return QAHRS_ERR_INVAL;
     }
-    if (mc->pending) {
-        (void)qahrs_magcal_finish(mc);
-    }
+    (void)qahrs_magcal_finish(mc);
     rc = accept(mc, raw, u);
     if (rc == 1) {
-        int32_t p2[6];
-        products2(u, p2);
-        accumulate_low(mc, u, p2);
-        accumulate_quartic(mc, p2);
+        sum_sample(mc, u, 1u, 0u, 25u); /* all parts at once: the factors once */
     }
     return rc;
 }

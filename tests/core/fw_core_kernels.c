@@ -31,7 +31,9 @@
  * 42 qahrs_marg_objective_l with q, a as op 40 and p = {{b_i+3, a_i+4, b_i+4}, a_i+5 | 2^26}
  * (the domain n28 >= 2^26; odd i: p = qahrs_vec3_prep of that vector if not zero, a realistic
  * c and n28): checksum of the six outputs,
- * 43 qahrs_sqrt_q30_nr(a_i), 44 qahrs_vec3_unit_nr, operands and checksum as op 8.
+ * 43 qahrs_sqrt_q30_nr(a_i), 44 qahrs_vec3_unit_nr, operands and checksum as op 8,
+ * 45 qahrs_acc_mul24 with p, q = a_i, b_i sign-extended from bit 23 (the domain [-2^23, 2^23))
+ * and s = {a_i+1, b_i+1}: checksum lo + 3 hi of the sum.
  */
 #include <stdint.h>
 
@@ -82,6 +84,14 @@ static int32_t fw_grad_ops(uint8_t op, uint8_t i, uint8_t n)
         const int rc = qahrs_vec3_unit_nr(&v, u);
         QAHRS_AVRSIM_STOP();
         sum = (uint32_t)u[0] + 3u * (uint32_t)u[1] + 5u * (uint32_t)u[2] + 7u * (uint32_t)rc;
+    } else if (op == 45) {
+        const int32_t x = (int32_t)((uint32_t)g_a[i] << 8) >> 8;
+        const int32_t y = (int32_t)((uint32_t)g_b[i] << 8) >> 8;
+        qahrs_sum64_t sm = {(uint32_t)g_a[KFW_AT(1u)], g_b[KFW_AT(1u)]};
+        QAHRS_AVRSIM_START();
+        qahrs_acc_mul24(&sm, &x, &y);
+        QAHRS_AVRSIM_STOP();
+        sum = sm.lo + 3u * (uint32_t)sm.hi;
     } else if (op == 43) {
         QAHRS_AVRSIM_START();
         sum = (uint32_t)qahrs_sqrt_q30_nr(g_a[i]);

@@ -335,6 +335,12 @@ static int32_t reference_grad(uint8_t op, const int32_t *a, const int32_t *b, ui
               9u * (uint32_t)rc;
     } else if (op == 43) {
         sum = (uint32_t)qahrs_sqrt_q30_nr_c(a[k]);
+    } else if (op == 45) {
+        const int32_t x = (int32_t)((uint32_t)a[k] << 8) >> 8;
+        const int32_t y = (int32_t)((uint32_t)b[k] << 8) >> 8;
+        qahrs_sum64_t sm = {(uint32_t)a[AT(1u)], b[AT(1u)]};
+        qahrs_acc_mul24_c(&sm, &x, &y);
+        sum = sm.lo + 3u * (uint32_t)sm.hi;
     } else if (op == 44) { /* host build: the C function */
         const unsigned j = k + 1u < n ? k + 1u : 0u;
         const qahrs_vec3_t v = {a[k] >> ((uint32_t)b[k] & 31u), b[k],
@@ -777,6 +783,15 @@ static void test_vec3_unit_nr_bit_exact(void **state)
     check_op(44, "qahrs_vec3_unit_nr");
 }
 
+/* Exact 24 x 24-bit product into a 64-bit sum (the magnetometer calibration's degree-3/4 sums):
+ * operands of every magnitude incl. -2^23 and 2^23 - 1 (the edge patterns, sign-extended from bit
+ * 23), sums with every carry and borrow pattern; checksum of both words. */
+static void test_acc_mul24_bit_exact(void **state)
+{
+    (void)state;
+    check_op(45, "qahrs_acc_mul24");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -808,6 +823,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_marg_objective_l_bit_exact),
         cmocka_unit_test(test_sqrt_q30_nr_bit_exact),
         cmocka_unit_test(test_vec3_unit_nr_bit_exact),
+        cmocka_unit_test(test_acc_mul24_bit_exact),
     };
     if (getenv("QAHRS_TEST_FILTER")) { /* e.g. QAHRS_TEST_FILTER='*unit_nr*': those cases only */
         cmocka_set_test_filter(getenv("QAHRS_TEST_FILTER"));

@@ -6,8 +6,8 @@
  * Replayed here as app_magcal_tick() (port/avr/examples/thesis/app_magcal.c) does it, with the
  * same lib/ code (qahrs_magcal is bit-exact between host and AVR): every loop tick reads the
  * latest magnetometer sample (the LSM9DS1's own 80 Hz, hard iron included: offset registers 0)
- * and either offers it (qahrs_magcal_offer) or, when the previous tick accepted one, sums its
- * degree 4 (qahrs_magcal_finish); the session ends at APP_MAGCAL_SAMPLES accepted samples or
+ * and either offers it (qahrs_magcal_offer) or, when the previous tick accepted one, sums it
+ * (qahrs_magcal_finish); the session ends at APP_MAGCAL_SAMPLES accepted samples or
  * at "magcal end" after 120 s of rotation. The magnetometer data of a session are the same at
  * every rate (qahrs_sim HAND_ROTATION at 80 Hz, +-45 deg tilt, test_firmware_sim's distortion
  * and noise), so only the offer pattern differs: 30 sessions per rate.

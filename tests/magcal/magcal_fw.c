@@ -1,4 +1,4 @@
-/* On-target (simavr) firmware for test_magcal_avr: runs qahrs_magcal_add / _solve on readings the
+/* On-target (simavr) firmware for test_magcal_avr: runs qahrs_magcal_add (or _offer + _step) / _solve on readings the
  * host writes into SRAM, each call between cycle markers (exact cycles, painted stack). */
 #include <stdint.h>
 
@@ -9,7 +9,7 @@
 #define OP_SOLVE  2u
 #define OP_START  3u
 #define OP_OFFER  4u
-#define OP_FINISH 5u
+#define OP_STEP   5u
 
 volatile int16_t g_in[3];
 volatile uint8_t g_op;
@@ -52,10 +52,10 @@ int main(void)
             rc = qahrs_magcal_offer(&g_mc, r);
             QAHRS_AVRSIM_STOP();
             g_rc = (int16_t)rc;
-        } else if (op == OP_FINISH) {
+        } else if (op == OP_STEP) {
             int rc;
             QAHRS_AVRSIM_START();
-            rc = qahrs_magcal_finish(&g_mc);
+            rc = qahrs_magcal_step(&g_mc);
             QAHRS_AVRSIM_STOP();
             g_rc = (int16_t)rc;
         } else if (op == OP_START) {

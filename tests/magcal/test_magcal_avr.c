@@ -27,7 +27,7 @@ static const char *g_elf, *g_map, *g_store_elf;
 static int16_t g_raw[4800][3];
 
 typedef struct {
-    uint64_t add_acc_max, add_skip_max, add_acc_sum, solve, offer_max, finish_max;
+    uint64_t add_acc_max, add_skip_max, add_acc_sum, solve, offer_max, step_max;
     uint32_t n_acc, solve_stack, work_bytes;
     int rc;
 } avr_figs_t;
@@ -85,17 +85,25 @@ static void run_raw(size_t offered, int split, avr_figs_t *f)
         assert_int_equal(qahrs_avrsim_read_sym(s, "g_rc", 0, &rc16, 2), 0);
         assert_int_equal(rc16, host_rc);
         if (split) {
+            unsigned parts = 0;
             if (cyc > f->offer_max) {
                 f->offer_max = cyc;
             }
-            sim_op(s, 5); /* the next loop iteration */
-            qahrs_avrsim_stats(s, &st);
-            if (st.last > f->finish_max) {
-                f->finish_max = st.last;
-            }
-            if (host_rc == 1) {
+            for (;;) { /* one step per later loop iteration, until none waits */
+                sim_op(s, 5);
+                qahrs_avrsim_stats(s, &st);
+                assert_int_equal(qahrs_avrsim_read_sym(s, "g_rc", 0, &rc16, 2), 0);
+                if (rc16 == 0) {
+                    break;
+                }
+                assert_int_equal(rc16, 1);
+                parts++;
                 cyc += st.last;
+                if (st.last > f->step_max) {
+                    f->step_max = st.last;
+                }
             }
+            assert_int_equal(parts, host_rc == 1 ? 4u : 0u);
         }
         if (host_rc == 1) {
             f->n_acc++;
@@ -148,8 +156,9 @@ static void run_session(const ms_session_t *ses, uint64_t seed, int split, avr_f
 static void print_figs(const char *name, const avr_figs_t *f)
 {
     if (f->offer_max) {
-        printf("[magcal-avr] %-22s split: offer max %llu + finish max %llu cycles (each call)\n",
-               name, (unsigned long long)f->offer_max, (unsigned long long)f->finish_max);
+        printf("[magcal-avr] %-22s split: offer max %llu, step max %llu cycles (each call; 4 steps "
+               "per accepted sample)\n",
+               name, (unsigned long long)f->offer_max, (unsigned long long)f->step_max);
     }
     printf("[magcal-avr] %-22s accepted %4u | add: accepted max %llu mean %.0f cycles, skipped max "
            "%llu | solve %llu cycles (%.3f s at 16 MHz), stack %u B + work area %u B, rc %d | "
@@ -191,9 +200,11 @@ static void test_full_session_on_target(void **state)
     run_session(&ses, 1001, 1, &f);
     print_figs("full coverage, 2047 (split)", &f);
     assert_int_equal(f.rc, QAHRS_OK);
-    /* the split halves are what runs inside a 952 Hz loop: each well below its 16,807 cycles */
-    assert_true(f.offer_max <= 6000);
-    assert_true(f.finish_max <= 6000);
+    /* offer and the steps are what runs inside a 952 Hz loop (16,807 cycles a period), one call
+     * per iteration next to the attitude pipeline (bench gate 14,000, measured 12,528): each
+     * call <= 2,500 leaves the period's rest for the SPI read */
+    assert_true(f.offer_max <= 2500);
+    assert_true(f.step_max <= 2500);
     report_targets(&f);
 }
 
@@ -316,7 +327,9 @@ static void test_module_size(void **state)
         if (line[0] == ' ' && line[1] == '.' && sscanf(line, " %255s", name) == 1) {
             snprintf(sect, sizeof sect, "%s", name);
         }
-        if (strstr(line, "(qahrs_magcal.c.obj)") == NULL) {
+        /* the module: its C object and its AVR kernel (the degree-3/4 sums) */
+        if (strstr(line, "(qahrs_magcal.c.obj)") == NULL &&
+            strstr(line, "(qahrs_accmul_avr.S.obj)") == NULL) {
             continue;
         }
         if (sscanf(line, " %255s 0x%lx 0x%lx", name, &a, &sz) == 3 && name[0] == '.') {
@@ -326,16 +339,15 @@ static void test_module_size(void **state)
         }
         if (!strncmp(sect, ".text", 5) || !strncmp(sect, ".progmem", 8)) {
             static const char *const sampling[] = {".text.accept",
-                                                   ".text.products2",
-                                                   ".text.accumulate_low",
-                                                   ".text.accumulate_quartic",
+                                                   ".text.sum_sample",
+                                                   ".text.qahrs_acc_mul24_avr",
                                                    ".text.qahrs_magcal_start",
                                                    ".text.qahrs_magcal_offer",
+                                                   ".text.qahrs_magcal_step",
                                                    ".text.qahrs_magcal_finish",
                                                    ".text.qahrs_magcal_add",
                                                    ".text.qahrs_magcal_progress",
-                                                   ".progmem.data.cube_t",
-                                                   ".progmem.data.quart_t"};
+                                                   ".progmem.data.high_t"};
             size_t k;
             flash += sz;
             flash_linked += in_map ? sz : 0u;
@@ -351,12 +363,14 @@ static void test_module_size(void **state)
     }
     fclose(m);
     /* every section of the object, used or not (the map lists discarded ones too) */
-    printf("[magcal-avr] module flash %lu B (qahrs_magcal.c; libgcc 64-bit helpers not included; "
+    printf("[magcal-avr] module flash %lu B (qahrs_magcal.c and its kernel qahrs_accmul_avr.S; "
+           "libgcc helpers not included; "
            "sampling half %lu B, solve and the rest %lu B), static RAM %lu B, persistent state "
            "%u B (qahrs_magcal_t)\n",
            flash, flash_sampling, flash - flash_sampling, ram, AVR_STATE_BYTES);
     printf(
-        "[magcal-avr] of it linked into this firmware (start, add, offer, finish, solve): %lu B\n",
+        "[magcal-avr] of it linked into this firmware (start, add, offer, step, finish, solve): "
+        "%lu B\n",
         flash_linked);
     assert_true(flash_linked > flash_sampling && flash_linked <= flash);
     assert_true(flash_sampling > 500);

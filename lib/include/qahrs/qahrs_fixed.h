@@ -44,6 +44,24 @@ static inline int32_t qahrs_mul_q15x32_c(int32_t a, int16_t b)
     return (int32_t)(((int64_t)a * (int64_t)b + ((int64_t)1 << 14)) >> 15);
 }
 
+/** @brief A 64-bit sum kept as two 32-bit words (low first): the same layout on 8-bit targets and
+ * on 32/64-bit hosts, whatever their int64 alignment. */
+typedef struct {
+    uint32_t lo; /**< bits 0..31 */
+    int32_t hi;  /**< bits 32..63 (two's complement) */
+} qahrs_sum64_t;
+
+/**
+ * @brief Portable reference: s += p q, exact, for p and q in [-2^23, 2^23) (|p q| < 2^46); the sum
+ * wraps modulo 2^64 as a two's complement int64 would.
+ */
+static inline void qahrs_acc_mul24_c(qahrs_sum64_t *s, const int32_t *p, const int32_t *q)
+{
+    const uint64_t v = ((uint64_t)(uint32_t)s->hi << 32 | s->lo) + (uint64_t)((int64_t)*p * *q);
+    s->lo = (uint32_t)v;
+    s->hi = (int32_t)(uint32_t)(v >> 32); /* modulo 2^32 (GCC) */
+}
+
 #if defined(QAHRS_AVR_KERNELS)
 /* Assembly kernels, bit-exact with the *_c references above (port/avr/kernels/). */
 /** @brief AVR kernel of qahrs_mul_q30_c() (Q2.30 product, round half up), bit-exact. */
@@ -55,6 +73,10 @@ int32_t qahrs_mul_q15x32_avr(int32_t a, int16_t b);
 #define qahrs_mul_q30(a, b)    qahrs_mul_q30_avr((a), (b))
 #define qahrs_mul_q16(a, b)    qahrs_mul_q16_avr((a), (b))
 #define qahrs_mul_q15x32(a, b) qahrs_mul_q15x32_avr((a), (b))
+/** @brief AVR kernel of qahrs_acc_mul24_c() (exact 24 x 24-bit product added to a 64-bit sum;
+ * 9 byte products, reads only the low 3 bytes of *p and *q), bit-exact on its domain. */
+void qahrs_acc_mul24_avr(qahrs_sum64_t *s, const int32_t *p, const int32_t *q);
+#define qahrs_acc_mul24(s, p, q) qahrs_acc_mul24_avr((s), (p), (q))
 /** @brief Speed helper: 24-bit-operand Q2.30 product (C reference qahrs_mul_q30_24_c in
  * qahrs_vec.h), bit-exact. */
 int32_t qahrs_mul_q30_24_avr(int32_t a, int32_t b);
@@ -265,6 +287,9 @@ static inline uint8_t qahrs_clz32_c(uint32_t x)
 
 #ifndef qahrs_mul16su
 #define qahrs_mul16su(a, b) qahrs_mul16su_c((a), (b))
+#endif
+#ifndef qahrs_acc_mul24
+#define qahrs_acc_mul24(s, p, q) qahrs_acc_mul24_c((s), (p), (q))
 #endif
 #ifndef qahrs_mul16u
 #define qahrs_mul16u(a, b) qahrs_mul16u_c((a), (b))

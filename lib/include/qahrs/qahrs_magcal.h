@@ -14,7 +14,7 @@
  *
  * How it works (the sample path is integer only; the one-off solve is single-precision float,
  * bit-exact between avr-libc and IEEE hosts, see qahrs_magcal.c):
- *  1. Sampling, qahrs_magcal_add() (or its two halves qahrs_magcal_offer() + _finish()): a
+ *  1. Sampling, qahrs_magcal_add() (or in parts: qahrs_magcal_offer() + _step()): a
  *     reading is accepted when it moved at least `min_step` counts on some axis since the last
  *     accepted one (dwelling in one orientation would weight it). It is centred on the first
  *     accepted reading and reduced to u = (r - r0 + 8) >> 4 (|u| <= 1023). The 35 exact sums of
@@ -93,12 +93,9 @@ extern "C" {
 #define QAHRS_MAGCAL_U_MAX       1023  /**< |r - r0| must stay below 16 * 1023.5 counts */
 #define QAHRS_MAGCAL_BINS        26u   /**< coverage directions (cube faces, edges, corners) */
 
-/** @brief A 64-bit sum kept as two 32-bit words (value = hi * 2^32 + lo): 8-bit targets add to it
- * with 32-bit operations only. */
-typedef struct {
-    uint32_t lo;
-    int32_t hi;
-} qahrs_magcal_sum64_t;
+/** @brief A 64-bit sum kept as two 32-bit words (value = hi * 2^32 + lo; qahrs_fixed.h): 8-bit
+ * targets add to it with 32-bit operations only. */
+typedef qahrs_sum64_t qahrs_magcal_sum64_t;
 
 /**
  * @brief Streaming state (persistent; 264 bytes, the same layout on AVR and 32/64-bit hosts).
@@ -111,13 +108,18 @@ typedef struct {
     uint32_t bins;               /**< coverage: bit i set when a sample fell in direction bin i */
     int16_t r0[3];               /**< first accepted raw reading (centre of u) */
     int16_t last[3];             /**< last accepted raw reading */
-    int16_t pend[3];             /**< accepted by qahrs_magcal_offer(), degree 4 not summed yet */
+    int16_t pend[3];             /**< accepted by qahrs_magcal_offer(), not summed yet */
     uint16_t n;                  /**< accepted samples */
     uint16_t min_step;           /**< acceptance step, counts */
     uint8_t rejected;            /**< samples refused as out of range (saturating) */
-    uint8_t pending;             /**< 1 while pend[] waits for qahrs_magcal_finish() */
-    qahrs_magcal_sum64_t s3[10]; /**< sums of degree 3 (graded order, see qahrs_magcal.c) */
-    qahrs_magcal_sum64_t s4[15]; /**< sums of degree 4 */
+    uint8_t pending;             /**< next part of pend[] to sum (qahrs_magcal_step()), 0: none */
+    union {
+        struct {
+            qahrs_magcal_sum64_t s3[10]; /**< sums of degree 3 (graded order, qahrs_magcal.c) */
+            qahrs_magcal_sum64_t s4[15]; /**< sums of degree 4 */
+        };
+        qahrs_magcal_sum64_t s34[25]; /**< the same 25 sums as one array */
+    };
 } qahrs_magcal_t;
 
 /** @brief Sensor description used by the solve. */
@@ -220,15 +222,23 @@ int qahrs_magcal_start(qahrs_magcal_t *mc, uint16_t min_step);
 int qahrs_magcal_add(qahrs_magcal_t *mc, const int16_t raw[3]);
 
 /**
- * @brief The same work as qahrs_magcal_add() in two halves, for loops with a tight budget (a
- * 952 Hz loop has 16,807 cycles at 16 MHz): offer() applies the acceptance rule and sums degrees
- * 1..3; finish() sums degree 4 of the sample offer() accepted. Call finish() in a later loop
- * iteration (the magnetometer delivers at most 80 Hz in normal modes, so there are many). While a
- * sample waits, offer() skips new readings (returns 0) and solve() returns QAHRS_ERR_STATE.
- * Sums are identical to qahrs_magcal_add()'s.
- * @return offer: as qahrs_magcal_add(); finish: 1 if it summed a sample, 0 if none was waiting.
+ * @brief The same work as qahrs_magcal_add() in small parts, for loops with a tight budget (a
+ * 952 Hz loop has 16,807 cycles at 16 MHz). offer() only applies the acceptance rule and keeps
+ * the accepted sample; each later qahrs_magcal_step() call sums one part of it (degrees 1-2 with
+ * the count and coverage, degree 3, then degree 4 in three parts): call it once per loop
+ * iteration until it returns 0, then offer() the next reading. The magnetometer delivers at most
+ * 80 Hz in normal modes, so a 952 Hz loop has about 12 iterations per reading for the 5 parts.
+ * finish() does all parts still waiting at once. While a sample waits, offer() skips new readings
+ * (returns 0) and solve() returns QAHRS_ERR_STATE. The sums are identical to qahrs_magcal_add()'s.
+ * Worst case per call (bench, see bench/README.md): offer and step each well below the slack a
+ * 952 Hz loop leaves next to the Madgwick pipeline.
+ * @return offer: as qahrs_magcal_add(); step: 1 if it summed a part, 0 if none was waiting;
+ *         finish: 1 if it summed a sample (or its remaining parts), 0 if none was waiting;
+ *         QAHRS_ERR_INVAL on NULL.
  */
 int qahrs_magcal_offer(qahrs_magcal_t *mc, const int16_t raw[3]);
+/** @copydoc qahrs_magcal_offer */
+int qahrs_magcal_step(qahrs_magcal_t *mc);
 /** @copydoc qahrs_magcal_offer */
 int qahrs_magcal_finish(qahrs_magcal_t *mc);
 

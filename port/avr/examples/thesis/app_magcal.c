@@ -77,8 +77,9 @@ uint8_t app_magcal_tick(const int16_t raw_mag[3])
         return 0;
     }
     if (state == 1u) {
-        /* offer() now, finish() (degree 4) on a later tick: a sample never costs more than
-         * about half of the add in one loop iteration */
+        /* offer() now (the acceptance rule, ~0.6 k cycles), its sums with finish() on the next
+         * tick (~7.7 k): plenty at this firmware's rates (<= 119 Hz). A 952 Hz loop would call
+         * qahrs_magcal_step() once per tick instead (<= 2.1 k cycles each, 4 per sample). */
         if (qahrs_magcal_finish(&mc) == 0) {
             (void)qahrs_magcal_offer(&mc, raw_mag);
             return 0;
