@@ -105,42 +105,38 @@ MC_HOT static uint8_t axis_class(int32_t d, int32_t half)
     return 1u;
 }
 
-/* Acceptance rule and reduction: 1 accepted (u filled), 0 skipped, or an error. */
+/* Acceptance rule and reduction: 1 accepted (u filled), 0 skipped, or an error (u is scratch
+ * unless 1 is returned). */
 MC_HOT MC_NOINLINE static int accept(qahrs_magcal_t *mc, const int16_t raw[3], int16_t u[3])
 {
-    uint8_t i;
+    uint8_t i, moved = 0u, out = 0u;
     if (mc->n >= QAHRS_MAGCAL_MAX_SAMPLES || mc->pending) {
         return 0;
     }
     if (mc->n == 0u) {
-        for (i = 0; i < 3u; i++) {
-            mc->r0[i] = raw[i];
-        }
-    } else {
-        uint8_t moved = 0u;
-        for (i = 0; i < 3u; i++) {
-            int32_t dd = (int32_t)raw[i] - (int32_t)mc->last[i];
-            if (dd >= (int32_t)mc->min_step || -dd >= (int32_t)mc->min_step) {
-                moved = 1u;
-            }
-        }
-        if (!moved) {
-            return 0;
-        }
+        memcpy(mc->r0, raw, sizeof mc->r0);
+        moved = 1u;
     }
     for (i = 0; i < 3u; i++) {
         int32_t v = ((int32_t)raw[i] - (int32_t)mc->r0[i] + 8) >> 4;
+        if (abs32((int32_t)raw[i] - (int32_t)mc->last[i]) >= (int32_t)mc->min_step) {
+            moved = 1u;
+        }
         if (v > QAHRS_MAGCAL_U_MAX || v < -QAHRS_MAGCAL_U_MAX) {
-            if (mc->rejected < 255u) {
-                mc->rejected++;
-            }
-            return QAHRS_ERR_RANGE;
+            out = 1u;
         }
         u[i] = (int16_t)v;
     }
-    for (i = 0; i < 3u; i++) {
-        mc->last[i] = raw[i];
+    if (!moved) {
+        return 0;
     }
+    if (out) {
+        if (mc->rejected < 255u) {
+            mc->rejected++;
+        }
+        return QAHRS_ERR_RANGE;
+    }
+    memcpy(mc->last, raw, sizeof mc->last);
     return 1;
 }
 
@@ -223,7 +219,7 @@ MC_HOT static MC_ONCE void accumulate_high(qahrs_magcal_t *mc, const int32_t f[9
 /*
  * The parts of an accepted sample's sums, in the order qahrs_magcal_step() does them; mc->pending
  * is the next part (0: none waits). Part 1: degrees 1 and 2, the count and coverage, and 4 of the
- * 25 sums of degrees 3 and 4; parts 2..4: 7 sums each. Each part recomputes the factors from pend[]
+ * 25 sums of degrees 3 and 4; parts 2..4: 7 sums each (part_t). Each part recomputes the factors from pend[]
  * (0.3 k cycles; keeping them would take 36 B of state).
  */
 #define MC_PART_LOW 1u
@@ -242,9 +238,12 @@ MC_HOT MC_NOINLINE static void sum_sample(qahrs_magcal_t *mc, const int16_t u[3]
     accumulate_high(mc, f, h0, h1);
 }
 
+/* the parts' first sums of degrees 3-4 (part p: sums part_t[p - 1] .. part_t[p] - 1) */
+static const uint8_t part_t[5] QAHRS_PROGMEM = {0, 4, 11, 18, 25};
+
 int qahrs_magcal_step(qahrs_magcal_t *mc)
 {
-    uint8_t part, h1;
+    uint8_t part;
     if (mc == 0) {
         return QAHRS_ERR_INVAL;
     }
@@ -252,10 +251,8 @@ int qahrs_magcal_step(qahrs_magcal_t *mc)
     if (part == 0u) {
         return 0;
     }
-    /* part 1: degrees 1-2 and the sums 0..3; part p > 1: the sums 7 p - 10 .. 7 p - 4 */
-    h1 = (uint8_t)(7u * part - 3u);
-    sum_sample(mc, mc->pend, part == MC_PART_LOW, part == MC_PART_LOW ? 0u : (uint8_t)(h1 - 7u),
-               h1);
+    sum_sample(mc, mc->pend, part == MC_PART_LOW, QAHRS_PGM_READ_U8(&part_t[part - 1u]),
+               QAHRS_PGM_READ_U8(&part_t[part]));
     part++;
     mc->pending = (uint8_t)(part == MC_PART_END ? 0u : part);
     return 1;
@@ -264,9 +261,7 @@ int qahrs_magcal_step(qahrs_magcal_t *mc)
 int qahrs_magcal_finish(qahrs_magcal_t *mc)
 {
     int rc = qahrs_magcal_step(mc);
-    if (rc == 1) {
-        while (qahrs_magcal_step(mc) == 1) {
-        }
+    while (qahrs_magcal_step(mc) == 1) {
     }
     return rc;
 }
