@@ -1,8 +1,10 @@
 /* Bench operations of the magnetometer calibration (qahrs_magcal): the per-sample costs that run
- * inside the sensor loop. The one-off solve (~3.7 M cycles) is timed by tests/magcal
+ * inside the sensor loop. The one-off solve (~1.05 M cycles) is timed by tests/magcal
  * (test_magcal_avr) instead: it runs outside the loop and would fail the per-call ODR gates. It
- * is linked here (called untimed in the setup) so that the flash figure of this firmware is the
- * whole module a calibrating firmware carries, not only its sampling half. */
+ * is linked here (called untimed in the setup), with qahrs_magcal_progress(), so that the flash
+ * figure of this firmware is the whole module a calibrating firmware carries, not only its
+ * sampling half (the result conversions, qahrs_magcal_to_model() and the like, serve every
+ * firmware that applies a calibration, calibrating or not, and are not counted). */
 #include "bench.h"
 #include "qahrs/qahrs_magcal.h"
 
@@ -16,9 +18,12 @@ static int rc;
 /* min_step 1: every trajectory reading that moved is accepted (the worst case per call) */
 static void magcal_setup(void)
 {
+    qahrs_magcal_progress_t p;
     qahrs_magcal_start(&mc, 1);
     rc = qahrs_magcal_solve(&mc, &cfg, &work, &res); /* untimed: no samples yet (degenerate) */
     bench_sink(&rc, sizeof rc);
+    rc = qahrs_magcal_progress(&mc, &p); /* untimed: the progress line of a calibration mode */
+    bench_sink(&p, sizeof p);
 }
 
 static void load(uint16_t i)
@@ -75,8 +80,12 @@ static void finish_run(uint16_t i)
 void bench_group_fixed_magcal(void);
 void bench_group_fixed_magcal(void)
 {
-    bench_run_op(PSTR("magcal_add|fixed|qahrs_magcal,@libgcc"), magcal_setup, add_run);
-    bench_run_op(PSTR("magcal_offer|fixed|qahrs_magcal,@libgcc"), magcal_setup, offer_run);
-    bench_run_op(PSTR("magcal_step|fixed|qahrs_magcal,@libgcc"), magcal_setup, step_run);
-    bench_run_op(PSTR("magcal_finish|fixed|qahrs_magcal,@libgcc"), magcal_setup, finish_run);
+    bench_run_op(PSTR("magcal_add|fixed|qahrs_magcal,qahrs_accmul_avr,@libgcc"), magcal_setup,
+                 add_run);
+    bench_run_op(PSTR("magcal_offer|fixed|qahrs_magcal,qahrs_accmul_avr,@libgcc"), magcal_setup,
+                 offer_run);
+    bench_run_op(PSTR("magcal_step|fixed|qahrs_magcal,qahrs_accmul_avr,@libgcc"), magcal_setup,
+                 step_run);
+    bench_run_op(PSTR("magcal_finish|fixed|qahrs_magcal,qahrs_accmul_avr,@libgcc"), magcal_setup,
+                 finish_run);
 }

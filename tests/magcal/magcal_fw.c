@@ -17,6 +17,7 @@ volatile int16_t g_rc;
 qahrs_magcal_t g_mc;
 qahrs_magcal_work_t g_work;
 qahrs_magcal_result_t g_res;
+qahrs_magcal_progress_t g_prog;
 static const qahrs_magcal_config_t g_cfg = QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS;
 
 int main(void)
@@ -60,6 +61,7 @@ int main(void)
             g_rc = (int16_t)rc;
         } else if (op == OP_START) {
             g_rc = (int16_t)qahrs_magcal_start(&g_mc, 0);
+            (void)qahrs_magcal_progress(&g_mc, &g_prog); /* linked as in a calibration mode */
         } else {
             break;
         }

@@ -1,8 +1,9 @@
 /*
  * qahrs_magcal on the ATmega328P (simavr, the shipping -O2 build): bit-exact with the host on
  * whole simulated sessions (the streamed sums and the full result), and the issue's budgets:
- * persistent RAM <= 270 B, per accepted sample <= 9,000 cycles, solve <= 4.5 M cycles, module
- * flash (from the link map) reported against 8 KB.
+ * persistent RAM <= 270 B, per accepted sample <= 9,000 cycles, solve <= 4.5 M cycles, the
+ * module a calibrating firmware links (link map: qahrs_magcal.c and its kernel) <= 8 KB; and
+ * offer / step (the parts for a 952 Hz loop) <= 2,500 cycles each.
  *   test_magcal_avr <magcal_fw.elf> <magcal_fw.map>
  */
 #include <math.h>
@@ -369,7 +370,8 @@ static void test_module_size(void **state)
            "%u B (qahrs_magcal_t)\n",
            flash, flash_sampling, flash - flash_sampling, ram, AVR_STATE_BYTES);
     printf(
-        "[magcal-avr] of it linked into this firmware (start, add, offer, step, finish, solve): "
+        "[magcal-avr] of it linked into this firmware (start, add, offer, step, finish, progress, "
+        "solve): "
         "%lu B\n",
         flash_linked);
     assert_true(flash_linked > flash_sampling && flash_linked <= flash);
@@ -377,10 +379,10 @@ static void test_module_size(void **state)
     assert_true(flash > 1000);
     assert_int_equal(ram, 0);
     assert_true(AVR_STATE_BYTES + ram <= 270);
-    if (flash > 8192) {
-        printf("[magcal-avr] NOTE: module flash %lu B is above the 8 KB target (not met yet)\n",
-               flash);
-    }
+    /* issue 7: the module a calibrating firmware links (sampling, progress, solve) <= 8 KB */
+    printf("[magcal-avr] target: linked module %lu / 8192 B %s\n", flash_linked,
+           flash_linked <= 8192 ? "MET" : "NOT MET");
+    assert_true(flash_linked <= 8192);
 }
 
 /* EEPROM store: blank EEPROM -> no calibration; save + load round trip; one corrupt byte ->
