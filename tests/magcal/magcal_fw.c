@@ -1,4 +1,4 @@
-/* On-target (simavr) firmware for test_magcal_avr: runs qahrs_magcal_add / _solve on readings the
+/* On-target (simavr) firmware for test_magcal_avr: runs qahrs_magcal_add (or _offer + _step) / _solve on readings the
  * host writes into SRAM, each call between cycle markers (exact cycles, painted stack). */
 #include <stdint.h>
 
@@ -9,7 +9,7 @@
 #define OP_SOLVE  2u
 #define OP_START  3u
 #define OP_OFFER  4u
-#define OP_FINISH 5u
+#define OP_STEP   5u
 
 volatile int16_t g_in[3];
 volatile uint8_t g_op;
@@ -17,6 +17,7 @@ volatile int16_t g_rc;
 qahrs_magcal_t g_mc;
 qahrs_magcal_work_t g_work;
 qahrs_magcal_result_t g_res;
+qahrs_magcal_progress_t g_prog;
 static const qahrs_magcal_config_t g_cfg = QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS;
 
 int main(void)
@@ -52,14 +53,15 @@ int main(void)
             rc = qahrs_magcal_offer(&g_mc, r);
             QAHRS_AVRSIM_STOP();
             g_rc = (int16_t)rc;
-        } else if (op == OP_FINISH) {
+        } else if (op == OP_STEP) {
             int rc;
             QAHRS_AVRSIM_START();
-            rc = qahrs_magcal_finish(&g_mc);
+            rc = qahrs_magcal_step(&g_mc);
             QAHRS_AVRSIM_STOP();
             g_rc = (int16_t)rc;
         } else if (op == OP_START) {
             g_rc = (int16_t)qahrs_magcal_start(&g_mc, 0);
+            (void)qahrs_magcal_progress(&g_mc, &g_prog); /* linked as in a calibration mode */
         } else {
             break;
         }
