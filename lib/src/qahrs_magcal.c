@@ -10,14 +10,16 @@
  *
  * The solve (stages 1-8 below) works in v = u - mean (u units, 16 counts) in single-precision
  * float after the exact int64 re-centring; the float part and the reasons it is bit-exact are
- * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr):
- * 8,142 B linked (issue 7: <= 8,192 B) plus 1,316 B of avr-libc float and 544 B of libgcc
- * (8,456 B before the third size round, 8,938 B after the first, 9,893 + 1,518 + 616 B before it;
- * the 64-bit fixed-point solve before that: 18,085 B), solve 1.05 M cycles (before 1.36 M; fixed
- * point 3.7 M), 134 B of stack (154 B before the third size round, 176 B before the second) plus
- * the 670 B work area; add 8,524 cycles worst in the bench, 8,947 (offer + finish) in
- * test_magcal_avr (the looped degree-2 products: +106 cycles per product pass for 150 B); results
- * bit-identical to before (every size round).
+ * described at "float helpers". Measured 2026-12-21 (bench_fixed_magcal.elf, test_magcal_avr;
+ * with the step sampling and its kernel): 7,849 B linked plus the 176 B kernel qahrs_acc_mul24,
+ * 8,025 B (issue 7: <= 8,192 B; start, add, offer, step, finish, progress, solve), plus 1,316 B of
+ * avr-libc float and 468 B of libgcc (before the third size round of the solve: 8,456 B linked
+ * without progress; 8,938 B after the first, 9,893 + 1,518 + 616 B before it; the 64-bit
+ * fixed-point solve before that: 18,085 B), solve 1.05 M cycles (before 1.36 M; fixed point
+ * 3.7 M), 134 B of stack (154 B before the third size round, 176 B before the second) plus the
+ * 670 B work area; add 6,585 cycles worst in the bench (offer 728, step 2,073, finish 7,683),
+ * 8,302 for offer + 4 steps in test_magcal_avr; results bit-identical to before (every size
+ * round).
  */
 #include "qahrs/qahrs_magcal.h"
 

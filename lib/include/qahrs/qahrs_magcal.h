@@ -58,21 +58,20 @@
  * about 1000 samples are accepted.
  *
  * Cost (ATmega328P, avr-gcc 5.4, simavr, tests/magcal/test_magcal_avr and the bench, measured
- * 2026-12-21): state 264 bytes; add <= 8.95 k cycles per accepted sample (offer <= 3.6 k +
- * finish <= 5.5 k), ~0.37 k for a skipped one; solve ~1.05 M cycles (0.066 s), 134 bytes of stack
- * plus the 670-byte work area (transient, caller-provided: it may overlay any other buffer).
+ * 2026-12-21): state 264 bytes; add <= 6.6 k cycles per accepted sample (offer <= 0.73 k, then 4
+ * steps <= 2.09 k each), <= 0.78 k for a skipped one; solve ~1.05 M cycles (0.066 s), 134 bytes of
+ * stack plus the 670-byte work area (transient, caller-provided: it may overlay any other buffer).
  * Flash: on AVR the file is compiled for size without inlining (and -mcall-prologues -mstrict-X,
- * lib/CMakeLists.txt), except the sampling work (-O2): the sampling half is 1.95 KB, the whole
- * object 9.5 KB, 8,142 B of it linked into a firmware that calibrates (bench:
- * bench_fixed_magcal.elf), plus avr-libc's float routines (1,316 B, shared with any other float
- * user; no libm function is used) and 544 B of libgcc 64-bit helpers; in the example firmware's
- * -Os build (thesis_magcal.elf, linker relaxation) 8,730 B + 1,242 B + 1,002 B (measured before
- * the second size round of 2026-12-21). The 64-bit
- * fixed-point solve this replaced was 18,085 B plus 1.1 KB of libgcc. The linked part is within
- * the issue's 8 KB (8,192 B) since the third size round (2026-12-21; it was 8,456 B);
- * tests/magcal/magcal_device_fw.c is also a separate calibration firmware that
- * stores the EEPROM record (port/avr/magcal_store.h) an application loads at boot
- * (qahrs_avr_magcal_load).
+ * lib/CMakeLists.txt), except the sampling work (-O2): the sampling half is 1.70 KB, the whole
+ * module 9.3 KB (with the 176 B kernel qahrs_acc_mul24), 8,025 B of it linked into a firmware that
+ * calibrates (bench: bench_fixed_magcal.elf), plus avr-libc's float routines (1,316 B, shared with
+ * any other float user; no libm function is used) and 468 B of libgcc 64-bit helpers; in the
+ * example firmware's -Os build (thesis_magcal.elf, linker relaxation) 8,730 B + 1,242 B + 1,002 B
+ * (measured before the second size round of 2026-12-21). The 64-bit fixed-point solve this replaced
+ * was 18,085 B plus 1.1 KB of libgcc. The linked part is within the issue's 8 KB (8,192 B) since
+ * the third size round (2026-12-21; 8,456 B linked before it); tests/magcal/magcal_device_fw.c
+ * is also a separate calibration firmware that stores the EEPROM record (port/avr/magcal_store.h)
+ * an application loads at boot (qahrs_avr_magcal_load).
  */
 #ifndef QAHRS_MAGCAL_H
 #define QAHRS_MAGCAL_H
