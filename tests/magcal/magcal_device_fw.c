@@ -115,7 +115,7 @@ static void session(void)
         if (qahrs_lsm9ds1_read_mag_raw(&dev, raw) != QAHRS_OK) {
             continue;
         }
-        /* the add (<= 8.95 k cycles) fits this 80 Hz loop; a faster loop would offer()/finish() */
+        /* the add (<= 6.6 k cycles) fits this 80 Hz loop; a faster loop would offer()/step() */
         (void)qahrs_magcal_add(&mc, raw);
         (void)qahrs_magcal_progress(&mc, &p);
         if (p.accepted >= next || p.full) {

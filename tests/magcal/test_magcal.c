@@ -377,6 +377,75 @@ static void test_sums_exact_and_order_independent(void **state)
     printf("[magcal] state size %zu bytes on this host\n", sizeof(qahrs_magcal_t));
 }
 
+/* The sampling in parts (offer, then one step per loop iteration) gives the sums, count and
+ * coverage of qahrs_magcal_add() for the same readings, with skipped and out-of-range readings in
+ * the stream; 4 parts per accepted sample; while one waits, offer() skips and solve() refuses. */
+static void test_parts_equal_add(void **state)
+{
+    ms_rng_t rng;
+    ms_sensor_t sen;
+    ms_session_t ses = {MS_HAND, 30, 80, 1200, 0};
+    qahrs_magcal_t a, b;
+    qahrs_magcal_work_t w;
+    qahrs_magcal_result_t res;
+    const qahrs_magcal_config_t cfg = QAHRS_MAGCAL_CONFIG_LSM9DS1_4GS;
+    int k, accepted = 0, skipped = 0, ranged = 0;
+    (void)state;
+    ms_seed(&rng, 4321);
+    ms_random_sensor(&rng, &sen);
+    ms_generate(&rng, &sen, &ses, g_raw);
+    for (k = 100; k < 1200; k += 97) { /* a dwell (skipped) and a reading out of range */
+        g_raw[k][0] = g_raw[k - 1][0];
+        g_raw[k][1] = g_raw[k - 1][1];
+        g_raw[k][2] = g_raw[k - 1][2];
+        if (k % 2 == 0) {
+            g_raw[k + 1][1] = (int16_t)(g_raw[0][1] + (g_raw[0][1] > 0 ? -16400 : 16400));
+        }
+    }
+    qahrs_magcal_start(&a, 0);
+    qahrs_magcal_start(&b, 0);
+    for (k = 0; k < 1200; k++) {
+        int rc_a = qahrs_magcal_add(&a, g_raw[k]);
+        int rc_b = qahrs_magcal_offer(&b, g_raw[k]);
+        int parts = 0;
+        assert_int_equal(rc_b, rc_a);
+        if (rc_b == 1) {
+            assert_int_equal(qahrs_magcal_offer(&b, g_raw[(k + 7) % 1200]), 0); /* waits */
+            assert_int_equal(qahrs_magcal_solve(&b, &cfg, &w, &res), QAHRS_ERR_STATE);
+            while (qahrs_magcal_step(&b) == 1) {
+                parts++;
+            }
+            accepted++;
+        }
+        skipped += rc_b == 0;
+        ranged += rc_b == QAHRS_ERR_RANGE;
+        assert_int_equal(parts, rc_b == 1 ? 4 : 0);
+        assert_int_equal(qahrs_magcal_step(&b), 0);
+    }
+    assert_true(accepted > 200 && skipped > 5 && ranged > 3);
+    assert_memory_equal(a.s1, b.s1, sizeof(a.s1));
+    assert_memory_equal(a.s2, b.s2, sizeof(a.s2));
+    assert_memory_equal(a.s34, b.s34, sizeof(a.s34));
+    assert_int_equal(a.n, b.n);
+    assert_int_equal(a.bins, b.bins);
+    assert_int_equal(a.rejected, b.rejected);
+    assert_memory_equal(a.last, b.last, sizeof(a.last));
+    /* finish() does what is left: one step, then the rest */
+    assert_int_equal(qahrs_magcal_offer(&b, g_raw[5]), 1);
+    assert_int_equal(qahrs_magcal_step(&b), 1);
+    assert_int_equal(qahrs_magcal_finish(&b), 1);
+    assert_int_equal(qahrs_magcal_finish(&b), 0);
+    assert_int_equal(qahrs_magcal_add(&a, g_raw[5]), 1);
+    assert_memory_equal(a.s34, b.s34, sizeof(a.s34));
+    assert_int_equal(qahrs_magcal_step(NULL), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_magcal_finish(NULL), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_magcal_offer(NULL, g_raw[0]), QAHRS_ERR_INVAL);
+    assert_int_equal(qahrs_magcal_offer(&b, NULL), QAHRS_ERR_INVAL);
+    printf("[magcal] in parts: %d accepted (4 steps each), %d skipped, %d out of range: the same "
+           "sums as add()\n",
+           accepted, skipped, ranged);
+}
+
 static void test_acceptance_rule(void **state)
 {
     qahrs_magcal_t mc;
@@ -612,6 +681,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sums_exact_and_order_independent),
+        cmocka_unit_test(test_parts_equal_add),
         cmocka_unit_test(test_acceptance_rule),
         cmocka_unit_test(test_degenerate_input),
         cmocka_unit_test(test_apply_and_matlab_form),

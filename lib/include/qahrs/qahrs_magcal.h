@@ -65,9 +65,9 @@
  * lib/CMakeLists.txt), except the sampling work (-O2): the sampling half is 1.70 KB, the whole
  * module 9.3 KB (with the 176 B kernel qahrs_acc_mul24), 8,025 B of it linked into a firmware that
  * calibrates (bench: bench_fixed_magcal.elf), plus avr-libc's float routines (1,316 B, shared with
- * any other float user; no libm function is used) and 468 B of libgcc 64-bit helpers; in the
- * example firmware's -Os build (thesis_magcal.elf, linker relaxation) 8,730 B + 1,242 B + 1,002 B
- * (measured before the second size round of 2026-12-21). The 64-bit fixed-point solve this replaced
+ * any other float user; no libm function is used) and 468 B of libgcc 64-bit helpers (the
+ * example firmware builds its calibration mode as one -Os LTO program, thesis_magcal.elf:
+ * 36,858 B in all, port/avr/README.md). The 64-bit fixed-point solve this replaced
  * was 18,085 B plus 1.1 KB of libgcc. The linked part is within the issue's 8 KB (8,192 B) since
  * the third size round (2026-12-21; 8,456 B linked before it); tests/magcal/magcal_device_fw.c
  * is also a separate calibration firmware that stores the EEPROM record (port/avr/magcal_store.h)
