@@ -31,7 +31,7 @@ if(NOT QAHRS_AVR)
       set(_elf "${_fwdir}/thesis.elf")
       # The two-image flow on a 328P (issue 7): the separate calibration firmware of tests/magcal
       # writes the EEPROM record that thesis.elf / thesis_thf.elf load at boot.
-      set(_recfw "${QAHRS_AVR_BINARY_DIR}/tests/magcal/magcal_device_fw.elf")
+      set(_recfw "${QAHRS_AVR_BINARY_DIR}/port/avr/examples/calibrate/calibrate.elf")
       qahrs_add_host_test(test_firmware_sim SOURCES test_firmware_sim.c
                           LIBS qahrs_vlsm9ds1 qahrs PkgConfig::CMOCKA m
                           ARGS --record-fw "${_recfw}" "${_elf}" "${_fwdir}/thesis_o2.elf"
@@ -116,5 +116,13 @@ if(NOT QAHRS_AVR)
       set_tests_properties(test_firmware_size_${fw} PROPERTIES LABELS "avr;firmware" TIMEOUT 30
                            SKIP_REGULAR_EXPRESSION "SKIPPED: flash")
     endforeach()
+    # The calibration firmware of the two-image flow (port/avr/examples/calibrate) must fit an Uno
+    # too; its static RAM holds the solve's 670-byte work area (<= 1,536 B: 512 B for the stack).
+    add_test(NAME test_firmware_size_calibrate
+             COMMAND ${CMAKE_COMMAND}
+                     -DELF=${QAHRS_AVR_BINARY_DIR}/port/avr/examples/calibrate/calibrate.elf
+                     -DAVR_SIZE=${QAHRS_HOST_AVR_SIZE} -DFLASH_LIMIT=31744 -DRAM_LIMIT=1536
+                     -DSOFT=0 -DPENDING=0 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
+    set_tests_properties(test_firmware_size_calibrate PROPERTIES LABELS "avr;firmware" TIMEOUT 30)
   endif()
 endif()

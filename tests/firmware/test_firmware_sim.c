@@ -7,7 +7,7 @@
  *  - no sensor, a wrong WHO_AM_I, a dead magnetometer: a clear message, retried, no hang;
  *  - motion during the still calibration is detected and reported.
  * Every build loads the stored magnetometer calibration at boot (APP_MAGCAL_LOAD): blank and
- * corrupt EEPROM reported; with --record-fw <magcal_device_fw.elf> also the two-image flow of a
+ * corrupt EEPROM reported; with --record-fw <calibrate.elf> also the two-image flow of a
  * 328P: the separate calibration firmware (tests/magcal) runs its by-hand session, the record it
  * stores is put into this firmware's EEPROM, loaded at boot, and the heading is within 1 deg RMS
  * of the truth under a distortion unlike app_config.h's, at 59.5 and at 119 Hz (and far off with
@@ -899,7 +899,7 @@ static double printed_heading_rms(const vlsm9ds1_t *v, const qahrs_sim_sample_t 
 
 /* ---- the two-image flow on a 328P: calibration firmware, then the attitude firmware ---- */
 
-static const char *g_record_fw; /* tests/magcal's magcal_device_fw.elf (--record-fw), or NULL */
+static const char *g_record_fw; /* port/avr/examples/calibrate's calibrate.elf, or NULL */
 static uint8_t g_record[QAHRS_MAGCAL_RECORD_BYTES];
 static int g_have_record;
 
@@ -1331,7 +1331,7 @@ static long flash_bytes(const char *path)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s [--skip-if-too-big] [--magcal] [--record-fw magcal_device_fw.elf] "
+        fprintf(stderr, "usage: %s [--skip-if-too-big] [--magcal] [--record-fw calibrate.elf] "
                 "thesis.elf [thesis_o2.elf]\n",
                 argv[0]);
         return 2;

@@ -12,20 +12,6 @@ if(QAHRS_AVR)
                              "${PROJECT_SOURCE_DIR}/port/avr")
   target_link_libraries(magcal_store_fw PRIVATE qahrs qahrs_warnings)
   set_target_properties(magcal_store_fw PROPERTIES SUFFIX ".elf")
-  # The on-device calibration flow against the virtual LSM9DS1 (test_magcal_firmware): a separate
-  # calibration firmware (the module does not fit next to the thesis firmware), built plain and
-  # with an EEPROM image holding a corrupt record.
-  if(TARGET qahrs_avr)
-    foreach(_v magcal_device_fw magcal_device_fw_corrupt)
-      add_executable(${_v} magcal_device_fw.c "${PROJECT_SOURCE_DIR}/port/avr/magcal_store.c"
-                           "${PROJECT_SOURCE_DIR}/port/avr/magcal_report.c")
-      target_include_directories(${_v} PRIVATE "${PROJECT_SOURCE_DIR}/port/avr")
-      target_link_libraries(${_v} PRIVATE qahrs qahrs_avr qahrs_warnings)
-      target_link_options(${_v} PRIVATE "-Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${_v}.map")
-      set_target_properties(${_v} PROPERTIES SUFFIX ".elf")
-    endforeach()
-    target_compile_definitions(magcal_device_fw_corrupt PRIVATE MCF_PRELOAD_CORRUPT=1)
-  endif()
 else()
   add_library(qahrs_magcal_session STATIC magcal_session.c)
   target_include_directories(qahrs_magcal_session PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -56,12 +42,12 @@ else()
     # libsimavr 1.6 leaks its IRQ tables (nothing in its API frees them): LeakSanitizer off here.
     set_property(TEST test_magcal_avr APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   endif()
-  # The calibration firmware against the virtual LSM9DS1 (target of tests/firmware).
+  # The calibration firmware (port/avr/examples/calibrate) against the virtual LSM9DS1.
   if(TARGET qahrs_vlsm9ds1 AND QAHRS_BUILD_AVR)
-    set(_fw "${QAHRS_AVR_BINARY_DIR}/tests/magcal")
+    set(_fw "${QAHRS_AVR_BINARY_DIR}/port/avr/examples/calibrate")
     qahrs_add_host_test(test_magcal_firmware SOURCES test_magcal_firmware.c
                         LIBS qahrs_vlsm9ds1 qahrs_magcal_session PkgConfig::CMOCKA m
-                        ARGS "${_fw}/magcal_device_fw.elf" "${_fw}/magcal_device_fw_corrupt.elf"
+                        ARGS "${_fw}/calibrate.elf" "${_fw}/calibrate_corrupt.elf"
                         LABELS "avr;firmware" TIMEOUT 300)
     # libsimavr leaks (see above): LeakSanitizer off for this simavr runner too.
     set_property(TEST test_magcal_firmware APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")

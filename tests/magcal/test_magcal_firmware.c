@@ -1,6 +1,6 @@
 /*
  * On-device magnetometer calibration, end to end in simulation: the calibration firmware
- * (magcal_device_fw.c, ATmega328P in simavr) against the virtual LSM9DS1 (sim/vlsm9ds1) fed by
+ * (port/avr/examples/calibrate, ATmega328P in simavr) against the virtual LSM9DS1 (sim/vlsm9ds1) fed by
  * the project simulator's by-hand session (qahrs_sim HAND_ROTATION with its default +-45 deg
  * tilt, 120 s, magnetometer noise 3.5 mgauss) through a random hard iron (up to 3x the field)
  * and soft iron (10-20 %, coupled):
@@ -14,7 +14,7 @@
  * Seed 4201 (MCF_SEED overrides). Measured while writing this test, seeds 4201/4203/4204/4205:
  * 0.36/0.29/0.34/0.46 deg; the same sessions at only +-30 deg tilt gave 1.41/1.19/0.77/0.16 deg
  * (the offset along the field is then poorly determined, see qahrs_magcal.h): tilt more.
- *   test_magcal_firmware <magcal_device_fw.elf> <magcal_device_fw_corrupt.elf>
+ *   test_magcal_firmware <calibrate.elf> <calibrate_corrupt.elf>
  */
 #include <math.h>
 #include <setjmp.h>
@@ -187,7 +187,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_calibration_mode_stores_and_boot_loads),
     };
     if (argc < 3) {
-        fprintf(stderr, "usage: %s magcal_device_fw.elf magcal_device_fw_corrupt.elf\n", argv[0]);
+        fprintf(stderr, "usage: %s calibrate.elf calibrate_corrupt.elf\n", argv[0]);
         return 2;
     }
     g_elf = argv[1];

@@ -69,7 +69,7 @@
  * example firmware builds its calibration mode as one -Os LTO program, thesis_magcal.elf:
  * 36,858 B in all, port/avr/README.md). The 64-bit fixed-point solve this replaced
  * was 18,085 B plus 1.1 KB of libgcc. The linked part is within the issue's 8 KB (8,192 B) since
- * the third size round (2026-12-21; 8,456 B linked before it); tests/magcal/magcal_device_fw.c
+ * the third size round (2026-12-21; 8,456 B linked before it); port/avr/examples/calibrate
  * is also a separate calibration firmware that stores the EEPROM record (port/avr/magcal_store.h)
  * an application loads at boot (qahrs_avr_magcal_load).
  */

@@ -77,7 +77,7 @@
 
 /* ---- stored magnetometer calibration and calibration mode (issue 7) ---- */
 /** 1 (default): at boot the EEPROM record (port/avr/magcal_store.h: version + CRC, written by
- * the calibration mode or by the separate calibration firmware tests/magcal/magcal_device_fw.c)
+ * the calibration mode or by the separate calibration firmware port/avr/examples/calibrate)
  * replaces the calibration below; blank, corrupt or for another full scale: reported, the
  * numbers below stay (app_magcal.h). 0: the numbers below only. APP_MAGCAL = 1 implies it. */
 #ifndef APP_MAGCAL_LOAD

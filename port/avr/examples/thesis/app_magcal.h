@@ -9,7 +9,7 @@
  * blank EEPROM, a bad CRC or version, or a record for another full scale is reported ("# magcal:
  * no stored calibration (<why>): using app_config.h") and the app_config.h calibration stays in
  * use. The record may come from the calibration mode or from the separate calibration firmware
- * (tests/magcal/magcal_device_fw.c, the two-image flow on a 328P, where the mode does not fit).
+ * (port/avr/examples/calibrate, the two-image flow on a 328P, where the mode does not fit).
  *
  * Commands of the calibration mode (APP_MAGCAL = 1):
  *   magcal          start a session: rotate the board through all headings, tilting it (the

@@ -1,7 +1,7 @@
 /*
  * Boot-time load of the stored magnetometer calibration (see app_magcal.h), in every build with
  * APP_MAGCAL_LOAD = 1 (the default): the EEPROM record written by the calibration mode
- * (thesis_magcal.elf) or by the separate calibration firmware (tests/magcal/magcal_device_fw.c,
+ * (thesis_magcal.elf) or by the separate calibration firmware (port/avr/examples/calibrate,
  * which fits a 328P) replaces the app_config.h calibration; a blank EEPROM, a bad CRC or version,
  * or a record for another full scale is reported and app_config.h stays in use.
  * Needs only the record check (port/avr/magcal_store.c qahrs_avr_magcal_read: magic, version and

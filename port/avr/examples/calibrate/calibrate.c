@@ -1,8 +1,9 @@
 /*
- * Calibration firmware for the simulated-device test (test_magcal_firmware): the on-device
- * magnetometer calibration flow on an ATmega328P + LSM9DS1, as a separate program because the
- * module (~9.9 KB linked plus 1.5 KB of float routines, see qahrs_magcal.h) does not fit next to
- * the ~29 KB thesis firmware.
+ * Calibration firmware for an Uno (ATmega328P + LSM9DS1, the thesis board and wiring,
+ * port/avr/README.md): the on-device magnetometer calibration flow as a program of its own,
+ * because the module (8.0 KB linked plus 1.3 KB of float routines, see qahrs_magcal.h) does not
+ * fit next to the ~30 KB thesis firmware. Tested against the virtual LSM9DS1 in simavr
+ * (tests/magcal/test_magcal_firmware, and tests/firmware's two-image flow).
  *
  * Boot: load the EEPROM record (port/avr/magcal_store.c, version + CRC) and report it, or report
  * "no calibration" (blank, other version, bad CRC). UART commands (115200 8N1, one per line):
@@ -14,7 +15,7 @@
  *   reboot  reset through the watchdog (the record is then loaded as at power-up).
  * Lines: "# magcal ..." messages; "M S <9 x Q16> h <3 x counts>" the calibration in use.
  * Built twice: plain, and with MCF_PRELOAD_CORRUPT (an EEPROM image holding a record whose CRC
- * does not match, for the bad-CRC boot). Flash 19.1 KB of 32 KB, RAM 1.3 KB of 2 KB (the solve's
+ * does not match, for the bad-CRC boot). Flash 16.8 KB of 32 KB, RAM 1.3 KB of 2 KB (the solve's
  * 670-byte work area is static here; measured 2026-12-21).
  */
 #include <avr/eeprom.h>
