@@ -8,7 +8,7 @@ if(NOT QAHRS_AVR)
 
   # The calibration mode's sampling (app_magcal_tick) replayed on the host at every loop rate.
   if(TARGET qahrs_sim)
-    qahrs_add_host_test(test_magcal_loop_rates SOURCES test_magcal_loop_rates.c
+    qahrs_add_host_test(test_magcal_loop_rates SOURCES test_magcal_loop_rates.c heading_check.c
                         LIBS qahrs_sim qahrs PkgConfig::CMOCKA m TIMEOUT 120 LABELS firmware)
     target_include_directories(test_magcal_loop_rates PRIVATE
                                "${PROJECT_SOURCE_DIR}/port/avr/examples/thesis")
@@ -32,7 +32,7 @@ if(NOT QAHRS_AVR)
       # The two-image flow on a 328P (issue 7): the separate calibration firmware of tests/magcal
       # writes the EEPROM record that thesis.elf / thesis_thf.elf load at boot.
       set(_recfw "${QAHRS_AVR_BINARY_DIR}/port/avr/examples/calibrate/calibrate.elf")
-      qahrs_add_host_test(test_firmware_sim SOURCES test_firmware_sim.c
+      qahrs_add_host_test(test_firmware_sim SOURCES test_firmware_sim.c heading_check.c
                           LIBS qahrs_vlsm9ds1 qahrs PkgConfig::CMOCKA m
                           ARGS --record-fw "${_recfw}" "${_elf}" "${_fwdir}/thesis_o2.elf"
                           TIMEOUT 900

@@ -37,6 +37,7 @@
 
 #include "app_config.h"
 #include "qahrs/qahrs_magcal.h"
+#include "heading_check.h"
 #include "qahrs_sim.h"
 #include "vlsm9ds1.h"
 
@@ -142,15 +143,6 @@ static qahrs_sim_sample_t *make_traj(qahrs_sim_scenario_t motion, double t_still
 }
 
 /* ---- UART parsing ---- */
-
-static qahrs_sim_quat_t euler_to_quat(double roll, double pitch, double yaw)
-{
-    /* ZYX: q = qz(yaw) qy(pitch) qx(roll) */
-    qahrs_sim_quat_t qx = {cos(roll / 2), sin(roll / 2), 0, 0};
-    qahrs_sim_quat_t qy = {cos(pitch / 2), 0, sin(pitch / 2), 0};
-    qahrs_sim_quat_t qz = {cos(yaw / 2), 0, 0, sin(yaw / 2)};
-    return qahrs_sim_qmul(qz, qahrs_sim_qmul(qy, qx));
-}
 
 static size_t count(const char *hay, const char *needle)
 {
@@ -263,7 +255,7 @@ static void run_attitude_opt(double rate, const char *boot_cmd, double t_still, 
         if (t < t_still + 1.0) {
             continue; /* convergence: warm-up at rest, then the first second of motion */
         }
-        qahrs_sim_quat_t qe = euler_to_quat(r * DEG, pt * DEG, y * DEG);
+        qahrs_sim_quat_t qe = hc_euler_to_quat(r * DEG, pt * DEG, y * DEG);
         double e = qahrs_sim_angle_deg(qe, g_traj[idx].q);
         sum2 += e * e;
         used++;
@@ -710,12 +702,8 @@ static void test_o2_and_os_builds_print_identical_attitudes(void **state)
  * symmetric soft iron with 8-15 % scale and coupling, hard iron of about the field's size. */
 static void other_iron(qahrs_sim_config_t *c)
 {
-    static const double w[3][3] = {{1.12, 0.06, -0.04}, {0.06, 0.91, 0.05}, {-0.04, 0.05, 1.08}};
-    static const double h[3] = {0.21, -0.34, 0.17};
     sensor_errors(c);
-    c->mag_noise_gauss = 0.0035; /* LSM9DS1-like (3.2 / 4.1 mgauss) */
-    memcpy(c->soft_iron, w, sizeof w);
-    memcpy(c->hard_iron_gauss, h, sizeof h);
+    hc_other_iron(c); /* heading_check.c: shared with test_magcal_loop_rates */
 }
 
 /* Tilt of the sensor's z axis from the earth's up, degrees. */
@@ -784,57 +772,12 @@ static qahrs_sim_sample_t *make_magcal_traj(double t_still, double t_hand, doubl
     return all;
 }
 
-static void qrot(qahrs_sim_quat_t q, const double v[3], double out[3])
-{
-    /* v_E = q v_S q* */
-    qahrs_sim_quat_t p = {0, v[0], v[1], v[2]};
-    qahrs_sim_quat_t qc = {q.w, -q.x, -q.y, -q.z};
-    qahrs_sim_quat_t r = qahrs_sim_qmul(q, qahrs_sim_qmul(p, qc));
-    out[0] = r.x;
-    out[1] = r.y;
-    out[2] = r.z;
-}
-
-/* Heading RMS (deg) of the device's calibration m = S (raw - h) against the true distortion,
- * with the true attitude for tilt compensation: headings 0..350 step 10 at level and at `tl` deg
- * roll or pitch either way, noise-free readings (0.14 mgauss counts, not rounded). */
-static double cal_heading_rms_at(const qahrs_sim_config_t *c, const double S[3][3],
-                                 const double h_counts[3], double tl)
-{
-    const double dip = c->dip_deg * DEG;
-    const double be[3] = {c->field_gauss * cos(dip), 0.0, -c->field_gauss * sin(dip)};
-    const double tilt[5][2] = {{0, 0}, {tl, 0}, {-tl, 0}, {0, tl}, {0, -tl}};
-    double sum2 = 0;
-    int n = 0;
-    for (int t = 0; t < 5; t++) {
-        for (int yd = 0; yd < 360; yd += 10) {
-            qahrs_sim_quat_t q = euler_to_quat(tilt[t][0] * DEG, tilt[t][1] * DEG, yd * DEG);
-            qahrs_sim_quat_t qc = {q.w, -q.x, -q.y, -q.z};
-            double bs[3], raw[3], m[3], me[3];
-            qrot(qc, be, bs); /* earth field in the sensor frame */
-            for (int i = 0; i < 3; i++) {
-                raw[i] = (c->soft_iron[i][0] * bs[0] + c->soft_iron[i][1] * bs[1] +
-                          c->soft_iron[i][2] * bs[2] + c->hard_iron_gauss[i]) /
-                             0.00014 -
-                         h_counts[i];
-            }
-            for (int i = 0; i < 3; i++) {
-                m[i] = S[i][0] * raw[0] + S[i][1] * raw[1] + S[i][2] * raw[2];
-            }
-            qrot(q, m, me); /* back to the earth frame with the true attitude */
-            double e = atan2(me[1], me[0]) / DEG; /* the true field points along +x (north) */
-            sum2 += e * e;
-            n++;
-        }
-    }
-    return sqrt(sum2 / n);
-}
-
-/* cal_heading_rms_at() at level and 30 deg tilts (where the heading is checked) */
+/* Heading RMS (deg) of the device's calibration m = S (raw - h) against the true distortion
+ * (heading_check.c) at level and 30 deg tilts, where the heading is checked. */
 static double cal_heading_rms(const qahrs_sim_config_t *c, const double S[3][3],
                               const double h_counts[3])
 {
-    return cal_heading_rms_at(c, S, h_counts, 30.0);
+    return hc_heading_rms(c, S, h_counts, 30.0);
 }
 
 static int parse_m_line(const char *u, double S[3][3], double h[3])
@@ -887,7 +830,8 @@ static double printed_heading_rms(const vlsm9ds1_t *v, const qahrs_sim_sample_t 
         }
         const qahrs_sim_quat_t q = traj[idx].q;
         const qahrs_sim_quat_t qi = {q.w, -q.x, -q.y, -q.z};
-        const qahrs_sim_quat_t d = qahrs_sim_qmul(euler_to_quat(ro * DEG, pi * DEG, ya * DEG), qi);
+        const qahrs_sim_quat_t d =
+            qahrs_sim_qmul(hc_euler_to_quat(ro * DEG, pi * DEG, ya * DEG), qi);
         double e = fabs(wrap180(2.0 * atan2(d.z, d.w) / DEG));
         sum2 += e * e;
         (*used)++;
@@ -1238,7 +1182,7 @@ static void magcal_session_flow(double rate, const char *boot_cmd)
     printf("  device calibration vs true distortion: heading RMS %.3f deg (level and 30 deg "
            "tilts, all headings; at 60 deg tilts, beyond the session's +-45 deg and not checked: "
            "%.3f deg)\n",
-           rms_cal, cal_heading_rms_at(&c, S, h, 60.0));
+           rms_cal, hc_heading_rms(&c, S, h, 60.0));
     assert_true(rms_cal < 1.0);
 
     /* the record in EEPROM, read back and checked on the host */

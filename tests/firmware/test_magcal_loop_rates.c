@@ -32,19 +32,15 @@
 #include <cmocka.h>
 
 #include "app_config.h"
+#include "heading_check.h"
 #include "qahrs/qahrs_magcal.h"
 #include "qahrs_sim.h"
 
-#define DEG        (3.14159265358979323846 / 180.0)
 #define MAG_HZ     80.0   /* APP_MAG_ODR */
 #define LSB_GAUSS  0.00014 /* +-4 gauss */
 #define T_START    2.0    /* "magcal" sent (the board at rest until then) */
 #define T_HAND     120.0  /* rotation by hand; "magcal end" 0.5 s before its end */
 #define N_SESSIONS 30
-
-/* test_firmware_sim's other_iron(): symmetric soft iron 8-15 %, hard iron about the field */
-static const double W[3][3] = {{1.12, 0.06, -0.04}, {0.06, 0.91, 0.05}, {-0.04, 0.05, 1.08}};
-static const double H[3] = {0.21, -0.34, 0.17};
 
 /* still T_START s (level), then T_HAND s by hand; the magnetometer's samples at 80 Hz */
 static qahrs_sim_sample_t *session_data(uint32_t seed, size_t *n_out)
@@ -55,9 +51,7 @@ static qahrs_sim_sample_t *session_data(uint32_t seed, size_t *n_out)
     qahrs_sim_default_config(&c[1], QAHRS_SIM_HAND_ROTATION, MAG_HZ, T_HAND);
     for (int k = 0; k < 2; k++) {
         c[k].noise = 1;
-        c[k].mag_noise_gauss = 0.0035;
-        memcpy(c[k].soft_iron, W, sizeof W);
-        memcpy(c[k].hard_iron_gauss, H, sizeof H);
+        hc_other_iron(&c[k]); /* test_firmware_sim's distortion (heading_check.c) */
         c[k].seed = seed + (uint32_t)k;
         c[k].q0 = (qahrs_sim_quat_t){1, 0, 0, 0};
         n[k] = qahrs_sim_count(&c[k]);
@@ -108,50 +102,22 @@ static int run_session(const qahrs_sim_sample_t *s, size_t n, double hz, qahrs_m
     return qahrs_magcal_solve(&mc, &cfg, &work, r);
 }
 
-static void qrot(qahrs_sim_quat_t q, const double v[3], double out[3])
-{
-    qahrs_sim_quat_t p = {0, v[0], v[1], v[2]};
-    qahrs_sim_quat_t qc = {q.w, -q.x, -q.y, -q.z};
-    qahrs_sim_quat_t t = qahrs_sim_qmul(q, qahrs_sim_qmul(p, qc));
-    out[0] = t.x;
-    out[1] = t.y;
-    out[2] = t.z;
-}
-
-/* Heading RMS (deg) of m = S (raw - h) against the true distortion, true attitude for tilt
- * compensation, headings 0..350 step 10 at level and 30 deg roll or pitch either way (as
- * test_firmware_sim's cal_heading_rms) */
+/* Heading RMS (deg) of m = S (raw - h) against the sessions' distortion and field (qahrs_sim's
+ * default), headings 0..350 step 10 at level and 30 deg roll or pitch either way (heading_check.c,
+ * as test_firmware_sim checks the device's calibration) */
 static double heading_rms(const qahrs_magcal_result_t *r)
 {
-    const double tilt[5][2] = {{0, 0}, {30, 0}, {-30, 0}, {0, 30}, {0, -30}};
-    const double dip = 65.0 * DEG; /* qahrs_sim's default field */
-    const double be[3] = {0.5 * cos(dip), 0.0, -0.5 * sin(dip)};
-    double sum2 = 0;
-    int cnt = 0;
-    for (int t = 0; t < 5; t++) {
-        for (int yd = 0; yd < 360; yd += 10) {
-            const double ro = tilt[t][0] * DEG, pi = tilt[t][1] * DEG, ya = yd * DEG;
-            qahrs_sim_quat_t qx = {cos(ro / 2), sin(ro / 2), 0, 0};
-            qahrs_sim_quat_t qy = {cos(pi / 2), 0, sin(pi / 2), 0};
-            qahrs_sim_quat_t qz = {cos(ya / 2), 0, 0, sin(ya / 2)};
-            qahrs_sim_quat_t q = qahrs_sim_qmul(qz, qahrs_sim_qmul(qy, qx));
-            qahrs_sim_quat_t qc = {q.w, -q.x, -q.y, -q.z};
-            double bs[3], d[3], m[3], me[3];
-            qrot(qc, be, bs);
-            for (int i = 0; i < 3; i++) {
-                d[i] = (W[i][0] * bs[0] + W[i][1] * bs[1] + W[i][2] * bs[2] + H[i]) / LSB_GAUSS -
-                       r->h[i] / 65536.0;
-            }
-            for (int i = 0; i < 3; i++) {
-                m[i] = (r->s[i][0] * d[0] + r->s[i][1] * d[1] + r->s[i][2] * d[2]) / 1073741824.0;
-            }
-            qrot(q, m, me);
-            double e = atan2(me[1], me[0]) / DEG; /* the field points north */
-            sum2 += e * e;
-            cnt++;
+    qahrs_sim_config_t c;
+    double S[3][3], h[3];
+    qahrs_sim_default_config(&c, QAHRS_SIM_HAND_ROTATION, MAG_HZ, T_HAND);
+    hc_other_iron(&c);
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            S[i][j] = r->s[i][j] / 1073741824.0;
         }
+        h[i] = r->h[i] / 65536.0;
     }
-    return sqrt(sum2 / cnt);
+    return hc_heading_rms(&c, S, h, 30.0);
 }
 
 static int cmp_double(const void *a, const void *b)
