@@ -1,4 +1,4 @@
-/* The result line of a magnetometer calibration solve (see magcal_report.h). */
+/* The progress and result lines of a magnetometer calibration (see magcal_report.h). */
 #include "magcal_report.h"
 
 #include <avr/pgmspace.h>
@@ -10,6 +10,15 @@ static void put_q16_P(const char *name_P, fix16_t v, uint8_t dec)
 {
     qahrs_avr_uart_puts_P(name_P);
     qahrs_avr_uart_put_q16(v, dec);
+}
+
+void qahrs_avr_magcal_print_progress(const qahrs_magcal_progress_t *p)
+{
+    qahrs_avr_uart_puts_P(PSTR("# magcal: progress n="));
+    qahrs_avr_uart_put_i32(p->accepted);
+    qahrs_avr_uart_puts_P(PSTR(" coverage="));
+    qahrs_avr_uart_put_i32(p->coverage_pct);
+    qahrs_avr_uart_puts_P(PSTR("%\r\n"));
 }
 
 void qahrs_avr_magcal_print_result(int rc, const qahrs_magcal_result_t *r)

@@ -1,9 +1,9 @@
 /**
  * @file magcal_report.h
- * @brief The result line of a magnetometer calibration solve on the UART (AVR firmware).
+ * @brief The progress and result lines of a magnetometer calibration on the UART (AVR firmware).
  *
  * One printer for every firmware that runs the calibration (the example firmware's calibration
- * mode, the calibration firmware of the tests), so that hosts and tests parse one format.
+ * mode, the calibration firmware examples/calibrate), so that hosts and tests parse one format.
  */
 #ifndef QAHRS_AVR_MAGCAL_REPORT_H
 #define QAHRS_AVR_MAGCAL_REPORT_H
@@ -17,5 +17,8 @@
  * @param r   its result (the quality figures are printed whatever rc is)
  */
 void qahrs_avr_magcal_print_result(int rc, const qahrs_magcal_result_t *r);
+
+/** @brief Print "# magcal: progress n=<accepted> coverage=<coverage_pct>%\r\n". */
+void qahrs_avr_magcal_print_progress(const qahrs_magcal_progress_t *p);
 
 #endif

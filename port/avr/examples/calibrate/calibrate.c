@@ -120,11 +120,7 @@ static void session(void)
         (void)qahrs_magcal_add(&mc, raw);
         (void)qahrs_magcal_progress(&mc, &p);
         if (p.accepted >= next || p.full) {
-            say(PSTR("# magcal: progress n="));
-            qahrs_avr_uart_put_i32(p.accepted);
-            say(PSTR(" coverage="));
-            qahrs_avr_uart_put_i32(p.coverage_pct);
-            say(PSTR("%\r\n"));
+            qahrs_avr_magcal_print_progress(&p);
             next = (uint16_t)(next + 100u);
         }
         if (p.accepted >= TARGET_SAMPLES || p.full) {

@@ -46,7 +46,7 @@ static void say(const char *s)
     qahrs_avr_uart_puts_P(s);
 }
 
-/* The solve, with its work area on the stack (879 bytes, only while it runs). */
+/* The solve, with its work area on the stack (670 bytes, only while it runs). */
 static __attribute__((noinline)) void solve(void)
 {
     static const qahrs_magcal_config_t cfg = {APP_MAG_LSB_UGAUSS, {3200u, 3200u, 4100u}};
@@ -86,11 +86,7 @@ uint8_t app_magcal_tick(const int16_t raw_mag[3])
         }
         (void)qahrs_magcal_progress(&mc, &p);
         if (p.accepted >= next_progress || p.full) {
-            say(PSTR("# magcal: progress n="));
-            qahrs_avr_uart_put_i32(p.accepted);
-            say(PSTR(" coverage="));
-            qahrs_avr_uart_put_i32(p.coverage_pct);
-            say(PSTR("%\r\n"));
+            qahrs_avr_magcal_print_progress(&p);
             next_progress = (uint16_t)(next_progress + 100u);
         }
         if (p.accepted < APP_MAGCAL_SAMPLES && !p.full) {
