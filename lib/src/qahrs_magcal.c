@@ -166,7 +166,7 @@ static const uint8_t high_t[25] QAHRS_PROGMEM = {
 
 /* Degrees 1 and 2, the count and the coverage bins. */
 MC_HOT static MC_ONCE void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3],
-                                              const int32_t f[9])
+                                          const int32_t f[9])
 {
     uint8_t i;
     for (i = 0; i < 3u; i++) {
@@ -209,8 +209,8 @@ MC_HOT static MC_ONCE void accumulate_low(qahrs_magcal_t *mc, const int16_t u[3]
 }
 
 /* Degrees 3 and 4: the sums i = first .. end - 1 of s34 (exact: 41 bits at most). */
-MC_HOT static MC_ONCE void accumulate_high(qahrs_magcal_t *mc, const int32_t f[9],
-                                               uint8_t first, uint8_t end)
+MC_HOT static MC_ONCE void accumulate_high(qahrs_magcal_t *mc, const int32_t f[9], uint8_t first,
+                                           uint8_t end)
 {
     uint8_t i;
     for (i = first; i < end; i++) {
@@ -222,8 +222,8 @@ MC_HOT static MC_ONCE void accumulate_high(qahrs_magcal_t *mc, const int32_t f[9
 /*
  * The parts of an accepted sample's sums, in the order qahrs_magcal_step() does them; mc->pending
  * is the next part (0: none waits). Part 1: degrees 1 and 2, the count and coverage, and 4 of the
- * 25 sums of degrees 3 and 4; parts 2..4: 7 sums each (part_t). Each part recomputes the factors from pend[]
- * (0.3 k cycles; keeping them would take 36 B of state).
+ * 25 sums of degrees 3 and 4; parts 2..4: 7 sums each (part_t). Each part recomputes the factors
+ * from pend[] (0.3 k cycles; keeping them would take 36 B of state).
  */
 #define MC_PART_LOW 1u
 #define MC_PART_END 5u
@@ -231,7 +231,7 @@ MC_HOT static MC_ONCE void accumulate_high(qahrs_magcal_t *mc, const int32_t f[9
 /* The sums of sample u: degrees 1-2 with the count and coverage when low is set, then the sums
  * h0 .. h1 - 1 of degrees 3-4 (one frame for the factors, shared by add() and step()) */
 MC_HOT MC_NOINLINE static void sum_sample(qahrs_magcal_t *mc, const int16_t u[3], uint8_t low,
-                                   uint8_t h0, uint8_t h1)
+                                          uint8_t h0, uint8_t h1)
 {
     int32_t f[9];
     factors(u, f);
@@ -509,9 +509,7 @@ static const int8_t noise_t[36][4] QAHRS_PROGMEM = {
 
 _Static_assert(offsetof(qahrs_magcal_work_t, nz) == offsetof(qahrs_magcal_work_t, mu) + 140u,
                "work layout: nz follows mu (mz)");
-_Static_assert(offsetof(qahrs_magcal_t, s2) == 12u && offsetof(qahrs_magcal_t, s4) ==
-                                                          offsetof(qahrs_magcal_t, s3) + 80u,
-               "state layout: s1 s2 and s3 s4 adjacent");
+_Static_assert(offsetof(qahrs_magcal_t, s2) == 12u, "state layout: s1 s2 adjacent");
 
 /* 1. centre, moments of v = u - mean, noise correction. */
 static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_config_t *cfg,
@@ -535,11 +533,11 @@ static MC_ONCE int st_moments(const qahrs_magcal_t *mc, const qahrs_magcal_confi
     }
 #if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) &&                                 \
     __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-    /* s3 and s4 (adjacent): the two words of each are the int64's */
-    memcpy(&w->cm[10], (const uint8_t *)mc + offsetof(qahrs_magcal_t, s3), 25u * 8u);
+    /* s3 and s4 (s34): the two words of each are the int64's */
+    memcpy(&w->cm[10], mc->s34, sizeof mc->s34);
 #else
     for (i = 0; i < 25u; i++) {
-        const qahrs_magcal_sum64_t *sm = (i < 10u) ? &mc->s3[i] : &mc->s4[i - 10u];
+        const qahrs_magcal_sum64_t *sm = &mc->s34[i];
         w->cm[10u + i] = (int64_t)((uint64_t)sm->hi << 32 | sm->lo); /* two's complement (GCC) */
     }
 #endif
@@ -765,7 +763,6 @@ static MC_NOINLINE void cross_unit(const float *a, const float *b, float *c)
     }
     unit3(c);
 }
-
 
 /* 7. shape (axis ratio, det-1 square root S, radius), field, offset in counts, residual and
  * noise in mgauss, 8. uncertainty; into unc.out, then every result through one rounding */
