@@ -243,51 +243,29 @@ int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
     return qahrs_vec3_unit_q30_avr(v, u);
 }
 #else
+/* The scaling of the unit-vector and field kernels (their C form): c = v 2^(z - head), z the
+ * leading zeros of the largest |component| (a left shift, exact; for z < head an arithmetic
+ * right shift): the largest |c_i| in [2^(31 - head), 2^(32 - head)). A zero vector gives c = 0
+ * and QAHRS_ERR_DEGENERATE. */
+static int scale_top(const qahrs_vec3_t *v, int32_t c[3], uint8_t head)
+{
+    const int32_t in[3] = {v->x, v->y, v->z};
+    const uint8_t z = (uint8_t)(32u - max_bitlen(in, 3));
+    for (uint8_t i = 0; i < 3u; i++) {
+        c[i] = z >= head ? (int32_t)((uint32_t)in[i] << (uint8_t)(z - head))
+                         : in[i] >> (uint8_t)(head - z);
+    }
+    return z == 32u ? QAHRS_ERR_DEGENERATE : QAHRS_OK;
+}
+
 int qahrs_vec3_unit_q30(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 {
-    uint32_t c[3] = {(uint32_t)v->x, (uint32_t)v->y, (uint32_t)v->z};
-    const uint32_t m =
-        qahrs_abs32((int32_t)c[0]) | qahrs_abs32((int32_t)c[1]) | qahrs_abs32((int32_t)c[2]);
-    if (m == 0u) {
+    int32_t cs[3];
+    /* largest |component| into [2^30, 2^31) */
+    if (scale_top(v, cs, 1u) != QAHRS_OK) {
         u[0] = u[1] = u[2] = 0;
         return QAHRS_ERR_DEGENERATE;
     }
-    /* Largest |component| into [2^30, 2^31): a right shift by 1 only for |c| = 2^31, else a left
-     * shift by clz - 1, in 16/8/4/2/1 steps tested once for all three components. */
-    const uint8_t z = qahrs_clz32(m);
-    if (z == 0u) {
-        for (uint8_t i = 0; i < 3u; i++) {
-            c[i] = (uint32_t)((int32_t)c[i] >> 1);
-        }
-    } else {
-        const uint8_t k = (uint8_t)(z - 1u);
-        if (k & 16u) {
-            c[0] <<= 16;
-            c[1] <<= 16;
-            c[2] <<= 16;
-        }
-        if (k & 8u) {
-            c[0] <<= 8;
-            c[1] <<= 8;
-            c[2] <<= 8;
-        }
-        if (k & 4u) {
-            c[0] <<= 4;
-            c[1] <<= 4;
-            c[2] <<= 4;
-        }
-        if (k & 2u) {
-            c[0] <<= 2;
-            c[1] <<= 2;
-            c[2] <<= 2;
-        }
-        if (k & 1u) {
-            c[0] <<= 1;
-            c[1] <<= 1;
-            c[2] <<= 1;
-        }
-    }
-    const int32_t cs[3] = {(int32_t)c[0], (int32_t)c[1], (int32_t)c[2]};
     int32_t kk = qahrs_inv_norm_q30(SUMSQ_Q28(cs, 3)); /* norm^2 in [1, 12) */
     for (uint8_t i = 0; i < 3u; i++) {
         u[i] = qahrs_mul_q30(cs[i], kk);
@@ -309,17 +287,9 @@ int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p)
 #else
 int qahrs_vec3_prep(const qahrs_vec3_t *v, qahrs_vec3_prep_t *p)
 {
-    const int32_t in[3] = {v->x, v->y, v->z};
-    const uint32_t m = qahrs_abs32(in[0]) | qahrs_abs32(in[1]) | qahrs_abs32(in[2]);
-    if (m == 0u) {
-        p->c[0] = p->c[1] = p->c[2] = 0;
+    if (scale_top(v, p->c, 2u) != QAHRS_OK) { /* largest |c_i| in [2^29, 2^30) */
         p->n28 = 0;
         return QAHRS_ERR_DEGENERATE;
-    }
-    const uint8_t z = qahrs_clz32(m);
-    for (uint8_t i = 0; i < 3u; i++) {
-        p->c[i] = z >= 2u ? (int32_t)((uint32_t)in[i] << (uint8_t)(z - 2u))
-                          : in[i] >> (uint8_t)(2u - z);
     }
     p->n28 = SUMSQ_Q28(p->c, 3);
     return QAHRS_OK;
@@ -338,16 +308,10 @@ int qahrs_vec3_unit_nr(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 #else
 int qahrs_vec3_unit_nr(const qahrs_vec3_t *v, qahrs_q30_t u[3])
 {
-    const int32_t in[3] = {v->x, v->y, v->z};
-    const uint32_t m = qahrs_abs32(in[0]) | qahrs_abs32(in[1]) | qahrs_abs32(in[2]);
-    if (m == 0u) {
+    int32_t c[3];
+    if (scale_top(v, c, 1u) != QAHRS_OK) { /* largest |c_i| in [2^30, 2^31) */
         u[0] = u[1] = u[2] = 0;
         return QAHRS_ERR_DEGENERATE;
-    }
-    const uint8_t z = qahrs_clz32(m);
-    int32_t c[3];
-    for (uint8_t i = 0; i < 3u; i++) {
-        c[i] = z == 0u ? in[i] >> 1 : (int32_t)((uint32_t)in[i] << (uint8_t)(z - 1u));
     }
     const uint32_t n28 = SUMSQ_Q28(c, 3); /* [2^28, 3.01 2^30) */
     const uint8_t k = (uint8_t)(qahrs_clz32(n28) & 0xFEu); /* 0 or 2 */
