@@ -67,7 +67,7 @@
  * calibrates (bench: bench_fixed_magcal.elf), plus avr-libc's float routines (1,316 B, shared with
  * any other float user; no libm function is used) and 468 B of libgcc 64-bit helpers (the
  * example firmware builds its calibration mode as one -Os LTO program, thesis_magcal.elf:
- * 36,836 B in all, port/avr/README.md). The 64-bit fixed-point solve this replaced
+ * 36,792 B in all, port/avr/README.md). The 64-bit fixed-point solve this replaced
  * was 18,085 B plus 1.1 KB of libgcc. The linked part is within the issue's 8 KB (8,192 B) since
  * the third size round (2026-12-21; 8,456 B linked before it); port/avr/examples/calibrate
  * is also a separate calibration firmware that stores the EEPROM record (port/avr/magcal_store.h)

@@ -248,6 +248,16 @@ void qahrs_imu_objective_avr(const void *q, const int32_t *a, int32_t *fg);
 #endif
 
 /**
+ * @brief The Newton-step correction of qahrs_rsqrt_mant_nr16_c() and qahrs_sqrt_q30_nr_c()
+ * (portable reference; on AVR the macro of port/avr/kernels/qahrs_nr16.inc): d y0 / 2^16 from one
+ * 16 x 16 product, (mul16su((int16_t)((d + 2) >> 2), y0) + 2^13) >> 14, d modulo 2^32.
+ */
+static inline int32_t qahrs_nr16_corr_c(uint32_t d, uint16_t y0)
+{
+    return (qahrs_mul16su((int16_t)(uint16_t)((d + 2u) >> 2), y0) + 8192) >> 14;
+}
+
+/**
  * @brief 1/sqrt of a normalised mantissa (portable reference), qahrs_rsqrt_mant() with the last
  * of its three 32 x 16 products (the correction, |d| < 2^17) as one 16 x 16 product:
  * y0 = qahrs_rsqrt_mant_fast(m), e = y0 - 2^15, x = m >> 2, t1 = x + mul_q15x32(x, e),
@@ -263,7 +273,7 @@ static inline int32_t qahrs_rsqrt_mant_nr16_c(uint32_t m)
     const int32_t t1 = (int32_t)((uint32_t)x + (uint32_t)qahrs_mul_q15x32(x, e));
     const int32_t t2 = (int32_t)((uint32_t)t1 + (uint32_t)qahrs_mul_q15x32(t1, e));
     const uint32_t d = (uint32_t)QAHRS_Q30_ONE - (uint32_t)t2;
-    const int32_t corr = (qahrs_mul16su((int16_t)(uint16_t)((d + 2u) >> 2), y0) + 8192) >> 14;
+    const int32_t corr = qahrs_nr16_corr_c(d, y0);
     const uint32_t y1 = ((uint32_t)y0 << 15) + (uint32_t)corr;
     return y1 > 0x7FFFFFFFu ? (int32_t)0x7FFFFFFF : (int32_t)y1;
 }
@@ -320,8 +330,7 @@ static inline int32_t qahrs_sqrt_q30_nr_c(int32_t x)
     const int32_t t = (int32_t)(mm >> 2);
     const int32_t s0 = (int32_t)((uint32_t)t + (uint32_t)qahrs_mul_q15x32(t, e));
     const int32_t r = (int32_t)((uint32_t)t - (uint32_t)qahrs_mul_q30(s0, s0));
-    const int32_t corr =
-        (qahrs_mul16su((int16_t)(uint16_t)(((uint32_t)r + 2u) >> 2), y0) + 8192) >> 14;
+    const int32_t corr = qahrs_nr16_corr_c((uint32_t)r, y0);
     const int32_t s1 = (int32_t)((uint32_t)s0 + (uint32_t)corr);
     if (k == 0u) {
         return (int32_t)((uint32_t)s1 << 1);

@@ -15,7 +15,7 @@
 # Measured 2026-12-21 (avr-gcc 5.4; flash = .text + .data; RAM = static + stack peak in the
 # simulation tests; 14:00 UTC): thesis.elf 27,498 B, 417 + 525 B; thesis_o2.elf 30,042 B;
 # thesis_thf.elf 31,658 B (86 B under the gate), 523 + 523 B. thesis_magcal.elf (17:35 UTC):
-# 36,836 B, does NOT fit: 5,092 B over the 31,744 B gate, 4,580 B over the Uno's 32,256 B (14:50
+# 36,792 B, does NOT fit: 5,048 B over the 31,744 B gate, 4,536 B over the Uno's 32,256 B (14:50
 # UTC: 37,888 B; 40,184 B with lib/ from qahrs_small); 690 + 971 B (stack peak after the solve).
 # Where its bytes were at 14:50 (avr-nm): magcal module 9.2 KB (now 8.0 KB) + 1.3 KB of float
 # library, Madgwick and vector code 7.2 KB, Euler 3.3 KB, driver 2.4 KB, qahrs_bias 1.7 KB, port
