@@ -53,18 +53,18 @@ static void offer_run(uint16_t i)
     (void)qahrs_magcal_finish(&mc); /* untimed: measured by the next ops */
 }
 
-/* one part per call, as in a loop: offer (untimed) when no part waits, then time one step; over
- * the trajectory every part is timed about 50 times */
+/* one call per loop iteration, as documented: a step, and when none waited (0) the reading is
+ * offered (untimed, measured by magcal_offer); over the trajectory every part is timed ~50 times */
 static void step_run(uint16_t i)
 {
     load(i);
-    if (mc.pending == 0u) {
-        (void)qahrs_magcal_offer(&mc, raw); /* untimed */
-    }
     QAHRS_AVRSIM_START();
     rc = qahrs_magcal_step(&mc);
     QAHRS_AVRSIM_STOP();
     bench_sink(&rc, sizeof rc);
+    if (rc == 0) {
+        (void)qahrs_magcal_offer(&mc, raw); /* untimed */
+    }
 }
 
 static void finish_run(uint16_t i)
